@@ -1,0 +1,48 @@
+//! `ambient`: generalised ambient reflection (Zhang & Gao) — η tables, plots and lookup textures.
+
+mod cmd_eta;
+mod cmd_lut;
+mod cmd_plot;
+mod spec;
+
+use clap::{Parser, Subcommand};
+
+/// Generalised ambient reflection for Lambertian and Phong surfaces (Zhang & Gao): the ambient
+/// term computed as an integral over the unblocked directions instead of a constant.
+#[derive(Parser)]
+#[command(name = "ambient", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print η(θ, n), the convex Phong ambient term of eq. (16), for every (θ, n) pair.
+    Eta(cmd_eta::Args),
+    /// Generate the η lookup texture (EXR + raw f32 + JSON metadata) and measure its error.
+    Lut(cmd_lut::Args),
+    /// Plot η against θ for several exponents (the paper's Fig. 1) as a PNG.
+    PlotEta(cmd_plot::Args),
+}
+
+fn main() -> std::process::ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // `{:#}` prints the whole context chain on one line: what was being done, then why.
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Eta(args) => cmd_eta::run(&args),
+        Command::Lut(args) => cmd_lut::run(&args),
+        Command::PlotEta(args) => cmd_plot::run(&args),
+    }
+}

@@ -1,0 +1,267 @@
+//! Reading and writing the η LUT files: `eta_lut.exr` (OpenEXR, one channel `R`, half or float),
+//! `eta_lut.f32` (raw little-endian f32, row-major, row 0 first) and `eta_lut.json` (metadata).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::lut::{EtaLut, LutErrors, LutSpec, LutSpecError, MEASURED_FILTERS, StorageFormat};
+
+/// Base name of the files.
+pub const BASE_NAME: &str = "eta_lut";
+/// The quantity the table stores.
+pub const QUANTITY: &str = "(n+1)*eta";
+/// Version of the metadata layout.
+pub const METADATA_VERSION: u32 = 1;
+
+/// Everything `eta_lut.json` records.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LutMetadata {
+    /// Layout version of this file.
+    pub version: u32,
+    /// Texels along θ (columns).
+    pub width: u32,
+    /// Texels along n (rows).
+    pub height: u32,
+    /// What each texel holds.
+    pub quantity: String,
+    /// How to get η back.
+    pub reconstruction: String,
+    /// The texel ↔ parameter mapping in words.
+    pub mapping: String,
+    /// The generator's settings.
+    pub spec: LutSpec,
+    /// `p_θ` as a formula.
+    pub theta_mapping_formula: String,
+    /// `p_n` as a formula.
+    pub n_mapping_formula: String,
+    /// θ in degrees at every column centre.
+    pub theta_deg: Vec<f64>,
+    /// n at every row centre.
+    pub n: Vec<f64>,
+    /// Storage of the texels in the files.
+    pub storage: Storage,
+    /// Errors measured as a shader samples the table (exact weights and 8-bit weights).
+    pub errors: Vec<LutErrors>,
+}
+
+/// How the texels are stored.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Storage {
+    /// Storage precision.
+    pub format: StorageFormat,
+    /// Matching GPU texture format.
+    pub gpu_format: String,
+    /// The files written and what they contain.
+    pub files: Vec<String>,
+}
+
+/// Paths of the three files in `dir`.
+pub fn paths(dir: &Path) -> [PathBuf; 3] {
+    ["exr", "f32", "json"].map(|ext| dir.join(format!("{BASE_NAME}.{ext}")))
+}
+
+/// Errors while reading or writing the LUT files; each names the file.
+#[derive(Debug, thiserror::Error)]
+pub enum LutFileError {
+    /// An I/O error.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        source: std::io::Error,
+    },
+    /// The EXR encoder or decoder failed.
+    #[error("{path}: OpenEXR: {message}")]
+    Exr {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// The metadata is not valid.
+    #[error("{path}: invalid LUT metadata: {message}")]
+    Metadata {
+        /// The file.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+impl LutMetadata {
+    /// Metadata for a generated table and its measured errors.
+    pub fn new(lut: &EtaLut, errors: Vec<LutErrors>) -> Self {
+        let spec = lut.spec;
+        Self {
+            version: METADATA_VERSION,
+            width: spec.width,
+            height: spec.height,
+            quantity: QUANTITY.to_owned(),
+            reconstruction: "eta(theta, n) = texel / (n + 1)".to_owned(),
+            mapping: format!(
+                "column j (0..{w}) holds theta = theta_of(p_theta = j / {wm}); row i (0..{h}) holds n = n_of(p_n = i / {hm}); \
+                 row 0 is n = n_min and is stored first. A shader samples at u = (p_theta * {wm} + 0.5) / {w}, \
+                 v = (p_n * {hm} + 0.5) / {h} with a linear, clamp-to-edge sampler.",
+                w = spec.width,
+                wm = spec.width - 1,
+                h = spec.height,
+                hm = spec.height - 1
+            ),
+            spec,
+            theta_mapping_formula: spec.theta_mapping.describe().to_owned(),
+            n_mapping_formula: spec.n_mapping.describe().to_owned(),
+            theta_deg: (0..spec.width).map(|j| spec.column_theta(j).to_degrees()).collect(),
+            n: (0..spec.height).map(|i| spec.row_n(i)).collect(),
+            storage: Storage {
+                format: spec.format,
+                gpu_format: spec.format.gpu_format().to_owned(),
+                files: vec![
+                    format!("{BASE_NAME}.exr: OpenEXR, one channel 'R', {:?}, scanline 0 = row 0", spec.format),
+                    format!(
+                        "{BASE_NAME}.f32: raw little-endian f32, row-major, row 0 first; the same values as the EXR"
+                    ),
+                    format!("{BASE_NAME}.json: this file"),
+                ],
+            },
+            errors,
+        }
+    }
+}
+
+/// Write the three files into `dir` (created if missing). Returns their paths.
+pub fn write(dir: &Path, lut: &EtaLut, meta: &LutMetadata) -> Result<[PathBuf; 3], LutFileError> {
+    std::fs::create_dir_all(dir).map_err(|source| LutFileError::Io { path: dir.to_owned(), source })?;
+    let [exr_path, f32_path, json_path] = paths(dir);
+    write_exr(&exr_path, lut)?;
+    let bytes: Vec<u8> = lut.values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(&f32_path, bytes).map_err(|source| LutFileError::Io { path: f32_path.clone(), source })?;
+    let mut json = serde_json::to_string_pretty(meta)
+        .map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
+    json.push('\n');
+    std::fs::write(&json_path, json).map_err(|source| LutFileError::Io { path: json_path.clone(), source })?;
+    Ok([exr_path, f32_path, json_path])
+}
+
+fn write_exr(path: &Path, lut: &EtaLut) -> Result<(), LutFileError> {
+    use exr::prelude::*;
+    let (w, h) = (lut.spec.width as usize, lut.spec.height as usize);
+    let at = |p: Vec2<usize>| lut.values[p.y() * w + p.x()];
+    let result = match lut.spec.format {
+        StorageFormat::F16 => Image::from_channels(
+            (w, h),
+            SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (f16::from_f32(at(p)),)),
+        )
+        .write()
+        .to_file(path),
+        StorageFormat::F32 => {
+            Image::from_channels((w, h), SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (at(p),)))
+                .write()
+                .to_file(path)
+        }
+    };
+    result.map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })
+}
+
+/// Read the `R` channel of an EXR written by [`write`] as f32, row-major, row 0 first.
+pub fn read_exr(path: &Path) -> Result<(usize, usize, Vec<f32>), LutFileError> {
+    use exr::prelude::*;
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .specific_channels()
+        .required("R")
+        .collect_pixels(
+            |size: Vec2<usize>, _| (size.width(), vec![0.0_f32; size.area()]),
+            |(w, data): &mut (usize, Vec<f32>), p: Vec2<usize>, (r,): (f32,)| data[p.y() * *w + p.x()] = r,
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })?;
+    let size = image.layer_data.size;
+    let (_, data) = image.layer_data.channel_data.pixels;
+    Ok((size.width(), size.height(), data))
+}
+
+/// Read a raw `.f32` file.
+pub fn read_f32(path: &Path) -> Result<Vec<f32>, LutFileError> {
+    let bytes = std::fs::read(path).map_err(|source| LutFileError::Io { path: path.to_owned(), source })?;
+    if bytes.len() % 4 != 0 {
+        return Err(LutFileError::Metadata {
+            path: path.to_owned(),
+            message: format!("length {} is not a multiple of 4", bytes.len()),
+        });
+    }
+    Ok(bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect())
+}
+
+/// Parse metadata JSON text (`path` only names the source in errors).
+pub fn parse_metadata(path: &Path, text: &str) -> Result<LutMetadata, LutFileError> {
+    let meta: LutMetadata = serde_json::from_str(text)
+        .map_err(|e| LutFileError::Metadata { path: path.to_owned(), message: e.to_string() })?;
+    meta.spec.validate().map_err(|e| LutFileError::Metadata { path: path.to_owned(), message: e.to_string() })?;
+    if meta.version != METADATA_VERSION || meta.width != meta.spec.width || meta.height != meta.spec.height {
+        return Err(LutFileError::Metadata {
+            path: path.to_owned(),
+            message: "version or size fields are inconsistent".to_owned(),
+        });
+    }
+    Ok(meta)
+}
+
+/// Generate `spec`, measure it with [`MEASURED_FILTERS`], and build its metadata.
+pub fn generate_with_metadata(spec: LutSpec) -> Result<(EtaLut, LutMetadata), LutSpecError> {
+    let lut = EtaLut::generate(spec)?;
+    let errors = lut.measure(&MEASURED_FILTERS);
+    let meta = LutMetadata::new(&lut, errors);
+    Ok((lut, meta))
+}
+
+/// Check that the LUT files in `dir` are exactly what the generator produces now for `spec`:
+/// identical texels in the `.f32` and the `.exr`, and metadata equal field by field (measured
+/// errors to 1e-9 relative, since they are sums over 4·10⁵ points). Returns what differs.
+pub fn check_fresh(dir: &Path, spec: LutSpec) -> Result<(), String> {
+    let (lut, meta) = generate_with_metadata(spec).map_err(|e| e.to_string())?;
+    let [exr_path, f32_path, json_path] = paths(dir);
+    let mut problems = Vec::new();
+    match read_f32(&f32_path) {
+        Ok(v) if v == lut.values => {}
+        Ok(_) => problems.push(format!("{}: texels differ from the generator's", f32_path.display())),
+        Err(e) => problems.push(e.to_string()),
+    }
+    match read_exr(&exr_path) {
+        Ok((w, h, v)) if (w, h) == (spec.width as usize, spec.height as usize) && v == lut.values => {}
+        Ok(_) => problems.push(format!("{}: size or texels differ from the generator's", exr_path.display())),
+        Err(e) => problems.push(e.to_string()),
+    }
+    match std::fs::read_to_string(&json_path)
+        .map_err(|source| LutFileError::Io { path: json_path.clone(), source })
+        .and_then(|text| parse_metadata(&json_path, &text))
+    {
+        Ok(stored) => {
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()) + 1e-300;
+            let errors_match = stored.errors.len() == meta.errors.len()
+                && stored.errors.iter().zip(&meta.errors).all(|(a, b)| {
+                    a.filter == b.filter
+                        && a.points == b.points
+                        && close(a.max_abs_error, b.max_abs_error)
+                        && close(a.rms_abs_error, b.rms_abs_error)
+                        && close(a.max_at_theta_deg, b.max_at_theta_deg)
+                        && close(a.max_at_n, b.max_at_n)
+                });
+            let params_match = stored.theta_deg.len() == meta.theta_deg.len()
+                && stored.theta_deg.iter().zip(&meta.theta_deg).all(|(a, b)| close(*a, *b))
+                && stored.n.len() == meta.n.len()
+                && stored.n.iter().zip(&meta.n).all(|(a, b)| close(*a, *b));
+            let rest_match = LutMetadata { errors: vec![], theta_deg: vec![], n: vec![], ..stored.clone() }
+                == LutMetadata { errors: vec![], theta_deg: vec![], n: vec![], ..meta.clone() };
+            if !(errors_match && params_match && rest_match) {
+                problems.push(format!("{}: metadata differs from the generator's", json_path.display()));
+            }
+        }
+        Err(e) => problems.push(e.to_string()),
+    }
+    if problems.is_empty() { Ok(()) } else { Err(problems.join("\n")) }
+}

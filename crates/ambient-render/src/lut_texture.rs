@@ -1,0 +1,118 @@
+//! The η LUT as a GPU texture: `R16Float` (filterable everywhere), its linear clamp-to-edge
+//! sampler (the one the renderer uses), and its uniform parameters.
+
+use std::mem::offset_of;
+
+use ambient_core::lut::{EtaLut, StorageFormat};
+use half::f16;
+use wgpu::util::DeviceExt;
+
+/// Uniform block mirrored by `EtaLutParams` in `shaders/eta_lut.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct EtaLutParams {
+    /// Texels along θ and n.
+    pub size: [f32; 2],
+    /// Smallest exponent of the table.
+    pub n_min: f32,
+    /// Largest exponent of the table.
+    pub n_max: f32,
+    /// [`ambient_core::lut::ThetaMapping::shader_id`].
+    pub theta_mapping: u32,
+    /// [`ambient_core::lut::NMapping::shader_id`].
+    pub n_mapping: u32,
+    /// Padding to 16 bytes.
+    pub _pad: [u32; 2],
+}
+
+impl EtaLutParams {
+    /// Field names and byte offsets, compared with the WGSL struct in a test.
+    pub const FIELD_OFFSETS: [(&'static str, usize); 6] = [
+        ("size", offset_of!(Self, size)),
+        ("n_min", offset_of!(Self, n_min)),
+        ("n_max", offset_of!(Self, n_max)),
+        ("theta_mapping", offset_of!(Self, theta_mapping)),
+        ("n_mapping", offset_of!(Self, n_mapping)),
+        ("_pad", offset_of!(Self, _pad)),
+    ];
+
+    /// Parameters of a table.
+    pub fn of(lut: &EtaLut) -> Self {
+        let s = lut.spec;
+        Self {
+            size: [s.width as f32, s.height as f32],
+            n_min: s.n_min as f32,
+            n_max: s.n_max as f32,
+            theta_mapping: s.theta_mapping.shader_id(),
+            n_mapping: s.n_mapping.shader_id(),
+            _pad: [0; 2],
+        }
+    }
+}
+
+/// The sampler every η lookup uses: bilinear, clamp to edge, no mipmaps.
+pub fn sampler_descriptor() -> wgpu::SamplerDescriptor<'static> {
+    wgpu::SamplerDescriptor {
+        label: Some("eta-lut sampler"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::ClampToEdge,
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        mipmap_filter: wgpu::MipmapFilterMode::Nearest,
+        ..Default::default()
+    }
+}
+
+/// Why a table cannot be uploaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LutUploadError {
+    /// Only 16-bit tables are uploaded: `R32Float` is not filterable on every device.
+    #[error("the η LUT must be stored as f16 to be sampled with filtering (got {0:?})")]
+    Format(StorageFormat),
+}
+
+/// The uploaded table.
+pub struct EtaLutTexture {
+    /// The `R16Float` texture.
+    pub texture: wgpu::Texture,
+    /// A view of it.
+    pub view: wgpu::TextureView,
+    /// [`sampler_descriptor`]'s sampler.
+    pub sampler: wgpu::Sampler,
+    /// The uniform buffer holding [`EtaLutParams`].
+    pub params: wgpu::Buffer,
+}
+
+impl EtaLutTexture {
+    /// Upload `lut` (an f16 table) to the device.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lut: &EtaLut) -> Result<Self, LutUploadError> {
+        if lut.spec.format != StorageFormat::F16 {
+            return Err(LutUploadError::Format(lut.spec.format));
+        }
+        let texels: Vec<u16> = lut.values.iter().map(|&v| f16::from_f32(v).to_bits()).collect();
+        let texture = device.create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some("eta-lut"),
+                size: wgpu::Extent3d { width: lut.spec.width, height: lut.spec.height, depth_or_array_layers: 1 },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::R16Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            bytemuck::cast_slice(&texels),
+        );
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let sampler = device.create_sampler(&sampler_descriptor());
+        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("eta-lut params"),
+            contents: bytemuck::bytes_of(&EtaLutParams::of(lut)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        Ok(Self { texture, view, sampler, params })
+    }
+}

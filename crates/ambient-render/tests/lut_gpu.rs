@@ -1,0 +1,158 @@
+//! The default η LUT sampled on the GPU (lavapipe in CI) through `eta_lut.wgsl` and the renderer's
+//! sampler, read back and compared with the exact η and with the CPU emulation of the sampler.
+
+use ambient_core::eta;
+use ambient_core::lut::{EtaLut, Filter};
+use ambient_render::gpu::GpuContext;
+use ambient_render::lut_texture::EtaLutTexture;
+use ambient_render::{default_lut, shaders};
+use wgpu::util::DeviceExt;
+
+/// A headless device, or `None` (with a loud message) where there is none and CI is not set.
+fn device_or_skip() -> Option<GpuContext> {
+    let _ = env_logger::builder().is_test(true).try_init();
+    match GpuContext::headless() {
+        Ok(ctx) => {
+            eprintln!("GPU test on adapter: {}", ctx.adapter_name());
+            Some(ctx)
+        }
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
+        Err(e) => {
+            eprintln!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n");
+            None
+        }
+    }
+}
+
+/// (θ radians, n) probe points: a 2D low-discrepancy (R2) set over θ ∈ [0°, 90°] and
+/// log-uniform n ∈ [0, 1024], 64 more within 5° of grazing, and the domain's corners.
+fn probe_points() -> Vec<[f32; 2]> {
+    let (a1, a2) = (0.754_877_666_246_692_7_f64, 0.569_840_290_998_053_2_f64);
+    let frac = |x: f64| x - x.floor();
+    let log_n = |u: f64| (u * 1025f64.ln()).exp() - 1.0;
+    let mut pts = Vec::new();
+    for k in 0..400 {
+        let k = f64::from(k);
+        pts.push([frac(0.5 + k * a1) * 90.0, log_n(frac(0.5 + k * a2))]);
+    }
+    for k in 0..64 {
+        let k = f64::from(k);
+        pts.push([85.0 + 5.0 * frac(0.5 + k * a1), log_n(frac(0.5 + k * a2))]);
+    }
+    pts.extend([[0.0, 0.0], [90.0, 0.0], [0.0, 1024.0], [90.0, 1024.0], [45.0, 1.0], [60.0, 2.5]]);
+    // The GPU gets f32 inputs; the CPU side uses exactly those values widened back to f64.
+    pts.into_iter().map(|[t, n]| [(t.to_radians() as f32).min(std::f32::consts::FRAC_PI_2), n as f32]).collect()
+}
+
+fn sample_on_gpu(ctx: &GpuContext, lut: &EtaLut, points: &[[f32; 2]]) -> Vec<f32> {
+    let device = &ctx.device;
+    let tex = EtaLutTexture::new(device, &ctx.queue, lut).expect("the default LUT is f16");
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("eta_lut_probe"),
+        source: wgpu::ShaderSource::Wgsl(shaders::eta_lut_probe_source().into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("eta_lut_probe"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("points"),
+        contents: bytemuck::cast_slice(points),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let size = (points.len() * 4) as u64;
+    let output = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("result"),
+        size,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("eta_lut_probe"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&tex.view) },
+            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&tex.sampler) },
+            wgpu::BindGroupEntry { binding: 2, resource: tex.params.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 3, resource: input.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 4, resource: output.as_entire_binding() },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups(points.len().div_ceil(64) as u32, 1, 1);
+    }
+    encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
+    ctx.queue.submit([encoder.finish()]);
+    readback.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map readback"));
+    device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
+    let data = readback.slice(..).get_mapped_range().expect("mapped");
+    bytemuck::cast_slice(&data).to_vec()
+}
+
+#[test]
+fn default_lut_sampled_on_gpu_matches_exact_eta() {
+    let Some(ctx) = device_or_skip() else { return };
+    let (lut, meta) = default_lut::load().expect("embedded LUT");
+    let points = probe_points();
+    let gpu = sample_on_gpu(&ctx, &lut, &points);
+
+    let mut worst_exact = (0.0_f64, 0.0, 0.0);
+    let mut worst_emulated = 0.0_f64;
+    for (&[t, n], &e_gpu) in points.iter().zip(&gpu) {
+        // f32 π/2 widens to slightly more than f64 π/2: clamp into the domain.
+        let (t, n) = (f64::from(t).min(std::f64::consts::FRAC_PI_2), f64::from(n));
+        let g_gpu = f64::from(e_gpu) * (n + 1.0);
+        let g_exact = eta::g(t, n);
+        // 1. Against the exact function: the LUT's goal, max |error| of (n+1)η ≤ 1e-3, must hold
+        //    as this GPU samples it (the CPU emulation measured 4.9e-4 for the default table).
+        let err = (g_gpu - g_exact).abs();
+        if err > worst_exact.0 {
+            worst_exact = (err, t.to_degrees(), n);
+        }
+        assert!(err <= 1e-3, "θ={:.4}° n={n:.4}: GPU (n+1)η={g_gpu:.6} exact {g_exact:.6}", t.to_degrees());
+
+        // 2. Against the CPU emulation with exact weights: the WGSL mapping must mirror the Rust
+        //    one. They may differ only by the GPU's weight rounding (8 sub-texel bits: ≤ 2⁻⁹ per
+        //    axis) and the f32 evaluation of the mapping (≤ ~4e-3 texel near grazing), so by at
+        //    most 2⁻⁶ of the spread of the 4 texels in the footprint, plus f32 rounding (1e-6).
+        let (x, y) = lut.spec.texel_coords(t, n);
+        let (j, i) = ((x.floor() as u32).min(lut.spec.width - 2), (y.floor() as u32).min(lut.spec.height - 2));
+        let quad = [lut.texel(j, i), lut.texel(j + 1, i), lut.texel(j, i + 1), lut.texel(j + 1, i + 1)];
+        let hi = quad.iter().copied().fold(f32::MIN, f32::max);
+        let lo = quad.iter().copied().fold(f32::MAX, f32::min);
+        let spread = f64::from(hi - lo);
+        let emulated = lut.sample(t, n, Filter::Exact);
+        let diff = (g_gpu - emulated).abs();
+        worst_emulated = worst_emulated.max(diff);
+        assert!(
+            diff <= spread / 64.0 + 1e-6,
+            "θ={:.4}° n={n:.4}: GPU {g_gpu:.7} vs CPU emulation {emulated:.7} (footprint spread {spread:.2e})",
+            t.to_degrees()
+        );
+    }
+    eprintln!(
+        "{} points on {}: max |GPU - exact| of (n+1)η = {:.3e} at θ={:.3}° n={:.3} \
+         (CPU-emulated max over the dense set: {:.3e}); max |GPU - CPU emulation| = {:.3e}",
+        points.len(),
+        ctx.adapter_name(),
+        worst_exact.0,
+        worst_exact.1,
+        worst_exact.2,
+        meta.errors.iter().map(|e| e.max_abs_error).fold(0.0, f64::max),
+        worst_emulated
+    );
+}

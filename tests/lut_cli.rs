@@ -1,0 +1,115 @@
+//! `ambient lut` end to end: the three files, their agreement, the texel values against an
+//! independent integration, and the committed default's recorded error against the goal.
+
+use std::path::Path;
+use std::process::Command;
+
+use ambient_core::lut::{LutSpec, StorageFormat};
+use ambient_core::lut_files::{self, LutMetadata};
+use ambient_core::reference::eta_defining_integral;
+
+fn ambient(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ambient")).args(args).output().expect("run ambient")
+}
+
+fn load(dir: &Path) -> (LutMetadata, Vec<f32>, (usize, usize, Vec<f32>)) {
+    let [exr, f32_path, json] = lut_files::paths(dir);
+    let text = std::fs::read_to_string(&json).expect("eta_lut.json");
+    let meta = lut_files::parse_metadata(&json, &text).expect("valid metadata");
+    (meta, lut_files::read_f32(&f32_path).expect("eta_lut.f32"), lut_files::read_exr(&exr).expect("eta_lut.exr"))
+}
+
+/// Stored texels against the 2D defining integral at the texel-centre parameters the metadata
+/// lists. Tolerance: half an ulp of the storage format at values in [1/2, 1] (f16: 2⁻¹²,
+/// f32: 2⁻²⁵) plus 1e-12 for the reference's own error.
+fn check_texels(meta: &LutMetadata, values: &[f32], stride: usize) {
+    let half_ulp = match meta.spec.format {
+        StorageFormat::F16 => 2f64.powi(-12),
+        StorageFormat::F32 => 2f64.powi(-25),
+    };
+    let (w, h) = (meta.width as usize, meta.height as usize);
+    let mut checked = 0;
+    for i in (0..h).step_by(stride).chain([h - 1]) {
+        for j in (0..w).step_by(stride).chain([w - 1]) {
+            let (t, n) = (meta.theta_deg[j].to_radians(), meta.n[i]);
+            let exact = (n + 1.0) * eta_defining_integral(t, n);
+            let stored = f64::from(values[i * w + j]);
+            assert!(
+                (stored - exact).abs() <= half_ulp + 1e-12,
+                "texel ({j},{i}) θ={}° n={n}: stored {stored} vs exact {exact}",
+                meta.theta_deg[j]
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 20);
+}
+
+#[test]
+fn lut_writes_three_consistent_files() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = ambient(&[
+        "lut",
+        "--out",
+        dir.path().to_str().expect("utf-8"),
+        "--width",
+        "24",
+        "--height",
+        "12",
+        "--format",
+        "f32",
+        "--n-max",
+        "200",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("max_abs_error") && stdout.contains("rms_abs_error"), "{stdout}");
+    let (meta, values, (ew, eh, exr_values)) = load(dir.path());
+    assert_eq!((meta.width, meta.height), (24, 12));
+    assert_eq!(meta.quantity, "(n+1)*eta");
+    assert_eq!(
+        meta.spec,
+        LutSpec { width: 24, height: 12, n_max: 200.0, format: StorageFormat::F32, ..LutSpec::default() }
+    );
+    assert_eq!((meta.theta_deg.len(), meta.n.len()), (24, 12));
+    assert_eq!((meta.theta_deg[0], *meta.theta_deg.last().expect("θ")), (0.0, 90.0));
+    assert_eq!((meta.n[0], *meta.n.last().expect("n")), (0.0, 200.0));
+    assert_eq!(values.len(), 24 * 12);
+    assert_eq!((ew, eh), (24, 12));
+    assert_eq!(exr_values, values, "EXR and raw f32 hold the same texels");
+    assert_eq!(meta.errors.len(), 2);
+    for e in &meta.errors {
+        assert!(e.max_abs_error > 0.0 && e.rms_abs_error > 0.0 && e.rms_abs_error <= e.max_abs_error);
+        assert_eq!(e.points, (5 * 23 + 2) * (5 * 11 + 2));
+    }
+    check_texels(&meta, &values, 1);
+}
+
+/// The committed default: texel centres right (every 16th texel and the last row and column, against the 2D reference), and
+/// the recorded error as sampled meets the goal of ≤ 1e-3 in 128×128 f16 texels.
+#[test]
+fn committed_default_lut_meets_the_goal() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    let (meta, values, (_, _, exr_values)) = load(&dir);
+    assert_eq!(meta.spec, LutSpec::default());
+    assert!(meta.width <= 128 && meta.height <= 128 && meta.spec.format == StorageFormat::F16);
+    assert_eq!(exr_values, values);
+    for e in &meta.errors {
+        assert!(e.max_abs_error <= 1e-3, "{}: {}", e.filter, e.max_abs_error);
+    }
+    check_texels(&meta, &values, 16);
+}
+
+#[test]
+fn lut_bad_input_gives_clear_errors() {
+    let out = ambient(&["lut", "--out", "/dev/null/lut"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("/dev/null/lut") && !err.contains("panicked"), "{err}");
+    let out = ambient(&["lut", "--out", "x", "--width", "1"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("out of range"));
+    let out = ambient(&["lut", "--out", "x", "--n-min", "5", "--n-max", "2"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("exponent range"));
+    let out = ambient(&["lut", "--out", "x", "--theta-mapping", "spiral"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("expected one of"));
+}

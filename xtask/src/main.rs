@@ -1,0 +1,51 @@
+//! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η LUT.
+
+use std::path::{Path, PathBuf};
+
+use ambient_core::lut::LutSpec;
+use ambient_core::lut_files;
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(about = "Repository automation for ambient")]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Subcommand)]
+enum Task {
+    /// Regenerate assets/eta_lut.{exr,f32,json} with the default settings.
+    Lut {
+        /// Only check that the committed files are fresh; write nothing.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().task {
+        Task::Lut { check } => {
+            let dir = workspace_root().join("assets");
+            let spec = LutSpec::default();
+            if check {
+                if let Err(why) = lut_files::check_fresh(&dir, spec) {
+                    bail!("the committed LUT is stale:\n{why}\nrun `cargo xtask lut` and commit");
+                }
+                println!("assets/eta_lut.* are fresh");
+            } else {
+                let (lut, meta) = lut_files::generate_with_metadata(spec)?;
+                let paths = lut_files::write(&dir, &lut, &meta).context("writing assets/eta_lut.*")?;
+                for p in paths {
+                    println!("wrote {}", p.display());
+                }
+            }
+        }
+    }
+    Ok(())
+}
