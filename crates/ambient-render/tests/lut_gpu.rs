@@ -6,19 +6,27 @@ use ambient_core::lut::{EtaLut, Filter};
 use ambient_render::gpu::GpuContext;
 use ambient_render::lut_texture::EtaLutTexture;
 use ambient_render::{default_lut, shaders};
+use std::io::Write;
+
 use wgpu::util::DeviceExt;
+
+/// Write to the real stderr, past libtest's capture of `eprintln!`, so that CI logs show the
+/// adapter and the measured errors even when the test passes.
+fn log_uncaptured(line: &str) {
+    let _ = writeln!(std::io::stderr(), "{line}");
+}
 
 /// A headless device, or `None` (with a loud message) where there is none and CI is not set.
 fn device_or_skip() -> Option<GpuContext> {
     let _ = env_logger::builder().is_test(true).try_init();
     match GpuContext::headless() {
         Ok(ctx) => {
-            eprintln!("GPU test on adapter: {}", ctx.adapter_name());
+            log_uncaptured(&format!("GPU test on adapter: {}", ctx.adapter_name()));
             Some(ctx)
         }
         Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
         Err(e) => {
-            eprintln!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n");
+            log_uncaptured(&format!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n"));
             None
         }
     }
@@ -144,7 +152,7 @@ fn default_lut_sampled_on_gpu_matches_exact_eta() {
             t.to_degrees()
         );
     }
-    eprintln!(
+    log_uncaptured(&format!(
         "{} points on {}: max |GPU - exact| of (n+1)η = {:.3e} at θ={:.3}° n={:.3} \
          (CPU-emulated max over the dense set: {:.3e}); max |GPU - CPU emulation| = {:.3e}",
         points.len(),
@@ -154,5 +162,5 @@ fn default_lut_sampled_on_gpu_matches_exact_eta() {
         worst_exact.2,
         meta.errors.iter().map(|e| e.max_abs_error).fold(0.0, f64::max),
         worst_emulated
-    );
+    ));
 }
