@@ -39,20 +39,24 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 /// η(θ, n) for any real exponent `n ≥ 0` and viewing angle `θ ∈ [0, π/2]` (radians).
 ///
-/// Integers (up to 2³²−1) use the closed form of eq. (16), all others the quadrature; the two agree
-/// to about 1e-14 at integers. Outside the domain (negative or non-finite `n`, `θ` outside
+/// Integers up to [`CLOSED_FORM_MAX_N`] use the closed form of eq. (16), all others the quadrature
+/// (whose cost does not grow with `n`); the two agree to about 1e-14 at integers. Outside the domain (negative or non-finite `n`, `θ` outside
 /// `[0, π/2]` or NaN) the result is NaN.
 pub fn eta(theta: f64, n: f64) -> f64 {
     if !in_domain(theta, n) {
         return f64::NAN;
     }
-    if n.fract() == 0.0 && n <= f64::from(u32::MAX) {
+    if n.fract() == 0.0 && n <= f64::from(CLOSED_FORM_MAX_N) {
         // Truncation is exact here: `n` is an integer within u32's range.
         eta_closed_form(theta, n as u32)
     } else {
         eta_quadrature(theta, n)
     }
 }
+
+/// Largest integer exponent [`eta`] evaluates by the closed form: its sum has up to `n/2` terms,
+/// while the quadrature costs a few hundred evaluations whatever `n` is.
+pub const CLOSED_FORM_MAX_N: u32 = 100_000;
 
 /// `(n+1)·η(θ, n) ∈ [1/2, 1]`: the bounded, smooth quantity the lookup table stores.
 pub fn g(theta: f64, n: f64) -> f64 {
@@ -254,6 +258,10 @@ mod tests {
                 assert!(e.is_finite() && e > 0.0);
                 let g = (f64::from(n) + 1.0) * e;
                 assert!((0.5 - 1e-12..=1.0 + 1e-12).contains(&g), "g={g}");
+                // Above CLOSED_FORM_MAX_N `eta` switches to the quadrature: same values. 1e-12
+                // allows for the closed form's longer sums at n = 10⁶ (5·10⁵ terms).
+                let q = eta(deg(f64::from(i)), f64::from(n));
+                assert!(rel(q, e) < 1e-12, "n={n} θ={i}: quadrature {q} vs closed form {e}");
             }
         }
     }
