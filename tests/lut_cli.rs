@@ -4,9 +4,9 @@
 use std::path::Path;
 use std::process::Command;
 
-use ambient_core::lut::{EtaLut, Filter, LutSpec, StorageFormat};
+use ambient_core::lut::{EtaLut, Filter, GPU_SUBTEXEL_BITS, LutSpec, StorageFormat};
 use ambient_core::lut_files::{self, LutMetadata};
-use ambient_core::reference::eta_defining_integral;
+use ambient_core::reference::{eta_defining_integral, r2};
 
 fn ambient(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_ambient")).args(args).output().expect("run ambient")
@@ -104,16 +104,13 @@ fn committed_default_lut_meets_the_goal() {
     // that is aligned with nothing, half of them within 10° of grazing where the error peaks,
     // sampled with 8-bit GPU weights.
     let lut = EtaLut { spec: meta.spec, values };
-    let (a1, a2) = (0.754_877_666_246_692_7_f64, 0.569_840_290_998_053_2_f64);
-    let frac = |x: f64| x - x.floor();
     let mut worst = 0.0_f64;
     for k in 0..20_000 {
-        let kf = f64::from(k);
-        let u = frac(0.5 + kf * a1);
+        let (u, w) = r2(k);
         let theta_deg = if k % 2 == 0 { 90.0 * u } else { 80.0 + 10.0 * u };
-        let n = (frac(0.5 + kf * a2) * 1025f64.ln()).exp() - 1.0;
+        let n = (w * 1025f64.ln()).exp() - 1.0;
         let t = theta_deg.to_radians();
-        let err = (lut.sample(t, n, Filter::Quantized(8)) - ambient_core::eta::g(t, n)).abs();
+        let err = (lut.sample(t, n, Filter::Quantized(GPU_SUBTEXEL_BITS)) - ambient_core::eta::g(t, n)).abs();
         worst = worst.max(err);
     }
     assert!(worst <= 1e-3, "max error at random points: {worst}");

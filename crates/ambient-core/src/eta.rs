@@ -40,8 +40,8 @@ use std::f64::consts::{FRAC_PI_2, PI};
 /// η(θ, n) for any real exponent `n ≥ 0` and viewing angle `θ ∈ [0, π/2]` (radians).
 ///
 /// Integers up to [`CLOSED_FORM_MAX_N`] use the closed form of eq. (16), all others the quadrature
-/// (whose cost does not grow with `n`); the two agree to about 1e-14 at integers. Outside the domain (negative or non-finite `n`, `θ` outside
-/// `[0, π/2]` or NaN) the result is NaN.
+/// (whose cost does not grow with `n`); the two agree to about 1e-14 at integers. Outside the
+/// domain (negative or non-finite `n`, `θ` outside `[0, π/2]` or NaN) the result is NaN.
 pub fn eta(theta: f64, n: f64) -> f64 {
     if !in_domain(theta, n) {
         return f64::NAN;

@@ -65,6 +65,16 @@ pub fn eta_defining_integral(theta: f64, n: f64) -> f64 {
     total / (2.0 * PI)
 }
 
+/// Point `k` of the R2 low-discrepancy sequence in `[0, 1)²` (Roberts 2018: additive recurrence
+/// with the inverse powers of the plastic number), for test points aligned with no grid.
+pub fn r2(k: u32) -> (f64, f64) {
+    const A1: f64 = 0.754_877_666_246_692_7;
+    const A2: f64 = 0.569_840_290_998_053_2;
+    let frac = |x: f64| x - x.floor();
+    let k = f64::from(k);
+    (frac(0.5 + k * A1), frac(0.5 + k * A2))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

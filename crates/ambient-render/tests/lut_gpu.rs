@@ -3,11 +3,11 @@
 
 use ambient_core::eta;
 use ambient_core::lut::{EtaLut, Filter};
+use ambient_core::reference::r2;
 use ambient_render::gpu::GpuContext;
 use ambient_render::lut_texture::EtaLutTexture;
 use ambient_render::{default_lut, shaders};
 use std::io::Write;
-
 use wgpu::util::DeviceExt;
 
 /// Write to the real stderr, past libtest's capture of `eprintln!`, so that CI logs show the
@@ -35,17 +35,15 @@ fn device_or_skip() -> Option<GpuContext> {
 /// (θ radians, n) probe points: a 2D low-discrepancy (R2) set over θ ∈ [0°, 90°] and
 /// log-uniform n ∈ [0, 1024], 64 more within 5° of grazing, and the domain's corners.
 fn probe_points() -> Vec<[f32; 2]> {
-    let (a1, a2) = (0.754_877_666_246_692_7_f64, 0.569_840_290_998_053_2_f64);
-    let frac = |x: f64| x - x.floor();
     let log_n = |u: f64| (u * 1025f64.ln()).exp() - 1.0;
     let mut pts = Vec::new();
     for k in 0..400 {
-        let k = f64::from(k);
-        pts.push([frac(0.5 + k * a1) * 90.0, log_n(frac(0.5 + k * a2))]);
+        let (u, w) = r2(k);
+        pts.push([u * 90.0, log_n(w)]);
     }
     for k in 0..64 {
-        let k = f64::from(k);
-        pts.push([85.0 + 5.0 * frac(0.5 + k * a1), log_n(frac(0.5 + k * a2))]);
+        let (u, w) = r2(k);
+        pts.push([85.0 + 5.0 * u, log_n(w)]);
     }
     pts.extend([[0.0, 0.0], [90.0, 0.0], [0.0, 1024.0], [90.0, 1024.0], [45.0, 1.0], [60.0, 2.5]]);
     // The GPU gets f32 inputs; the CPU side uses exactly those values widened back to f64.
