@@ -1,5 +1,6 @@
-//! `ambient`: generalised ambient reflection (Zhang & Gao) — η tables, plots and lookup textures.
+//! `ambient`: generalised ambient reflection (Zhang & Gao) — scene bakes, η tables, plots and lookup textures.
 
+mod cmd_bake;
 mod cmd_eta;
 mod cmd_lut;
 mod cmd_plot;
@@ -18,6 +19,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Bake the per-vertex unblocked-cone data (V_u, V_c, bent normal, aperture) of a glTF scene.
+    Bake(cmd_bake::Args),
     /// Print η(θ, n), the convex Phong ambient term of eq. (16), for every (θ, n) pair.
     Eta(cmd_eta::Args),
     /// Generate the η lookup texture (EXR + raw f32 + JSON metadata) and measure its error.
@@ -41,6 +44,7 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Bake(args) => cmd_bake::run(&args),
         Command::Eta(args) => cmd_eta::run(&args),
         Command::Lut(args) => cmd_lut::run(&args),
         Command::PlotEta(args) => cmd_plot::run(&args),

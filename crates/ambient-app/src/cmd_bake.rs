@@ -1,0 +1,191 @@
+//! `ambient bake`: load a glTF scene, bake the per-vertex unblocked-cone data, write it.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+use ambient_bake::bake::{BakeSettings, histogram};
+use ambient_bake::cache::{self, CacheOutcome};
+use ambient_bake::{Bake, Scene};
+use anyhow::Context;
+
+/// The bake options, shared by every subcommand that bakes.
+#[derive(clap::Args, Clone, Debug)]
+pub struct BakeArgs {
+    /// Rays per vertex: half cosine-distributed (for V_c), half uniform (for V_u); both feed the bent normal.
+    #[arg(long, default_value_t = BakeSettings::default().rays)]
+    pub rays: u32,
+    /// Ignore occluders farther than this (scene units). Default: unlimited.
+    #[arg(long, value_name = "D")]
+    pub max_distance: Option<f32>,
+    /// Lift ray origins by this along the normal (scene units). Default: 1e-4 of the scene's bounding diagonal.
+    #[arg(long, value_name = "E")]
+    pub offset: Option<f32>,
+    /// Subdivide triangles before baking until no edge is longer than this (scene units).
+    #[arg(long, value_name = "L")]
+    pub max_edge: Option<f32>,
+    /// Bake afresh even when the cache holds this bake (the new bake still replaces the cached one).
+    #[arg(long)]
+    pub no_cache: bool,
+}
+
+impl BakeArgs {
+    /// The settings these options describe.
+    pub fn settings(&self) -> BakeSettings {
+        BakeSettings { rays: self.rays, max_distance: self.max_distance, offset: self.offset, max_edge: self.max_edge }
+    }
+}
+
+/// Bake the per-vertex unblocked-cone data of a glTF scene.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The scene: a .gltf or .glb file.
+    scene: PathBuf,
+    #[command(flatten)]
+    bake: BakeArgs,
+    /// Write the bake (binary, see ARCHITECTURE.md) to this file.
+    #[arg(long, value_name = "FILE")]
+    out: Option<PathBuf>,
+    /// Write one CSV row per vertex to this file.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Print counts, timings, ray throughput and the distributions of V_u and V_c.
+    #[arg(long)]
+    stats: bool,
+}
+
+/// Loads `path` and subdivides it as the settings ask.
+pub fn load_scene(path: &Path, settings: &BakeSettings) -> anyhow::Result<Scene> {
+    settings.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let scene = ambient_bake::load(path)?;
+    match settings.max_edge {
+        Some(l) => ambient_bake::subdivide(&scene, l).map_err(|e| anyhow::anyhow!("{}: {e}", path.display())),
+        None => Ok(scene),
+    }
+}
+
+/// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar.
+pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
+    let settings = args.settings();
+    let bar = indicatif::ProgressBar::new(scene.vertex_count() as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} vertices, {per_sec}, ETA {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let progress = |done: usize, _total: usize| {
+        bar.set_position(done as u64);
+        true
+    };
+    // --no-cache bakes afresh but still leaves the result in the cache for the next run.
+    let dir = cache::cache_dir();
+    let (bake, outcome) = cache::bake_cached(scene, &settings, dir.as_deref(), !args.no_cache, &progress)?;
+    bar.finish_and_clear();
+    match outcome {
+        CacheOutcome::Hit(path) => log::info!("reused the cached bake {}", path.display()),
+        CacheOutcome::Baked { reason, stored } => {
+            log::info!(
+                "baked {} vertices with {} rays each in {:.2} s ({:.2} Mrays/s)",
+                bake.stats.vertices,
+                settings.rays,
+                bake.stats.trace.as_secs_f64(),
+                bake.stats.mrays_per_s()
+            );
+            if let Some(r) = reason {
+                log::warn!("the cached bake was not usable and was replaced: {r}");
+            }
+            if let Some(p) = stored {
+                log::debug!("cached as {}", p.display());
+            }
+        }
+    }
+    Ok(bake)
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let settings = args.bake.settings();
+    let scene = load_scene(&args.scene, &settings)?;
+    let bake = bake_scene(&scene, &args.bake)?;
+    if let Some(out) = &args.out {
+        let k = cache::key(&scene, &settings);
+        cache::write(out, k, settings.rays, &bake.vertices)?;
+        println!("wrote {}", out.display());
+    }
+    if let Some(csv) = &args.csv {
+        write_csv(csv, &scene, &bake).with_context(|| format!("writing {}", csv.display()))?;
+        println!("wrote {}", csv.display());
+    }
+    if args.stats {
+        print!("{}", stats(&scene, &bake));
+    }
+    Ok(())
+}
+
+/// The CSV header (the column order is part of the interface).
+pub const CSV_HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha";
+
+fn write_csv(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path)?;
+    let mut w = std::io::BufWriter::new(file);
+    writeln!(w, "{CSV_HEADER}")?;
+    let mut line = String::new();
+    for inst in &scene.instances {
+        for k in 0..inst.vertex_count {
+            let i = (inst.first_vertex + k) as usize;
+            let (p, n, b) = (scene.positions[i], scene.normals[i], &bake.vertices[i]);
+            line.clear();
+            // `{}` on f32 prints the shortest text that reads back to the same value.
+            let _ = write!(
+                line,
+                "{},{},{},{k},{},{},{},{},{},{},{},{},{},{},{},{}",
+                inst.node,
+                inst.mesh,
+                inst.primitive,
+                p.x,
+                p.y,
+                p.z,
+                n.x,
+                n.y,
+                n.z,
+                b.v_u,
+                b.v_c,
+                b.bent[0],
+                b.bent[1],
+                b.bent[2],
+                b.cos_alpha
+            );
+            writeln!(w, "{line}")?;
+        }
+    }
+    w.flush()?;
+    Ok(())
+}
+
+fn stats(scene: &Scene, bake: &Bake) -> String {
+    let s = &bake.stats;
+    let mut out = String::new();
+    let _ = writeln!(out, "vertices      {}", scene.vertex_count());
+    let _ = writeln!(out, "triangles     {}", scene.triangles.len());
+    if s.rays == 0 {
+        let _ = writeln!(out, "bvh build     - (bake read from the cache)");
+        let _ = writeln!(out, "rays cast     0");
+    } else {
+        let _ = writeln!(out, "bvh build     {:.3} s", s.bvh_build.as_secs_f64());
+        let _ = writeln!(out, "rays cast     {}", s.rays);
+        let _ = writeln!(out, "trace time    {:.3} s", s.trace.as_secs_f64());
+        let _ = writeln!(out, "throughput    {:.2} Mrays/s", s.mrays_per_s());
+    }
+    for (name, values) in [
+        ("V_u", bake.vertices.iter().map(|v| v.v_u).collect::<Vec<_>>()),
+        ("V_c", bake.vertices.iter().map(|v| v.v_c).collect::<Vec<_>>()),
+    ] {
+        let mean = values.iter().map(|&v| f64::from(v)).sum::<f64>() / values.len().max(1) as f64;
+        let _ = writeln!(out, "mean {name}      {mean:.4}");
+        let h = histogram(values.iter().copied(), 10);
+        let peak = h.iter().copied().max().unwrap_or(1).max(1);
+        for (b, count) in h.iter().enumerate() {
+            let bar = "#".repeat((count * 40).div_ceil(peak));
+            let _ = writeln!(out, "  {name} {:.1}-{:.1} {count:>9} {bar}", b as f64 / 10.0, (b + 1) as f64 / 10.0);
+        }
+    }
+    out
+}

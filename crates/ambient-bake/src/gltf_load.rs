@@ -1,0 +1,499 @@
+//! glTF 2.0 (`.gltf` with external or data-URI buffers, `.glb`) to a world-space [`Scene`].
+//!
+//! The JSON is parsed by the `gltf` crate's serde types, but every index, buffer range and value is
+//! checked here before it is used (the crate's own validation indexes unchecked in places and refuses
+//! `KHR_mesh_quantization`), so no input makes the loader panic: it returns a [`SceneError`] naming the
+//! file and the problem, or skips a defect with a warning where that is safe (degenerate triangles,
+//! points and lines, zero normals, extensions that do not change geometry).
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use glam::{Mat3, Mat4, Quat, Vec3};
+use gltf::json;
+use json::accessor::{ComponentType, Type};
+use json::mesh::{Mode, Semantic};
+use json::validation::Checked;
+
+use crate::scene::Scene;
+
+/// A scene that could not be loaded: the file and what is wrong with it.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct SceneError {
+    /// The file (or name) of the scene.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Extensions that change how geometry is stored and that this loader decodes.
+const GEOMETRY_EXTENSIONS_SUPPORTED: &[&str] = &["KHR_mesh_quantization"];
+/// Extensions that change how geometry is stored and that this loader cannot decode.
+const GEOMETRY_EXTENSIONS_UNSUPPORTED: &[&str] =
+    &["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression", "EXT_mesh_gpu_instancing"];
+
+/// Largest number of triangles one scene may expand to (instancing included): 2^31, so indices fit `u32`.
+const MAX_TRIANGLES: u64 = 1 << 31;
+
+/// Loads a `.gltf` or `.glb` file.
+pub fn load(path: &Path) -> Result<Scene, SceneError> {
+    let bytes =
+        std::fs::read(path).map_err(|e| SceneError { path: path.to_owned(), message: format!("cannot read: {e}") })?;
+    let base = path.parent().map(Path::to_owned);
+    load_slice(&bytes, path, base.as_deref())
+}
+
+/// Loads a scene from bytes (`.glb` or glTF JSON). `name` is used in messages; external buffer URIs
+/// are resolved against `base_dir`, and refused when it is `None`.
+pub fn load_slice(bytes: &[u8], name: &Path, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
+    let err = |message: String| SceneError { path: name.to_owned(), message };
+    let (json_bytes, bin) = if bytes.starts_with(b"glTF") {
+        let glb = gltf::binary::Glb::from_slice(bytes).map_err(|e| err(format!("not a valid GLB container: {e}")))?;
+        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    } else {
+        (bytes.to_vec(), None)
+    };
+    let root: json::Root = serde_json::from_slice(&json_bytes).map_err(|e| err(format!("malformed glTF JSON: {e}")))?;
+    let mut loader = Loader { root: &root, base_dir, bin, buffers: Vec::new(), scene: Scene::default() };
+    loader.scene.source = name.display().to_string();
+    loader.run().map_err(err)?;
+    let scene = loader.scene;
+    scene.validate().map_err(err)?;
+    Ok(scene)
+}
+
+struct Loader<'a> {
+    root: &'a json::Root,
+    base_dir: Option<&'a Path>,
+    bin: Option<Vec<u8>>,
+    buffers: Vec<Vec<u8>>,
+    scene: Scene,
+}
+
+type Res<T> = Result<T, String>;
+
+impl Loader<'_> {
+    fn run(&mut self) -> Res<()> {
+        self.check_extensions()?;
+        self.load_buffers()?;
+        let roots: Vec<usize> = match (self.root.scene, self.root.scenes.as_slice()) {
+            (Some(s), scenes) => {
+                let scene = scenes.get(s.value()).ok_or(format!("the default scene {} does not exist", s.value()))?;
+                scene.nodes.iter().map(|n| n.value()).collect()
+            }
+            (None, [first, ..]) => first.nodes.iter().map(|n| n.value()).collect(),
+            // No scene at all: the spec leaves it to the application; take every node that is nobody's child.
+            (None, []) => {
+                let mut is_child = vec![false; self.root.nodes.len()];
+                for n in &self.root.nodes {
+                    for c in n.children.iter().flatten() {
+                        if let Some(f) = is_child.get_mut(c.value()) {
+                            *f = true;
+                        }
+                    }
+                }
+                (0..self.root.nodes.len()).filter(|&i| !is_child[i]).collect()
+            }
+        };
+        // Depth-first with an explicit stack (no recursion limit); the path set detects cycles.
+        let mut stack: Vec<(usize, Mat4, Vec<usize>)> =
+            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, vec![])).collect();
+        let mut triangles_total: u64 = 0;
+        while let Some((index, parent, path)) = stack.pop() {
+            if path.contains(&index) {
+                return Err(format!("node {index} is its own ancestor: the node hierarchy has a cycle"));
+            }
+            let node = self.root.nodes.get(index).ok_or(format!("node {index} does not exist"))?;
+            let world = parent * node_matrix(node).map_err(|m| format!("node {index}: {m}"))?;
+            if !world.is_finite() {
+                return Err(format!("node {index}: the world transform is not finite"));
+            }
+            if let Some(mesh) = node.mesh {
+                self.add_mesh(index, mesh.value(), world, &mut triangles_total)?;
+            }
+            let mut child_path = path.clone();
+            child_path.push(index);
+            for c in node.children.iter().flatten().rev() {
+                stack.push((c.value(), world, child_path.clone()));
+            }
+        }
+        if self.scene.triangles.is_empty() {
+            return Err("the scene contains no triangles".into());
+        }
+        Ok(())
+    }
+
+    fn check_extensions(&mut self) -> Res<()> {
+        for ext in &self.root.extensions_required {
+            if GEOMETRY_EXTENSIONS_UNSUPPORTED.contains(&ext.as_str()) {
+                return Err(format!("required extension {ext} stores geometry in a way this loader cannot decode"));
+            }
+            if !GEOMETRY_EXTENSIONS_SUPPORTED.contains(&ext.as_str()) {
+                self.scene.warn(format!("required extension {ext} does not affect geometry; ignored"));
+            }
+        }
+        Ok(())
+    }
+
+    fn load_buffers(&mut self) -> Res<()> {
+        for (i, buffer) in self.root.buffers.iter().enumerate() {
+            let want = buffer.byte_length.0;
+            let data = match &buffer.uri {
+                None if i == 0 => self.bin.take().ok_or("buffer 0 has no URI and the file has no GLB BIN chunk")?,
+                None => return Err(format!("buffer {i} has no URI (only buffer 0 may use the GLB BIN chunk)")),
+                Some(uri) if uri.starts_with("data:") => {
+                    decode_data_uri(uri).map_err(|m| format!("buffer {i}: {m}"))?
+                }
+                Some(uri) => {
+                    let base = self
+                        .base_dir
+                        .ok_or(format!("buffer {i}: external URI {uri:?} but no directory to resolve it"))?;
+                    let rel = percent_decode(uri);
+                    if rel.contains("://") {
+                        return Err(format!("buffer {i}: URI {uri:?} is not a relative file path"));
+                    }
+                    let path = base.join(&rel);
+                    std::fs::read(&path).map_err(|e| format!("buffer {i}: cannot read {}: {e}", path.display()))?
+                }
+            };
+            if (data.len() as u64) < want {
+                return Err(format!("buffer {i} is short: byteLength {want} but {} bytes available", data.len()));
+            }
+            self.buffers.push(data);
+        }
+        Ok(())
+    }
+
+    fn add_mesh(&mut self, node: usize, mesh_index: usize, world: Mat4, total: &mut u64) -> Res<()> {
+        let mesh = self.root.meshes.get(mesh_index).ok_or(format!("node {node}: mesh {mesh_index} does not exist"))?;
+        let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
+        let mirrored = Mat3::from_mat4(world).determinant() < 0.0;
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let at = |m: String| format!("mesh {mesh_index} primitive {pi}: {m}");
+            let mode = match prim.mode {
+                Checked::Valid(m) => m,
+                Checked::Invalid => return Err(at("invalid primitive mode".into())),
+            };
+            if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
+                self.scene.warn(at(format!("mode {mode:?} has no surface; skipped")));
+                continue;
+            }
+            let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
+            let pos_index = attr(Semantic::Positions).ok_or_else(|| at("no POSITION attribute".into()))?;
+            let positions = self.read_vec(pos_index, 3).map_err(|m| at(format!("POSITION: {m}")))?;
+            let count = positions.len();
+            if let Some(i) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+                return Err(at(format!("POSITION {i} is not finite ({:?})", positions[i])));
+            }
+            let normals = match attr(Semantic::Normals) {
+                Some(a) => Some(self.read_vec(a, 3).map_err(|m| at(format!("NORMAL: {m}")))?),
+                None => None,
+            };
+            let colors = match attr(Semantic::Colors(0)) {
+                Some(a) => Some(self.read_colors(a).map_err(|m| at(format!("COLOR_0: {m}")))?),
+                None => None,
+            };
+            for (what, len) in [("NORMAL", normals.as_ref().map(Vec::len)), ("COLOR_0", colors.as_ref().map(Vec::len))]
+            {
+                if let Some(len) = len.filter(|&l| l != count) {
+                    return Err(at(format!("{what} has {len} elements but POSITION has {count}")));
+                }
+            }
+            let indices: Vec<u32> = match prim.indices {
+                Some(a) => self.read_indices(a.value()).map_err(|m| at(format!("indices: {m}")))?,
+                None => (0..count as u32).collect(),
+            };
+            if let Some(&bad) = indices.iter().find(|&&i| i as usize >= count) {
+                return Err(at(format!("index {bad} is out of range for {count} vertices")));
+            }
+            let mut triangles = assemble(mode, &indices);
+            let before = triangles.len();
+            let world_pos: Vec<Vec3> = positions.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
+            triangles.retain(|t| {
+                let [a, b, c] = t.map(|i| world_pos[i as usize]);
+                t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0
+            });
+            if triangles.len() < before {
+                self.scene.warn(at(format!("{} degenerate triangles skipped", before - triangles.len())));
+            }
+            if mirrored {
+                // A mirroring transform flips the handedness: swap two corners so front faces stay counter-clockwise.
+                for t in &mut triangles {
+                    t.swap(1, 2);
+                }
+            }
+            *total += triangles.len() as u64;
+            if *total > MAX_TRIANGLES {
+                return Err(format!("the scene expands to more than {MAX_TRIANGLES} triangles"));
+            }
+            let normals = normals.map(|ns| ns.iter().map(|n| normal_matrix * Vec3::from(*n)).collect());
+            let base_color = match prim.material {
+                Some(m) => {
+                    let mat = self
+                        .root
+                        .materials
+                        .get(m.value())
+                        .ok_or_else(|| at(format!("material {} does not exist", m.value())))?;
+                    let f = mat.pbr_metallic_roughness.base_color_factor.0;
+                    if !f.iter().all(|c| c.is_finite()) {
+                        return Err(at(format!("material {}: base colour factor is not finite", m.value())));
+                    }
+                    f
+                }
+                None => [1.0; 4],
+            };
+            self.scene.push_instance((node, mesh_index, pi), world_pos, normals, colors, triangles, base_color);
+        }
+        Ok(())
+    }
+
+    /// Reads a float attribute of `dims` components (float, or normalized/unnormalized integers as
+    /// `KHR_mesh_quantization` allows), sparse substitution included.
+    fn read_vec(&self, index: usize, dims: usize) -> Res<Vec<[f32; 3]>> {
+        let (values, n) = self.read_accessor(index, &[dims])?;
+        debug_assert_eq!(n, dims);
+        Ok(values.chunks_exact(dims).map(|c| [c[0], c[1], c[2]]).collect())
+    }
+
+    fn read_colors(&self, index: usize) -> Res<Vec<[f32; 4]>> {
+        let (values, n) = self.read_accessor(index, &[3, 4])?;
+        Ok(values.chunks_exact(n).map(|c| [c[0], c[1], c[2], if n == 4 { c[3] } else { 1.0 }]).collect())
+    }
+
+    fn read_indices(&self, index: usize) -> Res<Vec<u32>> {
+        let acc = self.root.accessors.get(index).ok_or(format!("accessor {index} does not exist"))?;
+        match acc.component_type {
+            Checked::Valid(json::accessor::GenericComponentType(
+                ComponentType::U8 | ComponentType::U16 | ComponentType::U32,
+            )) => {}
+            _ => return Err(format!("accessor {index}: indices must be unsigned integers")),
+        }
+        if acc.normalized {
+            return Err(format!("accessor {index}: indices must not be normalized"));
+        }
+        let (values, _) = self.read_accessor64(index, &[1])?;
+        // Exact: u32 values up to 2^32 − 1 survive the f64 detour.
+        Ok(values64_to_u32(&values))
+    }
+
+    /// Decodes accessor `index` to `count × dims` numbers. Integer components are normalized when the
+    /// accessor says so and converted exactly otherwise (indices go through [`values64_to_u32`]).
+    fn read_accessor(&self, index: usize, allowed_dims: &[usize]) -> Res<(Vec<f32>, usize)> {
+        let (values, dims) = self.read_accessor64(index, allowed_dims)?;
+        Ok((values.into_iter().map(|v| v as f32).collect(), dims))
+    }
+
+    fn read_accessor64(&self, index: usize, allowed_dims: &[usize]) -> Res<(Vec<f64>, usize)> {
+        let acc = self.root.accessors.get(index).ok_or(format!("accessor {index} does not exist"))?;
+        let at = |m: String| format!("accessor {index}: {m}");
+        let ctype = match acc.component_type {
+            Checked::Valid(c) => c.0,
+            Checked::Invalid => return Err(at("invalid componentType".into())),
+        };
+        let dims = match acc.type_ {
+            Checked::Valid(Type::Scalar) => 1,
+            Checked::Valid(Type::Vec2) => 2,
+            Checked::Valid(Type::Vec3) => 3,
+            Checked::Valid(Type::Vec4) => 4,
+            _ => return Err(at("unsupported or invalid type".into())),
+        };
+        if !allowed_dims.contains(&dims) {
+            return Err(at(format!("has {dims} components, expected {allowed_dims:?}")));
+        }
+        let count = acc.count.0;
+        let csize = component_size(ctype);
+        let elem = (dims * csize) as u64;
+        let mut out = vec![0.0f64; 0];
+        if let Some(view) = acc.buffer_view {
+            let offset = acc.byte_offset.map_or(0, |o| o.0);
+            let (bytes, stride) = self.view_range(view.value(), offset, count, elem).map_err(at)?;
+            out.reserve_exact((count as usize) * dims);
+            for i in 0..count as usize {
+                let e = &bytes[i * stride..i * stride + elem as usize];
+                for c in 0..dims {
+                    out.push(component(ctype, acc.normalized, &e[c * csize..]));
+                }
+            }
+        } else {
+            // Sparse-only accessor: zeros, then the substitutions. No buffer bounds the count here,
+            // so refuse counts far beyond any real mesh instead of trying to allocate them.
+            if count > (1 << 24) {
+                return Err(at(format!("count {count} without a buffer view is implausibly large")));
+            }
+            out = vec![0.0; count as usize * dims];
+        }
+        if let Some(sparse) = &acc.sparse {
+            let n = sparse.count.0;
+            if n > count {
+                return Err(at(format!("sparse count {n} exceeds count {count}")));
+            }
+            let itype = match sparse.indices.component_type {
+                Checked::Valid(c) => c.0,
+                Checked::Invalid => return Err(at("invalid sparse index componentType".into())),
+            };
+            if !matches!(itype, ComponentType::U8 | ComponentType::U16 | ComponentType::U32) {
+                return Err(at("sparse indices must be unsigned integers".into()));
+            }
+            let isize_ = component_size(itype) as u64;
+            let (ib, _) = self
+                .view_range(sparse.indices.buffer_view.value(), sparse.indices.byte_offset.0, n, isize_)
+                .map_err(|m| at(format!("sparse indices: {m}")))?;
+            let (vb, _) = self
+                .view_range(sparse.values.buffer_view.value(), sparse.values.byte_offset.0, n, elem)
+                .map_err(|m| at(format!("sparse values: {m}")))?;
+            for k in 0..n as usize {
+                let target = component(itype, false, &ib[k * isize_ as usize..]) as u64;
+                if target >= count {
+                    return Err(at(format!("sparse index {target} is out of range for count {count}")));
+                }
+                for c in 0..dims {
+                    out[target as usize * dims + c] =
+                        component(ctype, acc.normalized, &vb[k * elem as usize + c * csize..]);
+                }
+            }
+        }
+        Ok((out, dims))
+    }
+
+    /// The bytes of `count` elements of `elem` bytes starting at `offset` in buffer view `view`,
+    /// checked against the view and the buffer, with the element stride.
+    fn view_range(&self, view_index: usize, offset: u64, count: u64, elem: u64) -> Res<(&[u8], usize)> {
+        let view = self.root.buffer_views.get(view_index).ok_or(format!("buffer view {view_index} does not exist"))?;
+        let buffer = self
+            .buffers
+            .get(view.buffer.value())
+            .ok_or(format!("buffer view {view_index}: buffer {} does not exist", view.buffer.value()))?;
+        let stride = match view.byte_stride {
+            Some(s) if (s.0 as u64) < elem => {
+                return Err(format!(
+                    "buffer view {view_index}: byteStride {} is less than the element size {elem}",
+                    s.0
+                ));
+            }
+            Some(s) => s.0 as u64,
+            None => elem,
+        };
+        let need = if count == 0 { Some(0) } else { (count - 1).checked_mul(stride).and_then(|x| x.checked_add(elem)) }
+            .and_then(|x| x.checked_add(offset))
+            .ok_or(format!("buffer view {view_index}: accessor range overflows"))?;
+        let view_len = view.byte_length.0;
+        if need > view_len {
+            return Err(format!("needs {need} bytes of buffer view {view_index}, which has {view_len}"));
+        }
+        let start = view.byte_offset.map_or(0, |o| o.0);
+        let end = start.checked_add(view_len).ok_or(format!("buffer view {view_index}: range overflows"))?;
+        if end > buffer.len() as u64 {
+            return Err(format!(
+                "buffer view {view_index} ends at byte {end} but buffer {} has {} bytes",
+                view.buffer.value(),
+                buffer.len()
+            ));
+        }
+        let s = (start + offset) as usize;
+        Ok((&buffer[s..(start + need) as usize], stride as usize))
+    }
+}
+
+fn values64_to_u32(values: &[f64]) -> Vec<u32> {
+    values.iter().map(|&v| v as u32).collect()
+}
+
+fn component_size(c: ComponentType) -> usize {
+    match c {
+        ComponentType::I8 | ComponentType::U8 => 1,
+        ComponentType::I16 | ComponentType::U16 => 2,
+        ComponentType::U32 | ComponentType::F32 => 4,
+    }
+}
+
+/// One little-endian component as f64; normalized integers map to [0, 1] or [−1, 1] as glTF defines.
+fn component(c: ComponentType, normalized: bool, b: &[u8]) -> f64 {
+    match c {
+        ComponentType::I8 => {
+            let v = b[0] as i8 as f64;
+            if normalized { (v / 127.0).max(-1.0) } else { v }
+        }
+        ComponentType::U8 => {
+            let v = b[0] as f64;
+            if normalized { v / 255.0 } else { v }
+        }
+        ComponentType::I16 => {
+            let v = i16::from_le_bytes([b[0], b[1]]) as f64;
+            if normalized { (v / 32767.0).max(-1.0) } else { v }
+        }
+        ComponentType::U16 => {
+            let v = u16::from_le_bytes([b[0], b[1]]) as f64;
+            if normalized { v / 65535.0 } else { v }
+        }
+        ComponentType::U32 => {
+            let v = u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64;
+            if normalized { v / 4294967295.0 } else { v }
+        }
+        ComponentType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+    }
+}
+
+/// Triangles of a primitive from its index list, as the glTF specification orders them.
+fn assemble(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
+    match mode {
+        Mode::Triangles => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        Mode::TriangleStrip => (0..idx.len().saturating_sub(2))
+            .map(|i| if i % 2 == 0 { [idx[i], idx[i + 1], idx[i + 2]] } else { [idx[i], idx[i + 2], idx[i + 1]] })
+            .collect(),
+        Mode::TriangleFan => (1..idx.len().saturating_sub(1)).map(|i| [idx[i], idx[i + 1], idx[0]]).collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// The node's local transform: its matrix, else translation · rotation · scale.
+fn node_matrix(node: &json::Node) -> Result<Mat4, String> {
+    if let Some(m) = node.matrix {
+        return Ok(Mat4::from_cols_array(&m));
+    }
+    let t = node.translation.map_or(Vec3::ZERO, Vec3::from);
+    let s = node.scale.map_or(Vec3::ONE, Vec3::from);
+    let r = match node.rotation {
+        Some(q) => {
+            let q = Quat::from_array(q.0);
+            if !q.is_finite() || q.length_squared() == 0.0 {
+                return Err("rotation is not a unit quaternion".into());
+            }
+            q.normalize()
+        }
+        None => Quat::IDENTITY,
+    };
+    Ok(Mat4::from_scale_rotation_translation(s, r, t))
+}
+
+fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
+    let (header, data) = uri.split_once(',').ok_or("data URI has no ','")?;
+    if !header.ends_with(";base64") {
+        return Err("data URI is not base64-encoded".into());
+    }
+    base64::engine::general_purpose::STANDARD.decode(data.trim()).map_err(|e| format!("data URI: invalid base64: {e}"))
+}
+
+/// Decodes `%XX` escapes of a relative URI (glTF URIs are RFC 3986).
+fn percent_decode(uri: &str) -> String {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%'
+            && i + 2 < b.len()
+            && let (Some(hi), Some(lo)) = (hex(b[i + 1]), hex(b[i + 2]))
+        {
+            out.push(hi << 4 | lo);
+            i += 3;
+            continue;
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn hex(c: u8) -> Option<u8> {
+    (c as char).to_digit(16).map(|d| d as u8)
+}

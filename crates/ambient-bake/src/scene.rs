@@ -1,0 +1,216 @@
+//! The world-space scene the bake and the renderer consume: glTF flattened to triangles.
+//!
+//! Every mesh primitive instance (a node that references a mesh, times each of the mesh's primitives)
+//! owns a contiguous range of vertices, in glTF accessor order, followed by any vertices that
+//! pre-bake subdivision added. Triangles index the scene-wide vertex arrays.
+
+use glam::Vec3;
+
+/// One mesh primitive placed in the world by one node.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrimitiveInstance {
+    /// Index of the glTF node that places the mesh.
+    pub node: usize,
+    /// Index of the glTF mesh.
+    pub mesh: usize,
+    /// Index of the primitive inside the mesh.
+    pub primitive: usize,
+    /// First vertex of this instance in [`Scene::positions`].
+    pub first_vertex: u32,
+    /// Number of vertices of this instance, including those added by subdivision.
+    pub vertex_count: u32,
+    /// Number of vertices the glTF accessor holds (the first ones of the range).
+    pub source_vertex_count: u32,
+    /// First triangle of this instance in [`Scene::triangles`].
+    pub first_triangle: u32,
+    /// Number of triangles of this instance.
+    pub triangle_count: u32,
+    /// The material's linear base-colour factor (RGBA), white when the primitive has no material.
+    pub base_color: [f32; 4],
+}
+
+/// A scene flattened to world space.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scene {
+    /// Where the scene came from (a file path or a name), for messages.
+    pub source: String,
+    /// World-space vertex positions.
+    pub positions: Vec<Vec3>,
+    /// World-space unit vertex normals.
+    pub normals: Vec<Vec3>,
+    /// Linear RGBA vertex colours: `COLOR_0` (white when absent); the base-colour factor is kept per instance.
+    pub colors: Vec<[f32; 4]>,
+    /// Triangles as indices into the vertex arrays, counter-clockwise seen from the front.
+    pub triangles: Vec<[u32; 3]>,
+    /// The primitive instances, in the order the scene's node hierarchy visits them.
+    pub instances: Vec<PrimitiveInstance>,
+    /// Problems that were safe to skip (each also logged as a warning).
+    pub warnings: Vec<String>,
+}
+
+/// An axis-aligned bounding box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// Minimum corner.
+    pub min: Vec3,
+    /// Maximum corner.
+    pub max: Vec3,
+}
+
+impl Bounds {
+    /// The length of the diagonal.
+    pub fn diagonal(&self) -> f32 {
+        (self.max - self.min).length()
+    }
+
+    /// The centre.
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+}
+
+impl Scene {
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// The bounds of all vertices, `None` for an empty scene.
+    pub fn bounds(&self) -> Option<Bounds> {
+        let first = *self.positions.first()?;
+        let (min, max) = self.positions.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        Some(Bounds { min, max })
+    }
+
+    /// Records a problem that was skipped safely.
+    pub(crate) fn warn(&mut self, message: String) {
+        log::warn!("{}: {message}", self.source);
+        self.warnings.push(message);
+    }
+
+    /// Checks the invariants every consumer relies on; the loaders and generators call it.
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.positions.len();
+        if self.normals.len() != n || self.colors.len() != n {
+            return Err(format!(
+                "{} positions but {} normals and {} colours",
+                n,
+                self.normals.len(),
+                self.colors.len()
+            ));
+        }
+        if self.triangles.is_empty() {
+            return Err("the scene contains no triangles".into());
+        }
+        if let Some(t) = self.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
+            return Err(format!("triangle {t:?} indexes past the {n} vertices"));
+        }
+        if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
+            return Err(format!("vertex {i} has a non-finite position {}", self.positions[i]));
+        }
+        if let Some(i) = self.normals.iter().position(|v| !v.is_finite() || (v.length() - 1.0).abs() > 1e-3) {
+            return Err(format!("vertex {i} has a non-unit normal {}", self.normals[i]));
+        }
+        Ok(())
+    }
+
+    /// Appends an instance whose vertices and triangles (indices local to the instance) are given;
+    /// normals that are missing or degenerate are generated from the triangles (area-weighted).
+    pub fn push_instance(
+        &mut self,
+        ids: (usize, usize, usize),
+        positions: Vec<Vec3>,
+        normals: Option<Vec<Vec3>>,
+        colors: Option<Vec<[f32; 4]>>,
+        triangles: Vec<[u32; 3]>,
+        base_color: [f32; 4],
+    ) {
+        let first_vertex = self.positions.len() as u32;
+        let count = positions.len();
+        let generated = vertex_normals(&positions, &triangles);
+        let normals = match normals {
+            Some(given) => {
+                let mut bad = 0usize;
+                let fixed: Vec<Vec3> = given
+                    .iter()
+                    .zip(&generated)
+                    .map(|(n, g)| match n.try_normalize() {
+                        Some(n) => n,
+                        None => {
+                            bad += 1;
+                            *g
+                        }
+                    })
+                    .collect();
+                if bad > 0 {
+                    self.warn(format!(
+                        "mesh {} primitive {}: {bad} zero or non-finite normals replaced by generated ones",
+                        ids.1, ids.2
+                    ));
+                }
+                fixed
+            }
+            None => generated,
+        };
+        self.positions.extend(positions);
+        self.normals.extend(normals);
+        self.colors.extend(colors.unwrap_or_else(|| vec![[1.0; 4]; count]));
+        let first_triangle = self.triangles.len() as u32;
+        let triangle_count = triangles.len() as u32;
+        self.triangles.extend(triangles.into_iter().map(|t| t.map(|i| i + first_vertex)));
+        self.instances.push(PrimitiveInstance {
+            node: ids.0,
+            mesh: ids.1,
+            primitive: ids.2,
+            first_vertex,
+            vertex_count: count as u32,
+            source_vertex_count: count as u32,
+            first_triangle,
+            triangle_count,
+            base_color,
+        });
+    }
+}
+
+/// Area-weighted vertex normals of an indexed triangle list; a vertex that no triangle with area uses gets +Y.
+///
+/// For a non-indexed primitive (every triangle has its own vertices) this is exactly the flat normal the
+/// glTF specification asks for when normals are missing; for indexed geometry it keeps the vertices (and so
+/// the per-vertex bake) in accessor order instead of splitting them.
+pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut sums = vec![Vec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize]);
+        // |cross| is twice the area: the sum is area-weighted.
+        let n = (b - a).cross(c - a);
+        for &i in t {
+            sums[i as usize] += n;
+        }
+    }
+    sums.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn generated_normals_of_a_ccw_triangle_face_the_viewer() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let n = vertex_normals(&p, &[[0, 1, 2]]);
+        assert!(n.iter().all(|n| (*n - Vec3::Z).length() < 1e-6));
+    }
+
+    #[test]
+    fn validate_rejects_out_of_range_and_nan() {
+        let mut s = Scene::default();
+        s.push_instance((0, 0, 0), vec![Vec3::ZERO, Vec3::X, Vec3::Y], None, None, vec![[0, 1, 2]], [1.0; 4]);
+        assert!(s.validate().is_ok());
+        let mut bad = s.clone();
+        bad.triangles[0][2] = 3;
+        assert!(bad.validate().is_err());
+        let mut bad = s.clone();
+        bad.positions[1].x = f32::NAN;
+        assert!(bad.validate().is_err());
+    }
+}

@@ -1,0 +1,197 @@
+//! Pre-bake subdivision to a maximum edge length.
+//!
+//! A per-vertex bake can only resolve what the vertices sample: a ground plane of two triangles shows no
+//! contact shadow. Each pass splits every edge longer than the limit at its midpoint (one decision per
+//! edge, shared by both triangles that use it, so the mesh stays crack-free) and re-triangulates each
+//! triangle by the pattern of its split edges (1 → 2, 2 → 3, 3 → 4 triangles). New vertices interpolate
+//! position, normal and colour, and are appended after the instance's original vertices in the order the
+//! passes create them, so the result is deterministic.
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+
+use crate::scene::Scene;
+
+/// Most vertices a subdivided scene may have.
+pub const MAX_VERTICES: usize = 1 << 25;
+
+/// Subdivides every instance of `scene` until no triangle edge is longer than `max_edge`.
+pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, String> {
+    if !(max_edge.is_finite() && max_edge > 0.0) {
+        return Err(format!("max edge must be a positive finite length, not {max_edge}"));
+    }
+    // Each final triangle has at most the area of an equilateral one with edge `max_edge`, and a mesh
+    // has about half as many vertices as triangles: refuse before allocating what cannot fit.
+    let area: f64 = scene
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| scene.positions[i as usize].as_dvec3());
+            0.5 * (b - a).cross(c - a).length()
+        })
+        .sum();
+    let max_edge64 = f64::from(max_edge);
+    if area / (0.433 * max_edge64 * max_edge64) / 2.0 > MAX_VERTICES as f64 {
+        return Err(too_many(max_edge));
+    }
+    let mut out = Scene { source: scene.source.clone(), warnings: scene.warnings.clone(), ..Scene::default() };
+    for inst in &scene.instances {
+        let v0 = inst.first_vertex as usize;
+        let range = v0..v0 + inst.vertex_count as usize;
+        let mut pos = scene.positions[range.clone()].to_vec();
+        let mut nrm = scene.normals[range.clone()].to_vec();
+        let mut col = scene.colors[range].to_vec();
+        let t0 = inst.first_triangle as usize;
+        let mut tris: Vec<[u32; 3]> = scene.triangles[t0..t0 + inst.triangle_count as usize]
+            .iter()
+            .map(|t| t.map(|i| i - inst.first_vertex))
+            .collect();
+        let limit2 = max_edge * max_edge;
+        for _pass in 0..64 {
+            // The long edges, in the order the triangles name them (deterministic numbering).
+            let mut mids: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut order = Vec::new();
+            for t in &tris {
+                for e in 0..3 {
+                    let (a, b) = (t[e], t[(e + 1) % 3]);
+                    let key = (a.min(b), a.max(b));
+                    if pos[a as usize].distance_squared(pos[b as usize]) > limit2 && !mids.contains_key(&key) {
+                        mids.insert(key, (pos.len() + order.len()) as u32);
+                        order.push(key);
+                    }
+                }
+            }
+            if order.is_empty() {
+                break;
+            }
+            if out.positions.len() + pos.len() + order.len() > MAX_VERTICES {
+                return Err(too_many(max_edge));
+            }
+            for (a, b) in order {
+                let (a, b) = (a as usize, b as usize);
+                pos.push(0.5 * (pos[a] + pos[b]));
+                nrm.push((nrm[a] + nrm[b]).try_normalize().unwrap_or(nrm[a]));
+                let (ca, cb) = (col[a], col[b]);
+                col.push(std::array::from_fn(|k| 0.5 * (ca[k] + cb[k])));
+            }
+            let mid = |a: u32, b: u32| mids.get(&(a.min(b), a.max(b))).copied();
+            let mut next = Vec::with_capacity(tris.len() * 2);
+            for &t in &tris {
+                split(t, |e| mid(t[e], t[(e + 1) % 3]), &mut next);
+            }
+            tris = next;
+        }
+        if let Some(t) = tris.iter().find(|t| edge_max2(&pos, t) > limit2 * 1.0001) {
+            return Err(format!("subdivision did not converge (triangle {t:?})"));
+        }
+        out.push_instance((inst.node, inst.mesh, inst.primitive), pos, Some(nrm), Some(col), tris, inst.base_color);
+        if let Some(last) = out.instances.last_mut() {
+            last.source_vertex_count = inst.source_vertex_count;
+        }
+    }
+    Ok(out)
+}
+
+fn too_many(max_edge: f32) -> String {
+    format!(
+        "subdividing to edges of {max_edge} would create more than {MAX_VERTICES} vertices; choose a longer max edge"
+    )
+}
+
+fn edge_max2(pos: &[Vec3], t: &[u32; 3]) -> f32 {
+    let [a, b, c] = t.map(|i| pos[i as usize]);
+    a.distance_squared(b).max(b.distance_squared(c)).max(c.distance_squared(a))
+}
+
+/// Re-triangulates `t = [a, b, c]` given the midpoints of its edges (edge `e` runs from corner `e` to
+/// corner `e + 1`), keeping the winding.
+fn split(t: [u32; 3], mid: impl Fn(usize) -> Option<u32>, out: &mut Vec<[u32; 3]>) {
+    let m = [mid(0), mid(1), mid(2)];
+    match m {
+        [None, None, None] => out.push(t),
+        [Some(ab), Some(bc), Some(ca)] => {
+            let [a, b, c] = t;
+            out.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        _ => {
+            // Rotate so that the pattern starts at edge 0: one split edge (0) or two (0 and 1).
+            let r = (0..3)
+                .find(|&r| {
+                    let count = m.iter().filter(|x| x.is_some()).count();
+                    m[r].is_some() && (count == 1 || m[(r + 1) % 3].is_some())
+                })
+                .unwrap_or(0);
+            let [a, b, c] = [t[r], t[(r + 1) % 3], t[(r + 2) % 3]];
+            let (m0, m1) = (m[r], m[(r + 1) % 3]);
+            match (m0, m1) {
+                (Some(ab), None) => out.extend([[a, ab, c], [ab, b, c]]),
+                (Some(ab), Some(bc)) => out.extend([[ab, b, bc], [a, ab, bc], [a, bc, c]]),
+                _ => out.push(t),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> Scene {
+        let mut s = Scene::default();
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::new(1.0, 0.0, -1.0), Vec3::new(0.0, 0.0, -1.0)];
+        s.push_instance((0, 0, 0), p, None, None, vec![[0, 1, 2], [0, 2, 3]], [1.0; 4]);
+        s
+    }
+
+    fn area(s: &Scene) -> f32 {
+        s.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| s.positions[i as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    #[test]
+    fn subdivision_keeps_area_winding_and_original_vertices_and_is_conforming() {
+        let s = quad();
+        let d = subdivide(&s, 0.1).unwrap();
+        assert!(d.validate().is_ok());
+        assert_eq!(&d.positions[..4], &s.positions[..]);
+        assert_eq!(d.instances[0].source_vertex_count, 4);
+        assert!((area(&d) - 1.0).abs() < 1e-5);
+        for t in &d.triangles {
+            assert!(edge_max2(&d.positions, t) <= 0.01 * 1.0001);
+            let [a, b, c] = t.map(|i| d.positions[i as usize]);
+            assert!((b - a).cross(c - a).y > 0.0, "winding flipped");
+        }
+        // Conforming (no T-junctions): every interior edge is shared by exactly two triangles,
+        // boundary edges by one, and the boundary is the square's perimeter.
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &d.triangles {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+            }
+        }
+        let boundary: f32 = edges
+            .iter()
+            .filter(|(_, c)| **c == 1)
+            .map(|((a, b), _)| d.positions[*a as usize].distance(d.positions[*b as usize]))
+            .sum();
+        assert!(edges.values().all(|&c| c <= 2));
+        assert!((boundary - 4.0).abs() < 1e-4, "boundary length {boundary}");
+        assert_eq!(subdivide(&s, 0.1).unwrap(), d, "deterministic");
+    }
+
+    #[test]
+    fn a_long_limit_changes_nothing_and_bad_limits_are_refused() {
+        let s = quad();
+        assert_eq!(subdivide(&s, 10.0).unwrap().triangles, s.triangles);
+        assert!(subdivide(&s, 0.0).is_err());
+        assert!(subdivide(&s, f32::NAN).is_err());
+        assert!(subdivide(&s, 1e-4).is_err(), "would exceed the vertex cap");
+    }
+}

@@ -1,0 +1,65 @@
+//! The bake is byte-identical for any thread count and any run, reports progress and can be cancelled.
+
+#![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ambient_bake::bake::{BakeError, BakeSettings, bake};
+use ambient_bake::scene::Scene;
+use ambient_bake::{shapes, subdivide};
+use glam::Vec3;
+
+fn scene() -> Scene {
+    let mut s = Scene::default();
+    shapes::plane(Vec3::ZERO, 4.0, 1).add_to(&mut s, (0, 0, 0));
+    shapes::sphere(Vec3::new(0.0, 0.6, 0.0), 0.5, 24, 12).add_to(&mut s, (1, 1, 0));
+    shapes::torus_knot(2, 3, 1.0, 0.15, 96, 12).add_to(&mut s, (2, 2, 0));
+    // The two-triangle plane gets contact shadows only once it is subdivided.
+    subdivide(&s, 0.25).unwrap()
+}
+
+fn bytes_with_threads(s: &Scene, settings: &BakeSettings, threads: usize) -> Vec<u8> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let b = pool.install(|| bake(s, settings, &|_, _| true)).unwrap();
+    bytemuck::cast_slice(&b.vertices).to_vec()
+}
+
+#[test]
+fn byte_identical_for_any_thread_count_and_run() {
+    let s = scene();
+    assert!(s.vertex_count() > 1000, "{} vertices", s.vertex_count());
+    let settings = BakeSettings { rays: 64, max_distance: Some(2.0), ..Default::default() };
+    let one = bytes_with_threads(&s, &settings, 1);
+    for threads in [2, 3, 8] {
+        assert!(one == bytes_with_threads(&s, &settings, threads), "{threads} threads differ from 1");
+    }
+    assert!(one == bytes_with_threads(&s, &settings, 2), "a second run differs");
+    // And the bake is not trivially constant: the subdivided plane shows the sphere's contact shadow.
+    let b = bake(&s, &settings, &|_, _| true).unwrap();
+    let min_vc = b.vertices.iter().map(|v| v.v_c).fold(1.0, f32::min);
+    assert!(min_vc < 0.5, "no occlusion anywhere: min V_c {min_vc}");
+}
+
+#[test]
+fn progress_is_reported_and_cancel_stops_the_bake() {
+    let s = scene();
+    let settings = BakeSettings { rays: 16, ..Default::default() };
+    let last = AtomicUsize::new(0);
+    bake(&s, &settings, &|done, total| {
+        assert!(done <= total && total == s.vertex_count());
+        last.fetch_max(done, Ordering::Relaxed);
+        true
+    })
+    .unwrap();
+    assert_eq!(last.load(Ordering::Relaxed), s.vertex_count());
+    let calls = AtomicUsize::new(0);
+    let r = bake(&s, &settings, &|_, _| calls.fetch_add(1, Ordering::Relaxed) < 1);
+    assert_eq!(r.unwrap_err(), BakeError::Cancelled);
+    // Cancellation takes effect within one chunk per worker thread, not at the end.
+    let chunks = s.vertex_count().div_ceil(256);
+    assert!(
+        calls.load(Ordering::Relaxed) < chunks,
+        "{} progress calls of {chunks} chunks",
+        calls.load(Ordering::Relaxed)
+    );
+}

@@ -1,0 +1,211 @@
+//! Randomized robustness: mutated `.glb` / `.gltf` files load as `Ok` or `Err`, never a panic.
+//!
+//! Seeds are fixed, so a failure reproduces; the failing input is written to the temp folder.
+
+#![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
+
+use ambient_bake::gltf_write::{GltfBuilder, component};
+use ambient_bake::load_slice;
+use serde_json::{Value, json};
+
+/// Valid documents that together use every accessor path of the loader.
+fn seeds() -> Vec<GltfBuilder> {
+    let quad = [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, -1.0], [0.0, 0.0, -1.0]];
+    let mut out = Vec::new();
+    // Indexed u16 with normals, a material, two instances, one under a parent with TRS.
+    let mut b = GltfBuilder::default();
+    let p = b.vec3(&quad);
+    let n = b.vec3(&[[0.0, 1.0, 0.0]; 4]);
+    let i = b.indices(&[0, 1, 2, 0, 2, 3], component::U16);
+    let mat = b.material([0.8, 0.7, 0.6, 1.0]);
+    let m = b.mesh(vec![json!({"attributes": {"POSITION": p, "NORMAL": n}, "indices": i, "material": mat})]);
+    let c = b.node(
+        json!({"mesh": m, "rotation": [0.0, std::f32::consts::FRAC_1_SQRT_2, 0.0, std::f32::consts::FRAC_1_SQRT_2]}),
+    );
+    let parent = b.node(json!({"translation": [1.0, 0.0, 0.0], "scale": [1.0, 2.0, 1.0], "children": [c]}));
+    b.root(parent);
+    let top = b.node(
+        json!({"mesh": m, "matrix": [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]}),
+    );
+    b.root(top);
+    out.push(b);
+    // Strip, fan, non-indexed, points; quantized i16 positions with stride; u8 colours; sparse.
+    let mut b = GltfBuilder::default();
+    b.json["extensionsRequired"] = json!(["KHR_mesh_quantization"]);
+    b.json["extensionsUsed"] = json!(["KHR_mesh_quantization"]);
+    let p = b.vec3(&quad);
+    let mut bytes = Vec::new();
+    for q in &quad {
+        for c in q {
+            bytes.extend_from_slice(&((c * 32767.0) as i16).to_le_bytes());
+        }
+        bytes.extend_from_slice(&[0, 0]);
+    }
+    let v = b.view(&bytes, Some(8));
+    let q16 = b.accessor(
+        Some(v),
+        component::I16,
+        4,
+        "VEC3",
+        json!({"normalized": true, "min": [0, 0, -32767], "max": [32767, 0, 0]}),
+    );
+    let cv = b.view(&[255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 9, 9, 9, 9], None);
+    let col = b.accessor(Some(cv), component::U8, 4, "VEC4", json!({"normalized": true}));
+    let si = b.view(&[1, 0, 3, 0], None);
+    let sv = b.view(&[0u8; 24], None);
+    let sparse = b.accessor(None, component::F32, 4, "VEC3", json!({"min": [0, 0, 0], "max": [1, 1, 1],
+        "sparse": {"count": 2, "indices": {"bufferView": si, "componentType": component::U16}, "values": {"bufferView": sv}}}));
+    let i8s = b.indices(&[0, 1, 2, 3], component::U8);
+    let m = b.mesh(vec![
+        json!({"attributes": {"POSITION": p, "COLOR_0": col}, "mode": 5}),
+        json!({"attributes": {"POSITION": q16}, "indices": i8s, "mode": 6}),
+        json!({"attributes": {"POSITION": p}}),
+        json!({"attributes": {"POSITION": sparse}, "indices": i8s}),
+        json!({"attributes": {"POSITION": p}, "mode": 0}),
+    ]);
+    let n = b.node(json!({"mesh": m}));
+    b.root(n);
+    out.push(b);
+    out
+}
+
+/// Replacement values that stress every kind of field.
+fn wild(rng: &mut fastrand::Rng) -> Value {
+    match rng.u32(0..16) {
+        0 => json!(-1),
+        1 => json!(0),
+        2 => json!(1),
+        3 => json!(u32::MAX),
+        4 => json!(u64::MAX),
+        5 => json!(1e300),
+        6 => json!(-3.5),
+        7 => json!("x"),
+        8 => Value::Null,
+        9 => json!([]),
+        10 => json!({}),
+        11 => json!(true),
+        12 => json!(rng.u32(0..8)),
+        13 => json!([rng.u32(0..8)]),
+        14 => json!(1 << 30),
+        _ => json!("data:application/octet-stream;base64,AAAA"),
+    }
+}
+
+/// Walks to a random node of the document and replaces, deletes or duplicates it.
+fn edit_json(v: &mut Value, rng: &mut fastrand::Rng) {
+    let descend = rng.u32(0..4) != 0;
+    match v {
+        Value::Object(m) if !m.is_empty() && descend => {
+            let k = m.keys().nth(rng.usize(..m.len())).cloned().unwrap_or_default();
+            if rng.u32(0..6) == 0 {
+                m.remove(&k);
+            } else if let Some(child) = m.get_mut(&k) {
+                edit_json(child, rng);
+            }
+        }
+        Value::Array(a) if !a.is_empty() && descend => {
+            let i = rng.usize(..a.len());
+            if rng.u32(0..8) == 0 {
+                let dup = a[i].clone();
+                a.push(dup);
+            } else {
+                edit_json(&mut a[i], rng);
+            }
+        }
+        _ => *v = wild(rng),
+    }
+}
+
+fn mutate(seed: &GltfBuilder, rng: &mut fastrand::Rng) -> (Vec<u8>, &'static str) {
+    let glb = rng.bool();
+    match rng.u32(0..5) {
+        // JSON edits (1 to 3), rebuilt into a valid container.
+        0 | 1 => {
+            let mut b = seed.clone();
+            for _ in 0..rng.u32(1..4) {
+                edit_json(&mut b.json, rng);
+            }
+            if glb { (b.to_glb(), "json edit (glb)") } else { (b.to_gltf_embedded(), "json edit (gltf)") }
+        }
+        // Bit flips.
+        2 => {
+            let mut bytes = if glb { seed.to_glb() } else { seed.to_gltf_embedded() };
+            for _ in 0..rng.u32(1..9) {
+                let i = rng.usize(..bytes.len());
+                bytes[i] ^= 1 << rng.u32(0..8);
+            }
+            (bytes, "bit flips")
+        }
+        // Truncation.
+        3 => {
+            let bytes = if glb { seed.to_glb() } else { seed.to_gltf_embedded() };
+            let cut = rng.usize(..bytes.len());
+            (bytes[..cut].to_vec(), "truncation")
+        }
+        // Binary buffer damage under valid JSON: shortened, or random bytes (NaN floats, huge indices).
+        _ => {
+            let mut b = seed.clone();
+            if rng.bool() {
+                let keep = rng.usize(..b.bin.len());
+                b.bin.truncate(keep);
+            } else {
+                for _ in 0..rng.u32(1..16) {
+                    let i = rng.usize(..b.bin.len());
+                    b.bin[i] = rng.u8(..);
+                }
+            }
+            if glb { (b.to_glb(), "buffer damage (glb)") } else { (b.to_gltf_embedded(), "buffer damage (gltf)") }
+        }
+    }
+}
+
+/// The standard panic message, for panics of the test's own code.
+fn hook_default() -> Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send> {
+    Box::new(|info| eprintln!("{info}"))
+}
+
+#[test]
+fn mutated_files_never_panic() {
+    const ITERATIONS: usize = 100_000;
+    let seeds = seeds();
+    for s in &seeds {
+        load_slice(&s.to_glb(), Path::new("seed.glb"), None).expect("seeds are valid");
+    }
+    let mut rng = fastrand::Rng::with_seed(0x5eed);
+    let (mut ok, mut err) = (0usize, 0usize);
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let mut failure = None;
+    for it in 0..ITERATIONS {
+        let seed = &seeds[it % seeds.len()];
+        std::panic::set_hook(hook_default());
+        let (bytes, kind) = mutate(seed, &mut rng);
+        std::panic::set_hook(Box::new(|_| {}));
+        match catch_unwind(AssertUnwindSafe(|| load_slice(&bytes, Path::new("fuzz.gltf"), None))) {
+            Ok(Ok(_)) => ok += 1,
+            Ok(Err(e)) => {
+                assert!(e.to_string().starts_with("fuzz.gltf: "), "error does not name the file: {e}");
+                err += 1;
+            }
+            Err(p) => {
+                let msg =
+                    p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()));
+                let path = std::env::temp_dir().join(format!("ambient-fuzz-panic-{it}.bin"));
+                let _ = std::fs::write(&path, &bytes);
+                failure =
+                    Some(format!("iteration {it} ({kind}) panicked: {msg:?}; input written to {}", path.display()));
+                break;
+            }
+        }
+    }
+    std::panic::set_hook(hook);
+    if let Some(f) = failure {
+        panic!("{f}");
+    }
+    eprintln!("{ITERATIONS} mutated files: {ok} loaded, {err} refused with an error, 0 panics");
+    // Both outcomes must be common, or the mutations are not exercising the loader.
+    assert!(ok > ITERATIONS / 20 && err > ITERATIONS / 5, "ok {ok}, err {err}");
+}

@@ -1,0 +1,251 @@
+//! `ambient bake` end to end: the CSV against an independent Monte Carlo reference, the cache
+//! (reuse, corrupt, stale, --no-cache), --stats, --out, and clear errors.
+
+#![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
+
+use std::path::Path;
+use std::process::Command;
+
+use ambient_bake::gltf_write::GltfBuilder;
+use ambient_bake::shapes;
+use glam::{DVec3, Vec3};
+
+const HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha";
+
+fn ambient(cache: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(args)
+        .env("AMBIENT_CACHE_DIR", cache)
+        .env("RUST_LOG", "info")
+        .output()
+        .expect("run ambient")
+}
+
+fn text(o: &std::process::Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A 4 × 4 floor (two triangles) with a unit cube standing on it.
+fn scene_meshes() -> (shapes::Mesh, shapes::Mesh) {
+    (shapes::plane(Vec3::ZERO, 4.0, 1), shapes::cuboid(Vec3::new(0.0, 0.5, 0.0), Vec3::splat(0.5)))
+}
+
+fn write_scene(dir: &Path) -> std::path::PathBuf {
+    let (floor, cube) = scene_meshes();
+    let mut b = GltfBuilder::default();
+    b.add_mesh(&floor, "floor", None);
+    b.add_mesh(&cube, "cube", None);
+    let path = dir.join("cube on floor.glb");
+    std::fs::write(&path, b.to_glb()).unwrap();
+    path
+}
+
+struct Row {
+    node: usize,
+    p: DVec3,
+    n: DVec3,
+    v_u: f64,
+    v_c: f64,
+    b: DVec3,
+    cos_alpha: f64,
+}
+
+fn parse_csv(path: &Path) -> Vec<Row> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(HEADER));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 16, "{l}");
+            let x = |i: usize| f[i].parse::<f64>().unwrap();
+            Row {
+                node: f[0].parse().unwrap(),
+                p: DVec3::new(x(4), x(5), x(6)),
+                n: DVec3::new(x(7), x(8), x(9)),
+                v_u: x(10),
+                v_c: x(11),
+                b: DVec3::new(x(12), x(13), x(14)),
+                cos_alpha: x(15),
+            }
+        })
+        .collect()
+}
+
+/// Möller–Trumbore in f64: the distance to `tri` along the ray, if hit beyond `tmin`.
+fn hit(o: DVec3, d: DVec3, tri: [DVec3; 3], tmin: f64) -> bool {
+    let (e1, e2) = (tri[1] - tri[0], tri[2] - tri[0]);
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() < 1e-15 {
+        return false;
+    }
+    let s = o - tri[0];
+    let u = s.dot(p) / det;
+    let q = s.cross(e1);
+    let v = d.dot(q) / det;
+    let t = e2.dot(q) / det;
+    u >= 0.0 && v >= 0.0 && u + v <= 1.0 && t > tmin
+}
+
+/// Independent estimate at `p` with normal `n`: iid uniform hemisphere rays, brute force against
+/// the original (unsubdivided) triangles. Returns (V_u, se, V_c, se).
+fn reference(p: DVec3, n: DVec3, tris: &[[DVec3; 3]], rays: usize, rng: &mut fastrand::Rng) -> (f64, f64, f64, f64) {
+    let (mut su, mut sc, mut sc2) = (0.0, 0.0, 0.0);
+    for _ in 0..rays {
+        // Uniform direction on the sphere by rejection, folded into the upper hemisphere.
+        let d = loop {
+            let v = DVec3::new(rng.f64() * 2.0 - 1.0, rng.f64() * 2.0 - 1.0, rng.f64() * 2.0 - 1.0);
+            let l = v.length_squared();
+            if l > 1e-6 && l <= 1.0 {
+                break v / l.sqrt();
+            }
+        };
+        let d = if d.dot(n) < 0.0 { -d } else { d };
+        if !tris.iter().any(|t| hit(p, d, *t, 1e-9)) {
+            su += 1.0;
+            // V_c = (1/π) ∫ cos · 1 dω = E_uniform[2 cos · 1].
+            let c = 2.0 * d.dot(n);
+            sc += c;
+            sc2 += c * c;
+        }
+    }
+    let r = rays as f64;
+    let vu = su / r;
+    let vc = sc / r;
+    (vu, (vu * (1.0 - vu) / r).sqrt(), vc, ((sc2 / r - vc * vc) / r).sqrt())
+}
+
+#[test]
+fn csv_agrees_with_an_independent_monte_carlo_reference_without_bias() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path());
+    let csv = dir.path().join("bake.csv");
+    let o = ambient(
+        &dir.path().join("cache"),
+        &["bake", scene.to_str().unwrap(), "--rays", "1024", "--max-edge", "0.25", "--csv", csv.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = parse_csv(&csv);
+    let (floor, cube) = scene_meshes();
+    let mut tris = Vec::new();
+    for m in [&floor, &cube] {
+        tris.extend(m.triangles.iter().map(|t| t.map(|i| m.positions[i as usize].as_dvec3())));
+    }
+    // Vertices on a face at the contact of floor and cube lie on another surface's plane, where the
+    // bake's offset convention and this reference's `t > 0` rule differ by design: compare elsewhere.
+    let near_contact = |p: DVec3| {
+        let outside = (p.x.abs() - 0.5).max(p.z.abs() - 0.5);
+        (p.y < 0.01 && outside.abs() < 0.01) || (p.y < 0.01 && outside < 0.0 && p.y > -1.0)
+    };
+    let candidates: Vec<&Row> = rows.iter().filter(|r| !near_contact(r.p)).collect();
+    assert!(candidates.len() > 300, "{} candidate vertices", candidates.len());
+    let step = candidates.len() / 80;
+    let mut rng = fastrand::Rng::with_seed(11);
+    let (mut du, mut dc) = (Vec::new(), Vec::new());
+    let mut occluded = 0;
+    for r in candidates.iter().step_by(step) {
+        let (vu, se_u, vc, se_c) = reference(r.p, r.n, &tris, 20_000, &mut rng);
+        // The bake's own standard error under iid sampling, 512 rays per estimator.
+        let se_bu = (r.v_u * (1.0 - r.v_u) / 512.0).sqrt();
+        let se_bc = (r.v_c * (1.0 - r.v_c) / 512.0).sqrt();
+        let tol = |a: f64, b: f64| 4.0 * (a * a + b * b).sqrt() + 1e-3;
+        assert!((r.v_u - vu).abs() <= tol(se_u, se_bu), "V_u at {}: bake {} vs reference {vu} ± {se_u}", r.p, r.v_u);
+        assert!((r.v_c - vc).abs() <= tol(se_c, se_bc), "V_c at {}: bake {} vs reference {vc} ± {se_c}", r.p, r.v_c);
+        assert!((r.cos_alpha - (1.0 - r.v_u)).abs() < 1e-6);
+        assert!((r.b.length() - 1.0).abs() < 1e-5 && r.b.dot(r.n) > 0.0, "bent normal {} at {}", r.b, r.p);
+        du.push(r.v_u - vu);
+        dc.push(r.v_c - vc);
+        occluded += (vu < 0.95) as usize;
+    }
+    assert!(occluded > 10, "only {occluded} checked vertices see the cube: the comparison would be vacuous");
+    for (name, d) in [("V_u", &du), ("V_c", &dc)] {
+        let n = d.len() as f64;
+        let mean = d.iter().sum::<f64>() / n;
+        let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        eprintln!("{name}: {} vertices, mean bake − reference {mean:+.2e}, sd {sd:.2e}", d.len());
+        assert!(mean.abs() <= 4.0 * sd / n.sqrt() + 2e-4, "{name} biased: mean difference {mean}, sd {sd}");
+    }
+    // Every vertex of every instance is listed, in instance order (floor node 0, then cube node 1).
+    assert!(rows.windows(2).all(|w| w[0].node <= w[1].node));
+}
+
+#[test]
+fn cache_is_reused_and_damaged_or_stale_caches_are_rebaked() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let scene = write_scene(dir.path());
+    let s = scene.to_str().unwrap();
+    let (csv1, csv2, out) = (dir.path().join("1.csv"), dir.path().join("2.csv"), dir.path().join("x.bake"));
+    let first = ambient(
+        &cache,
+        &["bake", s, "--rays", "8", "--csv", csv1.to_str().unwrap(), "--out", out.to_str().unwrap(), "--stats"],
+    );
+    assert!(first.status.success(), "{}", text(&first));
+    let t = text(&first);
+    for want in ["vertices", "triangles", "bvh build", "rays cast", "Mrays/s", "mean V_u", "mean V_c", "V_c 0.9-1.0"] {
+        assert!(t.contains(want), "--stats lacks {want:?}:\n{t}");
+    }
+    assert!(out.exists());
+    let entries: Vec<_> = std::fs::read_dir(&cache).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(entries.len(), 1, "one cache entry");
+    let second = ambient(&cache, &["bake", s, "--rays", "8", "--csv", csv2.to_str().unwrap()]);
+    assert!(text(&second).contains("reused the cached bake"), "{}", text(&second));
+    assert_eq!(std::fs::read(&csv1).unwrap(), std::fs::read(&csv2).unwrap());
+    // Truncated cache: warned about and rebaked, with the same result.
+    let bytes = std::fs::read(&entries[0]).unwrap();
+    std::fs::write(&entries[0], &bytes[..bytes.len() / 2]).unwrap();
+    let third = ambient(&cache, &["bake", s, "--rays", "8", "--csv", csv2.to_str().unwrap()]);
+    let t = text(&third);
+    assert!(third.status.success() && t.contains("corrupt") && t.contains("baked"), "{t}");
+    assert_eq!(std::fs::read(&csv1).unwrap(), std::fs::read(&csv2).unwrap());
+    // A bit flip in the data.
+    let mut flipped = std::fs::read(&entries[0]).unwrap();
+    flipped[60] ^= 4;
+    std::fs::write(&entries[0], &flipped).unwrap();
+    let t = text(&ambient(&cache, &["bake", s, "--rays", "8"]));
+    assert!(t.contains("checksum"), "{t}");
+    // Other settings: a different key, so a fresh bake (not a reuse).
+    let t = text(&ambient(&cache, &["bake", s, "--rays", "16"]));
+    assert!(!t.contains("reused") && t.contains("baked"), "{t}");
+    // --no-cache bakes even though the cache holds this bake.
+    let t = text(&ambient(&cache, &["bake", s, "--rays", "16", "--no-cache"]));
+    assert!(!t.contains("reused") && t.contains("baked"), "{t}");
+    // A cache entry of another scene under this key's name is stale, not reused.
+    let other = dir.path().join("other.glb");
+    let mut b = GltfBuilder::default();
+    b.add_mesh(&shapes::plane(Vec3::ZERO, 1.0, 1), "p", None);
+    std::fs::write(&other, b.to_glb()).unwrap();
+    let o = ambient(&cache, &["bake", other.to_str().unwrap(), "--rays", "8"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let newest = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .max_by_key(|p| std::fs::metadata(p).unwrap().modified().unwrap())
+        .unwrap();
+    std::fs::copy(&entries[0], &newest).unwrap();
+    let t = text(&ambient(&cache, &["bake", other.to_str().unwrap(), "--rays", "8"]));
+    assert!(t.contains("stale"), "{t}");
+}
+
+#[test]
+fn bad_input_gives_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let o = ambient(&cache, &["bake", "no/such/scene.glb"]);
+    assert_eq!(o.status.code(), Some(1));
+    let t = text(&o);
+    assert!(t.contains("error: no/such/scene.glb: cannot read"), "{t}");
+    assert!(!t.contains("panicked"), "{t}");
+    let bad = dir.path().join("bad.gltf");
+    std::fs::write(&bad, b"{\"asset\": ").unwrap();
+    let t = text(&ambient(&cache, &["bake", bad.to_str().unwrap()]));
+    assert!(t.contains("bad.gltf: malformed glTF JSON"), "{t}");
+    let scene = write_scene(dir.path());
+    for (flag, value, says) in [("--rays", "1", "rays"), ("--max-edge", "0", "max edge"), ("--offset", "nan", "offset")]
+    {
+        let o = ambient(&cache, &["bake", scene.to_str().unwrap(), flag, value]);
+        assert_eq!(o.status.code(), Some(1), "{flag} {value}");
+        assert!(text(&o).contains(says), "{flag} {value}: {}", text(&o));
+    }
+}
