@@ -29,7 +29,7 @@ use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use crate::scene::Scene;
-use crate::trace::{BuildQuality, Tracer};
+use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer};
 
 /// Default self-intersection offset, as a fraction of the scene's bounding diagonal.
 pub const DEFAULT_OFFSET_FRACTION: f32 = 1e-4;
@@ -250,28 +250,42 @@ pub fn uniform_dir(u: (f64, f64)) -> DVec3 {
 fn bake_vertex(tracer: &Tracer, p: Vec3, n: Vec3, index: u64, offset: f32, tmax: f32, kc: u32, ku: u32) -> BakedVertex {
     let (t, b) = basis(n);
     let to_world = |d: DVec3| (t.as_dvec3() * d.x + b.as_dvec3() * d.y + n.as_dvec3() * d.z).normalize();
-    let origin = tracer.to_local(p) + Vec3A::from(n) * offset;
+    let normal = Vec3A::from(n);
+    let origin = tracer.to_local(p) + normal * offset;
     // Back-face hits this close are the ray leaving a surface through the origin (see `Tracer::occluded`).
     let near = 2.0 * offset;
-    let mut hint = u32::MAX;
+    let mut bundle = Bundle::hemisphere(origin, normal);
+    let mut batch = [(DVec3::ZERO, 0.0f64); BUNDLE];
     let mut bent = DVec3::ZERO;
     // Balance-heuristic weight of an unblocked direction at cos θ = z for the bent-normal sum.
     let weight = |z: f64| 1.0 / (f64::from(kc) * z / PI + f64::from(ku) / (2.0 * PI));
-    let mut count = |k: u32, salt: u64, dir: fn((f64, f64)) -> DVec3, bent: &mut DVec3| {
+    let mut estimate = |k: u32, salt: u64, dir: fn((f64, f64)) -> DVec3, bent: &mut DVec3| {
         let s = shift(mix(index.wrapping_mul(2).wrapping_add(salt)));
         let mut free = 0u32;
-        for j in 0..k {
-            let local = dir(lattice(j, k, s));
-            let d = to_world(local);
-            if !tracer.occluded(origin, Vec3A::from(d.as_vec3()), tmax, near, &mut hint) {
-                free += 1;
-                *bent += d * weight(local.z);
+        let mut j = 0;
+        while j < k {
+            // Up to 64 rays at a time share one traversal of the BVH.
+            let m = (k - j).min(BUNDLE as u32) as usize;
+            bundle.reset(origin, Some(normal));
+            for (i, slot) in batch.iter_mut().take(m).enumerate() {
+                let local = dir(lattice(j + i as u32, k, s));
+                let d = to_world(local);
+                *slot = (d, local.z);
+                bundle.push(Vec3A::from(d.as_vec3()));
             }
+            let blocked = tracer.occluded_bundle(&bundle, tmax, near);
+            for (i, (d, z)) in batch.iter().take(m).enumerate() {
+                if blocked >> i & 1 == 0 {
+                    free += 1;
+                    *bent += *d * weight(*z);
+                }
+            }
+            j += m as u32;
         }
         f64::from(free) / f64::from(k)
     };
-    let v_c = count(kc, 0, cosine_dir, &mut bent);
-    let v_u = count(ku, 1, uniform_dir, &mut bent);
+    let v_c = estimate(kc, 0, cosine_dir, &mut bent);
+    let v_u = estimate(ku, 1, uniform_dir, &mut bent);
     let bent = bent.try_normalize().map_or(n, |b| b.as_vec3());
     BakedVertex { v_u: v_u as f32, v_c: v_c as f32, bent: bent.to_array(), cos_alpha: (1.0 - v_u) as f32 }
 }

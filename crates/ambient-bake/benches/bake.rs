@@ -1,0 +1,110 @@
+//! Bake throughput: BVH build time and occlusion Mrays/s for procedural meshes, 64 cosine-distributed
+//! rays per vertex (the bake's rotated lattice), obvhs's plain single-ray `ray_traverse_miss` on
+//! obvhs's medium build (the baseline) against the bake's query (64-ray bundles on the padded BVH),
+//! on the same rays in the same run, best of three interleaved runs each. A third column shows the
+//! bundle's single-ray fallback on its own. `cargo bench -p ambient-bake` prints the table;
+//! `-- --quick` skips the ~1M-triangle mesh.
+
+use std::time::Instant;
+
+use ambient_bake::bake::{basis, cosine_dir, lattice};
+use ambient_bake::shapes;
+use ambient_bake::trace::{BuildQuality, Bundle, Tracer};
+use glam::Vec3A;
+use rayon::prelude::*;
+
+const RAYS: u32 = 64;
+
+#[derive(Clone, Copy, PartialEq)]
+enum Query {
+    /// obvhs's `ray_traverse_miss`, one ray at a time.
+    Plain,
+    /// The bake's query: 64-ray bundles with tangent-plane culling.
+    Bundle,
+    /// Single rays over the decoded nodes with tangent-plane culling (the bundle's fallback).
+    Wide,
+}
+
+/// Casts `RAYS` cosine-distributed rays from every vertex (the bake's directions: the rotated
+/// lattice) and returns (blocked rays, seconds).
+fn cast(tracer: &Tracer, mesh: &shapes::Mesh, query: Query, threads: usize) -> (u64, f64) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let offset = 1e-4;
+    pool.install(|| {
+        let start = Instant::now();
+        let blocked: u64 = (0..mesh.positions.len())
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|i| {
+                let n = mesh.normals[i];
+                let (t, b) = basis(n);
+                let origin = tracer.to_local(mesh.positions[i]) + Vec3A::from(n) * offset;
+                let s = ((i as f64 * 0.754_877_666).fract(), (i as f64 * 0.569_840_291).fract());
+                let mut count = 0u64;
+                if query == Query::Bundle {
+                    let mut bundle = Bundle::hemisphere(origin, Vec3A::from(n));
+                    for j in 0..RAYS {
+                        let l = cosine_dir(lattice(j, RAYS, s)).as_vec3();
+                        bundle.push(Vec3A::from((t * l.x + b * l.y + n * l.z).normalize()));
+                    }
+                    return u64::from(tracer.occluded_bundle(&bundle, f32::INFINITY, 2.0 * offset).count_ones());
+                }
+                for j in 0..RAYS {
+                    let l = cosine_dir(lattice(j, RAYS, s)).as_vec3();
+                    let d = Vec3A::from((t * l.x + b * l.y + n * l.z).normalize());
+                    count += u64::from(match query {
+                        Query::Wide => {
+                            tracer.occluded_wide(origin, d, Some(Vec3A::from(n)), f32::INFINITY, 2.0 * offset)
+                        }
+                        _ => tracer.occluded_plain(origin, d, f32::INFINITY),
+                    });
+                }
+                count
+            })
+            .sum();
+        (blocked, start.elapsed().as_secs_f64())
+    })
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let mut meshes = vec![("torus knot 100k", shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50))];
+    if !quick {
+        meshes.push(("torus knot 1M", shapes::torus_knot(2, 3, 1.0, 0.12, 3200, 160)));
+    }
+    println!(
+        "| mesh | triangles | rays | BVH build: plain / bake | threads | plain Mrays/s | single-ray, decoded nodes | bake (bundles) Mrays/s | bake / plain |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
+    for (name, mesh) in &meshes {
+        let rays = mesh.positions.len() as u64 * u64::from(RAYS);
+        let plain = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::Medium);
+        let fast = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
+        for threads in [1, 2] {
+            // Best of three runs each, interleaved, so that both see the same machine state.
+            let (mut b0, mut t0, mut b1, mut t1, mut t2) = (0, f64::INFINITY, 0, f64::INFINITY, f64::INFINITY);
+            for _ in 0..3 {
+                let (b, t) = cast(&plain, mesh, Query::Plain, threads);
+                (b0, t0) = (b, t0.min(t));
+                let (b, t) = cast(&fast, mesh, Query::Bundle, threads);
+                (b1, t1) = (b, t1.min(t));
+                let (b, t) = cast(&fast, mesh, Query::Wide, threads);
+                assert_eq!(b, b1, "single-ray and bundle queries disagree");
+                t2 = t2.min(t);
+            }
+            let (m0, m1, m2) = (rays as f64 / t0 / 1e6, rays as f64 / t1 / 1e6, rays as f64 / t2 / 1e6);
+            println!(
+                "| {name} | {} | {rays} | {:.2} s / {:.2} s | {threads} | {m0:.2} | {m2:.2} | {m1:.2} | {:.2}× |",
+                mesh.triangles.len(),
+                plain.build_time().as_secs_f64(),
+                fast.build_time().as_secs_f64(),
+                m1 / m0
+            );
+            // Same rays, same geometry: the answers must agree but for the rare hits closer than obvhs's
+            // 1e-4 node clamp that only the bake's padded BVH finds.
+            let diff = b0.abs_diff(b1) as f64 / rays as f64;
+            assert!(diff < 1e-3, "blocked counts differ: plain {b0}, bake {b1}");
+            eprintln!("  ({name}, {threads} threads: blocked plain {b0}, bake {b1} of {rays})");
+        }
+    }
+}
