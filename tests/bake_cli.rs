@@ -249,3 +249,22 @@ fn bad_input_gives_clear_errors() {
         assert!(text(&o).contains(says), "{flag} {value}: {}", text(&o));
     }
 }
+
+/// A real scanned mesh (the Stanford bunny, tests/data/bunny.glb, see bunny_to_glb.py) loads and bakes.
+#[test]
+fn scanned_bunny_bakes() {
+    let dir = tempfile::tempdir().unwrap();
+    let bunny = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/bunny.glb");
+    let csv = dir.path().join("bunny.csv");
+    let o = ambient(
+        &dir.path().join("cache"),
+        &["bake", bunny.to_str().unwrap(), "--rays", "8", "--csv", csv.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = parse_csv(&csv);
+    assert_eq!(rows.len(), 1839);
+    assert!(rows.iter().all(|r| (0.0..=1.0).contains(&r.v_u) && (0.0..=1.0).contains(&r.v_c)));
+    // Generated normals point outwards: most of a closed scan sees most of the sky.
+    let mean_vc = rows.iter().map(|r| r.v_c).sum::<f64>() / rows.len() as f64;
+    assert!(mean_vc > 0.8, "mean V_c {mean_vc}: normals inwards?");
+}
