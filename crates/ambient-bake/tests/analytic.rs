@@ -158,3 +158,25 @@ fn point_at_a_distance_from_a_wide_wall() {
         );
     }
 }
+
+/// `--max-distance`: from the bottom centre of a well (r = h = 1), the wall is at distance r / sin φ
+/// along a ray at angle φ from the axis, so only the rays with sin φ ≥ r/D are blocked:
+/// the effective opening is `max(a, asin(r/D))`, and with D < r nothing is blocked.
+#[test]
+fn max_distance_ignores_farther_occluders() {
+    let (r, h) = (1.0f32, 1.0f32);
+    let mut scene = Scene::default();
+    shapes::well(r, h, 3.0, 512, 4).add_to(&mut scene, (0, 0, 0));
+    let (scene, probes) = with_probes(scene, Vec3::new(0.0, -h, 0.0), Vec3::Y);
+    for d in [0.8f32, 1.2, 1.6] {
+        let offset = 1e-4;
+        let settings = BakeSettings { rays: RAYS, offset: Some(offset), max_distance: Some(d), ..Default::default() };
+        let out = run(&scene, &settings, probes.clone());
+        let a = f64::from(r).atan2(f64::from(h - offset));
+        let open = if d <= r { std::f64::consts::FRAC_PI_2 } else { a.max((f64::from(r) / f64::from(d)).asin()) };
+        let (kc, ku) = settings.split();
+        let check = Check { name: "well with max distance", geometric: 1e-4 };
+        check.values("V_u", &out.iter().map(|v| f64::from(v.v_u)).collect::<Vec<_>>(), 1.0 - open.cos(), ku);
+        check.values("V_c", &out.iter().map(|v| f64::from(v.v_c)).collect::<Vec<_>>(), open.sin().powi(2), kc);
+    }
+}
