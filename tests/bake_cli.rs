@@ -268,3 +268,25 @@ fn scanned_bunny_bakes() {
     let mean_vc = rows.iter().map(|r| r.v_c).sum::<f64>() / rows.len() as f64;
     assert!(mean_vc > 0.8, "mean V_c {mean_vc}: normals inwards?");
 }
+
+/// Without a file argument the embedded default scene is baked; its floor shows the platform's contact shadow.
+#[test]
+fn default_scene_bakes_without_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("default.csv");
+    let o = ambient(&dir.path().join("cache"), &["bake", "--rays", "64", "--csv", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", text(&o));
+    let rows = parse_csv(&csv);
+    // Floor vertices (node 0) just outside the platform's side at x = 1 see it block part of the sky;
+    // far away they see all of it.
+    let floor = |x0: f64, x1: f64| {
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.node == 0 && r.p.z.abs() < 0.5 && r.p.x > x0 && r.p.x < x1)
+            .map(|r| r.v_c)
+            .collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let (near, far) = (floor(1.0, 1.1), floor(3.5, 3.9));
+    assert!(near < 0.8 && far > 0.97, "contact shadow: V_c near the platform {near}, far {far}");
+}

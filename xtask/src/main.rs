@@ -1,4 +1,5 @@
-//! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η LUT.
+//! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η LUT;
+//! `cargo xtask scenes [--check]` the procedural scenes in `assets/scenes/`.
 
 use std::path::{Path, PathBuf};
 
@@ -18,6 +19,12 @@ struct Cli {
 enum Task {
     /// Regenerate assets/eta_lut.{exr,f32,json} with the default settings.
     Lut {
+        /// Only check that the committed files are fresh; write nothing.
+        #[arg(long)]
+        check: bool,
+    },
+    /// Regenerate the procedural scenes assets/scenes/*.glb.
+    Scenes {
         /// Only check that the committed files are fresh; write nothing.
         #[arg(long)]
         check: bool,
@@ -44,6 +51,29 @@ fn main() -> anyhow::Result<()> {
                 for p in paths {
                     println!("wrote {}", p.display());
                 }
+            }
+        }
+        Task::Scenes { check } => {
+            let dir = workspace_root().join("assets").join("scenes");
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let mut stale = Vec::new();
+            for spec in ambient_bake::scenes::SCENES {
+                let path = dir.join(format!("{}.glb", spec.name));
+                let bytes = spec.glb();
+                if check {
+                    if std::fs::read(&path).ok().as_deref() != Some(bytes.as_slice()) {
+                        stale.push(path.display().to_string());
+                    }
+                } else {
+                    std::fs::write(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+                    println!("wrote {} ({} bytes): {}", path.display(), bytes.len(), spec.description);
+                }
+            }
+            if !stale.is_empty() {
+                bail!("stale or missing: {}\nrun `cargo xtask scenes` and commit", stale.join(", "));
+            }
+            if check {
+                println!("assets/scenes/*.glb are fresh");
             }
         }
     }

@@ -39,8 +39,8 @@ impl BakeArgs {
 /// Bake the per-vertex unblocked-cone data of a glTF scene.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The scene: a .gltf or .glb file.
-    scene: PathBuf,
+    /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/platform.glb).
+    scene: Option<PathBuf>,
     #[command(flatten)]
     bake: BakeArgs,
     /// Write the bake (binary, see ARCHITECTURE.md) to this file.
@@ -54,12 +54,15 @@ pub struct Args {
     stats: bool,
 }
 
-/// Loads `path` and subdivides it as the settings ask.
-pub fn load_scene(path: &Path, settings: &BakeSettings) -> anyhow::Result<Scene> {
+/// Loads `path` (`None`: the embedded default scene) and subdivides it as the settings ask.
+pub fn load_scene(path: Option<&Path>, settings: &BakeSettings) -> anyhow::Result<Scene> {
     settings.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
-    let scene = ambient_bake::load(path)?;
+    let scene = match path {
+        Some(p) => ambient_bake::load(p)?,
+        None => ambient_bake::scenes::default_scene()?,
+    };
     match settings.max_edge {
-        Some(l) => ambient_bake::subdivide(&scene, l).map_err(|e| anyhow::anyhow!("{}: {e}", path.display())),
+        Some(l) => ambient_bake::subdivide(&scene, l).map_err(|e| anyhow::anyhow!("{}: {e}", scene.source)),
         None => Ok(scene),
     }
 }
@@ -103,7 +106,7 @@ pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = args.bake.settings();
-    let scene = load_scene(&args.scene, &settings)?;
+    let scene = load_scene(args.scene.as_deref(), &settings)?;
     let bake = bake_scene(&scene, &args.bake)?;
     if let Some(out) = &args.out {
         let k = cache::key(&scene, &settings);

@@ -7,6 +7,7 @@
 pub mod gltf_load;
 pub mod gltf_write;
 pub mod scene;
+pub mod scenes;
 
 pub use gltf_load::{SceneError, load, load_slice};
 pub use scene::{Bounds, PrimitiveInstance, Scene};

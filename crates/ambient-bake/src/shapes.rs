@@ -23,6 +23,14 @@ impl Mesh {
         scene.push_instance(ids, self.positions, Some(self.normals), None, self.triangles, [1.0; 4]);
     }
 
+    /// Moves every vertex by `offset`.
+    pub fn translated(mut self, offset: Vec3) -> Mesh {
+        for p in &mut self.positions {
+            *p += offset;
+        }
+        self
+    }
+
     /// Appends `other`.
     pub fn append(&mut self, other: Mesh) {
         let base = self.positions.len() as u32;
@@ -51,6 +59,12 @@ impl Mesh {
                 }
             }
         }
+        // Collapsed rows (a sphere's poles) give triangles of zero area: leave them out.
+        let p = &m.positions;
+        m.triangles.retain(|t| {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            (b - a).cross(c - a).length_squared() > 0.0
+        });
         m.normals = crate::scene::vertex_normals(&m.positions, &m.triangles);
         m
     }
@@ -128,6 +142,44 @@ pub fn cuboid(center: Vec3, half: Vec3) -> Mesh {
         }
     }
     m
+}
+
+/// An axis-aligned box whose six faces are `n × n` grids (flat normals, outward winding): finely
+/// enough tessellated for per-vertex data to show contact shadows along its edges.
+pub fn grid_box(center: Vec3, half: Vec3, n: u32) -> Mesh {
+    let mut m = Mesh::default();
+    for axis in 0..3 {
+        for sign in [-1.0f32, 1.0] {
+            let nrm = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
+            let u = Vec3::from_array(std::array::from_fn(|k| if k == (axis + 1) % 3 { 1.0 } else { 0.0 }));
+            let v = nrm.cross(u);
+            let mut face =
+                Mesh::grid(n, n, false, |a, b| center + half * (nrm + (2.0 * a - 1.0) * u + (2.0 * b - 1.0) * v));
+            face.normals = vec![nrm; face.positions.len()];
+            m.append(face);
+        }
+    }
+    m
+}
+
+/// A hemispherical bowl resting on `y = 0`: inner surface of radius `r` facing the centre, outer
+/// surface of radius `r + thickness`, and the flat rim between them at the centre's height.
+pub fn bowl(r: f32, thickness: f32, segments: u32, stacks: u32) -> Mesh {
+    let ro = r + thickness;
+    let c = Vec3::new(0.0, ro, 0.0);
+    let point = |rad: f32, u: f32, v: f32| {
+        let (theta, phi) = (0.5 * PI * v, TAU * u);
+        c + rad * Vec3::new(theta.sin() * phi.cos(), -theta.cos(), -theta.sin() * phi.sin())
+    };
+    let mut inner = Mesh::grid(segments, stacks, true, |u, v| point(r, u, v));
+    inner.normals = inner.positions.iter().map(|p| (c - *p).normalize()).collect();
+    let mut outer = Mesh::grid(segments, stacks, false, |u, v| point(ro, u, v));
+    outer.normals = outer.positions.iter().map(|p| (*p - c).normalize()).collect();
+    let mut rim = Mesh::grid(segments, 2, true, |u, v| point(r + v * thickness, u, 1.0));
+    rim.normals = vec![Vec3::Y; rim.positions.len()];
+    inner.append(outer);
+    inner.append(rim);
+    inner
 }
 
 /// A UV sphere with exact radial normals.

@@ -1,0 +1,93 @@
+//! The procedural scenes: generated deterministically, written as `.glb` into `assets/scenes/` by
+//! `cargo xtask scenes` (a test checks the committed files are fresh), the default one embedded in
+//! the binary so that every subcommand works without a file argument.
+
+use glam::Vec3;
+
+use crate::gltf_write::GltfBuilder;
+use crate::scene::Scene;
+use crate::shapes::{self, Mesh};
+
+/// A procedural scene.
+pub struct SceneSpec {
+    /// File stem under `assets/scenes/`.
+    pub name: &'static str,
+    /// One line for listings.
+    pub description: &'static str,
+    build: fn() -> Vec<(&'static str, Mesh)>,
+}
+
+impl SceneSpec {
+    /// The scene's named meshes.
+    pub fn meshes(&self) -> Vec<(&'static str, Mesh)> {
+        (self.build)()
+    }
+
+    /// The scene as `.glb` bytes (deterministic: same bytes on every run and machine).
+    pub fn glb(&self) -> Vec<u8> {
+        let mut b = GltfBuilder::default();
+        for (name, mesh) in self.meshes() {
+            b.add_mesh(&mesh, name, None);
+        }
+        b.to_glb()
+    }
+}
+
+/// The floor of every scene: 8 × 8 at `y = 0`, 128 × 128 quads (edge 1/16) so contact shadows resolve.
+fn floor() -> Mesh {
+    shapes::plane(Vec3::ZERO, 8.0, 128)
+}
+
+/// Every procedural scene; the first is the default.
+pub const SCENES: &[SceneSpec] = &[
+    SceneSpec {
+        name: "platform",
+        description: "the paper's plane with a platform: a 2 × 0.5 × 2 box standing on the floor",
+        build: || {
+            vec![
+                ("floor", floor()),
+                ("platform", shapes::grid_box(Vec3::new(0.0, 0.25, 0.0), Vec3::new(1.0, 0.25, 1.0), 32)),
+            ]
+        },
+    },
+    SceneSpec {
+        name: "well",
+        description: "a cylindrical well of radius 0.5 and depth 1 in the ground",
+        build: || vec![("well", shapes::well(0.5, 1.0, 4.0, 128, 24))],
+    },
+    SceneSpec {
+        name: "bowl",
+        description: "a concave hemispherical bowl (radius 1) resting on the floor",
+        build: || vec![("floor", floor()), ("bowl", shapes::bowl(1.0, 0.08, 96, 24))],
+    },
+    SceneSpec {
+        name: "torus-knot",
+        description: "a (2, 3) torus knot hovering 0.25 above the floor",
+        build: || {
+            let knot = shapes::torus_knot(2, 3, 1.2, 0.22, 384, 24);
+            let low = knot.positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+            vec![("floor", floor()), ("torus-knot", knot.translated(Vec3::new(0.0, 0.25 - low, 0.0)))]
+        },
+    },
+    SceneSpec {
+        name: "sphere",
+        description: "a unit sphere alone: convex, so V_u = V_c = 1 everywhere",
+        build: || vec![("sphere", shapes::sphere(Vec3::ZERO, 1.0, 96, 48))],
+    },
+];
+
+/// The default scene's name.
+pub const DEFAULT_SCENE: &str = "platform";
+
+/// The default scene as embedded in the binary.
+pub const DEFAULT_GLB: &[u8] = include_bytes!("../../../assets/scenes/platform.glb");
+
+/// The embedded default scene, loaded.
+pub fn default_scene() -> Result<Scene, crate::SceneError> {
+    crate::load_slice(DEFAULT_GLB, std::path::Path::new("default scene (platform)"), None)
+}
+
+/// The spec of a scene by name.
+pub fn find(name: &str) -> Option<&'static SceneSpec> {
+    SCENES.iter().find(|s| s.name == name)
+}
