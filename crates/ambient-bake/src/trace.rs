@@ -98,7 +98,7 @@ impl Tracer {
             Some((params, pad)) => build_padded(&tris, params, pad),
         };
         let ordered = bvh.primitive_indices.iter().map(|&i| RtTriangle::from(&tris[i as usize])).collect();
-        let wide = bvh.nodes.iter().map(WideNode::decode).collect();
+        let wide = depth_first(bvh.nodes.iter().map(WideNode::decode).collect());
         Tracer { bvh, triangles: tris, ordered, wide, center, scale, build_time: start.elapsed() }
     }
 
@@ -176,6 +176,41 @@ struct WideNode {
     count: [u8; 8],
     /// Bit `c`: child `c` exists.
     valid: u8,
+}
+
+/// The nodes renumbered in depth-first order (the root stays 0): a ray's descent then reads memory
+/// mostly forwards, which the hardware prefetcher follows.
+fn depth_first(nodes: Vec<WideNode>) -> Vec<WideNode> {
+    if nodes.is_empty() {
+        return nodes;
+    }
+    let mut order = Vec::with_capacity(nodes.len());
+    let mut stack = vec![0u32];
+    while let Some(i) = stack.pop() {
+        order.push(i);
+        let n = &nodes[i as usize];
+        for c in (0..8).rev() {
+            if n.valid & (1 << c) != 0 && n.count[c] == 0 {
+                stack.push(n.child[c]);
+            }
+        }
+    }
+    let mut new_index = vec![0u32; nodes.len()];
+    for (new, &old) in order.iter().enumerate() {
+        new_index[old as usize] = new as u32;
+    }
+    order
+        .iter()
+        .map(|&old| {
+            let mut n = nodes[old as usize];
+            for c in 0..8 {
+                if n.valid & (1 << c) != 0 && n.count[c] == 0 {
+                    n.child[c] = new_index[n.child[c] as usize];
+                }
+            }
+            n
+        })
+        .collect()
 }
 
 impl WideNode {
