@@ -33,8 +33,10 @@ const GEOMETRY_EXTENSIONS_SUPPORTED: &[&str] = &["KHR_mesh_quantization"];
 const GEOMETRY_EXTENSIONS_UNSUPPORTED: &[&str] =
     &["KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_meshopt_compression", "EXT_mesh_gpu_instancing"];
 
-/// Largest number of triangles one scene may expand to (instancing included): 2^31, so indices fit `u32`.
-const MAX_TRIANGLES: u64 = 1 << 31;
+/// Largest number of triangles one scene may expand to (instancing included): 2^27 ≈ 134 million, about
+/// 5 GB of bake input — far beyond what a per-vertex bake is for, and a bound on what a hostile file can
+/// make the loader allocate.
+const MAX_TRIANGLES: u64 = 1 << 27;
 
 /// Loads a `.gltf` or `.glb` file.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
@@ -96,6 +98,21 @@ impl Loader<'_> {
                 (0..self.root.nodes.len()).filter(|&i| !is_child[i]).collect()
             }
         };
+        // glTF nodes form disjoint trees: a node with two parents would let a small file expand to
+        // exponentially many instances.
+        let mut parent = vec![None; self.root.nodes.len()];
+        for (p, n) in self.root.nodes.iter().enumerate() {
+            for c in n.children.iter().flatten() {
+                let slot = parent.get_mut(c.value()).ok_or(format!("node {p}: child {} does not exist", c.value()))?;
+                if let Some(q) = *slot {
+                    return Err(format!(
+                        "node {} has two parents ({q} and {p}); glTF nodes must form trees",
+                        c.value()
+                    ));
+                }
+                *slot = Some(p);
+            }
+        }
         // Depth-first with an explicit stack (no recursion limit); the path set detects cycles.
         let mut stack: Vec<(usize, Mat4, Vec<usize>)> =
             roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, vec![])).collect();

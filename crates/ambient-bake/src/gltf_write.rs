@@ -93,6 +93,23 @@ impl GltfBuilder {
         self.accessor(Some(view), component::F32, data.len(), "VEC3", extra)
     }
 
+    /// A `KHR_mesh_quantization` VEC3 accessor: normalized `i16` components (`c · 32767`, truncated),
+    /// each element padded to 8 bytes (the byte stride vertex attributes need).
+    pub fn vec3_i16_normalized(&mut self, data: &[[f32; 3]]) -> usize {
+        let mut bytes = Vec::with_capacity(8 * data.len());
+        for p in data {
+            for c in p {
+                bytes.extend_from_slice(&((c * 32767.0) as i16).to_le_bytes());
+            }
+            bytes.extend_from_slice(&[0, 0]);
+        }
+        let q = |c: f32| (c * 32767.0) as i16;
+        let lo: Vec<i16> = (0..3).map(|k| data.iter().map(|p| q(p[k])).min().unwrap_or(0)).collect();
+        let hi: Vec<i16> = (0..3).map(|k| data.iter().map(|p| q(p[k])).max().unwrap_or(0)).collect();
+        let view = self.view(&bytes, Some(8));
+        self.accessor(Some(view), component::I16, data.len(), "VEC3", json!({"normalized": true, "min": lo, "max": hi}))
+    }
+
     /// A SCALAR index accessor of the given component type (U8, U16 or U32).
     pub fn indices(&mut self, data: &[u32], component: u32) -> usize {
         let bytes: Vec<u8> = match component {

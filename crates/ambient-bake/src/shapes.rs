@@ -124,40 +124,31 @@ pub fn well(r: f32, h: f32, outer: f32, segments: u32, rings: u32) -> Mesh {
     m
 }
 
+/// The six faces of an axis-aligned box: outward normal `n` and in-face axes `u`, `v` with `u × v = n`.
+fn box_faces() -> impl Iterator<Item = (Vec3, Vec3, Vec3)> {
+    (0..3).flat_map(|axis| {
+        [-1.0f32, 1.0].map(move |sign| {
+            let n = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
+            let u = Vec3::from_array(std::array::from_fn(|k| if k == (axis + 1) % 3 { 1.0 } else { 0.0 }));
+            (n, u, n.cross(u))
+        })
+    })
+}
+
 /// An axis-aligned box with flat faces (each face its own four vertices), facing outwards.
 pub fn cuboid(center: Vec3, half: Vec3) -> Mesh {
-    let mut m = Mesh::default();
-    for axis in 0..3 {
-        for sign in [-1.0f32, 1.0] {
-            let n = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
-            // Two in-face axes with u × v = n.
-            let u = Vec3::from_array(std::array::from_fn(|k| if k == (axis + 1) % 3 { 1.0 } else { 0.0 }));
-            let v = n.cross(u);
-            let base = m.positions.len() as u32;
-            for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                m.positions.push(center + half * (n + a * u + b * v));
-                m.normals.push(n);
-            }
-            m.triangles.extend([[base, base + 1, base + 2], [base, base + 2, base + 3]]);
-        }
-    }
-    m
+    grid_box(center, half, 1)
 }
 
 /// An axis-aligned box whose six faces are `n × n` grids (flat normals, outward winding): finely
 /// enough tessellated for per-vertex data to show contact shadows along its edges.
 pub fn grid_box(center: Vec3, half: Vec3, n: u32) -> Mesh {
     let mut m = Mesh::default();
-    for axis in 0..3 {
-        for sign in [-1.0f32, 1.0] {
-            let nrm = Vec3::from_array(std::array::from_fn(|k| if k == axis { sign } else { 0.0 }));
-            let u = Vec3::from_array(std::array::from_fn(|k| if k == (axis + 1) % 3 { 1.0 } else { 0.0 }));
-            let v = nrm.cross(u);
-            let mut face =
-                Mesh::grid(n, n, false, |a, b| center + half * (nrm + (2.0 * a - 1.0) * u + (2.0 * b - 1.0) * v));
-            face.normals = vec![nrm; face.positions.len()];
-            m.append(face);
-        }
+    for (nrm, u, v) in box_faces() {
+        let mut face =
+            Mesh::grid(n, n, false, |a, b| center + half * (nrm + (2.0 * a - 1.0) * u + (2.0 * b - 1.0) * v));
+        face.normals = vec![nrm; face.positions.len()];
+        m.append(face);
     }
     m
 }

@@ -37,21 +37,7 @@ fn seeds() -> Vec<GltfBuilder> {
     b.json["extensionsRequired"] = json!(["KHR_mesh_quantization"]);
     b.json["extensionsUsed"] = json!(["KHR_mesh_quantization"]);
     let p = b.vec3(&quad);
-    let mut bytes = Vec::new();
-    for q in &quad {
-        for c in q {
-            bytes.extend_from_slice(&((c * 32767.0) as i16).to_le_bytes());
-        }
-        bytes.extend_from_slice(&[0, 0]);
-    }
-    let v = b.view(&bytes, Some(8));
-    let q16 = b.accessor(
-        Some(v),
-        component::I16,
-        4,
-        "VEC3",
-        json!({"normalized": true, "min": [0, 0, -32767], "max": [32767, 0, 0]}),
-    );
+    let q16 = b.vec3_i16_normalized(&quad);
     let cv = b.view(&[255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 9, 9, 9, 9], None);
     let col = b.accessor(Some(cv), component::U8, 4, "VEC4", json!({"normalized": true}));
     let si = b.view(&[1, 0, 3, 0], None);

@@ -197,22 +197,7 @@ fn mesh_quantization_normalized_and_integer_attributes() {
     b.json["extensionsUsed"] = json!(["KHR_mesh_quantization"]);
     b.json["extensionsRequired"] = json!(["KHR_mesh_quantization"]);
     // i16 normalized positions (stride 8: VEC3 padded to 4-byte alignment), scaled back by the node.
-    let q16: Vec<[i16; 3]> = QUAD.iter().map(|p| p.map(|c| (c * 32767.0) as i16)).collect();
-    let mut bytes = Vec::new();
-    for p in &q16 {
-        for c in p {
-            bytes.extend_from_slice(&c.to_le_bytes());
-        }
-        bytes.extend_from_slice(&[0, 0]);
-    }
-    let v16 = b.view(&bytes, Some(8));
-    let p16 = b.accessor(
-        Some(v16),
-        component::I16,
-        4,
-        "VEC3",
-        json!({"normalized": true, "min": [0, 0, -32767], "max": [32767, 0, 0]}),
-    );
+    let p16 = b.vec3_i16_normalized(&QUAD);
     // i8 normalized normals (stride 4), all +Y.
     let n8 = b.view(&[0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0, 0], Some(4));
     let n8 = b.accessor(Some(n8), component::I8, 4, "VEC3", json!({"normalized": true}));
@@ -280,6 +265,13 @@ fn broken_files_give_clear_errors() {
     edit("external buffer, no folder", &|d| d["buffers"][0]["uri"] = json!("missing.bin"), "missing.bin");
     edit("bad base64", &|d| d["buffers"][0]["uri"] = json!("data:application/octet-stream;base64,@@@"), "base64");
     edit("cycle", &|d| d["nodes"][0]["children"] = json!([0]), "cycle");
+    edit(
+        "two parents",
+        &|d| {
+            d["nodes"] = json!([{"mesh": 0, "children": [1, 1]}, {"mesh": 0}]);
+        },
+        "two parents",
+    );
     edit("empty scene", &|d| d["scenes"][0]["nodes"] = json!([]), "no triangles");
     edit("bad default scene", &|d| d["scene"] = json!(3), "default scene 3");
     edit("lines only", &|d| d["meshes"][0]["primitives"][0]["mode"] = json!(1), "no triangles");
