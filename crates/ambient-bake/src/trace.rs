@@ -162,6 +162,9 @@ impl Tracer {
     }
 }
 
+/// Traversal stack entries: depth ≤ 32 (obvhs's limit) with at most 7 siblings pending per level.
+const STACK: usize = 256;
+
 /// One BVH node with its eight child boxes as floats, structure of arrays: children 0–3 and 4–7 in
 /// two `Vec4`s per bound (SSE on x86). obvhs's compressed nodes spend most of a node visit turning
 /// their 8-bit child planes into floats; decoding them once at build time removes that from every
@@ -247,10 +250,12 @@ impl Tracer {
     /// test needs no entry clamp and takes `t_far ≥ 0`), with tangent-plane culling of triangles when
     /// `normal` is given (`d · normal ≥ 0` promised by the caller).
     pub fn occluded_wide(&self, origin: Vec3A, dir: Vec3A, normal: Option<Vec3A>, tmax: f32, near: f32) -> bool {
-        !self.wide.is_empty() && self.occluded_wide_from(0, origin, dir, normal, tmax, near)
+        !self.wide.is_empty() && self.occluded_wide_from(0, origin, dir, normal, tmax, near, &mut [0; STACK])
     }
 
-    /// [`Tracer::occluded_wide`] in the subtree of node `start`.
+    /// [`Tracer::occluded_wide`] in the subtree of node `start`, with the caller's traversal stack
+    /// (reused across calls: a bundle hands many rays to this, and zeroing 1 KiB each time showed).
+    #[allow(clippy::too_many_arguments)]
     fn occluded_wide_from(
         &self,
         start: u32,
@@ -259,6 +264,7 @@ impl Tracer {
         normal: Option<Vec3A>,
         tmax: f32,
         near: f32,
+        stack: &mut [u32; STACK],
     ) -> bool {
         let ray = Ray::new(origin, dir, -FP_BAND, tmax);
         let inv = ray.inv_direction;
@@ -266,8 +272,6 @@ impl Tracer {
         let oi = origin * inv;
         let (ox, oy, oz) = (Vec4::splat(oi.x), Vec4::splat(oi.y), Vec4::splat(oi.z));
         let tmax4 = Vec4::splat(tmax);
-        // Depth ≤ 32 (obvhs's limit) with at most 7 siblings pending per level.
-        let mut stack = [0u32; 256];
         stack[0] = start;
         let mut sp = 1usize;
         while sp > 0 {
@@ -421,6 +425,7 @@ impl Tracer {
         let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
         let mut alive = all;
         let mut stack: Vec<(u32, u64)> = Vec::with_capacity(64);
+        let mut ray_stack = [0u32; STACK];
         stack.push((0, all));
         let o = bundle.origin;
         while let Some((ni, mask)) = stack.pop() {
@@ -433,7 +438,7 @@ impl Tracer {
                 while m != 0 {
                     let r = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    if self.occluded_wide_from(ni, o, bundle.direction(r), bundle.normal, tmax, near) {
+                    if self.occluded_wide_from(ni, o, bundle.direction(r), bundle.normal, tmax, near, &mut ray_stack) {
                         alive &= !(1u64 << r);
                     }
                 }
