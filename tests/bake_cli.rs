@@ -273,7 +273,8 @@ fn scanned_bunny_bakes() {
 #[test]
 fn default_scene_bakes_without_a_file() {
     let dir = tempfile::tempdir().unwrap();
-    let csv = dir.path().join("default.csv");
+    // The CSV's folder is created if missing.
+    let csv = dir.path().join("new folder").join("default.csv");
     let o = ambient(&dir.path().join("cache"), &["bake", "--rays", "64", "--csv", csv.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let rows = parse_csv(&csv);

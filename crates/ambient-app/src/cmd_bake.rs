@@ -127,6 +127,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 pub const CSV_HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha";
 
 fn write_csv(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
     let file = std::fs::File::create(path)?;
     let mut w = std::io::BufWriter::new(file);
     writeln!(w, "{CSV_HEADER}")?;
