@@ -58,6 +58,13 @@ pub struct Bounds {
 }
 
 impl Bounds {
+    /// The bounds of `points`, `None` when there are none.
+    pub fn of(points: &[Vec3]) -> Option<Bounds> {
+        let first = *points.first()?;
+        let (min, max) = points.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
+        Some(Bounds { min, max })
+    }
+
     /// The length of the diagonal.
     pub fn diagonal(&self) -> f32 {
         (self.max - self.min).length()
@@ -77,9 +84,7 @@ impl Scene {
 
     /// The bounds of all vertices, `None` for an empty scene.
     pub fn bounds(&self) -> Option<Bounds> {
-        let first = *self.positions.first()?;
-        let (min, max) = self.positions.iter().fold((first, first), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-        Some(Bounds { min, max })
+        Bounds::of(&self.positions)
     }
 
     /// Records a problem that was skipped safely.

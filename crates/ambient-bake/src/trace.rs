@@ -76,13 +76,11 @@ impl Tracer {
     }
 
     /// Builds with explicit obvhs parameters and box padding (`None`: obvhs's own medium build, unpadded).
-    pub fn build(positions: &[Vec3], triangles: &[[u32; 3]], params: Option<(BvhBuildParams, f32)>) -> Self {
+    fn build(positions: &[Vec3], triangles: &[[u32; 3]], params: Option<(BvhBuildParams, f32)>) -> Self {
         let start = Instant::now();
-        let (lo, hi) = positions
-            .iter()
-            .fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| (lo.min(p), hi.max(p)));
-        let center = if positions.is_empty() { Vec3::ZERO } else { 0.5 * (lo + hi) };
-        let diag = (hi - lo).length();
+        let bounds = crate::scene::Bounds::of(positions);
+        let center = bounds.map_or(Vec3::ZERO, |b| b.center());
+        let diag = bounds.map_or(0.0, |b| b.diagonal());
         let scale = if diag.is_finite() && diag > 0.0 { 1.0 / diag } else { 1.0 };
         let local = |p: Vec3| Vec3A::from((p - center) * scale);
         let tris: Vec<Triangle> = triangles
@@ -143,16 +141,13 @@ impl Tracer {
     /// Distances below 2·10⁻⁴ for `tmax` are traversed as 2·10⁻⁴ (obvhs's node clamp) and the hit
     /// distance checked against `tmax` exactly.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
-        let mut ray = Ray::new(origin, dir, -FP_BAND, tmax.max(BOX_PADDING));
-        if tmax < BOX_PADDING {
-            return self.occluded_short(&mut ray, tmax, near);
-        }
+        let ray = Ray::new(origin, dir, -FP_BAND, tmax.max(BOX_PADDING));
         let mut state = self.bvh.new_traversal(ray.direction);
         let mut node;
         let mut blocked = false;
         'outer: {
             traverse!(self.bvh, node, state, node.intersect_ray(&ray, state.oct_inv4), {
-                if blocks(&self.ordered[state.primitive_id as usize], &ray, near) {
+                if blocks(&self.ordered[state.primitive_id as usize], &ray, tmax, near) {
                     blocked = true;
                     break 'outer;
                 }
@@ -304,32 +299,13 @@ impl Tracer {
                     if normal.is_some_and(|n| behind(tri, origin, n)) {
                         continue;
                     }
-                    let t = tri.intersect(&ray);
-                    if t < f32::INFINITY && (t >= near || tri.ng.dot(dir) > 0.0) {
+                    if blocks(tri, &ray, tmax, near) {
                         return true;
                     }
                 }
             }
         }
         false
-    }
-
-    /// [`Tracer::occluded`] for `tmax` below the node clamp: traverse to the clamp, test `t ≤ tmax`.
-    fn occluded_short(&self, ray: &mut Ray, tmax: f32, near: f32) -> bool {
-        let mut blocked = false;
-        let mut state = self.bvh.new_traversal(ray.direction);
-        let mut node;
-        'outer: {
-            traverse!(self.bvh, node, state, node.intersect_ray(ray, state.oct_inv4), {
-                let tri = &self.ordered[state.primitive_id as usize];
-                let t = tri.intersect(ray);
-                if t <= tmax && (t >= near || tri.ng.dot(ray.direction) > 0.0) {
-                    blocked = true;
-                    break 'outer;
-                }
-            });
-        }
-        blocked
     }
 }
 
@@ -582,12 +558,14 @@ fn build_padded(tris: &[Triangle], params: BvhBuildParams, pad: f32) -> CwBvh {
     bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false)
 }
 
-/// Whether `tri` blocks `ray` under the near-hit rule of [`Tracer::occluded`].
+/// Whether `tri` blocks `ray` at `t ≤ tmax` under the near-hit rule of [`Tracer::occluded`]
+/// (`ray.tmax` may exceed `tmax`: obvhs's node clamp needs at least 2·10⁻⁴).
 #[inline(always)]
-fn blocks(tri: &RtTriangle, ray: &Ray, near: f32) -> bool {
+fn blocks(tri: &RtTriangle, ray: &Ray, tmax: f32, near: f32) -> bool {
     let t = tri.intersect(ray);
-    // `ng` is −(counter-clockwise normal): `ng · d > 0` means the ray meets the front face.
-    t < f32::INFINITY && (t >= near || tri.ng.dot(ray.direction) > 0.0)
+    // `intersect` returns infinity for a miss; `ng` is −(counter-clockwise normal): `ng · d > 0`
+    // means the ray meets the front face.
+    t < f32::INFINITY && t <= tmax && (t >= near || tri.ng.dot(ray.direction) > 0.0)
 }
 
 #[cfg(test)]
