@@ -1,5 +1,6 @@
 //! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η LUT;
-//! `cargo xtask scenes [--check]` the procedural scenes in `assets/scenes/`.
+//! `cargo xtask scenes [--check]` the procedural scenes in `assets/scenes/`; `cargo xtask golden --update`
+//! re-renders the golden images in `tests/golden/` (the only way they are rewritten).
 
 use std::path::{Path, PathBuf};
 
@@ -29,6 +30,12 @@ enum Task {
         #[arg(long)]
         check: bool,
     },
+    /// Re-render the golden images tests/golden/*.png on this machine's GPU (lavapipe).
+    Golden {
+        /// Required: rewriting references is always explicit.
+        #[arg(long)]
+        update: bool,
+    },
 }
 
 fn workspace_root() -> PathBuf {
@@ -52,6 +59,24 @@ fn main() -> anyhow::Result<()> {
                     println!("wrote {}", p.display());
                 }
             }
+        }
+        Task::Golden { update } => {
+            if !update {
+                bail!(
+                    "`cargo xtask golden --update` rewrites tests/golden/*.png; the check is `cargo test --test golden`"
+                );
+            }
+            let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+            let status = std::process::Command::new(cargo)
+                .current_dir(workspace_root())
+                .args(["test", "-p", "ambient-app", "--test", "golden", "--", "--nocapture"])
+                .env("AMBIENT_UPDATE_GOLDEN", "1")
+                .status()
+                .context("running cargo test --test golden")?;
+            if !status.success() {
+                bail!("rendering the golden images failed");
+            }
+            println!("rewrote tests/golden/*.png: review them (git diff) and commit");
         }
         Task::Scenes { check } => {
             let dir = workspace_root().join("assets").join("scenes");

@@ -22,9 +22,9 @@ pub struct Args {
     height: u32,
 }
 
-const FONT: &str = "sans-serif";
+pub const FONT: &str = "sans-serif";
 
-fn register_font() -> anyhow::Result<()> {
+pub fn register_font() -> anyhow::Result<()> {
     plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
         .map_err(|_| anyhow!("the embedded font could not be loaded"))
 }

@@ -4,6 +4,9 @@ mod cmd_bake;
 mod cmd_eta;
 mod cmd_lut;
 mod cmd_plot;
+mod cmd_reference;
+mod cmd_render;
+mod images;
 mod spec;
 
 use clap::{Parser, Subcommand};
@@ -19,6 +22,14 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render a baked scene headless on the GPU with one model or debug view (.png or .exr).
+    Render(cmd_render::Args),
+    /// The paper's Fig. 3: the same view in the three models side by side, labelled.
+    Figure3(cmd_render::FigureArgs),
+    /// Render the ground truth on the CPU: the exact ambient integral per pixel by Monte Carlo.
+    Reference(cmd_reference::Args),
+    /// Render each model on the GPU and the ground truth on the CPU; report RMSE and PSNR.
+    Compare(cmd_reference::CompareArgs),
     /// Bake the per-vertex unblocked-cone data (V_u, V_c, bent normal, aperture) of a glTF scene.
     Bake(cmd_bake::Args),
     /// Print η(θ, n), the convex Phong ambient term of eq. (16), for every (θ, n) pair.
@@ -44,6 +55,10 @@ fn main() -> std::process::ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Render(args) => cmd_render::run(&args),
+        Command::Figure3(args) => cmd_render::run_figure(&args),
+        Command::Reference(args) => cmd_reference::run(&args),
+        Command::Compare(args) => cmd_reference::run_compare(&args),
         Command::Bake(args) => cmd_bake::run(&args),
         Command::Eta(args) => cmd_eta::run(&args),
         Command::Lut(args) => cmd_lut::run(&args),

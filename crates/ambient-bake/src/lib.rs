@@ -13,6 +13,7 @@ pub use gltf_load::{SceneError, load, load_slice};
 pub use scene::{Bounds, PrimitiveInstance, Scene};
 pub mod bake;
 pub mod cache;
+pub mod reference;
 pub mod subdivide;
 pub mod trace;
 

@@ -77,6 +77,20 @@ impl Bounds {
 }
 
 impl Scene {
+    /// Per-vertex albedo for rendering with colours: `COLOR_0` × the instance's base-colour factor.
+    pub fn albedo(&self) -> Vec<[f32; 4]> {
+        let mut out = self.colors.clone();
+        for inst in &self.instances {
+            let range = inst.first_vertex as usize..(inst.first_vertex + inst.vertex_count) as usize;
+            for c in out.get_mut(range).into_iter().flatten() {
+                for (v, f) in c.iter_mut().zip(inst.base_color) {
+                    *v *= f;
+                }
+            }
+        }
+        out
+    }
+
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()

@@ -157,6 +157,20 @@ impl Tracer {
     }
 }
 
+impl Tracer {
+    /// The closest triangle a world-space ray meets at `t > 0` (either side): `(triangle index in
+    /// the order given to [`Tracer::new`], world distance)`. For primary rays of the reference renderer.
+    pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32)> {
+        let ray = Ray::new(self.to_local(origin), Vec3A::from(dir), 0.0, f32::INFINITY);
+        let mut hit = obvhs::ray::RayHit::none();
+        let found = self
+            .bvh
+            .ray_traverse(ray, &mut hit, |r, id| self.triangles[self.bvh.primitive_indices[id] as usize].intersect(r));
+        (found && hit.t.is_finite())
+            .then(|| (self.bvh.primitive_indices[hit.primitive_id as usize], hit.t / self.scale))
+    }
+}
+
 /// Traversal stack entries: depth ≤ 32 (obvhs's limit) with at most 7 siblings pending per level.
 const STACK: usize = 256;
 

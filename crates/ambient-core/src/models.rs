@@ -30,6 +30,160 @@ pub fn phong(k_d: f64, k_s: f64, n: f64, i_a: f64, v_c: f64, theta: f64) -> f64 
     lambert(k_d, i_a, v_c) + k_s * HEMISPHERE_SOLID_ANGLE * i_a * crate::eta::eta(theta, n)
 }
 
+/// Everything a renderer can draw: the three models of DESIGN.md §2 and the debug views.
+///
+/// This enum is the one definition of the ids: the WGSL constants (`MODEL_TRADITIONAL`, …) are
+/// generated from it by [`Model::wgsl_constants`], so Rust and the shaders cannot disagree.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum Model {
+    /// `k_a · 2π i_a · V_u` (eqs. (1), (2)).
+    Traditional = 0,
+    /// `k_d · π i_a · V_c` (eq. (5), corrected constant).
+    Lambert = 1,
+    /// `k_d · π i_a · V_c + k_s · 2π i_a · η(θ, n)` (eqs. (9), (16)).
+    Phong = 2,
+    /// Debug: `V_u` as grey.
+    VU = 16,
+    /// Debug: `V_c` as grey.
+    VC = 17,
+    /// Debug: the bent normal `B` as colour `(B + 1) / 2`.
+    BentNormal = 18,
+    /// Debug: the aperture `α / 90°` as grey (`cos α = 1 − V_u`).
+    Aperture = 19,
+    /// Debug: `(n + 1) · η(θ, n)` from the LUT as grey (1 facing the eye, ½ at grazing).
+    Eta = 20,
+    /// Debug: `max(N·V, 0)` as grey.
+    NDotV = 21,
+}
+
+impl Model {
+    /// Every model and debug view, in the order the CLI and the viewer list them.
+    pub const ALL: [Model; 9] = [
+        Model::Traditional,
+        Model::Lambert,
+        Model::Phong,
+        Model::VU,
+        Model::VC,
+        Model::BentNormal,
+        Model::Aperture,
+        Model::Eta,
+        Model::NDotV,
+    ];
+
+    /// The three reflection models (not the debug views).
+    pub const REFLECTION: [Model; 3] = [Model::Traditional, Model::Lambert, Model::Phong];
+
+    /// The id the shaders switch on.
+    pub fn id(self) -> u32 {
+        self as u32
+    }
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Model::Traditional => "traditional",
+            Model::Lambert => "lambert",
+            Model::Phong => "phong",
+            Model::VU => "v-u",
+            Model::VC => "v-c",
+            Model::BentNormal => "bent-normal",
+            Model::Aperture => "aperture",
+            Model::Eta => "eta",
+            Model::NDotV => "n-dot-v",
+        }
+    }
+
+    /// A label for figures and the viewer.
+    pub fn title(self) -> &'static str {
+        match self {
+            Model::Traditional => "Traditional (ambient occlusion)",
+            Model::Lambert => "Generalised Lambert",
+            Model::Phong => "Generalised Phong",
+            Model::VU => "V_u (unoccluded fraction)",
+            Model::VC => "V_c (cosine-weighted visibility)",
+            Model::BentNormal => "Bent normal",
+            Model::Aperture => "Aperture α / 90°",
+            Model::Eta => "(n+1)·η(θ, n)",
+            Model::NDotV => "N·V",
+        }
+    }
+
+    /// Looks a model up by [`Model::name`].
+    pub fn from_name(name: &str) -> Option<Model> {
+        Model::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// Whether this is a debug view (shown as is: no exposure).
+    pub fn is_debug(self) -> bool {
+        !Model::REFLECTION.contains(&self)
+    }
+
+    /// The WGSL name of the id constant, e.g. `MODEL_BENT_NORMAL`.
+    pub fn wgsl_name(self) -> String {
+        format!("MODEL_{}", self.name().replace('-', "_").to_uppercase())
+    }
+
+    /// `const MODEL_…: u32 = …u;` for every model: prepended to the shaders.
+    pub fn wgsl_constants() -> String {
+        Model::ALL.iter().map(|m| format!("const {}: u32 = {}u;\n", m.wgsl_name(), m.id())).collect()
+    }
+}
+
+impl std::fmt::Display for Model {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Model {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Model::from_name(s).ok_or_else(|| {
+            let names: Vec<&str> = Model::ALL.iter().map(|m| m.name()).collect();
+            format!("unknown model '{s}' (expected one of: {})", names.join(", "))
+        })
+    }
+}
+
+/// The material and light of DESIGN.md §2: ambient radiance `i_a`, the coefficients `k_a`, `k_d`,
+/// `k_s` and the (real) Phong exponent `n`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Ambient radiance.
+    pub i_a: f32,
+    /// Ambient coefficient of the traditional model.
+    pub k_a: f32,
+    /// Diffuse coefficient.
+    pub k_d: f32,
+    /// Specular coefficient.
+    pub k_s: f32,
+    /// Phong exponent (real, ≥ 0).
+    pub n: f32,
+}
+
+impl Default for Material {
+    /// `k_a = k_d / 2`, so that the traditional and the generalised Lambert models agree on convex
+    /// surfaces (the corrected eq. (6)); `k_d = 0.6`, `k_s = 1`, `n = 10`, `i_a = 0.25`: an
+    /// unoccluded point seen head-on has radiance `i_a (k_d π + k_s 2π/(n+1)) ≈ 0.471 + 0.143 = 0.614`,
+    /// mid-grey on screen at exposure 1, with room for the specular term to show.
+    fn default() -> Self {
+        Material { i_a: 0.25, k_a: 0.3, k_d: 0.6, k_s: 1.0, n: 10.0 }
+    }
+}
+
+impl Material {
+    /// Checks every value is finite and non-negative.
+    pub fn validate(&self) -> Result<(), String> {
+        for (name, v) in [("ia", self.i_a), ("ka", self.k_a), ("kd", self.k_d), ("ks", self.k_s), ("n", self.n)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("--{name} {v}: must be finite and >= 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,6 +227,31 @@ mod tests {
     fn traditional_matches_lambert_with_half_kd_when_convex() {
         let k_d = 0.8;
         assert!((traditional(k_d / 2.0, 1.3, 1.0) - lambert(k_d, 1.3, 1.0)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn model_names_round_trip_and_ids_are_unique() {
+        let mut ids: Vec<u32> = Model::ALL.iter().map(|m| m.id()).collect();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), Model::ALL.len());
+        for m in Model::ALL {
+            assert_eq!(m.name().parse::<Model>(), Ok(m));
+        }
+        assert!("bogus".parse::<Model>().unwrap_err().contains("traditional"));
+        assert!(Model::wgsl_constants().contains("const MODEL_BENT_NORMAL: u32 = 18u;"));
+    }
+
+    /// The default material keeps an unoccluded, head-on point displayable at exposure 1 and makes
+    /// the traditional and Lambert models agree on convex surfaces.
+    #[test]
+    fn default_material_is_consistent() {
+        let m = Material::default();
+        let (ia, ka, kd, ks, n) =
+            (f64::from(m.i_a), f64::from(m.k_a), f64::from(m.k_d), f64::from(m.k_s), f64::from(m.n));
+        let head_on = phong(kd, ks, n, ia, 1.0, 0.0);
+        assert!(head_on > 0.5 && head_on < 1.0, "{head_on}");
+        assert!((traditional(ka, ia, 1.0) - lambert(kd, ia, 1.0)).abs() < 1e-6);
     }
 
     /// The convex Phong term is the Lambert term plus `k_s 2π i_a η`; at θ = 0 that is

@@ -5,6 +5,16 @@ pub const ETA_LUT: &str = include_str!("../../../shaders/eta_lut.wgsl");
 /// `shaders/eta_lut_probe.wgsl`: the compute shader of the GPU LUT test.
 pub const ETA_LUT_PROBE: &str = include_str!("../../../shaders/eta_lut_probe.wgsl");
 
+/// `shaders/models.wgsl`: the reflection models as pure functions.
+pub const MODELS: &str = include_str!("../../../shaders/models.wgsl");
+/// `shaders/ambient.wgsl`: the scene renderer's bindings and entry points.
+pub const AMBIENT: &str = include_str!("../../../shaders/ambient.wgsl");
+
+/// The scene renderer's module: the generated model ids, [`ETA_LUT`], [`MODELS`], [`AMBIENT`].
+pub fn ambient_source() -> String {
+    compose(&[&ambient_core::models::Model::wgsl_constants(), ETA_LUT, MODELS, AMBIENT])
+}
+
 /// Concatenate WGSL parts, in order, into one module source.
 pub fn compose(parts: &[&str]) -> String {
     parts.join("\n")
@@ -34,6 +44,61 @@ mod tests {
     fn shaders_validate() {
         validate("eta_lut.wgsl", ETA_LUT);
         validate("eta_lut.wgsl + eta_lut_probe.wgsl", &eta_lut_probe_source());
+        validate("ambient.wgsl", &ambient_source());
+    }
+
+    /// Size and member offsets of a WGSL struct.
+    fn wgsl_layout(module: &naga::Module, name: &str) -> (usize, Vec<(String, usize)>) {
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        let (handle, ty) =
+            module.types.iter().find(|(_, t)| t.name.as_deref() == Some(name)).unwrap_or_else(|| panic!("{name}"));
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else { panic!("{name} is not a struct") };
+        let members = members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize)).collect();
+        (layouter[handle].size as usize, members)
+    }
+
+    /// The Rust `Globals` and the WGSL struct have the same size and field offsets.
+    #[test]
+    fn globals_layout_matches_wgsl() {
+        let module = validate("ambient.wgsl", &ambient_source());
+        let (size, members) = wgsl_layout(&module, "Globals");
+        assert_eq!(size, std::mem::size_of::<crate::renderer::Globals>());
+        let expected: Vec<(String, usize)> =
+            crate::renderer::Globals::FIELD_OFFSETS.iter().map(|(n, o)| ((*n).to_owned(), *o)).collect();
+        assert_eq!(members, expected);
+    }
+
+    /// The vertex buffer layout built from `GpuVertex` feeds the shader's `VertexIn` locations with
+    /// matching types, and every model id the Rust side knows has a case in the shader's switch.
+    #[test]
+    fn vertex_layout_and_model_cases_match_wgsl() {
+        let module = validate("ambient.wgsl", &ambient_source());
+        let ep = module.entry_points.iter().find(|e| e.name == "vs_main").expect("vs_main");
+        let mut inputs: Vec<(u32, String)> = Vec::new();
+        for arg in &ep.function.arguments {
+            let naga::TypeInner::Struct { members, .. } = &module.types[arg.ty].inner else { continue };
+            for m in members {
+                if let Some(naga::Binding::Location { location, .. }) = m.binding {
+                    let width = match module.types[m.ty].inner {
+                        naga::TypeInner::Vector { size, .. } => size as u32,
+                        naga::TypeInner::Scalar(_) => 1,
+                        _ => 0,
+                    };
+                    inputs.push((location, format!("Float32x{width}")));
+                }
+            }
+        }
+        inputs.sort();
+        let mut attrs: Vec<(u32, String)> = crate::renderer::GpuVertex::ATTRIBUTES
+            .iter()
+            .map(|a| (a.shader_location, format!("{:?}", a.format)))
+            .collect();
+        attrs.sort();
+        assert_eq!(inputs, attrs);
+        for m in ambient_core::models::Model::ALL {
+            assert!(MODELS.contains(&format!("case {}:", m.wgsl_name())), "no case for {m} in models.wgsl");
+        }
     }
 
     /// The Rust `EtaLutParams` and the WGSL struct have the same size and field offsets.

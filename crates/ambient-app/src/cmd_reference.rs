@@ -1,0 +1,223 @@
+//! `ambient reference` (the CPU ground truth) and `ambient compare` (GPU models against it).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use ambient_bake::reference::{self, ReferenceImage, ReferenceSettings};
+use ambient_bake::trace::{BuildQuality, Tracer};
+use ambient_bake::{BakeSettings, Scene};
+use ambient_core::models::Model;
+use ambient_render::renderer;
+use anyhow::{Context, anyhow, bail};
+
+use crate::cmd_bake::{self, BakeArgs};
+use crate::cmd_render::{Gpu, ViewArgs};
+use crate::images;
+
+/// Default size of reference renders.
+const DEFAULT_SIZE: (u32, u32) = (480, 270);
+
+/// Render the ground truth on the CPU: the exact ambient integral per pixel by Monte Carlo.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The scene: a .gltf or .glb file. Default: the embedded scene.
+    scene: Option<PathBuf>,
+    /// traditional, lambert, phong, v-u or v-c.
+    #[arg(long, default_value = "phong")]
+    model: Model,
+    /// Samples per pixel (each one primary ray and one or two visibility rays).
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// Seed of the deterministic sample sequence.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output file: .png (displayed) or .exr (linear radiance).
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+    #[command(flatten)]
+    view: ViewArgs,
+    /// The bake options: the offset and maximum distance define "unblocked"; --max-edge the surface.
+    #[command(flatten)]
+    bake: BakeArgs,
+}
+
+/// A scene and its BVH for the reference.
+pub struct Ground {
+    scene: Scene,
+    tracer: Tracer,
+    settings: BakeSettings,
+}
+
+impl Ground {
+    /// Loads (and subdivides) the scene and builds its BVH.
+    pub fn new(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<Ground> {
+        let settings = bake.settings();
+        let scene = cmd_bake::load_scene(scene, &settings)?;
+        scene.validate().map_err(|e| anyhow!("{}: {e}", scene.source))?;
+        let tracer = Tracer::new(&scene.positions, &scene.triangles, BuildQuality::High);
+        Ok(Ground { scene, tracer, settings })
+    }
+
+    /// Renders `model`.
+    pub fn render(
+        &self,
+        view: &ViewArgs,
+        model: Model,
+        size: (u32, u32),
+        spp: u32,
+        seed: u64,
+    ) -> anyhow::Result<ReferenceImage> {
+        let bounds = self.scene.bounds().ok_or_else(|| anyhow!("{}: the scene is empty", self.scene.source))?;
+        let camera = view.camera((bounds.min, bounds.max), size)?;
+        let start = Instant::now();
+        let image = reference::render(
+            &self.scene,
+            &self.tracer,
+            &camera,
+            size,
+            model,
+            &view.material()?,
+            &self.settings,
+            &ReferenceSettings { spp, use_color: view.vertex_colors, seed },
+        )?;
+        let secs = start.elapsed().as_secs_f64();
+        log::info!(
+            "reference {model}: {}x{} at {spp} spp, {:.1} Mrays in {secs:.1} s ({:.2} Mrays/s)",
+            size.0,
+            size.1,
+            image.rays as f64 / 1e6,
+            image.rays as f64 / 1e6 / secs.max(1e-9)
+        );
+        Ok(image)
+    }
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let kind = images::kind(&args.out)?;
+    let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
+    let size = args.view.size.unwrap_or(DEFAULT_SIZE);
+    let image = ground.render(&args.view, args.model, size, args.spp, args.seed)?;
+    write(&args.out, kind, &image, args.view.exposure, args.model)?;
+    let noise = image.std_error.iter().map(|&e| f64::from(e)).sum::<f64>() / image.std_error.len().max(1) as f64;
+    println!("wrote {} (mean standard error per pixel {noise:.2e})", args.out.display());
+    Ok(())
+}
+
+fn write(path: &Path, kind: images::Kind, image: &ReferenceImage, exposure: f32, model: Model) -> anyhow::Result<()> {
+    match kind {
+        images::Kind::Exr => images::write_exr(path, image.width, image.height, &image.pixels),
+        images::Kind::Png => {
+            let shown: Vec<[f32; 4]> =
+                image.pixels.iter().map(|&p| images::display(p, exposure, model.is_debug())).collect();
+            images::write_png(path, image.width, image.height, &shown)
+        }
+    }
+}
+
+/// Render each model on the GPU and the ground truth on the CPU; report RMSE and PSNR per model.
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// The scene: a .gltf or .glb file. Default: the embedded scene.
+    scene: Option<PathBuf>,
+    /// The models to compare (comma list).
+    #[arg(long, value_delimiter = ',', default_values_t = Model::REFLECTION)]
+    models: Vec<Model>,
+    /// Samples per pixel of the reference.
+    #[arg(long, default_value_t = 256)]
+    spp: u32,
+    /// GPU samples per pixel along each axis (ordered-grid supersampling), so that silhouettes are
+    /// filtered like the reference's jittered samples; 1 compares raw single-sample renders.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=8))]
+    gpu_supersampling: u32,
+    /// Seed of the reference's sample sequence.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write the table as JSON: {"models": {"lambert": {"rmse": …, "psnr": …}, …}, …}.
+    #[arg(long, value_name = "FILE")]
+    json: Option<PathBuf>,
+    /// Write per model the GPU and reference EXRs and a PNG of |GPU − reference| into this folder.
+    #[arg(long, value_name = "DIR")]
+    images: Option<PathBuf>,
+    #[command(flatten)]
+    view: ViewArgs,
+    #[command(flatten)]
+    bake: BakeArgs,
+}
+
+pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
+    if let Some(m) = args.models.iter().find(|m| !reference::supports(**m)) {
+        bail!("--models: {m} has no reference (use traditional, lambert, phong, v-u, v-c)");
+    }
+    let size = args.view.size.unwrap_or(DEFAULT_SIZE);
+    let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
+    let bake = cmd_bake::bake_scene(&ground.scene, &args.bake)?;
+    let gpu = Gpu::new(&ground.scene, &bake)?;
+    let renderer = gpu.renderer(renderer::LINEAR_FORMAT)?;
+    let mut table = BTreeMap::new();
+    println!(
+        "{:<12} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",
+        "model",
+        "RMSE",
+        "PSNR dB",
+        "bias",
+        "ref noise",
+        "RMSE-noise",
+        args.spp,
+        size.0,
+        size.1,
+        args.gpu_supersampling,
+        args.gpu_supersampling
+    );
+    for &model in &args.models {
+        let frame = args.view.frame(model, &gpu.mesh, size)?;
+        let image = gpu.render_supersampled(&renderer, &frame, size, args.gpu_supersampling)?;
+        let truth = ground.render(&args.view, model, size, args.spp, args.seed)?;
+        let e = images::error(&image.pixels, &truth.pixels, &truth.std_error);
+        println!(
+            "{:<12} {:>10.5} {:>9.2} {:>+11.5} {:>10.5} {:>10.5}",
+            model.name(),
+            e.rmse,
+            e.psnr,
+            e.mean_difference,
+            e.reference_noise,
+            e.rmse_without_noise
+        );
+        if let Some(dir) = &args.images {
+            let name = model.name();
+            images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
+            images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
+            write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
+        }
+        table.insert(model.name().to_owned(), e);
+    }
+    if let Some(path) = &args.json {
+        let json = serde_json::json!({
+            "scene": ground.scene.source,
+            "size": [size.0, size.1],
+            "spp": args.spp,
+            "adapter": gpu.ctx.adapter_name(),
+            "models": table,
+        });
+        let text = serde_json::to_string_pretty(&json)?;
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// |GPU − reference| as a heat map: black 0, white ≥ 0.1 (10% of a unit radiance), through red and yellow.
+fn write_error_image(path: &Path, size: (u32, u32), a: &[[f32; 4]], b: &[[f32; 4]]) -> anyhow::Result<()> {
+    let heat: Vec<[f32; 4]> = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| {
+            let t = 3.0 * ((0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0f32, f32::max) / 0.1).min(1.0);
+            [t.min(1.0), (t - 1.0).clamp(0.0, 1.0), (t - 2.0).clamp(0.0, 1.0), 1.0]
+        })
+        .collect();
+    images::write_png(path, size.0, size.1, &heat)
+}

@@ -1,0 +1,308 @@
+//! `ambient render` and `ambient figure3`: headless GPU renders of a baked scene.
+
+use std::path::{Path, PathBuf};
+
+use ambient_bake::{Bake, Scene};
+use ambient_core::camera::{self, Camera};
+use ambient_core::models::{Material, Model};
+use ambient_render::gpu::GpuContext;
+use ambient_render::renderer::{self, Frame, GpuMesh, GpuVertex, Image, Offscreen, Renderer};
+use anyhow::{Context, anyhow, bail};
+use glam::Vec3;
+
+use crate::cmd_bake::{self, BakeArgs};
+use crate::images;
+
+/// `WxH`.
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}': expected WIDTHxHEIGHT, e.g. 1280x720"))?;
+    let parse = |v: &str| v.trim().parse::<u32>().map_err(|_| format!("'{s}': expected WIDTHxHEIGHT, e.g. 1280x720"));
+    let (w, h) = (parse(w)?, parse(h)?);
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("'{s}': each side must be 1 to 16384 pixels"));
+    }
+    Ok((w, h))
+}
+
+/// `x,y,z`.
+pub fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("'{s}': expected three numbers x,y,z"))?;
+    match v[..] {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(x, y, z)),
+        _ => Err(format!("'{s}': expected three finite numbers x,y,z")),
+    }
+}
+
+/// The view, material and display options shared by every command that renders.
+#[derive(clap::Args, Clone, Debug)]
+pub struct ViewArgs {
+    /// Image size. Default: 1280x720 (render, figure3: each panel 640x480; reference and compare: 480x270).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Camera position. Default: framing the scene's bounds from 35° above, 30° around.
+    #[arg(long, value_name = "x,y,z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub eye: Option<Vec3>,
+    /// The point at the image centre. Default: the centre of the scene's bounds.
+    #[arg(long, value_name = "x,y,z", value_parser = parse_vec3, allow_hyphen_values = true)]
+    pub target: Option<Vec3>,
+    /// The world direction shown upwards.
+    #[arg(long, value_name = "x,y,z", value_parser = parse_vec3, allow_hyphen_values = true, default_value = "0,1,0")]
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    #[arg(long, value_name = "DEG", default_value_t = camera::DEFAULT_FOV_DEG)]
+    pub fov: f32,
+    /// Ambient radiance i_a.
+    #[arg(long, value_name = "V", default_value_t = Material::default().i_a)]
+    pub ia: f32,
+    /// Ambient coefficient k_a (traditional model).
+    #[arg(long, value_name = "V", default_value_t = Material::default().k_a)]
+    pub ka: f32,
+    /// Diffuse coefficient k_d.
+    #[arg(long, value_name = "V", default_value_t = Material::default().k_d)]
+    pub kd: f32,
+    /// Specular coefficient k_s.
+    #[arg(long, value_name = "V", default_value_t = Material::default().k_s)]
+    pub ks: f32,
+    /// Phong exponent n (real, >= 0).
+    #[arg(long, value_name = "V", default_value_t = Material::default().n)]
+    pub n: f32,
+    /// Display scale of the radiance (PNG only; debug views are shown as they are).
+    #[arg(long, value_name = "V", default_value_t = 1.0)]
+    pub exposure: f32,
+    /// Multiply k_a and k_d by the vertex colour × the base colour.
+    #[arg(long)]
+    pub vertex_colors: bool,
+}
+
+impl ViewArgs {
+    /// The material the options give.
+    pub fn material(&self) -> anyhow::Result<Material> {
+        let m = Material { i_a: self.ia, k_a: self.ka, k_d: self.kd, k_s: self.ks, n: self.n };
+        m.validate().map_err(|e| anyhow!(e))?;
+        Ok(m)
+    }
+
+    /// The camera: as given, or framing `bounds`.
+    pub fn camera(&self, bounds: (Vec3, Vec3), (w, h): (u32, u32)) -> anyhow::Result<Camera> {
+        let framed = Camera::frame(bounds.0, bounds.1, camera::default_view_direction(), self.fov, w as f32 / h as f32);
+        let target = self.target.unwrap_or(framed.target);
+        let eye = match self.eye {
+            Some(e) => e,
+            // A target without an eye: keep the framing distance and direction around the new target.
+            None => target + (framed.eye - framed.target),
+        };
+        let cam = Camera { eye, target, up: self.up, fov_y_deg: self.fov };
+        cam.validate().context("--eye/--target/--up/--fov")?;
+        Ok(cam)
+    }
+
+    /// A frame of `model` for `mesh`.
+    pub fn frame(&self, model: Model, mesh: &GpuMesh, size: (u32, u32)) -> anyhow::Result<Frame> {
+        if !(self.exposure.is_finite() && self.exposure >= 0.0) {
+            bail!("--exposure {}: must be finite and >= 0", self.exposure);
+        }
+        let camera = self.camera(mesh.bounds, size)?;
+        Ok(Frame {
+            camera,
+            clip: camera.clip_planes(mesh.bounds.0, mesh.bounds.1),
+            model,
+            material: self.material()?,
+            exposure: self.exposure,
+            use_color: self.vertex_colors,
+        })
+    }
+}
+
+/// The GPU vertices of a baked scene.
+pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
+    let albedo = scene.albedo();
+    (0..scene.vertex_count())
+        .map(|i| {
+            let b = &bake.vertices[i];
+            GpuVertex {
+                position: scene.positions[i].to_array(),
+                normal: scene.normals[i].to_array(),
+                color: albedo[i],
+                bent: b.bent,
+                visibility: [b.v_u, b.v_c, b.cos_alpha],
+            }
+        })
+        .collect()
+}
+
+/// A scene, baked and uploaded, with the device and a renderer per target format.
+pub struct Gpu {
+    /// The device.
+    pub ctx: GpuContext,
+    /// The mesh.
+    pub mesh: GpuMesh,
+}
+
+impl Gpu {
+    /// Opens the device and uploads the baked scene.
+    pub fn new(scene: &Scene, bake: &Bake) -> anyhow::Result<Gpu> {
+        let ctx = GpuContext::headless()?;
+        let mesh = GpuMesh::new(&ctx.device, &gpu_vertices(scene, bake), &scene.triangles)
+            .map_err(|e| anyhow!("{}: {e}", scene.source))?;
+        Ok(Gpu { ctx, mesh })
+    }
+
+    /// A renderer for `format` with the embedded η LUT.
+    pub fn renderer(&self, format: wgpu::TextureFormat) -> anyhow::Result<Renderer> {
+        let (lut, _) = ambient_render::default_lut::load()?;
+        Ok(Renderer::new(&self.ctx.device, &self.ctx.queue, &lut, format)?)
+    }
+
+    /// Renders `frame` at `factor`² samples per pixel (an ordered grid: the image rendered `factor`
+    /// times larger, averaged over `factor × factor` blocks), so silhouettes are box-filtered like
+    /// the reference's jittered samples. Alpha becomes the covered fraction.
+    pub fn render_supersampled(
+        &self,
+        renderer: &Renderer,
+        frame: &Frame,
+        size: (u32, u32),
+        factor: u32,
+    ) -> anyhow::Result<Image> {
+        let big = self.render(renderer, frame, (size.0 * factor, size.1 * factor))?;
+        let (w, h, f) = (size.0 as usize, size.1 as usize, factor as usize);
+        let mut pixels = vec![[0.0f32; 4]; w * h];
+        for (i, row) in pixels.chunks_exact_mut(w).enumerate() {
+            for (j, out) in row.iter_mut().enumerate() {
+                for y in 0..f {
+                    for x in 0..f {
+                        let p = big.pixels[(i * f + y) * w * f + j * f + x];
+                        for k in 0..4 {
+                            out[k] += p[k];
+                        }
+                    }
+                }
+                *out = out.map(|v| v / (f * f) as f32);
+            }
+        }
+        Ok(Image { width: size.0, height: size.1, pixels })
+    }
+
+    /// Renders `frame` at `size` into `format` and reads it back.
+    pub fn render(&self, renderer: &Renderer, frame: &Frame, size: (u32, u32)) -> anyhow::Result<Image> {
+        let target = Offscreen::new(&self.ctx.device, size.0, size.1, renderer.format)?;
+        Ok(target.render(&self.ctx.device, &self.ctx.queue, renderer, &self.mesh, frame)?)
+    }
+}
+
+/// Loads and bakes the scene the options name.
+pub fn prepare(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
+    let scene = cmd_bake::load_scene(scene, &bake.settings())?;
+    let baked = cmd_bake::bake_scene(&scene, bake)?;
+    Ok((scene, baked))
+}
+
+/// Render a baked scene headless with one model or debug view.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/platform.glb).
+    scene: Option<PathBuf>,
+    /// The model or debug view: traditional, lambert, phong, v-u, v-c, bent-normal, aperture, eta, n-dot-v.
+    #[arg(long, default_value = "phong")]
+    model: Model,
+    /// Output file: .png (the displayed sRGB image) or .exr (linear radiance before exposure).
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+    #[command(flatten)]
+    view: ViewArgs,
+    #[command(flatten)]
+    bake: BakeArgs,
+}
+
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let kind = images::kind(&args.out)?;
+    args.view.material()?;
+    let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
+    let gpu = Gpu::new(&scene, &bake)?;
+    let size = args.view.size.unwrap_or((1280, 720));
+    let frame = args.view.frame(args.model, &gpu.mesh, size)?;
+    let format = match kind {
+        images::Kind::Png => renderer::DISPLAY_FORMAT,
+        images::Kind::Exr => renderer::LINEAR_FORMAT,
+    };
+    let image = gpu.render(&gpu.renderer(format)?, &frame, size)?;
+    match kind {
+        images::Kind::Png => images::write_png(&args.out, image.width, image.height, &image.pixels)?,
+        images::Kind::Exr => images::write_exr(&args.out, image.width, image.height, &image.pixels)?,
+    }
+    println!("wrote {} ({} on {})", args.out.display(), args.model, gpu.ctx.adapter_name());
+    Ok(())
+}
+
+/// The paper's Fig. 3: the same view in the three models side by side, labelled.
+#[derive(clap::Args)]
+pub struct FigureArgs {
+    /// The scene: a .gltf or .glb file. Default: the embedded scene.
+    scene: Option<PathBuf>,
+    /// Output PNG.
+    #[arg(long, value_name = "FILE", default_value = "fig3.png")]
+    out: PathBuf,
+    #[command(flatten)]
+    view: ViewArgs,
+    #[command(flatten)]
+    bake: BakeArgs,
+}
+
+/// Height of the label band above each panel.
+const LABEL_BAND: u32 = 40;
+
+pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
+    if images::kind(&args.out)? != images::Kind::Png {
+        bail!("{}: figure3 writes a .png", args.out.display());
+    }
+    args.view.material()?;
+    let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
+    let gpu = Gpu::new(&scene, &bake)?;
+    let renderer = gpu.renderer(renderer::DISPLAY_FORMAT)?;
+    let (w, h) = args.view.size.unwrap_or((640, 480));
+    let (fw, fh) = (3 * w, h + LABEL_BAND);
+    let mut rgb = vec![255u8; fw as usize * fh as usize * 3];
+    for (k, model) in Model::REFLECTION.into_iter().enumerate() {
+        let image = gpu.render(&renderer, &args.view.frame(model, &gpu.mesh, (w, h))?, (w, h))?;
+        for i in 0..h as usize {
+            for j in 0..w as usize {
+                let p = image.pixels[i * w as usize + j];
+                let o = ((i + LABEL_BAND as usize) * fw as usize + k * w as usize + j) * 3;
+                for c in 0..3 {
+                    rgb[o + c] = (p[c].clamp(0.0, 1.0) * 255.0).round() as u8;
+                }
+            }
+        }
+    }
+    crate::cmd_plot::register_font()?;
+    {
+        use plotters::prelude::*;
+        let root = BitMapBackend::with_buffer(&mut rgb, (fw, fh)).into_drawing_area();
+        let m = args.view.material()?;
+        for (k, model) in Model::REFLECTION.into_iter().enumerate() {
+            let label = match model {
+                Model::Traditional => format!("{}: k_a·2π·i_a·V_u (k_a = {})", model.title(), m.k_a),
+                Model::Lambert => format!("{}: k_d·π·i_a·V_c (k_d = {})", model.title(), m.k_d),
+                _ => format!("{}: + k_s·2π·i_a·η(θ, n) (k_s = {}, n = {})", model.title(), m.k_s, m.n),
+            };
+            let size = (f64::from(w) / 34.0).clamp(10.0, 22.0);
+            root.draw(&Text::new(
+                label,
+                (k as i32 * w as i32 + 8, (LABEL_BAND as i32 - size as i32) / 2),
+                (crate::cmd_plot::FONT, size).into_font().color(&BLACK),
+            ))
+            .map_err(|e| anyhow!("drawing the labels: {e}"))?;
+        }
+        root.present().map_err(|e| anyhow!("drawing the labels: {e}"))?;
+    }
+    let image = image::RgbImage::from_raw(fw, fh, rgb).context("internal error: figure buffer size")?;
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    image.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}

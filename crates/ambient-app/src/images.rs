@@ -1,0 +1,157 @@
+//! Image files and image arithmetic: PNG (display, sRGB) and EXR (linear radiance) writers, the
+//! display transform the GPU's sRGB targets apply, and the error metrics of `compare`.
+
+use std::path::Path;
+
+use anyhow::{Context, bail};
+
+/// The sRGB transfer function (IEC 61966-2-1) of a linear value in `[0, 1]`.
+pub fn srgb_encode(linear: f32) -> f32 {
+    let x = linear.clamp(0.0, 1.0);
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// The display transform of the renderer's display targets: radiance × exposure, clamped to
+/// `[0, 1]`, sRGB-encoded (the GPU does the last step in the `*Srgb` target format). A debug view
+/// is data: shown as its value, clamped, without exposure or encoding.
+pub fn display(linear: [f32; 4], exposure: f32, debug: bool) -> [f32; 4] {
+    let [r, g, b, a] = linear;
+    if debug {
+        return [r.clamp(0.0, 1.0), g.clamp(0.0, 1.0), b.clamp(0.0, 1.0), a];
+    }
+    [srgb_encode(r * exposure), srgb_encode(g * exposure), srgb_encode(b * exposure), a]
+}
+
+/// Writes display values (sRGB-encoded, `[0, 1]`) as an 8-bit RGB PNG (alpha dropped: the
+/// background is black).
+pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
+    let bytes: Vec<u8> =
+        pixels.iter().flat_map(|p| [p[0], p[1], p[2]]).map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
+    let image = image::RgbImage::from_raw(width, height, bytes).context("internal error: image buffer size")?;
+    create_parent(path)?;
+    image.save(path).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Writes linear RGB radiance and coverage as a 32-bit float EXR (channels R, G, B, A).
+pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
+    use exr::prelude::*;
+    create_parent(path)?;
+    let w = width as usize;
+    Image::from_channels(
+        (w, height as usize),
+        SpecificChannels::rgba(|p: Vec2<usize>| {
+            let [r, g, b, a] = pixels[p.y() * w + p.x()];
+            (r, g, b, a)
+        }),
+    )
+    .write()
+    .to_file(path)
+    .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+}
+
+/// What kind of file a path names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// `.png`: the displayed sRGB image.
+    Png,
+    /// `.exr`: linear radiance before exposure.
+    Exr,
+}
+
+/// The kind of `path` by its extension.
+pub fn kind(path: &Path) -> anyhow::Result<Kind> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("png") => Ok(Kind::Png),
+        Some("exr") => Ok(Kind::Exr),
+        _ => bail!("{}: the output must end in .png (display image) or .exr (linear radiance)", path.display()),
+    }
+}
+
+fn create_parent(path: &Path) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// Error of an image against a reference, over the pixels either covers.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Error {
+    /// Root-mean-square difference of the RGB values.
+    pub rmse: f64,
+    /// `10 log10(peak² / MSE)` with `peak` the reference's largest value.
+    pub psnr: f64,
+    /// Mean signed difference (image − reference): the bias.
+    pub mean_difference: f64,
+    /// Root-mean-square standard error of the reference over the compared pixels: the part of the
+    /// RMSE that is the reference's Monte Carlo noise.
+    pub reference_noise: f64,
+    /// `√max(RMSE² − noise², 0)`: the RMSE with the reference's noise taken out (an unbiased
+    /// estimate of the RMSE against the noise-free integral).
+    pub rmse_without_noise: f64,
+    /// Pixels compared.
+    pub pixels: usize,
+}
+
+/// RMSE, PSNR and bias of `image` against `reference` (linear RGB), over the pixels where either has
+/// coverage (alpha > 0). The peak of the PSNR is the reference's largest channel value;
+/// `std_error` is the reference's per-pixel standard error.
+pub fn error(image: &[[f32; 4]], reference: &[[f32; 4]], std_error: &[f32]) -> Error {
+    let (mut sq, mut sum, mut count, mut noise) = (0.0f64, 0.0f64, 0usize, 0.0f64);
+    let mut peak = 0.0f64;
+    for ((a, b), s) in image.iter().zip(reference).zip(std_error) {
+        peak = peak.max(f64::from(b[0].max(b[1]).max(b[2])));
+        if a[3] <= 0.0 && b[3] <= 0.0 {
+            continue;
+        }
+        noise += f64::from(*s) * f64::from(*s);
+        for k in 0..3 {
+            let d = f64::from(a[k]) - f64::from(b[k]);
+            sq += d * d;
+            sum += d;
+        }
+        count += 1;
+    }
+    let n = (3 * count).max(1) as f64;
+    let mse = sq / n;
+    let psnr = if mse > 0.0 { 10.0 * (peak * peak / mse).log10() } else { f64::INFINITY };
+    let noise = noise / count.max(1) as f64;
+    Error {
+        rmse: mse.sqrt(),
+        psnr,
+        mean_difference: sum / n,
+        reference_noise: noise.sqrt(),
+        rmse_without_noise: (mse - noise).max(0.0).sqrt(),
+        pixels: count,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The sRGB curve at its published anchor points (IEC 61966-2-1): 0, the linear segment's end,
+    /// 18% grey → 0.4613, 1.
+    #[test]
+    fn srgb_anchor_points() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(0.003_130_8) - 0.040_45).abs() < 1e-5);
+        assert!((srgb_encode(0.18) - 0.4613).abs() < 1e-4);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_encode(7.0) - 1.0).abs() < 1e-6, "values above 1 clamp");
+    }
+
+    /// A uniform offset d gives RMSE d, bias d and PSNR 20 log10(peak/d); uncovered pixels are ignored.
+    #[test]
+    fn error_of_a_known_offset() {
+        let reference = vec![[0.5, 0.5, 0.5, 1.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0]];
+        let image: Vec<[f32; 4]> = reference.iter().map(|p| [p[0] + 0.25, p[1] + 0.25, p[2] + 0.25, p[3]]).collect();
+        let e = error(&image, &reference, &[0.1, 0.0, 0.0]);
+        assert_eq!(e.pixels, 2);
+        assert!((e.rmse - 0.25).abs() < 1e-9 && (e.mean_difference - 0.25).abs() < 1e-9);
+        assert!((e.psnr - 20.0 * (1.0f64 / 0.25).log10()).abs() < 1e-9);
+        // Noise: RMS of (0.1, 0) over the two compared pixels.
+        assert!((e.reference_noise - 0.005f64.sqrt()).abs() < 1e-6);
+        assert!((e.rmse_without_noise - (0.0625f64 - 0.005).sqrt()).abs() < 1e-6);
+    }
+}

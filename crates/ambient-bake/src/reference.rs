@@ -1,0 +1,320 @@
+//! The ground truth (DESIGN.md §6): a CPU renderer that evaluates, per pixel, the ambient integral
+//! of eq. (9) over the truly unblocked directions by Monte Carlo, with the bake's BVH — no bake, no
+//! per-vertex interpolation of visibility, no LUT.
+//!
+//! Per sample: a primary ray through a uniformly jittered point of the pixel (the same pinhole as
+//! the GPU's, [`Camera::ray`]) finds the closest triangle; the surface normal there is the
+//! barycentric interpolation of the vertex normals (the surface the rasteriser shades); one
+//! secondary ray per term then tests visibility from that point:
+//!
+//! * `V_u` (traditional): a uniform direction over `H(N)`, estimator `1{unblocked}`;
+//! * `V_c` (Lambert, and Phong's diffuse part): a cosine-distributed direction, estimator `1{unblocked}`;
+//! * Phong's specular part `k_s i_a ∫_Π max(R_a·V, 0)^n dω`: since `R_a·V = L·R_V` with
+//!   `R_V = 2N(N·V) − V`, a direction drawn with density `(n+1)/(2π) · max(L·R_V, 0)^n` gives the
+//!   estimator `(2π/(n+1)) · 1{L ∈ H(N), unblocked}`.
+//!
+//! A pixel's value is the mean over its samples (a missed primary ray contributes 0, like the GPU's
+//! clear colour) and its coverage the fraction of samples that hit. Samples come from a
+//! PCG-family generator seeded by the pixel index and the seed: deterministic, independent of the
+//! thread count. The same offset and near-hit rule as the bake lift the secondary origins.
+
+use std::f64::consts::PI;
+
+use ambient_core::camera::Camera;
+use ambient_core::models::{Material, Model};
+use glam::{DVec3, Vec3, Vec3A};
+use rayon::prelude::*;
+
+use crate::bake::{BakeSettings, basis, cosine_dir, uniform_dir};
+use crate::scene::Scene;
+use crate::trace::Tracer;
+
+/// Settings of a reference render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceSettings {
+    /// Samples per pixel (each: one primary ray, one or two secondary rays).
+    pub spp: u32,
+    /// Multiply the ambient and diffuse terms by the vertex colour.
+    pub use_color: bool,
+    /// Seed of the sample sequence.
+    pub seed: u64,
+}
+
+impl Default for ReferenceSettings {
+    fn default() -> Self {
+        ReferenceSettings { spp: 256, use_color: false, seed: 0 }
+    }
+}
+
+/// A reference image: per pixel the mean radiance (RGB), the coverage and the standard error of
+/// the mean of the radiance's luminance-free grey value (the estimator's spread / √spp).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major, row 0 at the top: `[r, g, b, coverage]`.
+    pub pixels: Vec<[f32; 4]>,
+    /// Standard error of each pixel's mean (of the red channel, which equals the grey value when
+    /// vertex colours are off).
+    pub std_error: Vec<f32>,
+    /// Rays cast (primary and secondary).
+    pub rays: u64,
+}
+
+/// Why a reference cannot be rendered.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum ReferenceError {
+    /// The model has no reference.
+    #[error("the reference renders traditional, lambert, phong, v-u and v-c, not '{0}'")]
+    Model(Model),
+    /// A setting is out of range.
+    #[error("{0}")]
+    Settings(String),
+}
+
+/// Whether `model` has a reference.
+pub fn supports(model: Model) -> bool {
+    matches!(model, Model::Traditional | Model::Lambert | Model::Phong | Model::VU | Model::VC)
+}
+
+/// Renders the ground truth of `model` for `scene` (whose BVH is `tracer`), with the offset and
+/// maximum distance of `bake` (so that "unblocked" means what it means in the bake).
+#[allow(clippy::too_many_arguments)]
+pub fn render(
+    scene: &Scene,
+    tracer: &Tracer,
+    camera: &Camera,
+    (width, height): (u32, u32),
+    model: Model,
+    material: &Material,
+    bake: &BakeSettings,
+    settings: &ReferenceSettings,
+) -> Result<ReferenceImage, ReferenceError> {
+    if !supports(model) {
+        return Err(ReferenceError::Model(model));
+    }
+    if settings.spp == 0 {
+        return Err(ReferenceError::Settings("--spp must be at least 1".into()));
+    }
+    if width == 0 || height == 0 {
+        return Err(ReferenceError::Settings("the image size must be at least 1x1".into()));
+    }
+    bake.validate().map_err(ReferenceError::Settings)?;
+    material.validate().map_err(ReferenceError::Settings)?;
+    camera.validate().map_err(|e| ReferenceError::Settings(e.to_string()))?;
+    let ctx = Context {
+        scene,
+        tracer,
+        camera,
+        width,
+        height,
+        model,
+        material,
+        offset: bake.resolved_offset(scene) * tracer.scale(),
+        tmax: bake.max_distance.map_or(f32::INFINITY, |d| d * tracer.scale()),
+        settings,
+        albedo: settings.use_color.then(|| scene.albedo()),
+    };
+    let rows: Vec<(Vec<[f32; 4]>, Vec<f32>, u64)> = (0..height).into_par_iter().map(|i| ctx.row(i)).collect();
+    let mut image = ReferenceImage {
+        width,
+        height,
+        pixels: Vec::with_capacity(width as usize * height as usize),
+        std_error: Vec::with_capacity(width as usize * height as usize),
+        rays: 0,
+    };
+    for (p, e, r) in rows {
+        image.pixels.extend(p);
+        image.std_error.extend(e);
+        image.rays += r;
+    }
+    Ok(image)
+}
+
+struct Context<'a> {
+    scene: &'a Scene,
+    tracer: &'a Tracer,
+    camera: &'a Camera,
+    width: u32,
+    height: u32,
+    model: Model,
+    material: &'a Material,
+    offset: f32,
+    tmax: f32,
+    settings: &'a ReferenceSettings,
+    albedo: Option<Vec<[f32; 4]>>,
+}
+
+/// What a primary ray found.
+struct SurfacePoint {
+    position: DVec3,
+    normal: DVec3,
+    albedo: DVec3,
+}
+
+impl Context<'_> {
+    fn row(&self, i: u32) -> (Vec<[f32; 4]>, Vec<f32>, u64) {
+        let mut pixels = Vec::with_capacity(self.width as usize);
+        let mut errors = Vec::with_capacity(self.width as usize);
+        let mut rays = 0u64;
+        for j in 0..self.width {
+            let index = u64::from(i) * u64::from(self.width) + u64::from(j);
+            let mut rng = fastrand::Rng::with_seed(splitmix(index ^ splitmix(self.settings.seed)));
+            let (mut sum, mut sum_sq, mut hits) = (DVec3::ZERO, 0.0f64, 0u32);
+            for _ in 0..self.settings.spp {
+                let (x, y) = (f64::from(j) + rng.f64(), f64::from(i) + rng.f64());
+                let (origin, dir) = self.camera.ray(x, y, self.width, self.height);
+                rays += 1;
+                let value = match self.hit(origin, dir) {
+                    None => DVec3::ZERO,
+                    Some(p) => {
+                        hits += 1;
+                        let (v, r) = self.shade(&p, dir.as_dvec3(), &mut rng);
+                        rays += r;
+                        v
+                    }
+                };
+                sum += value;
+                sum_sq += value.x * value.x;
+            }
+            let k = f64::from(self.settings.spp);
+            let mean = sum / k;
+            let var = if k > 1.0 { ((sum_sq - k * mean.x * mean.x) / (k - 1.0)).max(0.0) } else { 0.0 };
+            pixels.push([mean.x as f32, mean.y as f32, mean.z as f32, (f64::from(hits) / k) as f32]);
+            errors.push((var / k).sqrt() as f32);
+        }
+        (pixels, errors, rays)
+    }
+
+    fn hit(&self, origin: Vec3, dir: Vec3) -> Option<SurfacePoint> {
+        let (tri, t) = self.tracer.closest_hit(origin, dir)?;
+        let [a, b, c] = self.scene.triangles[tri as usize].map(|v| v as usize);
+        let pos = |k: usize| self.scene.positions[k].as_dvec3();
+        let position = origin.as_dvec3() + dir.as_dvec3() * f64::from(t);
+        let (w0, w1, w2) = barycentric(position, pos(a), pos(b), pos(c));
+        let nrm = |k: usize| self.scene.normals[k].as_dvec3();
+        let normal = (nrm(a) * w0 + nrm(b) * w1 + nrm(c) * w2).try_normalize()?;
+        let albedo = if let Some(colors) = &self.albedo {
+            let col = |k: usize| {
+                let [r, g, b, _] = colors[k];
+                DVec3::new(f64::from(r), f64::from(g), f64::from(b))
+            };
+            col(a) * w0 + col(b) * w1 + col(c) * w2
+        } else {
+            DVec3::ONE
+        };
+        Some(SurfacePoint { position, normal, albedo })
+    }
+
+    /// One sample's radiance and the number of secondary rays it cast.
+    fn shade(&self, p: &SurfacePoint, primary: DVec3, rng: &mut fastrand::Rng) -> (DVec3, u64) {
+        let m = self.material;
+        let (i_a, k_a, k_d, k_s, n) =
+            (f64::from(m.i_a), f64::from(m.k_a), f64::from(m.k_d), f64::from(m.k_s), f64::from(m.n));
+        let normal = p.normal;
+        let (t, b) = basis(normal.as_vec3());
+        let to_world = |d: DVec3| t.as_dvec3() * d.x + b.as_dvec3() * d.y + normal * d.z;
+        let unblocked = |d: DVec3| self.unblocked(p.position, normal, d);
+        let u2 = |rng: &mut fastrand::Rng| (rng.f64(), rng.f64());
+        match self.model {
+            Model::Traditional | Model::VU => {
+                let v = f64::from(u8::from(unblocked(to_world(uniform_dir(u2(rng))))));
+                let scale = if self.model == Model::VU { 1.0 } else { k_a * 2.0 * PI * i_a };
+                (p.albedo * (scale * v), 1)
+            }
+            Model::Lambert | Model::VC => {
+                let v = f64::from(u8::from(unblocked(to_world(cosine_dir(u2(rng))))));
+                let scale = if self.model == Model::VC { 1.0 } else { k_d * PI * i_a };
+                (p.albedo * (scale * v), 1)
+            }
+            _ => {
+                let diffuse = k_d * PI * i_a * f64::from(u8::from(unblocked(to_world(cosine_dir(u2(rng))))));
+                // θ is clamped to 90° where the interpolated normal faces away from the eye, as in the shader.
+                let mut view = -primary;
+                if view.dot(normal) < 0.0 {
+                    view = (view - normal * view.dot(normal)).try_normalize().unwrap_or(view);
+                }
+                let mirror = (normal * (2.0 * normal.dot(view)) - view).normalize();
+                let l = lobe_dir(mirror, n, u2(rng));
+                let specular = if l.dot(normal) > 0.0 && unblocked(l) { k_s * i_a * 2.0 * PI / (n + 1.0) } else { 0.0 };
+                (p.albedo * diffuse + DVec3::splat(specular), 2)
+            }
+        }
+    }
+
+    fn unblocked(&self, position: DVec3, normal: DVec3, dir: DVec3) -> bool {
+        let n = Vec3A::from(normal.as_vec3());
+        let origin = self.tracer.to_local(position.as_vec3()) + n * self.offset;
+        !self.tracer.occluded_wide(
+            origin,
+            Vec3A::from(dir.normalize().as_vec3()),
+            Some(n),
+            self.tmax,
+            2.0 * self.offset,
+        )
+    }
+}
+
+/// A direction with density `(n+1)/(2π) · (L·axis)^n` on the hemisphere around `axis`.
+pub fn lobe_dir(axis: DVec3, n: f64, u: (f64, f64)) -> DVec3 {
+    // P(cos ≤ z) = z^(n+1) on [0, 1].
+    let z = u.0.powf(1.0 / (n + 1.0));
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.1;
+    let (t, b) = basis(axis.as_vec3());
+    (t.as_dvec3() * (r * phi.cos()) + b.as_dvec3() * (r * phi.sin()) + axis * z).normalize()
+}
+
+/// Barycentric weights of `p` (assumed in the plane of the triangle) by sub-triangle areas.
+fn barycentric(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
+    let (e0, e1, e2) = (b - a, c - a, p - a);
+    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+    let (d20, d21) = (e2.dot(e0), e2.dot(e1));
+    let denom = d00 * d11 - d01 * d01;
+    if denom.abs() < f64::MIN_POSITIVE {
+        return (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
+    }
+    let v = ((d11 * d20 - d01 * d21) / denom).clamp(0.0, 1.0);
+    let w = ((d00 * d21 - d01 * d20) / denom).clamp(0.0, 1.0 - v);
+    (1.0 - v - w, v, w)
+}
+
+/// The splitmix64 finaliser.
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lobe sampler has the density it claims: the mean of `cos^k` under density
+    /// `(n+1)/(2π) cos^n` is `(n+1)/(n+k+1)`. 200 000 samples: standard error < 1e-3; 5e-3 asserted.
+    #[test]
+    fn lobe_sampler_density() {
+        let axis = DVec3::new(0.3, -0.5, 0.8).normalize();
+        let mut rng = fastrand::Rng::with_seed(7);
+        for &n in &[0.0, 1.0, 7.5, 40.0] {
+            let k = 3.0;
+            let samples = 200_000;
+            let mean: f64 =
+                (0..samples).map(|_| lobe_dir(axis, n, (rng.f64(), rng.f64())).dot(axis).max(0.0).powf(k)).sum::<f64>()
+                    / f64::from(samples);
+            let expect = (n + 1.0) / (n + k + 1.0);
+            assert!((mean - expect).abs() < 5e-3, "n={n}: {mean} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn barycentric_recovers_weights() {
+        let (a, b, c) = (DVec3::new(0.0, 0.0, 0.0), DVec3::new(2.0, 0.0, 1.0), DVec3::new(0.5, 3.0, 0.0));
+        let p = a * 0.2 + b * 0.5 + c * 0.3;
+        let (w0, w1, w2) = barycentric(p, a, b, c);
+        assert!((w0 - 0.2).abs() < 1e-12 && (w1 - 0.5).abs() < 1e-12 && (w2 - 0.3).abs() < 1e-12);
+    }
+}

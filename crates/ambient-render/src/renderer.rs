@@ -1,0 +1,577 @@
+//! The scene renderer: one pipeline that evaluates every ambient model and debug view per pixel
+//! (`shaders/ambient.wgsl`) into any `TextureView` — a swapchain image or an offscreen texture, same
+//! code — with a depth buffer, plus the flat-colour pipeline the benchmark compares against.
+//!
+//! Two kinds of target: a display target (`*Srgb` formats: radiance × exposure, clamped, sRGB-encoded
+//! by the hardware; what the window and the `.png` show) and the linear target [`LINEAR_FORMAT`]
+//! (radiance as is, before exposure: what the `.exr` holds and what `compare` measures).
+
+use std::mem::offset_of;
+
+use ambient_core::camera::Camera;
+use ambient_core::lut::EtaLut;
+use ambient_core::models::{Material, Model};
+use glam::Vec3;
+use wgpu::util::DeviceExt;
+
+use crate::lut_texture::{EtaLutTexture, LutUploadError};
+
+/// Depth buffer format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// The linear-radiance target format (renderable on every Vulkan device; no blending is used).
+pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// The offscreen display format (what a `.png` is read back from).
+pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// One vertex as the GPU reads it: geometry and colour from the scene, the bake's unblocked cone.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuVertex {
+    /// World position.
+    pub position: [f32; 3],
+    /// World unit normal.
+    pub normal: [f32; 3],
+    /// Vertex colour × base colour (linear RGBA).
+    pub color: [f32; 4],
+    /// Bent normal `B`.
+    pub bent: [f32; 3],
+    /// `(V_u, V_c, cos α)`.
+    pub visibility: [f32; 3],
+}
+
+impl GpuVertex {
+    /// The vertex attributes, from the struct's own offsets (the WGSL locations are checked in a test).
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = [
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: offset_of!(GpuVertex, position) as u64,
+            shader_location: 0,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: offset_of!(GpuVertex, normal) as u64,
+            shader_location: 1,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x4,
+            offset: offset_of!(GpuVertex, color) as u64,
+            shader_location: 2,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: offset_of!(GpuVertex, bent) as u64,
+            shader_location: 3,
+        },
+        wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x3,
+            offset: offset_of!(GpuVertex, visibility) as u64,
+            shader_location: 4,
+        },
+    ];
+
+    /// The vertex buffer layout.
+    pub fn layout() -> wgpu::VertexBufferLayout<'static> {
+        wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<GpuVertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &Self::ATTRIBUTES,
+        }
+    }
+}
+
+/// The uniform block mirrored by `Globals` in `shaders/ambient.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Globals {
+    /// World → clip.
+    pub view_proj: [[f32; 4]; 4],
+    /// Eye position.
+    pub eye: [f32; 3],
+    /// [`Model::id`].
+    pub model: u32,
+    /// Ambient radiance.
+    pub i_a: f32,
+    /// Ambient coefficient.
+    pub k_a: f32,
+    /// Diffuse coefficient.
+    pub k_d: f32,
+    /// Specular coefficient.
+    pub k_s: f32,
+    /// Phong exponent.
+    pub n: f32,
+    /// Display scale of the radiance.
+    pub exposure: f32,
+    /// 0 linear, 1 display (see the module docs).
+    pub output: u32,
+    /// 1: multiply by the vertex colour.
+    pub use_color: u32,
+    /// Colour of the flat pipeline.
+    pub flat_color: [f32; 4],
+}
+
+impl Globals {
+    /// Field names and byte offsets, compared with the WGSL struct in a test.
+    pub const FIELD_OFFSETS: [(&'static str, usize); 12] = [
+        ("view_proj", offset_of!(Self, view_proj)),
+        ("eye", offset_of!(Self, eye)),
+        ("model", offset_of!(Self, model)),
+        ("i_a", offset_of!(Self, i_a)),
+        ("k_a", offset_of!(Self, k_a)),
+        ("k_d", offset_of!(Self, k_d)),
+        ("k_s", offset_of!(Self, k_s)),
+        ("n", offset_of!(Self, n)),
+        ("exposure", offset_of!(Self, exposure)),
+        ("output", offset_of!(Self, output)),
+        ("use_color", offset_of!(Self, use_color)),
+        ("flat_color", offset_of!(Self, flat_color)),
+    ];
+}
+
+/// Everything one frame needs besides the mesh.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// The camera.
+    pub camera: Camera,
+    /// Near and far clip distances.
+    pub clip: (f32, f32),
+    /// The model or debug view.
+    pub model: Model,
+    /// Material and light.
+    pub material: Material,
+    /// Display scale of the radiance (display targets only).
+    pub exposure: f32,
+    /// Multiply the ambient and diffuse coefficients by the vertex colour.
+    pub use_color: bool,
+}
+
+impl Frame {
+    /// The uniform block for a `width × height` target of format `format`.
+    pub fn globals(&self, width: u32, height: u32, format: wgpu::TextureFormat) -> Globals {
+        let aspect = width as f32 / height.max(1) as f32;
+        let m = self.material;
+        Globals {
+            view_proj: self.camera.view_proj(aspect, self.clip.0, self.clip.1).to_cols_array_2d(),
+            eye: self.camera.eye.to_array(),
+            model: self.model.id(),
+            i_a: m.i_a,
+            k_a: m.k_a,
+            k_d: m.k_d,
+            k_s: m.k_s,
+            n: m.n,
+            exposure: self.exposure,
+            output: u32::from(format.is_srgb()),
+            use_color: u32::from(self.use_color),
+            flat_color: [0.5, 0.5, 0.5, 1.0],
+        }
+    }
+}
+
+/// A mesh on the GPU.
+pub struct GpuMesh {
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    /// Bounds of the positions (for framing and clip planes).
+    pub bounds: (Vec3, Vec3),
+}
+
+/// Why a mesh cannot be drawn.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    /// Nothing to draw.
+    #[error("the mesh has no triangles")]
+    Empty,
+    /// An index points past the vertices.
+    #[error("index {index} is out of range for {count} vertices")]
+    Index {
+        /// The offending index.
+        index: u32,
+        /// How many vertices there are.
+        count: usize,
+    },
+    /// A position is NaN or infinite.
+    #[error("vertex {0} has a non-finite position")]
+    NotFinite(usize),
+}
+
+impl GpuMesh {
+    /// Uploads vertices and triangle indices.
+    pub fn new(device: &wgpu::Device, vertices: &[GpuVertex], triangles: &[[u32; 3]]) -> Result<Self, MeshError> {
+        if triangles.is_empty() || vertices.is_empty() {
+            return Err(MeshError::Empty);
+        }
+        if let Some(&index) = triangles.iter().flatten().find(|&&i| i as usize >= vertices.len()) {
+            return Err(MeshError::Index { index, count: vertices.len() });
+        }
+        if let Some(i) = vertices.iter().position(|v| !Vec3::from(v.position).is_finite()) {
+            return Err(MeshError::NotFinite(i));
+        }
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for v in vertices {
+            lo = lo.min(v.position.into());
+            hi = hi.max(v.position.into());
+        }
+        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vertices"),
+            contents: bytemuck::cast_slice(vertices),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(triangles),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        Ok(GpuMesh {
+            vertices: vertex_buffer,
+            indices: index_buffer,
+            index_count: (triangles.len() * 3) as u32,
+            bounds: (lo, hi),
+        })
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> u32 {
+        self.index_count / 3
+    }
+}
+
+/// Which fragment shader to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shading {
+    /// `fs_main`: the model or debug view of the frame.
+    Models,
+    /// `fs_flat`: one flat colour (the benchmark's baseline).
+    Flat,
+}
+
+/// The pipelines for one target format, the LUT and the uniform buffer.
+pub struct Renderer {
+    models: wgpu::RenderPipeline,
+    flat: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+    globals: wgpu::Buffer,
+    /// The uploaded η LUT.
+    pub lut: EtaLutTexture,
+    /// The colour target format the pipelines were built for.
+    pub format: wgpu::TextureFormat,
+}
+
+impl Renderer {
+    /// Builds the pipelines for colour targets of `format` and uploads the η LUT.
+    pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        lut: &EtaLut,
+        format: wgpu::TextureFormat,
+    ) -> Result<Self, LutUploadError> {
+        let lut = EtaLutTexture::new(device, queue, lut)?;
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("ambient.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source().into()),
+        });
+        let uniform = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("ambient globals"),
+            entries: &[
+                uniform(0),
+                uniform(1),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let globals = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("globals"),
+            size: std::mem::size_of::<Globals>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ambient globals"),
+            layout: &layout,
+            entries: &[
+                wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 1, resource: lut.params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&lut.view) },
+                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&lut.sampler) },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("ambient"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = |entry: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(GpuVertex::layout())],
+                },
+                // No culling: glTF surfaces may be open or double-sided, and the CPU reference's
+                // ray tracer sees both sides too.
+                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Ok(Renderer { models: pipeline("fs_main"), flat: pipeline("fs_flat"), bind_group, globals, lut, format })
+    }
+
+    /// Records one frame into `encoder`: clears `color` to transparent black and `depth` to 1, then
+    /// draws `mesh`. `globals` is written to the uniform buffer now (one frame per submit).
+    pub fn draw(
+        &self,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: (&wgpu::TextureView, &wgpu::TextureView),
+        mesh: &GpuMesh,
+        globals: &Globals,
+        shading: Shading,
+    ) {
+        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
+        let (color, depth) = target;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ambient"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Discard }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(match shading {
+            Shading::Models => &self.models,
+            Shading::Flat => &self.flat,
+        });
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
+        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+    }
+}
+
+/// A colour and a depth texture of one size, rendered into and read back.
+pub struct Offscreen {
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    format: wgpu::TextureFormat,
+    padded_row: u32,
+}
+
+/// A read-back image: RGBA, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width × height` RGBA values: linear radiance for [`LINEAR_FORMAT`], sRGB-encoded display
+    /// values in `[0, 1]` for [`DISPLAY_FORMAT`]. Alpha is 1 where the scene covers the pixel, else 0.
+    pub pixels: Vec<[f32; 4]>,
+}
+
+/// Why a frame could not be read back.
+#[derive(Debug, thiserror::Error)]
+pub enum ReadbackError {
+    /// The size is zero or beyond the device's limit.
+    #[error("image size {0}x{1} is not supported (1 to {2} pixels per side)")]
+    Size(u32, u32, u32),
+    /// The target format cannot be read back here.
+    #[error("offscreen format {0:?} is not supported (use Rgba32Float or Rgba8UnormSrgb)")]
+    Format(wgpu::TextureFormat),
+    /// Mapping the buffer failed.
+    #[error("reading the frame back from the GPU failed: {0}")]
+    Map(String),
+}
+
+impl Offscreen {
+    /// Allocates targets of `width × height` in `format` ([`LINEAR_FORMAT`] or [`DISPLAY_FORMAT`]).
+    pub fn new(
+        device: &wgpu::Device,
+        width: u32,
+        height: u32,
+        format: wgpu::TextureFormat,
+    ) -> Result<Self, ReadbackError> {
+        let max = device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(ReadbackError::Size(width, height, max));
+        }
+        let bytes_per_pixel = match format {
+            LINEAR_FORMAT => 16,
+            DISPLAY_FORMAT => 4,
+            other => return Err(ReadbackError::Format(other)),
+        };
+        let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
+        let texture = |label, format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color =
+            texture("offscreen color", format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
+        let depth = texture("offscreen depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let padded_row =
+            (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("offscreen readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Offscreen {
+            color_view: color.create_view(&Default::default()),
+            depth_view: depth.create_view(&Default::default()),
+            color,
+            readback,
+            width,
+            height,
+            format,
+            padded_row,
+        })
+    }
+
+    /// The (colour, depth) views to draw into.
+    pub fn target(&self) -> (&wgpu::TextureView, &wgpu::TextureView) {
+        (&self.color_view, &self.depth_view)
+    }
+
+    /// Draws one frame with `renderer` (built for this target's format) and reads it back.
+    pub fn render(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        renderer: &Renderer,
+        mesh: &GpuMesh,
+        frame: &Frame,
+    ) -> Result<Image, ReadbackError> {
+        let mut encoder = device.create_command_encoder(&Default::default());
+        let globals = frame.globals(self.width, self.height, self.format);
+        renderer.draw(queue, &mut encoder, self.target(), mesh, &globals, Shading::Models);
+        self.read(device, queue, encoder)
+    }
+
+    /// Copies the colour target into the readback buffer at the end of `encoder`, submits, waits.
+    pub fn read(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        mut encoder: wgpu::CommandEncoder,
+    ) -> Result<Image, ReadbackError> {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.color,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
+        );
+        queue.submit([encoder.finish()]);
+        let slice = self.readback.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| ReadbackError::Map(e.to_string()))?;
+        rx.recv().map_err(|e| ReadbackError::Map(e.to_string()))?.map_err(|e| ReadbackError::Map(e.to_string()))?;
+        let mut pixels = Vec::with_capacity(self.width as usize * self.height as usize);
+        {
+            let data = slice.get_mapped_range().map_err(|e| ReadbackError::Map(e.to_string()))?;
+            for row in data.chunks_exact(self.padded_row as usize) {
+                match self.format {
+                    LINEAR_FORMAT => {
+                        let float = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                        pixels.extend(
+                            row[..self.width as usize * 16]
+                                .chunks_exact(16)
+                                .map(|c| [float(&c[0..4]), float(&c[4..8]), float(&c[8..12]), float(&c[12..16])]),
+                        );
+                    }
+                    _ => pixels.extend(
+                        row[..self.width as usize * 4]
+                            .chunks_exact(4)
+                            .map(|c| [c[0], c[1], c[2], c[3]].map(|b| f32::from(b) / 255.0)),
+                    ),
+                }
+            }
+        }
+        self.readback.unmap();
+        Ok(Image { width: self.width, height: self.height, pixels })
+    }
+}

@@ -1,0 +1,100 @@
+// ambient.wgsl — bindings and entry points of the scene renderer. Composed after the generated
+// MODEL_* constants, eta_lut.wgsl and models.wgsl. `Globals` mirrors
+// crates/ambient-render/src/renderer.rs (a test checks the layouts agree).
+
+struct Globals {
+    view_proj: mat4x4<f32>,
+    eye: vec3<f32>,
+    model: u32,
+    i_a: f32,
+    k_a: f32,
+    k_d: f32,
+    k_s: f32,
+    n: f32,
+    exposure: f32,
+    // 0: linear radiance as is (an Rgba32Float target, the .exr); 1: display (× exposure, clamped to
+    // [0, 1], the target's sRGB encoding does the rest). Debug views are shown as data: no exposure,
+    // and the stored display value is the value itself.
+    output: u32,
+    // 1: multiply the diffuse and ambient coefficients by the vertex colour × base colour.
+    use_color: u32,
+    flat_color: vec4<f32>,
+};
+
+@group(0) @binding(0) var<uniform> globals: Globals;
+@group(0) @binding(1) var<uniform> lut_params: EtaLutParams;
+@group(0) @binding(2) var lut: texture_2d<f32>;
+@group(0) @binding(3) var lut_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+    @location(3) bent: vec3<f32>,
+    // (V_u, V_c, cos α)
+    @location(4) visibility: vec3<f32>,
+};
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) color: vec4<f32>,
+    @location(3) bent: vec3<f32>,
+    @location(4) visibility: vec3<f32>,
+};
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
+    out.world = v.position;
+    out.normal = v.normal;
+    out.color = v.color;
+    out.bent = v.bent;
+    out.visibility = v.visibility;
+    return out;
+}
+
+// The inverse of the sRGB transfer function (IEC 61966-2-1).
+fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
+    return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
+}
+
+fn finish(value: vec3<f32>, debug: bool) -> vec4<f32> {
+    if globals.output == 0u {
+        return vec4<f32>(value, 1.0);
+    }
+    if debug {
+        // A debug value is data, not radiance: the display target's sRGB encoding is undone so the
+        // stored 8-bit value is the value itself (a v-c pixel of 128 means V_c = 0.5).
+        return vec4<f32>(srgb_to_linear(clamp(value, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
+    }
+    return vec4<f32>(clamp(value * globals.exposure, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+}
+
+@fragment
+fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
+    let normal = normalize(f.normal);
+    let view = normalize(globals.eye - f.world);
+    var s: Surface;
+    s.n_dot_v = dot(normal, view);
+    s.v_u = f.visibility.x;
+    s.v_c = f.visibility.y;
+    s.cos_alpha = f.visibility.z;
+    s.bent = normalize(f.bent);
+    s.albedo = select(vec3<f32>(1.0), f.color.rgb, globals.use_color == 1u);
+    let l = Light(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
+    var eta = 0.0;
+    if globals.model == MODEL_PHONG || globals.model == MODEL_ETA {
+        eta = eta_lut_eta(lut, lut_sampler, view_angle(s.n_dot_v), globals.n, lut_params);
+    }
+    let debug = globals.model >= MODEL_V_U;
+    return finish(shade(globals.model, s, l, eta), debug);
+}
+
+// The benchmark's baseline: the same vertex stage and attributes, one flat colour.
+@fragment
+fn fs_flat(f: VertexOut) -> @location(0) vec4<f32> {
+    return globals.flat_color;
+}

@@ -1,0 +1,196 @@
+//! Golden images: every model and debug view of the embedded default scene, rendered headless by
+//! `ambient render` on the GPU (lavapipe in CI), against the references in `tests/golden/`.
+//!
+//! Tolerance: a channel may differ from the reference by at most 2 levels of 255, and at most
+//! 0.2% of the pixels may exceed that. The references were rendered on lavapipe (Mesa 22.3.6,
+//! LLVM 15) and reproduce bit for bit there; the 2 levels absorb other rasterisers' rounding (FMA
+//! contraction, the 8-bit sRGB encode, the LUT's filter weights: each at most 1 level), and the
+//! 0.2% (about 115 of 57 600 pixels) a silhouette whose coverage flips on another rasteriser. A
+//! real change moves far more: the test below shows that a 5% change of k_d fails.
+//!
+//! A missing reference fails. On failure the actual image and a difference image (×16) are
+//! written to `target/golden/`. `cargo xtask golden --update` (which sets
+//! `AMBIENT_UPDATE_GOLDEN=1`) rewrites the references; nothing else does.
+
+#![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use ambient_core::models::Model;
+
+const SIZE: &str = "320x180";
+const MAX_LEVELS: i32 = 2;
+const MAX_OUTLIER_FRACTION: f64 = 0.002;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn gpu_available() -> bool {
+    match ambient_render::gpu::GpuContext::headless() {
+        Ok(_) => true,
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
+        Err(e) => {
+            eprintln!("\n!!!!!!!! SKIPPING GOLDEN TESTS: {e} !!!!!!!!\n");
+            false
+        }
+    }
+}
+
+fn render(cache: &Path, out: &Path, args: &[&str]) {
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["render", "--size", SIZE, "--out"])
+        .arg(out)
+        .args(args)
+        .env("AMBIENT_CACHE_DIR", cache)
+        .output()
+        .expect("run ambient");
+    assert!(o.status.success(), "ambient render {args:?} failed:\n{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Pixels beyond the tolerance, the largest difference, and a ×16 difference image.
+fn differences(actual: &image::RgbImage, reference: &image::RgbImage) -> (usize, i32, image::RgbImage) {
+    let mut outliers = 0;
+    let mut worst = 0;
+    let mut diff = image::RgbImage::new(actual.width(), actual.height());
+    for ((a, r), d) in actual.pixels().zip(reference.pixels()).zip(diff.pixels_mut()) {
+        let delta: [i32; 3] = std::array::from_fn(|k| (i32::from(a[k]) - i32::from(r[k])).abs());
+        let m = delta.into_iter().max().unwrap_or(0);
+        worst = worst.max(m);
+        if m > MAX_LEVELS {
+            outliers += 1;
+        }
+        *d = image::Rgb(delta.map(|v| (v * 16).min(255) as u8));
+    }
+    (outliers, worst, diff)
+}
+
+fn within_tolerance(actual: &image::RgbImage, reference: &image::RgbImage) -> Result<(), String> {
+    if actual.dimensions() != reference.dimensions() {
+        return Err(format!("size {:?}, reference {:?}", actual.dimensions(), reference.dimensions()));
+    }
+    let (outliers, worst, _) = differences(actual, reference);
+    let allowed = (MAX_OUTLIER_FRACTION * f64::from(actual.width() * actual.height())) as usize;
+    if outliers > allowed {
+        return Err(format!(
+            "{outliers} pixels differ by more than {MAX_LEVELS} levels (allowed {allowed}); largest difference {worst}"
+        ));
+    }
+    Ok(())
+}
+
+#[test]
+fn every_model_and_debug_view_matches_its_reference() {
+    if !gpu_available() {
+        return;
+    }
+    let update = std::env::var("AMBIENT_UPDATE_GOLDEN").as_deref() == Ok("1");
+    let cache = tempfile::tempdir().unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let golden = root().join("tests/golden");
+    let failed_dir = root().join("target/golden");
+    let mut failures = Vec::new();
+    for model in Model::ALL {
+        let name = model.name();
+        let out = work.path().join(format!("{name}.png"));
+        render(cache.path(), &out, &["--model", name]);
+        let reference_path = golden.join(format!("{name}.png"));
+        if update {
+            std::fs::create_dir_all(&golden).unwrap();
+            std::fs::copy(&out, &reference_path).unwrap();
+            eprintln!("updated {}", reference_path.display());
+            continue;
+        }
+        let actual = image::open(&out).unwrap().to_rgb8();
+        let Ok(reference) = image::open(&reference_path) else {
+            failures.push(format!(
+                "{name}: no reference {} (run `cargo xtask golden --update` and commit)",
+                reference_path.display()
+            ));
+            continue;
+        };
+        let reference = reference.to_rgb8();
+        if let Err(why) = within_tolerance(&actual, &reference) {
+            std::fs::create_dir_all(&failed_dir).unwrap();
+            let actual_path = failed_dir.join(format!("{name}.actual.png"));
+            actual.save(&actual_path).unwrap();
+            if actual.dimensions() == reference.dimensions() {
+                differences(&actual, &reference).2.save(failed_dir.join(format!("{name}.diff.png"))).unwrap();
+            }
+            failures.push(format!("{name}: {why}; wrote {} and the diff beside it", actual_path.display()));
+        }
+    }
+    assert!(failures.is_empty(), "golden images differ:\n{}", failures.join("\n"));
+}
+
+/// The tolerance can fail: a Lambert render with k_d 5% higher than the default is refused
+/// against the Lambert reference, and the same render with the default k_d passes.
+#[test]
+fn tolerance_rejects_a_five_percent_change() {
+    if !gpu_available() || std::env::var("AMBIENT_UPDATE_GOLDEN").as_deref() == Ok("1") {
+        return;
+    }
+    let reference_path = root().join("tests/golden/lambert.png");
+    let Ok(reference) = image::open(&reference_path) else {
+        panic!("no reference {} (run `cargo xtask golden --update`)", reference_path.display());
+    };
+    let reference = reference.to_rgb8();
+    let cache = tempfile::tempdir().unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let kd = ambient_core::models::Material::default().k_d;
+    let brighter = work.path().join("brighter.png");
+    render(cache.path(), &brighter, &["--model", "lambert", "--kd", &(kd * 1.05).to_string()]);
+    let err = within_tolerance(&image::open(&brighter).unwrap().to_rgb8(), &reference);
+    assert!(err.is_err(), "a 5% brighter k_d passed the golden tolerance");
+    let same = work.path().join("same.png");
+    render(cache.path(), &same, &["--model", "lambert", "--kd", &kd.to_string()]);
+    within_tolerance(&image::open(&same).unwrap().to_rgb8(), &reference).unwrap();
+}
+
+/// The RGBA pixels of an EXR.
+fn read_exr(path: &Path) -> Vec<[f32; 4]> {
+    use exr::prelude::*;
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |size, _| (size.width(), vec![[0.0f32; 4]; size.area()]),
+        |(w, data): &mut (usize, Vec<[f32; 4]>), p: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| {
+            data[p.y() * *w + p.x()] = [r, g, b, a];
+        },
+    )
+    .unwrap();
+    image.layer_data.channel_data.pixels.1
+}
+
+/// The `.png` is the `.exr` through the display transform: for a model, radiance × exposure,
+/// clamped, sRGB-encoded (IEC 61966-2-1, written out here); for a debug view, the value itself.
+/// Within 1 level of 255 (the 8-bit rounding of the GPU's sRGB encode).
+#[test]
+fn png_is_the_exr_through_the_display_transform() {
+    if !gpu_available() {
+        return;
+    }
+    let cache = tempfile::tempdir().unwrap();
+    let work = tempfile::tempdir().unwrap();
+    let encode = |x: f32| {
+        let x = x.clamp(0.0, 1.0);
+        if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+    };
+    for (model, exposure, debug) in [("phong", "1.7", false), ("v-c", "1.7", true)] {
+        let png = work.path().join(format!("{model}.png"));
+        let exr = work.path().join(format!("{model}.exr"));
+        render(cache.path(), &png, &["--model", model, "--exposure", exposure]);
+        render(cache.path(), &exr, &["--model", model, "--exposure", exposure]);
+        let png = image::open(&png).unwrap().to_rgb8();
+        let linear = read_exr(&exr);
+        let e: f32 = exposure.parse().unwrap();
+        let mut worst = 0.0f32;
+        for (p, l) in png.pixels().zip(&linear) {
+            for k in 0..3 {
+                let expect = if debug { l[k].clamp(0.0, 1.0) } else { encode(l[k] * e) } * 255.0;
+                worst = worst.max((f32::from(p[k]) - expect).abs());
+            }
+        }
+        assert!(worst <= 1.0, "{model}: PNG differs from the display transform of the EXR by {worst} levels");
+    }
+}
