@@ -1,23 +1,32 @@
 // ambient.wgsl — bindings and entry points of the scene renderer. Composed after the generated
 // MODEL_* constants, eta_lut.wgsl and models.wgsl. `Globals` mirrors
 // crates/ambient-render/src/renderer.rs (a test checks the layouts agree).
+//
+// Every pipeline is specialised by the override constants below: the driver then compiles only the
+// chosen model, and the varyings that model does not read are dropped between the stages.
+
+// The model or debug view (a Model id).
+override MODEL: u32 = MODEL_PHONG;
+// Multiply the diffuse and ambient coefficients by the vertex colour × base colour.
+override USE_COLOR: bool = false;
+// true: linear radiance as is (an Rgba32Float target, the .exr); false: display (× exposure,
+// clamped to [0, 1], the target's sRGB encoding does the rest). Debug views are shown as data: no
+// exposure, and the stored display value is the value itself.
+override LINEAR_OUTPUT: bool = false;
 
 struct Globals {
     view_proj: mat4x4<f32>,
     eye: vec3<f32>,
-    model: u32,
+    exposure: f32,
     i_a: f32,
     k_a: f32,
     k_d: f32,
     k_s: f32,
     n: f32,
-    exposure: f32,
-    // 0: linear radiance as is (an Rgba32Float target, the .exr); 1: display (× exposure, clamped to
-    // [0, 1], the target's sRGB encoding does the rest). Debug views are shown as data: no exposure,
-    // and the stored display value is the value itself.
-    output: u32,
-    // 1: multiply the diffuse and ambient coefficients by the vertex colour × base colour.
-    use_color: u32,
+    // The η LUT's v coordinate of n (set by the renderer each frame).
+    eta_v: f32,
+    _pad1: u32,
+    _pad2: u32,
     flat_color: vec4<f32>,
 };
 
@@ -62,7 +71,7 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
 }
 
 fn finish(value: vec3<f32>, debug: bool) -> vec4<f32> {
-    if globals.output == 0u {
+    if LINEAR_OUTPUT {
         return vec4<f32>(value, 1.0);
     }
     if debug {
@@ -83,14 +92,13 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     s.v_c = f.visibility.y;
     s.cos_alpha = f.visibility.z;
     s.bent = normalize(f.bent);
-    s.albedo = select(vec3<f32>(1.0), f.color.rgb, globals.use_color == 1u);
+    s.albedo = select(vec3<f32>(1.0), f.color.rgb, USE_COLOR);
     let l = Light(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
     var eta = 0.0;
-    if globals.model == MODEL_PHONG || globals.model == MODEL_ETA {
-        eta = eta_lut_eta(lut, lut_sampler, view_angle(s.n_dot_v), globals.n, lut_params);
+    if MODEL == MODEL_PHONG || MODEL == MODEL_ETA {
+        eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params);
     }
-    let debug = globals.model >= MODEL_V_U;
-    return finish(shade(globals.model, s, l, eta), debug);
+    return finish(shade(MODEL, s, l, eta), MODEL >= MODEL_V_U);
 }
 
 // The benchmark's baseline: the same vertex stage and attributes, one flat colour.

@@ -57,3 +57,10 @@ fn eta_lut_eta(lut: texture_2d<f32>, lut_sampler: sampler, theta: f32, n: f32, p
     let g = textureSampleLevel(lut, lut_sampler, eta_lut_uv(theta, n, params), 0.0).r;
     return g / (n + 1.0);
 }
+
+// η(θ, n) with the table's v coordinate given: v depends on n alone, so a renderer computes it once
+// per frame (EtaLutSpec::texel_coords on the CPU) instead of three logarithms per pixel.
+fn eta_lut_eta_v(lut: texture_2d<f32>, lut_sampler: sampler, theta: f32, v: f32, n: f32, params: EtaLutParams) -> f32 {
+    let u = (eta_lut_theta_param(theta, params.theta_mapping) * (params.size.x - 1.0) + 0.5) / params.size.x;
+    return textureSampleLevel(lut, lut_sampler, vec2<f32>(u, v), 0.0).r / (n + 1.0);
+}

@@ -119,19 +119,7 @@ impl ViewArgs {
 
 /// The GPU vertices of a baked scene.
 pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
-    let albedo = scene.albedo();
-    (0..scene.vertex_count())
-        .map(|i| {
-            let b = &bake.vertices[i];
-            GpuVertex {
-                position: scene.positions[i].to_array(),
-                normal: scene.normals[i].to_array(),
-                color: albedo[i],
-                bent: b.bent,
-                visibility: [b.v_u, b.v_c, b.cos_alpha],
-            }
-        })
-        .collect()
+    renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&bake.vertices))
 }
 
 /// A scene, baked and uploaded, with the device and a renderer per target format.

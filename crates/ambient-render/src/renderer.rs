@@ -79,7 +79,27 @@ impl GpuVertex {
     }
 }
 
-/// The uniform block mirrored by `Globals` in `shaders/ambient.wgsl`.
+/// Interleaves per-vertex scene data and the bake's cone data `[V_u, V_c, B_x, B_y, B_z, cos α]`
+/// (the field order of `ambient_bake::BakedVertex`, so a bake casts to it with `bytemuck`) into
+/// GPU vertices. The slices must have one entry per vertex (the shortest one bounds the result).
+pub fn interleave(positions: &[Vec3], normals: &[Vec3], colors: &[[f32; 4]], cone: &[[f32; 6]]) -> Vec<GpuVertex> {
+    positions
+        .iter()
+        .zip(normals)
+        .zip(colors)
+        .zip(cone)
+        .map(|(((p, n), c), &[v_u, v_c, bx, by, bz, cos_alpha])| GpuVertex {
+            position: p.to_array(),
+            normal: n.to_array(),
+            color: *c,
+            bent: [bx, by, bz],
+            visibility: [v_u, v_c, cos_alpha],
+        })
+        .collect()
+}
+
+/// The uniform block mirrored by `Globals` in `shaders/ambient.wgsl`. The model, the colour
+/// switch and the output kind are not here: they specialise the pipeline ([`Shading`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Globals {
@@ -87,8 +107,8 @@ pub struct Globals {
     pub view_proj: [[f32; 4]; 4],
     /// Eye position.
     pub eye: [f32; 3],
-    /// [`Model::id`].
-    pub model: u32,
+    /// Display scale of the radiance (display targets only).
+    pub exposure: f32,
     /// Ambient radiance.
     pub i_a: f32,
     /// Ambient coefficient.
@@ -99,12 +119,12 @@ pub struct Globals {
     pub k_s: f32,
     /// Phong exponent.
     pub n: f32,
-    /// Display scale of the radiance.
-    pub exposure: f32,
-    /// 0 linear, 1 display (see the module docs).
-    pub output: u32,
-    /// 1: multiply by the vertex colour.
-    pub use_color: u32,
+    /// The η LUT's v texture coordinate of `n` (filled in by [`Renderer::draw`]).
+    pub eta_v: f32,
+    /// Padding.
+    pub _pad1: u32,
+    /// Padding.
+    pub _pad2: u32,
     /// Colour of the flat pipeline.
     pub flat_color: [f32; 4],
 }
@@ -114,15 +134,15 @@ impl Globals {
     pub const FIELD_OFFSETS: [(&'static str, usize); 12] = [
         ("view_proj", offset_of!(Self, view_proj)),
         ("eye", offset_of!(Self, eye)),
-        ("model", offset_of!(Self, model)),
+        ("exposure", offset_of!(Self, exposure)),
         ("i_a", offset_of!(Self, i_a)),
         ("k_a", offset_of!(Self, k_a)),
         ("k_d", offset_of!(Self, k_d)),
         ("k_s", offset_of!(Self, k_s)),
         ("n", offset_of!(Self, n)),
-        ("exposure", offset_of!(Self, exposure)),
-        ("output", offset_of!(Self, output)),
-        ("use_color", offset_of!(Self, use_color)),
+        ("eta_v", offset_of!(Self, eta_v)),
+        ("_pad1", offset_of!(Self, _pad1)),
+        ("_pad2", offset_of!(Self, _pad2)),
         ("flat_color", offset_of!(Self, flat_color)),
     ];
 }
@@ -145,24 +165,29 @@ pub struct Frame {
 }
 
 impl Frame {
-    /// The uniform block for a `width × height` target of format `format`.
-    pub fn globals(&self, width: u32, height: u32, format: wgpu::TextureFormat) -> Globals {
+    /// The uniform block for a `width × height` target.
+    pub fn globals(&self, width: u32, height: u32) -> Globals {
         let aspect = width as f32 / height.max(1) as f32;
         let m = self.material;
         Globals {
             view_proj: self.camera.view_proj(aspect, self.clip.0, self.clip.1).to_cols_array_2d(),
             eye: self.camera.eye.to_array(),
-            model: self.model.id(),
+            exposure: self.exposure,
             i_a: m.i_a,
             k_a: m.k_a,
             k_d: m.k_d,
             k_s: m.k_s,
             n: m.n,
-            exposure: self.exposure,
-            output: u32::from(format.is_srgb()),
-            use_color: u32::from(self.use_color),
+            eta_v: 0.0,
+            _pad1: 0,
+            _pad2: 0,
             flat_color: [0.5, 0.5, 0.5, 1.0],
         }
+    }
+
+    /// The pipeline this frame is drawn with.
+    pub fn shading(&self) -> Shading {
+        Shading::Model { model: self.model, use_color: self.use_color }
     }
 }
 
@@ -235,23 +260,31 @@ impl GpuMesh {
     }
 }
 
-/// Which fragment shader to run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which pipeline draws: one per model and colour switch (specialised by the shader's override
+/// constants, compiled on first use), or the flat colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Shading {
-    /// `fs_main`: the model or debug view of the frame.
-    Models,
+    /// `fs_main` specialised for a model or debug view.
+    Model {
+        /// The model or debug view.
+        model: Model,
+        /// Multiply by the vertex colour.
+        use_color: bool,
+    },
     /// `fs_flat`: one flat colour (the benchmark's baseline).
     Flat,
 }
 
 /// The pipelines for one target format, the LUT and the uniform buffer.
 pub struct Renderer {
-    models: wgpu::RenderPipeline,
-    flat: wgpu::RenderPipeline,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    pipelines: std::sync::Mutex<std::collections::HashMap<Shading, wgpu::RenderPipeline>>,
     bind_group: wgpu::BindGroup,
     globals: wgpu::Buffer,
     /// The uploaded η LUT.
     pub lut: EtaLutTexture,
+    lut_spec: ambient_core::lut::LutSpec,
     /// The colour target format the pipelines were built for.
     pub format: wgpu::TextureFormat,
 }
@@ -261,10 +294,10 @@ impl Renderer {
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        lut: &EtaLut,
+        lut_data: &EtaLut,
         format: wgpu::TextureFormat,
     ) -> Result<Self, LutUploadError> {
-        let lut = EtaLutTexture::new(device, queue, lut)?;
+        let lut = EtaLutTexture::new(device, queue, lut_data)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ambient.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source().into()),
@@ -323,48 +356,78 @@ impl Renderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = |entry: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(GpuVertex::layout())],
-                },
-                // No culling: glTF surfaces may be open or double-sided, and the CPU reference's
-                // ray tracer sees both sides too.
-                primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+        Ok(Renderer {
+            module,
+            layout: pipeline_layout,
+            pipelines: Default::default(),
+            bind_group,
+            globals,
+            lut,
+            lut_spec: lut_data.spec,
+            format,
+        })
+    }
+
+    /// The pipeline for `shading`, compiled now if it is not yet.
+    pub fn pipeline(&self, device: &wgpu::Device, shading: Shading) -> wgpu::RenderPipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        cache.entry(shading).or_insert_with(|| self.build(device, shading)).clone()
+    }
+
+    fn build(&self, device: &wgpu::Device, shading: Shading) -> wgpu::RenderPipeline {
+        let linear = f64::from(u8::from(!self.format.is_srgb()));
+        let (entry, constants) = match shading {
+            Shading::Model { model, use_color } => (
+                "fs_main",
+                vec![
+                    ("MODEL", f64::from(model.id())),
+                    ("USE_COLOR", f64::from(u8::from(use_color))),
+                    ("LINEAR_OUTPUT", linear),
+                ],
+            ),
+            Shading::Flat => ("fs_flat", vec![]),
         };
-        Ok(Renderer { models: pipeline("fs_main"), flat: pipeline("fs_flat"), bind_group, globals, lut, format })
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(entry),
+            layout: Some(&self.layout),
+            vertex: wgpu::VertexState {
+                module: &self.module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(GpuVertex::layout())],
+            },
+            // No culling: glTF surfaces may be open or double-sided, and the CPU reference's
+            // ray tracer sees both sides too.
+            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &self.module,
+                entry_point: Some(entry),
+                compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: self.format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
     }
 
     /// Records one frame into `encoder`: clears `color` to transparent black and `depth` to 1, then
     /// draws `mesh`. `globals` is written to the uniform buffer now (one frame per submit).
+    #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &self,
+        device: &wgpu::Device,
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         target: (&wgpu::TextureView, &wgpu::TextureView),
@@ -372,7 +435,10 @@ impl Renderer {
         globals: &Globals,
         shading: Shading,
     ) {
-        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
+        let pipeline = self.pipeline(device, shading);
+        let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(globals.n));
+        let globals = Globals { eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32, ..*globals };
+        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let (color, depth) = target;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ambient"),
@@ -394,10 +460,7 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(match shading {
-            Shading::Models => &self.models,
-            Shading::Flat => &self.flat,
-        });
+        pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
@@ -513,8 +576,8 @@ impl Offscreen {
         frame: &Frame,
     ) -> Result<Image, ReadbackError> {
         let mut encoder = device.create_command_encoder(&Default::default());
-        let globals = frame.globals(self.width, self.height, self.format);
-        renderer.draw(queue, &mut encoder, self.target(), mesh, &globals, Shading::Models);
+        let globals = frame.globals(self.width, self.height);
+        renderer.draw(device, queue, &mut encoder, self.target(), mesh, &globals, frame.shading());
         self.read(device, queue, encoder)
     }
 

@@ -1,0 +1,138 @@
+//! Frame time of the renderer on this machine's GPU (lavapipe here and in CI), in one run: every
+//! model and debug view against the flat-colour shader (same vertex stage, same attributes, same
+//! target), on a ~100k-triangle torus knot at 1280×720, plus the cold start of one headless
+//! screenshot (`ambient render`, a fresh process each time).
+//!
+//! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames.
+//! A frame is: record the pass, submit, wait for the GPU (so lavapipe's work is inside the time).
+
+#![allow(clippy::unwrap_used)] // A benchmark fails loudly.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use ambient_bake::bake::{BakeSettings, bake};
+use ambient_bake::{Scene, shapes};
+use ambient_core::camera::{self, Camera};
+use ambient_core::models::{Material, Model};
+use ambient_render::gpu::GpuContext;
+use ambient_render::renderer::{self, Frame, GpuMesh, Offscreen, Renderer, Shading};
+
+const SIZE: (u32, u32) = (1280, 720);
+
+fn knot_scene() -> Scene {
+    let mut scene = Scene { source: "torus knot 100k".into(), ..Default::default() };
+    shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50).add_to(&mut scene, (0, 0, 0));
+    scene
+}
+
+/// Times one frame of `shading`: record, submit, wait.
+fn time_frame(
+    ctx: &GpuContext,
+    target: &Offscreen,
+    r: &Renderer,
+    mesh: &GpuMesh,
+    frame: &Frame,
+    shading: Shading,
+) -> Duration {
+    let globals = frame.globals(SIZE.0, SIZE.1);
+    let start = Instant::now();
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    r.draw(&ctx.device, &ctx.queue, &mut encoder, target.target(), mesh, &globals, shading);
+    ctx.queue.submit([encoder.finish()]);
+    ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    start.elapsed()
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    // Rounds of a few frames of every shader in turn, so that drift of the machine's speed over
+    // the run hits every shader alike; the median over all frames of a shader is reported.
+    let (rounds, per_round) = if quick { (4, 3) } else { (12, 5) };
+    let ctx = GpuContext::headless().unwrap();
+    let scene = knot_scene();
+    let baked = bake(&scene, &BakeSettings { rays: 32, ..Default::default() }, &|_, _| true).unwrap();
+    let vertices =
+        renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&baked.vertices));
+    let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles).unwrap();
+    let (lut, _) = ambient_render::default_lut::load().unwrap();
+    let r = Renderer::new(&ctx.device, &ctx.queue, &lut, renderer::DISPLAY_FORMAT).unwrap();
+    let target = Offscreen::new(&ctx.device, SIZE.0, SIZE.1, renderer::DISPLAY_FORMAT).unwrap();
+    let (lo, hi) = mesh.bounds;
+    let cam =
+        Camera::frame(lo, hi, camera::default_view_direction(), camera::DEFAULT_FOV_DEG, SIZE.0 as f32 / SIZE.1 as f32);
+    let frame_of = |model| Frame {
+        camera: cam,
+        clip: cam.clip_planes(lo, hi),
+        model,
+        material: Material::default(),
+        exposure: 1.0,
+        use_color: false,
+    };
+
+    println!("adapter: {}", ctx.adapter_name());
+    println!(
+        "scene: {} ({} triangles, {} vertices), {}x{}, median of {} frames per shader, interleaved",
+        scene.source,
+        mesh.triangle_count(),
+        scene.vertex_count(),
+        SIZE.0,
+        SIZE.1,
+        rounds * per_round
+    );
+    println!();
+    println!("| shader | frame time (ms) | FPS | ratio to flat |");
+    println!("|---|---|---|---|");
+    let mut shaders: Vec<(String, Frame, Shading)> =
+        vec![("flat colour".into(), frame_of(Model::Phong), Shading::Flat)];
+    shaders.extend(Model::ALL.iter().map(|&m| (m.name().to_owned(), frame_of(m), frame_of(m).shading())));
+    // Warm-up: compiles every pipeline.
+    for (_, frame, shading) in &shaders {
+        for _ in 0..3 {
+            time_frame(&ctx, &target, &r, &mesh, frame, *shading);
+        }
+    }
+    let mut times: Vec<Vec<Duration>> = vec![Vec::new(); shaders.len()];
+    for _ in 0..rounds {
+        for (k, (_, frame, shading)) in shaders.iter().enumerate() {
+            for _ in 0..per_round {
+                times[k].push(time_frame(&ctx, &target, &r, &mesh, frame, *shading));
+            }
+        }
+    }
+    let median = |t: &mut Vec<Duration>| {
+        t.sort();
+        t[t.len() / 2]
+    };
+    let medians: Vec<Duration> = times.iter_mut().map(median).collect();
+    let flat = medians[0];
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    for ((name, _, _), t) in shaders.iter().zip(&medians) {
+        println!("| {name} | {:.2} | {:.1} | {:.2} |", ms(*t), 1e3 / ms(*t), t.as_secs_f64() / flat.as_secs_f64());
+    }
+
+    // Cold start: a fresh `ambient render` process (device, LUT, scene, cached bake, one frame, PNG).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("shot.png");
+    let run = |extra: &[&str]| {
+        let start = Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+            .args(["render", "--model", "phong", "--size", "1280x720", "--out"])
+            .arg(&out)
+            .args(extra)
+            .env("AMBIENT_CACHE_DIR", dir.path())
+            .env("RUST_LOG", "warn")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        start.elapsed()
+    };
+    let with_bake = run(&[]);
+    let mut cached: Vec<Duration> = (0..5).map(|_| run(&[])).collect();
+    cached.sort();
+    println!();
+    println!("| headless screenshot, default scene, 1280x720 phong (new process) | seconds |");
+    println!("|---|---|");
+    println!("| first run (bakes 256 rays/vertex, fills the cache) | {:.2} |", with_bake.as_secs_f64());
+    println!("| later runs (cached bake), median of 5 | {:.2} |", cached[2].as_secs_f64());
+}
