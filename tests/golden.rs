@@ -14,7 +14,9 @@
 
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::Command;
 
 use ambient_core::models::Model;
@@ -22,21 +24,6 @@ use ambient_core::models::Model;
 const SIZE: &str = "320x180";
 const MAX_LEVELS: i32 = 2;
 const MAX_OUTLIER_FRACTION: f64 = 0.002;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn gpu_available() -> bool {
-    match ambient_render::gpu::GpuContext::headless() {
-        Ok(_) => true,
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n!!!!!!!! SKIPPING GOLDEN TESTS: {e} !!!!!!!!\n");
-            false
-        }
-    }
-}
 
 fn render(cache: &Path, out: &Path, args: &[&str]) {
     let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
@@ -82,14 +69,14 @@ fn within_tolerance(actual: &image::RgbImage, reference: &image::RgbImage) -> Re
 
 #[test]
 fn every_model_and_debug_view_matches_its_reference() {
-    if !gpu_available() {
+    if !common::gpu_available() {
         return;
     }
     let update = std::env::var("AMBIENT_UPDATE_GOLDEN").as_deref() == Ok("1");
     let cache = tempfile::tempdir().unwrap();
     let work = tempfile::tempdir().unwrap();
-    let golden = root().join("tests/golden");
-    let failed_dir = root().join("target/golden");
+    let golden = common::root().join("tests/golden");
+    let failed_dir = common::root().join("target/golden");
     let mut failures = Vec::new();
     for model in Model::ALL {
         let name = model.name();
@@ -128,10 +115,10 @@ fn every_model_and_debug_view_matches_its_reference() {
 /// against the Lambert reference, and the same render with the default k_d passes.
 #[test]
 fn tolerance_rejects_a_five_percent_change() {
-    if !gpu_available() || std::env::var("AMBIENT_UPDATE_GOLDEN").as_deref() == Ok("1") {
+    if !common::gpu_available() || std::env::var("AMBIENT_UPDATE_GOLDEN").as_deref() == Ok("1") {
         return;
     }
-    let reference_path = root().join("tests/golden/lambert.png");
+    let reference_path = common::root().join("tests/golden/lambert.png");
     let Ok(reference) = image::open(&reference_path) else {
         panic!("no reference {} (run `cargo xtask golden --update`)", reference_path.display());
     };
@@ -148,26 +135,12 @@ fn tolerance_rejects_a_five_percent_change() {
     within_tolerance(&image::open(&same).unwrap().to_rgb8(), &reference).unwrap();
 }
 
-/// The RGBA pixels of an EXR.
-fn read_exr(path: &Path) -> Vec<[f32; 4]> {
-    use exr::prelude::*;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |size, _| (size.width(), vec![[0.0f32; 4]; size.area()]),
-        |(w, data): &mut (usize, Vec<[f32; 4]>), p: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| {
-            data[p.y() * *w + p.x()] = [r, g, b, a];
-        },
-    )
-    .unwrap();
-    image.layer_data.channel_data.pixels.1
-}
-
 /// The `.png` is the `.exr` through the display transform: for a model, radiance × exposure,
 /// clamped, sRGB-encoded (IEC 61966-2-1, written out here); for a debug view, the value itself.
 /// Within 1 level of 255 (the 8-bit rounding of the GPU's sRGB encode).
 #[test]
 fn png_is_the_exr_through_the_display_transform() {
-    if !gpu_available() {
+    if !common::gpu_available() {
         return;
     }
     let cache = tempfile::tempdir().unwrap();
@@ -182,7 +155,7 @@ fn png_is_the_exr_through_the_display_transform() {
         render(cache.path(), &png, &["--model", model, "--exposure", exposure]);
         render(cache.path(), &exr, &["--model", model, "--exposure", exposure]);
         let png = image::open(&png).unwrap().to_rgb8();
-        let linear = read_exr(&exr);
+        let (_, _, linear) = common::read_exr(&exr);
         let e: f32 = exposure.parse().unwrap();
         let mut worst = 0.0f32;
         for (p, l) in png.pixels().zip(&linear) {

@@ -9,6 +9,8 @@
 
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,10 +18,6 @@ use std::process::Command;
 use ambient_bake::gltf_write::GltfBuilder;
 use ambient_bake::shapes;
 use glam::{DVec3, Vec3};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn ambient(cache: &Path, args: &[&str]) -> String {
     let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
@@ -31,32 +29,6 @@ fn ambient(cache: &Path, args: &[&str]) -> String {
     let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "ambient {args:?} failed:\n{text}");
     text
-}
-
-fn gpu_available() -> bool {
-    match ambient_render::gpu::GpuContext::headless() {
-        Ok(_) => true,
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n");
-            false
-        }
-    }
-}
-
-/// (width, height, RGBA pixels) of an EXR.
-fn read_exr(path: &Path) -> (usize, usize, Vec<[f32; 4]>) {
-    use exr::prelude::*;
-    let image = read_first_rgba_layer_from_file(
-        path,
-        |size, _| (size.width(), vec![[0.0f32; 4]; size.area()]),
-        |(w, data): &mut (usize, Vec<[f32; 4]>), p: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| {
-            data[p.y() * *w + p.x()] = [r, g, b, a];
-        },
-    )
-    .unwrap();
-    let size = image.layer_data.size;
-    (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -258,7 +230,7 @@ fn reference_agrees_with_an_independent_renderer() {
                 out.to_str().unwrap(),
             ],
         );
-        let (rw, rh, cli) = read_exr(&out);
+        let (rw, rh, cli) = common::read_exr(&out);
         assert_eq!((rw, rh), (w, h));
         let phong = model == "phong";
         let samples = ind.render(spp, 1234, |p, normal, view, rng| {
@@ -312,11 +284,11 @@ fn reference_agrees_with_an_independent_renderer() {
 /// standard errors plus the 2e-3 of (a), and the mean difference within 4 standard errors of the mean.
 #[test]
 fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
-    if !gpu_available() {
+    if !common::gpu_available() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let sphere = root().join("assets/scenes/sphere.glb");
+    let sphere = common::root().join("assets/scenes/sphere.glb");
     let sphere = sphere.to_str().unwrap();
     let (ia, kd, ks, n) = (1.0f64, 0.2f64, 0.6f64, 10.0f64);
     let common = ["--size", "96x72", "--ia", "1", "--kd", "0.2", "--ks", "0.6", "--n", "10"];
@@ -331,9 +303,9 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
     run(args(&["render", sphere, "--model", "phong", "--out", &gpu]));
     run(args(&["render", sphere, "--model", "n-dot-v", "--out", &ndv]));
     run(args(&["reference", sphere, "--model", "phong", "--spp", "512", "--out", &cpu]));
-    let (_, _, gpu) = read_exr(Path::new(&gpu));
-    let (_, _, ndv) = read_exr(Path::new(&ndv));
-    let (_, _, cpu) = read_exr(Path::new(&cpu));
+    let (_, _, gpu) = common::read_exr(Path::new(&gpu));
+    let (_, _, ndv) = common::read_exr(Path::new(&ndv));
+    let (_, _, cpu) = common::read_exr(Path::new(&cpu));
     let (mut interior, mut worst_exact, mut sum_d) = (0usize, 0.0f64, 0.0f64);
     // Per-sample spread of the reference's estimator: diffuse (binary, V_c ≈ 1 on a convex
     // surface) plus specular k_s i_a 2π/(n+1) · 1{L ∈ H(N)}: at most the specular step.
@@ -376,7 +348,7 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
 /// noise-corrected RMSE under 0.01 (1% of the unoccluded value; measured 0.005).
 #[test]
 fn gpu_lambert_is_the_cosine_weighted_visibility() {
-    if !gpu_available() {
+    if !common::gpu_available() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -55,12 +55,7 @@ impl Camera {
         // The eye is at target − f·d; a corner c (relative to the target) lies at depth d + c·f and
         // is inside the view when |c·r| ≤ depth·tx and |c·u| ≤ depth·ty.
         let mut d: f32 = 0.0;
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 { min.x } else { max.x },
-                if k & 2 == 0 { min.y } else { max.y },
-                if k & 4 == 0 { min.z } else { max.z },
-            ) - target;
+        for c in corners(min, max).map(|c| c - target) {
             d = d.max(c.dot(r).abs() / tx - c.dot(f)).max(c.dot(u).abs() / ty - c.dot(f));
         }
         let d = d.max(1e-3 * (max - min).length()).max(f32::MIN_POSITIVE);
@@ -105,12 +100,7 @@ impl Camera {
         let diag = (max - min).length().max(f32::MIN_POSITIVE);
         let mut lo = f32::INFINITY;
         let mut hi: f32 = 0.0;
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 { min.x } else { max.x },
-                if k & 2 == 0 { min.y } else { max.y },
-                if k & 4 == 0 { min.z } else { max.z },
-            );
+        for c in corners(min, max) {
             let z = (c - self.eye).dot(f);
             lo = lo.min(z);
             hi = hi.max(z);
@@ -131,6 +121,17 @@ impl Camera {
         let d = (f.as_dvec3() + r.as_dvec3() * sx + u.as_dvec3() * sy).normalize();
         (self.eye, d.as_vec3())
     }
+}
+
+/// The eight corners of the box `[min, max]`.
+pub fn corners(min: Vec3, max: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|k| {
+        Vec3::new(
+            if k & 1 == 0 { min.x } else { max.x },
+            if k & 2 == 0 { min.y } else { max.y },
+            if k & 4 == 0 { min.z } else { max.z },
+        )
+    })
 }
 
 #[cfg(test)]
@@ -169,12 +170,7 @@ mod tests {
         cam.validate().unwrap();
         let vp = cam.view_proj(aspect, 0.01, 1000.0);
         let mut extent: f32 = 0.0;
-        for k in 0..8 {
-            let c = Vec3::new(
-                if k & 1 == 0 { min.x } else { max.x },
-                if k & 2 == 0 { min.y } else { max.y },
-                if k & 4 == 0 { min.z } else { max.z },
-            );
+        for c in corners(min, max) {
             let p = vp * c.extend(1.0);
             let (x, y) = (p.x / p.w, p.y / p.w);
             assert!(x.abs() <= 1.0 && y.abs() <= 1.0, "corner {c} at ({x}, {y})");

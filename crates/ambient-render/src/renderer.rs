@@ -40,34 +40,10 @@ pub struct GpuVertex {
 }
 
 impl GpuVertex {
-    /// The vertex attributes, from the struct's own offsets (the WGSL locations are checked in a test).
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = [
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x3,
-            offset: offset_of!(GpuVertex, position) as u64,
-            shader_location: 0,
-        },
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x3,
-            offset: offset_of!(GpuVertex, normal) as u64,
-            shader_location: 1,
-        },
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x4,
-            offset: offset_of!(GpuVertex, color) as u64,
-            shader_location: 2,
-        },
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x3,
-            offset: offset_of!(GpuVertex, bent) as u64,
-            shader_location: 3,
-        },
-        wgpu::VertexAttribute {
-            format: wgpu::VertexFormat::Float32x3,
-            offset: offset_of!(GpuVertex, visibility) as u64,
-            shader_location: 4,
-        },
-    ];
+    /// The vertex attributes: tightly packed in field order (a test checks the offsets against the
+    /// struct's, and the WGSL locations and types against `VertexIn`).
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] =
+        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3, 4 => Float32x3];
 
     /// The vertex buffer layout.
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
@@ -636,5 +612,27 @@ impl Offscreen {
         }
         self.readback.unmap();
         Ok(Image { width: self.width, height: self.height, pixels })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The attribute offsets are the struct's field offsets, and the stride its size.
+    #[test]
+    fn vertex_attributes_follow_the_struct() {
+        let offsets = [
+            offset_of!(GpuVertex, position),
+            offset_of!(GpuVertex, normal),
+            offset_of!(GpuVertex, color),
+            offset_of!(GpuVertex, bent),
+            offset_of!(GpuVertex, visibility),
+        ];
+        for (a, o) in GpuVertex::ATTRIBUTES.iter().zip(offsets) {
+            assert_eq!(a.offset as usize, o, "location {}", a.shader_location);
+        }
+        let last = GpuVertex::ATTRIBUTES[4];
+        assert_eq!(last.offset + last.format.size(), std::mem::size_of::<GpuVertex>() as u64);
     }
 }

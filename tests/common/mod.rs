@@ -1,0 +1,38 @@
+//! Helpers shared by the GPU end-to-end tests (`mod common;` in each test file).
+
+#![allow(clippy::unwrap_used, dead_code)] // Test helpers fail loudly; not every test file uses every helper.
+
+use std::path::{Path, PathBuf};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Whether a GPU adapter is there; without one the test is skipped loudly, unless `CI=true`,
+/// where it fails.
+pub fn gpu_available() -> bool {
+    match ambient_render::gpu::GpuContext::headless() {
+        Ok(_) => true,
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
+        Err(e) => {
+            eprintln!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n");
+            false
+        }
+    }
+}
+
+/// (width, height, RGBA pixels) of an EXR.
+pub fn read_exr(path: &Path) -> (usize, usize, Vec<[f32; 4]>) {
+    use exr::prelude::*;
+    let image = read_first_rgba_layer_from_file(
+        path,
+        |size, _| (size.width(), vec![[0.0f32; 4]; size.area()]),
+        |(w, data): &mut (usize, Vec<[f32; 4]>), p: Vec2<usize>, (r, g, b, a): (f32, f32, f32, f32)| {
+            data[p.y() * *w + p.x()] = [r, g, b, a];
+        },
+    )
+    .unwrap();
+    let size = image.layer_data.size;
+    (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
+}
