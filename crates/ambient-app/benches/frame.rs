@@ -3,7 +3,8 @@
 //! target), on a ~100k-triangle torus knot at 1280×720, plus the cold start of one headless
 //! screenshot (`ambient render`, a fresh process each time).
 //!
-//! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames.
+//! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames,
+//! `-- --no-cold-start` skips the screenshot timing, `AMBIENT_BENCH_MODELS=a,b` limits the models.
 //! A frame is: record the pass, submit, wait for the GPU (so lavapipe's work is inside the time).
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
@@ -85,7 +86,15 @@ fn main() {
     println!("|---|---|---|---|");
     let mut shaders: Vec<(String, Frame, Shading)> =
         vec![("flat colour".into(), frame_of(Model::Phong), Shading::Flat)];
-    shaders.extend(Model::ALL.iter().map(|&m| (m.name().to_owned(), frame_of(m), frame_of(m).shading())));
+    // AMBIENT_BENCH_MODELS=phong,lambert limits the table to those models (the flat shader always runs).
+    let only: Option<Vec<String>> =
+        std::env::var("AMBIENT_BENCH_MODELS").ok().map(|v| v.split(',').map(str::to_owned).collect());
+    shaders.extend(
+        Model::ALL
+            .iter()
+            .filter(|m| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name())))
+            .map(|&m| (m.name().to_owned(), frame_of(m), frame_of(m).shading())),
+    );
     // Warm-up: compiles every pipeline.
     for (_, frame, shading) in &shaders {
         for _ in 0..3 {
@@ -111,6 +120,9 @@ fn main() {
         println!("| {name} | {:.2} | {:.1} | {:.2} |", ms(*t), 1e3 / ms(*t), t.as_secs_f64() / flat.as_secs_f64());
     }
 
+    if std::env::args().any(|a| a == "--no-cold-start") {
+        return;
+    }
     // Cold start: a fresh `ambient render` process (device, LUT, scene, cached bake, one frame, PNG).
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("shot.png");
