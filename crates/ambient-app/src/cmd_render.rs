@@ -79,6 +79,16 @@ pub struct ViewArgs {
 }
 
 impl ViewArgs {
+    /// The options' defaults, as a command line without them gives.
+    pub fn defaults() -> ViewArgs {
+        #[derive(clap::Parser)]
+        struct Only {
+            #[command(flatten)]
+            view: ViewArgs,
+        }
+        <Only as clap::Parser>::parse_from(["ambient"]).view
+    }
+
     /// The material the options give.
     pub fn material(&self) -> anyhow::Result<Material> {
         let m = Material { i_a: self.ia, k_a: self.ka, k_d: self.kd, k_s: self.ks, n: self.n };

@@ -8,6 +8,7 @@ mod cmd_reference;
 mod cmd_render;
 mod images;
 mod spec;
+mod viewer;
 
 use clap::{Parser, Subcommand};
 
@@ -16,12 +17,15 @@ use clap::{Parser, Subcommand};
 #[derive(Parser)]
 #[command(name = "ambient", version, about, long_about = None)]
 struct Cli {
+    /// Without a subcommand: the viewer on the embedded default scene.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// The interactive viewer: live model toggle and parameters, background re-bake.
+    View(viewer::Args),
     /// Render a baked scene headless on the GPU with one model or debug view (.png or .exr).
     Render(cmd_render::Args),
     /// The paper's Fig. 3: the same view in the three models side by side, labelled.
@@ -54,7 +58,9 @@ fn main() -> std::process::ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
-    match cli.command {
+    let Some(command) = cli.command else { return viewer::run(&viewer::Args::defaults()) };
+    match command {
+        Command::View(args) => viewer::run(&args),
         Command::Render(args) => cmd_render::run(&args),
         Command::Figure3(args) => cmd_render::run_figure(&args),
         Command::Reference(args) => cmd_reference::run(&args),

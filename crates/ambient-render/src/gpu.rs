@@ -34,11 +34,20 @@ impl GpuContext {
     /// Open a headless device on the default adapter (the backends and power preference follow
     /// `WGPU_BACKEND` / `WGPU_POWER_PREF`). Logs the adapter.
     pub fn headless() -> Result<Self, GpuError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        Self::with_instance(Self::instance(), None)
+    }
+
+    /// A wgpu instance with the backends from `WGPU_BACKEND` (on Vulkan the display handle is unused).
+    pub fn instance() -> wgpu::Instance {
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+    }
+
+    /// Opens a device on `instance` able to present to `surface` (when given).
+    pub fn with_instance(instance: wgpu::Instance, surface: Option<&wgpu::Surface<'_>>) -> Result<Self, GpuError> {
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
             force_fallback_adapter: false,
-            compatible_surface: None,
+            compatible_surface: surface,
             ..Default::default()
         }))
         .map_err(GpuError::NoAdapter)?;

@@ -399,7 +399,8 @@ impl Renderer {
     }
 
     /// Records one frame into `encoder`: clears `color` to transparent black and `depth` to 1, then
-    /// draws `mesh`. `globals` is written to the uniform buffer now (one frame per submit).
+    /// draws `mesh` over the whole target. `globals` is written to the uniform buffer now (one frame
+    /// per submit).
     #[allow(clippy::too_many_arguments)]
     pub fn draw(
         &self,
@@ -407,6 +408,23 @@ impl Renderer {
         queue: &wgpu::Queue,
         encoder: &mut wgpu::CommandEncoder,
         target: (&wgpu::TextureView, &wgpu::TextureView),
+        mesh: &GpuMesh,
+        globals: &Globals,
+        shading: Shading,
+    ) {
+        self.draw_in(device, queue, encoder, target, None, mesh, globals, shading);
+    }
+
+    /// [`Renderer::draw`] into the viewport `(x, y, width, height)` (pixels) of the target: the
+    /// whole target is cleared, the scene drawn inside the viewport (the window's 3D region).
+    #[allow(clippy::too_many_arguments)]
+    pub fn draw_in(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: (&wgpu::TextureView, &wgpu::TextureView),
+        viewport: Option<[f32; 4]>,
         mesh: &GpuMesh,
         globals: &Globals,
         shading: Shading,
@@ -437,6 +455,9 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_pipeline(&pipeline);
+        if let Some([x, y, w, h]) = viewport {
+            pass.set_viewport(x, y, w, h, 0.0, 1.0);
+        }
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);

@@ -1,0 +1,142 @@
+//! The viewer in a real window: `ambient view --frames N --screenshot FILE` under Xvfb on lavapipe.
+//! The 3D region of the screenshot must match the headless `ambient render` of the same view and
+//! model, and `--switch-model-at` must change the image (to the other model's headless render).
+//!
+//! Tolerance: both images come from the same pipeline, bake, camera and LUT on the same device;
+//! only the target differs (the window's `Bgra8UnormSrgb` swapchain with the scene in a viewport,
+//! against an `Rgba8UnormSrgb` texture of the region's size). A channel may differ by 2 levels of
+//! 255 (the sRGB encode of another format), and 0.5% of the pixels by more (silhouette pixels,
+//! should a rasteriser snap a viewport-offset edge differently). A model switch changes the mean
+//! by far more (Lambert to Phong adds the specular term k_s·2π·i_a·η: 7.4 levels on average
+//! with the default material; asserted: more than 5).
+
+#![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Starts Xvfb on a free display, or `None` (loudly) where there is none and CI is not set.
+fn xvfb() -> Option<Xvfb> {
+    for n in 90..140 {
+        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
+        if socket.exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
+            continue;
+        }
+        let child = match Command::new("Xvfb")
+            .args([format!(":{n}").as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+        {
+            Ok(c) => c,
+            Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but Xvfb cannot start: {e}"),
+            Err(e) => {
+                eprintln!("\n!!!!!!!! SKIPPING VIEWER TEST: Xvfb not available ({e}) !!!!!!!!\n");
+                return None;
+            }
+        };
+        let start = Instant::now();
+        while !socket.exists() && start.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert!(socket.exists(), "Xvfb :{n} did not start");
+        return Some(Xvfb { child, display: format!(":{n}") });
+    }
+    panic!("no free X display number");
+}
+
+fn run(cmd: &mut Command) -> String {
+    let o = cmd.output().unwrap();
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{cmd:?} failed:\n{text}");
+    text
+}
+
+/// (x, y, w, h) of the 3D region the viewer printed.
+fn region(out: &str) -> [u32; 4] {
+    let line =
+        out.lines().find_map(|l| l.strip_prefix("3D region: ")).unwrap_or_else(|| panic!("no region in:\n{out}"));
+    let v: Vec<u32> = line.split_whitespace().map(|x| x.parse::<f32>().unwrap().round() as u32).collect();
+    [v[0], v[1], v[2], v[3]]
+}
+
+/// Pixels beyond 2 levels and the mean absolute difference of `shot`'s region against `reference`.
+fn compare(shot: &image::RgbImage, [x, y, w, h]: [u32; 4], reference: &image::RgbImage) -> (usize, f64) {
+    assert_eq!(reference.dimensions(), (w, h));
+    let (mut outliers, mut sum) = (0, 0.0);
+    for j in 0..h {
+        for i in 0..w {
+            let (a, b) = (shot.get_pixel(x + i, y + j), reference.get_pixel(i, j));
+            let d = (0..3).map(|k| (i32::from(a[k]) - i32::from(b[k])).abs()).max().unwrap();
+            if d > 2 {
+                outliers += 1;
+            }
+            sum += f64::from(d);
+        }
+    }
+    (outliers, sum / f64::from(w * h))
+}
+
+#[test]
+fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
+    let Some(x) = xvfb() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bin = env!("CARGO_BIN_EXE_ambient");
+    let viewer = |extra: &[&str], shot: &Path| {
+        run(Command::new(bin)
+            .args(["view", "--frames", "6", "--window", "960x540", "--screenshot"])
+            .arg(shot)
+            .args(extra)
+            .env("DISPLAY", &x.display)
+            .env("AMBIENT_CACHE_DIR", dir.path())
+            .env("XDG_CONFIG_HOME", dir.path().join("config"))
+            .env("RUST_LOG", "warn"))
+    };
+    let headless = |model: &str, [_, _, w, h]: [u32; 4]| {
+        let out = dir.path().join(format!("{model}-headless.png"));
+        run(Command::new(bin)
+            .args(["render", "--model", model, "--size", &format!("{w}x{h}"), "--out"])
+            .arg(&out)
+            .env("AMBIENT_CACHE_DIR", dir.path()));
+        image::open(&out).unwrap().to_rgb8()
+    };
+
+    let shot_a = dir.path().join("lambert.png");
+    let out = viewer(&["--model", "lambert"], &shot_a);
+    let r = region(&out);
+    assert!(r[2] > 500 && r[3] > 400, "3D region {r:?}");
+    let shot_a = image::open(&shot_a).unwrap().to_rgb8();
+    assert_eq!(shot_a.dimensions(), (960, 540));
+    let lambert = headless("lambert", r);
+    let allowed = (0.005 * f64::from(r[2] * r[3])) as usize;
+    let (outliers, mean) = compare(&shot_a, r, &lambert);
+    eprintln!("viewer vs headless lambert: {outliers} pixels beyond 2 levels, mean |Δ| {mean:.3}");
+    assert!(outliers <= allowed, "{outliers} pixels differ by more than 2 levels (allowed {allowed})");
+
+    let shot_b = dir.path().join("switched.png");
+    viewer(&["--model", "lambert", "--switch-model-at", "3:phong"], &shot_b);
+    let shot_b = image::open(&shot_b).unwrap().to_rgb8();
+    let phong = headless("phong", r);
+    let (outliers, mean) = compare(&shot_b, r, &phong);
+    eprintln!("switched viewer vs headless phong: {outliers} beyond 2 levels, mean |Δ| {mean:.3}");
+    assert!(outliers <= allowed, "after the switch {outliers} pixels differ from the phong render");
+    let (_, change) = compare(&shot_b, r, &lambert);
+    eprintln!("lambert → phong changes the region by {change:.2} levels on average");
+    assert!(change > 5.0, "the model switch did not change the image (mean |Δ| {change:.3} levels)");
+    // The panel is in the screenshot: its left strip is not the black of an empty view.
+    let panel_mean = (0..r[0]).map(|i| f64::from(shot_a.get_pixel(i, 270)[0])).sum::<f64>() / f64::from(r[0]);
+    assert!(panel_mean > 10.0, "no panel in the screenshot");
+}
