@@ -12,9 +12,8 @@
 
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
 
 struct Xvfb {
     child: Child,
@@ -28,34 +27,26 @@ impl Drop for Xvfb {
     }
 }
 
-/// Starts Xvfb on a free display, or `None` (loudly) where there is none and CI is not set.
+/// Starts Xvfb on a display it picks itself (`-displayfd 1`: race-free when tests run in
+/// parallel), or `None` (loudly) where there is none and CI is not set.
 fn xvfb() -> Option<Xvfb> {
-    for n in 90..140 {
-        let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
-        if socket.exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
-            continue;
+    let mut child = match Command::new("Xvfb")
+        .args(["-displayfd", "1", "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+    {
+        Ok(c) => c,
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but Xvfb cannot start: {e}"),
+        Err(e) => {
+            eprintln!("\n!!!!!!!! SKIPPING VIEWER TEST: Xvfb not available ({e}) !!!!!!!!\n");
+            return None;
         }
-        let child = match Command::new("Xvfb")
-            .args([format!(":{n}").as_str(), "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-        {
-            Ok(c) => c,
-            Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but Xvfb cannot start: {e}"),
-            Err(e) => {
-                eprintln!("\n!!!!!!!! SKIPPING VIEWER TEST: Xvfb not available ({e}) !!!!!!!!\n");
-                return None;
-            }
-        };
-        let start = Instant::now();
-        while !socket.exists() && start.elapsed() < Duration::from_secs(10) {
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        assert!(socket.exists(), "Xvfb :{n} did not start");
-        return Some(Xvfb { child, display: format!(":{n}") });
-    }
-    panic!("no free X display number");
+    };
+    let mut line = String::new();
+    std::io::BufRead::read_line(&mut std::io::BufReader::new(child.stdout.take().unwrap()), &mut line).unwrap();
+    let n: u32 = line.trim().parse().unwrap_or_else(|_| panic!("Xvfb did not report its display: '{line}'"));
+    Some(Xvfb { child, display: format!(":{n}") })
 }
 
 fn run(cmd: &mut Command) -> String {
@@ -139,4 +130,50 @@ fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
     // The panel is in the screenshot: its left strip is not the black of an empty view.
     let panel_mean = (0..r[0]).map(|i| f64::from(shot_a.get_pixel(i, 270)[0])).sum::<f64>() / f64::from(r[0]);
     assert!(panel_mean > 10.0, "no panel in the screenshot");
+}
+
+/// A scene that cannot be loaded: a scripted run ends with the loader's error naming the file (an
+/// interactive one shows it in the panel and keeps the current scene).
+#[test]
+fn viewer_reports_a_bad_scene() {
+    let Some(x) = xvfb() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("broken.glb");
+    std::fs::write(&bad, b"glTF not really").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["view", "--frames", "3"])
+        .arg(&bad)
+        .env("DISPLAY", &x.display)
+        .env("AMBIENT_CACHE_DIR", dir.path())
+        .env("XDG_CONFIG_HOME", dir.path().join("config"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("broken.glb"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// Without a display server, `ambient` says so, renders the default view to a PNG and prints its path.
+#[test]
+fn without_a_display_the_viewer_writes_a_png() {
+    if ambient_render::gpu::GpuContext::headless().is_err() && std::env::var("CI").as_deref() != Ok("true") {
+        eprintln!("\n!!!!!!!! SKIPPING: no GPU adapter !!!!!!!!\n");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .current_dir(dir.path())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env("AMBIENT_CACHE_DIR", dir.path())
+        .env("XDG_CONFIG_HOME", dir.path().join("config"))
+        .output()
+        .unwrap();
+    let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "{out}{err}");
+    assert!(err.contains("no display server"), "{err}");
+    assert!(out.contains("ambient-view.png"), "{out}");
+    let png = image::open(dir.path().join("ambient-view.png")).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (1280, 720));
 }

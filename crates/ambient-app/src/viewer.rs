@@ -57,6 +57,10 @@ pub struct Args {
     /// With --frames: switch to MODEL at frame K.
     #[arg(long, value_name = "K:MODEL", value_parser = parse_switch, requires = "frames")]
     pub switch_model_at: Option<(u32, Model)>,
+    /// With --frames: start a fresh re-bake (bypassing the cache) at frame K, to measure the frame
+    /// time while a bake runs.
+    #[arg(long, value_name = "K", requires = "frames")]
+    pub rebake_at: Option<u32>,
     /// Window size in logical pixels.
     #[arg(long, value_name = "WxH", value_parser = crate::cmd_render::parse_size, default_value = "1280x720")]
     pub window: (u32, u32),
@@ -256,6 +260,55 @@ struct Gfx {
     egui_renderer: egui_wgpu::Renderer,
     egui_state: egui_winit::State,
     can_capture: bool,
+    /// The swapchain accepts copies (for the cached panel).
+    can_copy: bool,
+    panel_cache: Option<PanelCache>,
+}
+
+/// The egui panel drawn once into a texture of the window's size and format.
+struct PanelCache {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    /// [`ui_key`] of what it holds.
+    key: u64,
+}
+
+impl PanelCache {
+    fn new(device: &wgpu::Device, config: &wgpu::SurfaceConfiguration) -> PanelCache {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("panel cache"),
+            size: wgpu::Extent3d { width: config.width, height: config.height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: config.format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        PanelCache { texture, view, key: 0 }
+    }
+}
+
+/// A hash of egui's triangles and the window size: equal keys draw equal panels.
+fn ui_key(jobs: &[egui::ClippedPrimitive], size: [u32; 2]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    size.hash(&mut h);
+    for job in jobs {
+        for v in [job.clip_rect.min.x, job.clip_rect.min.y, job.clip_rect.max.x, job.clip_rect.max.y] {
+            v.to_bits().hash(&mut h);
+        }
+        if let egui::epaint::Primitive::Mesh(m) = &job.primitive {
+            m.texture_id.hash(&mut h);
+            m.indices.hash(&mut h);
+            for v in &m.vertices {
+                (v.pos.x.to_bits(), v.pos.y.to_bits(), v.uv.x.to_bits(), v.uv.y.to_bits(), v.color.to_array())
+                    .hash(&mut h);
+            }
+        }
+    }
+    h.finish()
 }
 
 fn depth_view(device: &wgpu::Device, w: u32, h: u32) -> wgpu::TextureView {
@@ -296,10 +349,12 @@ impl Gfx {
             .or_else(|| caps.formats.first().copied())
             .ok_or_else(|| anyhow!("the window surface offers no format"))?;
         let can_capture = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        let can_copy = caps.usages.contains(wgpu::TextureUsages::COPY_DST);
         let px = window.inner_size();
         let config = wgpu::SurfaceConfiguration {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                | if can_capture { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() },
+                | if can_capture { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() }
+                | if can_copy { wgpu::TextureUsages::COPY_DST } else { wgpu::TextureUsages::empty() },
             format,
             width: px.width.max(1),
             height: px.height.max(1),
@@ -323,7 +378,19 @@ impl Gfx {
         );
         log::info!("viewer on {} ({format:?})", gpu.adapter_name());
         let depth = depth_view(&gpu.device, config.width, config.height);
-        Ok(Gfx { window, surface, config, gpu, renderer, depth, egui_renderer, egui_state, can_capture })
+        Ok(Gfx {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+            depth,
+            egui_renderer,
+            egui_state,
+            can_capture,
+            can_copy,
+            panel_cache: None,
+        })
     }
 
     fn resize(&mut self, w: u32, h: u32) {
@@ -334,6 +401,7 @@ impl Gfx {
         self.config.height = h;
         self.surface.configure(&self.gpu.device, &self.config);
         self.depth = depth_view(&self.gpu.device, w, h);
+        self.panel_cache = None;
     }
 }
 
@@ -373,6 +441,9 @@ struct App {
     frame_times: Vec<f32>,
     exit: Option<anyhow::Result<()>>,
     pending_free: Vec<egui::TextureId>,
+    shown_ms: f32,
+    shown_at: Option<Instant>,
+    baking_times: Vec<f32>,
 }
 
 impl App {
@@ -508,13 +579,28 @@ impl App {
                 actions.screenshot = true;
             }
         });
-        ui.label(format!("{:.1} ms per frame, {:.1} FPS", self.frame_ms, 1000.0 / self.frame_ms.max(1e-3)));
+        // Refreshed twice a second: a label that changes every frame would redraw the panel every frame.
+        if self.shown_at.is_none_or(|t| t.elapsed() > Duration::from_millis(500)) {
+            self.shown_ms = self.frame_ms;
+            self.shown_at = Some(Instant::now());
+        }
+        ui.label(format!("{:.1} ms per frame, {:.1} FPS", self.shown_ms, 1000.0 / self.shown_ms.max(1e-3)));
         ui.label(egui::RichText::new(&self.status).small());
         ui.label(egui::RichText::new("drag: orbit · right/middle drag: pan · wheel: zoom · Esc: quit").small());
     }
 
     fn redraw(&mut self, event_loop: &ActiveEventLoop) {
         self.poll_job();
+        // Scripted runs cannot wait for a scene that failed to load.
+        if self.args.frames.is_some()
+            && self.mesh.is_none()
+            && self.job.is_none()
+            && let Some(e) = self.error.take()
+        {
+            self.exit = Some(Err(anyhow!(e)));
+            event_loop.exit();
+            return;
+        }
         let Some(mut gfx) = self.gfx.take() else { return };
         let result = self.draw(&mut gfx);
         self.gfx = Some(gfx);
@@ -549,6 +635,12 @@ impl App {
             t[t.len() / 2],
             t[t.len() - 1]
         );
+        if !self.baking_times.is_empty() {
+            let b = &self.baking_times;
+            let mean = b.iter().sum::<f32>() / b.len() as f32;
+            let max = b.iter().copied().fold(0.0f32, f32::max);
+            println!("frames while baking: {}, mean frame time {mean:.2} ms, max {max:.2} ms", b.len());
+        }
     }
 
     fn draw(&mut self, gfx: &mut Gfx) -> anyhow::Result<()> {
@@ -557,10 +649,18 @@ impl App {
             let ms = (now - last).as_secs_f32() * 1000.0;
             self.frame_ms = if self.frame_ms == 0.0 { ms } else { 0.9 * self.frame_ms + 0.1 * ms };
             if self.mesh.is_some() && self.args.frames.is_some() && self.frames_ready > 0 {
-                self.frame_times.push(ms);
+                if self.job.is_some() {
+                    self.baking_times.push(ms);
+                } else {
+                    self.frame_times.push(ms);
+                }
             }
         }
         self.last_frame = Some(now);
+        if self.args.rebake_at == Some(self.frames_ready) && self.job.is_none() && self.mesh.is_some() {
+            self.args.bake.no_cache = true;
+            self.start(self.scene_path.clone());
+        }
         if let (Some(n), Some((k, m))) = (self.args.frames, self.args.switch_model_at)
             && self.frames_ready == k
             && k < n
@@ -590,6 +690,7 @@ impl App {
         gfx.egui_state.handle_platform_output(&gfx.window, platform_output);
         // Texture uploads now, frees after this frame (or the next, if this one is skipped): egui
         // requires every delta to be applied.
+        let textures_changed = !textures_delta.set.is_empty();
         for (id, deltas) in textures_delta.set.drain() {
             for delta in &deltas {
                 gfx.egui_renderer.update_texture(&gfx.gpu.device, &gfx.gpu.queue, id, delta);
@@ -690,16 +791,34 @@ impl App {
             pixels_per_point: ppp,
         };
         let jobs = self.egui.tessellate(shapes, ppp);
-        let extra = gfx.egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
-        {
+        let panel_px = self.region[0].round() as u32;
+        // The panel is drawn into a cached texture only when its triangles change (or a texture
+        // did), then copied into the frame: on lavapipe, drawing it costs ~13 ms, copying it ~0.
+        let key = ui_key(&jobs, [gfx.config.width, gfx.config.height]);
+        let cached = gfx.panel_cache.as_ref().is_some_and(|c| c.key == key) && !textures_changed;
+        let extra = if cached {
+            Vec::new()
+        } else {
+            let extra = gfx.egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
+            let target = match &gfx.panel_cache {
+                Some(c) if gfx.can_copy => c.view.clone(),
+                _ if gfx.can_copy => {
+                    let cache = PanelCache::new(device, &gfx.config);
+                    let v = cache.view.clone();
+                    gfx.panel_cache = Some(cache);
+                    v
+                }
+                _ => view.clone(),
+            };
+            let load = if gfx.can_copy { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
             let mut pass = encoder
                 .begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("egui"),
                     color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &view,
+                        view: &target,
                         depth_slice: None,
                         resolve_target: None,
-                        ops: wgpu::Operations { load: wgpu::LoadOp::Load, store: wgpu::StoreOp::Store },
+                        ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
                     })],
                     depth_stencil_attachment: None,
                     timestamp_writes: None,
@@ -708,6 +827,22 @@ impl App {
                 })
                 .forget_lifetime();
             gfx.egui_renderer.render(&mut pass, &jobs, &screen);
+            drop(pass);
+            if let Some(c) = &mut gfx.panel_cache {
+                c.key = key;
+            }
+            extra
+        };
+        if let (Some(c), true) = (&gfx.panel_cache, gfx.can_copy && panel_px > 0) {
+            encoder.copy_texture_to_texture(
+                c.texture.as_image_copy(),
+                frame.texture.as_image_copy(),
+                wgpu::Extent3d {
+                    width: panel_px.min(gfx.config.width),
+                    height: gfx.config.height,
+                    depth_or_array_layers: 1,
+                },
+            );
         }
 
         if self.mesh.is_some() {
@@ -979,6 +1114,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         frame_times: Vec::new(),
         exit: None,
         pending_free: Vec::new(),
+        shown_ms: 0.0,
+        shown_at: None,
+        baking_times: Vec::new(),
     };
     event_loop.run_app(&mut app).context("running the window's event loop")?;
     app.exit.unwrap_or(Ok(()))
