@@ -1136,3 +1136,37 @@ fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
     println!("wrote {} ({model} on {})", out.display(), gpu.ctx.adapter_name());
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Settings survive a save/load round trip; a file from an older version with fields missing
+    /// loads with defaults for those fields; garbage falls back to the defaults.
+    #[test]
+    fn settings_round_trip_and_tolerate_old_files() {
+        let s = Settings { model: "lambert".into(), n: 37.5, max_edge: Some(0.05), ..Settings::default() };
+        let text = serde_json::to_string(&s).unwrap_or_default();
+        assert_eq!(serde_json::from_str::<Settings>(&text).ok(), Some(s));
+        let old: Settings = serde_json::from_str(r#"{"model": "phong", "k_d": 0.2}"#).unwrap_or_default();
+        assert_eq!((old.k_d, old.rays), (0.2, BakeSettings::default().rays));
+        assert!(serde_json::from_str::<Settings>("not json").is_err());
+    }
+
+    #[test]
+    fn switch_argument_parses() {
+        assert_eq!(parse_switch("10:lambert"), Ok((10, Model::Lambert)));
+        assert!(parse_switch("lambert").is_err());
+        assert!(parse_switch("x:phong").is_err());
+        assert!(parse_switch("3:glossy").unwrap_err().contains("unknown model"));
+    }
+
+    /// The orbit camera starts at exactly the framing `ambient render` uses.
+    #[test]
+    fn orbit_starts_at_the_headless_framing() {
+        let b = (Vec3::new(-4.0, 0.0, -4.0), Vec3::new(4.0, 0.5, 4.0));
+        let cam = Orbit::frame(b, 1.5).camera();
+        let framed = Camera::frame(b.0, b.1, camera::default_view_direction(), camera::DEFAULT_FOV_DEG, 1.5);
+        assert!((cam.eye - framed.eye).length() < 1e-4 && (cam.target - framed.target).length() < 1e-6);
+    }
+}
