@@ -281,7 +281,10 @@ fn reference_agrees_with_an_independent_renderer() {
 /// k_s 2π i_a/(n+1) in radiance, plus f32 rounding of N·V (θ error ≤ 1e-3 rad where the slope
 /// |dη/dθ| ≤ 1 for n = 10): 2e-3 absolute, asserted at every interior pixel.
 /// (b) The reference is an independent Monte Carlo estimate: every interior pixel within 4.5 of its
-/// standard errors plus the 2e-3 of (a), and the mean difference within 4 standard errors of the mean.
+/// standard errors plus the 2e-3 of (a), and the mean difference within 4 standard errors of the
+/// mean plus 5e-4: the reference traces the faceted sphere, whose own facets block a sliver of
+/// grazing directions around an interpolated normal (V_c slightly below the bake's exact 1; the
+/// measured mean difference is −3.4e-4), which the GPU's convex formula does not see.
 #[test]
 fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
     if !common::gpu_available() {

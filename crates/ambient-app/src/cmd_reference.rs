@@ -200,9 +200,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
             "models": table,
         });
         let text = serde_json::to_string_pretty(&json)?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
+        images::create_parent(path)?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }

@@ -297,9 +297,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
         root.present().map_err(|e| anyhow!("drawing the labels: {e}"))?;
     }
     let image = image::RgbImage::from_raw(fw, fh, rgb).context("internal error: figure buffer size")?;
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
+    images::create_parent(&args.out)?;
     image.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
     println!("wrote {}", args.out.display());
     Ok(())

@@ -67,7 +67,8 @@ pub fn kind(path: &Path) -> anyhow::Result<Kind> {
     }
 }
 
-fn create_parent(path: &Path) -> anyhow::Result<()> {
+/// Creates the folder `path` will be written into.
+pub fn create_parent(path: &Path) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }

@@ -526,24 +526,8 @@ impl App {
         ui.separator();
         ui.label("Bake");
         ui.add(egui::Slider::new(&mut s.rays, 2..=4096).logarithmic(true).text("rays"));
-        let mut limit = s.max_distance.is_some();
-        ui.horizontal(|ui| {
-            ui.checkbox(&mut limit, "max distance");
-            let mut d = s.max_distance.unwrap_or(1.0);
-            if limit {
-                ui.add(egui::DragValue::new(&mut d).speed(0.01).range(1e-4..=1e6));
-            }
-            s.max_distance = limit.then_some(d);
-        });
-        let mut sub = s.max_edge.is_some();
-        ui.horizontal(|ui| {
-            ui.checkbox(&mut sub, "subdivide to edge");
-            let mut l = s.max_edge.unwrap_or(0.1);
-            if sub {
-                ui.add(egui::DragValue::new(&mut l).speed(0.005).range(1e-4..=1e6));
-            }
-            s.max_edge = sub.then_some(l);
-        });
+        optional_value(ui, "max distance", &mut s.max_distance, 1.0, 0.01);
+        optional_value(ui, "subdivide to edge", &mut s.max_edge, 0.1, 0.005);
         match &self.job {
             Some(job) => {
                 let (d, t) = (job.done.load(Ordering::Relaxed), job.total.load(Ordering::Relaxed));
@@ -891,6 +875,19 @@ impl App {
     }
 }
 
+/// A checkbox that switches an optional positive setting on, with its value beside it.
+fn optional_value(ui: &mut egui::Ui, label: &str, value: &mut Option<f32>, default: f32, speed: f64) {
+    let mut on = value.is_some();
+    ui.horizontal(|ui| {
+        ui.checkbox(&mut on, label);
+        let mut v = value.unwrap_or(default);
+        if on {
+            ui.add(egui::DragValue::new(&mut v).speed(speed).range(1e-4..=1e6));
+        }
+        *value = on.then_some(v);
+    });
+}
+
 fn screenshot_path() -> PathBuf {
     let stamp = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     PathBuf::from(format!("ambient-{stamp}.png"))
@@ -951,9 +948,7 @@ fn save_frame(
     }
     buffer.unmap();
     let image = image::RgbImage::from_raw(w, h, rgb).context("internal error: screenshot size")?;
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
+    crate::images::create_parent(path)?;
     image.save(path).with_context(|| format!("writing {}", path.display()))
 }
 
@@ -1072,18 +1067,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let persist = args.frames.is_none();
     let mut settings = if persist { load_settings() } else { Settings::default() };
-    if args.frames.is_none() {
-        // Command-line bake options override the remembered ones only when given.
-        settings.rays = if args.bake.rays == BakeSettings::default().rays { settings.rays } else { args.bake.rays };
-    } else {
+    // Command-line bake options override the remembered ones when given; scripted runs use them alone.
+    if !persist || args.bake.rays != BakeSettings::default().rays {
         settings.rays = args.bake.rays;
-        settings.max_distance = args.bake.max_distance;
-        settings.max_edge = args.bake.max_edge;
     }
-    if args.bake.max_distance.is_some() {
+    if !persist || args.bake.max_distance.is_some() {
         settings.max_distance = args.bake.max_distance;
     }
-    if args.bake.max_edge.is_some() {
+    if !persist || args.bake.max_edge.is_some() {
         settings.max_edge = args.bake.max_edge;
     }
     let model = args.model.or_else(|| Model::from_name(&settings.model)).unwrap_or(Model::Phong);
