@@ -1,5 +1,5 @@
 // ambient.wgsl — bindings and entry points of the scene renderer. Composed after the generated
-// MODEL_* constants, eta_lut.wgsl and models.wgsl. `Globals` mirrors
+// MODEL_* constants, eta_lut.wgsl, cone_lut.wgsl and models.wgsl. `Globals` mirrors
 // crates/ambient-render/src/renderer.rs (a test checks the layouts agree).
 //
 // Every pipeline is specialised by the override constants below: the driver then compiles only the
@@ -25,7 +25,8 @@ struct Globals {
     n: f32,
     // The η LUT's v coordinate of n (set by the renderer each frame).
     eta_v: f32,
-    _pad1: u32,
+    // The cone LUT's z coordinate of n (set by the renderer each frame).
+    cone_w: f32,
     _pad2: u32,
     flat_color: vec4<f32>,
 };
@@ -34,6 +35,8 @@ struct Globals {
 @group(0) @binding(1) var<uniform> lut_params: EtaLutParams;
 @group(0) @binding(2) var lut: texture_2d<f32>;
 @group(0) @binding(3) var lut_sampler: sampler;
+@group(0) @binding(4) var<uniform> cone_params: ConeLutParams;
+@group(0) @binding(5) var cone_lut: texture_3d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -92,13 +95,22 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     s.v_c = f.visibility.y;
     s.cos_alpha = f.visibility.z;
     s.bent = normalize(f.bent);
+    s.n_dot_b = dot(normal, s.bent);
     s.albedo = select(vec3<f32>(1.0), f.color.rgb, USE_COLOR);
     let l = Light(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
     var eta = 0.0;
-    if MODEL == MODEL_PHONG || MODEL == MODEL_ETA {
+    if MODEL == MODEL_PHONG || MODEL == MODEL_ETA || MODEL == MODEL_PHONG_LAGARDE {
         eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params);
     }
-    return finish(shade(MODEL, s, l, eta), MODEL >= MODEL_V_U);
+    var cone_s = 0.0;
+    if MODEL == MODEL_PHONG_CONE {
+        // The unblocked cone mirrored about N: axis B′ = 2N(N·B) − B, same aperture.
+        let mirrored = 2.0 * s.n_dot_b * normal - s.bent;
+        let delta = acos(clamp(dot(view, mirrored), -1.0, 1.0));
+        let alpha = acos(clamp(s.cos_alpha, 0.0, 1.0));
+        cone_s = cone_lut_g_w(cone_lut, lut_sampler, delta, alpha, globals.cone_w, cone_params) / (globals.n + 1.0);
+    }
+    return finish(shade(MODEL, s, l, eta, cone_s), MODEL >= MODEL_V_U);
 }
 
 // The benchmark's baseline: the same vertex stage and attributes, one flat colour.

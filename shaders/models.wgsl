@@ -1,7 +1,8 @@
 // models.wgsl — the ambient reflection models of DESIGN.md §2 as pure functions (no bindings).
 //
 // The MODEL_* constants are generated from ambient_core::models::Model and prepended to this file;
-// the η lookup comes from eta_lut.wgsl. Radiance is towards the eye, ambient light only.
+// the η and cone lookups come from eta_lut.wgsl and cone_lut.wgsl. Radiance is towards the eye,
+// ambient light only. The cone models (ids 3–5, beyond the paper) mirror ambient_core::cone.
 
 const PI: f32 = 3.14159265358979;
 
@@ -11,6 +12,8 @@ struct Surface {
     v_u: f32,
     v_c: f32,
     cos_alpha: f32,
+    // cos β = N·B: the bent normal's angle from the normal.
+    n_dot_b: f32,
     bent: vec3<f32>,
     albedo: vec3<f32>,
 };
@@ -38,17 +41,67 @@ fn model_phong(s: Surface, l: Light, eta: f32) -> vec3<f32> {
     return model_lambert(s, l) + vec3<f32>(l.k_s * 2.0 * PI * l.i_a * eta);
 }
 
+// (1/π) ∫ over the cap C(B, α) clipped to the hemisphere of N of (N·L) dω: the illuminance of a
+// horizon-clipped spherical cap (Snyder 1996; Lagarde & de Rousiers 2014), ambient_core::cone::lambert_cone.
+fn lambert_cone(cos_beta: f32, cos_alpha: f32) -> f32 {
+    let cb = clamp(cos_beta, -1.0, 1.0);
+    let sb = sqrt(max(1.0 - cb * cb, 0.0));
+    let ca = clamp(cos_alpha, 0.0, 1.0);
+    let sa = sqrt(max(1.0 - ca * ca, 0.0));
+    if cb >= sa {
+        return sa * sa * cb;
+    }
+    if -cb >= sa {
+        return 0.0;
+    }
+    // Here |cos β| < sin α, so sin β > 0 and sin α > 0.
+    let x = ca / sa;
+    let y = clamp(-x * cb / sb, -1.0, 1.0);
+    let z = sb * sqrt(max(1.0 - y * y, 0.0));
+    return clamp(((cb * acos(y) - x * z) * sa * sa + atan2(z, x)) / PI, 0.0, 1.0);
+}
+
+// Generalised Lambert from the cone alone: k_d · π i_a · lambert_cone(N·B, cos α).
+fn model_lambert_cone(s: Surface, l: Light) -> vec3<f32> {
+    return s.albedo * (l.k_d * PI * l.i_a * lambert_cone(s.n_dot_b, s.cos_alpha));
+}
+
+// Phong with the specular lobe integrated over the mirrored unblocked cone: `cone_s` = S(δ, α, n).
+fn model_phong_cone(s: Surface, l: Light, cone_s: f32) -> vec3<f32> {
+    return model_lambert(s, l) + vec3<f32>(l.k_s * 2.0 * PI * l.i_a * cone_s);
+}
+
+// GGX roughness of a Phong exponent: 1/√(2n + 1) (ambient_core::cone::phong_roughness).
+fn phong_roughness(n: f32) -> f32 {
+    return inverseSqrt(2.0 * n + 1.0);
+}
+
+// Lagarde's specular occlusion: clamp((N·V + ao)^(2^(−16 r − 1)) − 1 + ao, 0, 1).
+fn lagarde_specular_occlusion(n_dot_v: f32, ao: f32, roughness: f32) -> f32 {
+    let base = max(max(n_dot_v, 0.0) + ao, 1e-6);
+    return clamp(pow(base, exp2(-16.0 * roughness - 1.0)) - 1.0 + ao, 0.0, 1.0);
+}
+
+// Phong with η scaled by Lagarde's specular occlusion, ao = V_c: the industry heuristic.
+fn model_phong_lagarde(s: Surface, l: Light, eta: f32) -> vec3<f32> {
+    let so = lagarde_specular_occlusion(s.n_dot_v, s.v_c, phong_roughness(l.n));
+    return model_lambert(s, l) + vec3<f32>(l.k_s * 2.0 * PI * l.i_a * eta * so);
+}
+
 // θ = acos(N·V) with N·V clamped to [0, 1] (a back-facing interpolated normal is seen at grazing).
 fn view_angle(n_dot_v: f32) -> f32 {
     return acos(clamp(n_dot_v, 0.0, 1.0));
 }
 
-// Every model and debug view; `eta` is η(θ, n) for this fragment.
-fn shade(model: u32, s: Surface, l: Light, eta: f32) -> vec3<f32> {
+// Every model and debug view; `eta` is η(θ, n) and `cone_s` is S(δ, α, n) for this fragment.
+fn shade(model: u32, s: Surface, l: Light, eta: f32, cone_s: f32) -> vec3<f32> {
     switch model {
         case MODEL_TRADITIONAL: { return model_traditional(s, l); }
         case MODEL_LAMBERT: { return model_lambert(s, l); }
         case MODEL_PHONG: { return model_phong(s, l, eta); }
+        case MODEL_PHONG_CONE: { return model_phong_cone(s, l, cone_s); }
+        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, l); }
+        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, l, eta); }
         case MODEL_V_U: { return vec3<f32>(s.v_u); }
         case MODEL_V_C: { return vec3<f32>(s.v_c); }
         case MODEL_BENT_NORMAL: { return 0.5 * (s.bent + 1.0); }

@@ -13,6 +13,14 @@ fn eta_lut_is_fresh() {
 }
 
 #[test]
+fn cone_lut_is_fresh() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets");
+    if let Err(why) = ambient_core::cone_lut::check_fresh(&dir, ambient_core::cone_lut::ConeLutSpec::default()) {
+        panic!("assets/cone_lut.* are stale:\n{why}\nrun `cargo xtask lut` and commit");
+    }
+}
+
+#[test]
 fn procedural_scenes_are_fresh_and_load() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
     for spec in ambient_bake::scenes::SCENES {

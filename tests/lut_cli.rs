@@ -130,3 +130,61 @@ fn lut_bad_input_gives_clear_errors() {
     let out = ambient(&["lut", "--out", "x", "--theta-mapping", "spiral"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("expected one of"));
 }
+
+/// `ambient lut --kind cone`: the three files agree, and the stored texels equal the cone integral
+/// computed independently (the 2-D definition about the cap's axis, `reference::cone_specular_2d`)
+/// at the texel-centre parameters the metadata lists. Tolerance: half an f32 ulp at values ≤ 1
+/// (2⁻²⁵) plus 1e-8 for the 2-D rule on the narrowest lobes.
+#[test]
+fn cone_lut_writes_files_whose_texels_match_an_independent_integration() {
+    use ambient_core::cone_lut;
+    use ambient_core::reference::cone_specular_2d;
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = ambient(&[
+        "lut",
+        "--kind",
+        "cone",
+        "--out",
+        dir.path().to_str().expect("utf-8"),
+        "--width",
+        "12",
+        "--height",
+        "6",
+        "--depth",
+        "4",
+        "--format",
+        "f32",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let [exr, f32_path, json] = cone_lut::paths(dir.path());
+    let meta = cone_lut::parse_metadata(&json, &std::fs::read_to_string(&json).expect("json")).expect("metadata");
+    let values = lut_files::read_f32(&f32_path).expect("cone_lut.f32");
+    let (w, h, from_exr) = lut_files::read_exr(&exr).expect("cone_lut.exr");
+    assert_eq!((w, h), (12, 6 * 4), "the EXR stacks the layers");
+    assert_eq!(from_exr, values);
+    assert_eq!(values.len(), 12 * 6 * 4);
+    assert_eq!(meta.errors.len(), 4, "two filters × two regions");
+    for k in 0..4 {
+        for i in 0..6 {
+            for j in 0..12 {
+                let (d, a, n) = (meta.d_deg[j].to_radians(), meta.alpha_deg[i].to_radians(), meta.n[k]);
+                let delta = (d + a).abs().min(std::f64::consts::PI);
+                let exact = (n + 1.0) * cone_specular_2d(delta, a, n);
+                let stored = f64::from(values[(k * 6 + i) * 12 + j]);
+                assert!(
+                    (stored - exact).abs() <= 2f64.powi(-25) + 1e-8,
+                    "texel ({j},{i},{k}) d={}° α={}° n={n}: stored {stored} vs exact {exact}",
+                    meta.d_deg[j],
+                    meta.alpha_deg[i]
+                );
+            }
+        }
+    }
+    // The committed default records its measured errors; the README's numbers come from there.
+    let default = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/cone_lut.json");
+    let meta = cone_lut::parse_metadata(&default, &std::fs::read_to_string(&default).expect("committed")).expect("ok");
+    for e in &meta.errors {
+        let bound = if e.region == "all" { 1.1e-2 } else { 6e-3 };
+        assert!(e.max_abs_error < bound && e.rms_abs_error < 5e-4, "{e:?}");
+    }
+}

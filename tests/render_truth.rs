@@ -341,6 +341,111 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
     assert!(bias.abs() < 4.0 * se / (interior as f64).sqrt() + 5e-4, "reference − GPU biased by {bias}");
 }
 
+/// The cone model reduces to the paper's Phong where nothing is blocked: on the convex sphere
+/// (V_u = 1, so α = 90°, and B ≈ N) the GPU's `phong-cone` and `phong` images agree pixel by pixel.
+/// They differ only through (a) the bake's bent normal, which is a Monte Carlo estimate: B′ is
+/// off N by at most ε = max angle(B, N) over the vertices (read from the bake's CSV), so δ is off
+/// θ by at most ε, which moves (n+1)S by at most ε · max |∂(n+1)η/∂θ| (computed here by finite
+/// differences of the closed form); and (b) the two tables' sampling errors (η: 5e-4, cone:
+/// 1.1e-2 at worst, from their metadata). All in units of k_s 2π i_a / (n+1), plus 1e-4 of f32.
+#[test]
+fn phong_cone_reduces_to_phong_on_a_convex_sphere() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = common::root().join("assets/scenes/sphere.glb");
+    let sphere = sphere.to_str().unwrap();
+    let (ia, ks, n) = (1.0f64, 0.6f64, 10.0f64);
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    let look = ["--size", "96x72", "--ia", "1", "--kd", "0.2", "--ks", "0.6", "--n", "10"];
+    let mut images = Vec::new();
+    for model in ["phong", "phong-cone"] {
+        let out = path(&format!("{model}.exr"));
+        let mut args = vec!["render", sphere, "--model", model, "--out", &out];
+        args.extend(look);
+        ambient(dir.path(), &args);
+        images.push(common::read_exr(Path::new(&out)).2);
+    }
+    let csv = path("bake.csv");
+    ambient(dir.path(), &["bake", sphere, "--csv", &csv]);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (nx, bx, ca) = (col("nx"), col("bx"), col("cos_alpha"));
+    let mut eps = 0.0f64;
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let dot = v[nx] * v[bx] + v[nx + 1] * v[bx + 1] + v[nx + 2] * v[bx + 2];
+        eps = eps.max(dot.clamp(-1.0, 1.0).acos());
+        assert_eq!(v[ca], 0.0, "the sphere is convex: cos α = 1 − V_u = 0");
+    }
+    let slope = (0..900)
+        .map(|k| {
+            let t = f64::from(k) * 0.1f64.to_radians();
+            (ambient_core::eta::g(t + 1e-4, n) - ambient_core::eta::g(t, n)).abs() / 1e-4
+        })
+        .fold(0.0, f64::max);
+    let unit = ks * 2.0 * PI * ia / (n + 1.0);
+    let tolerance = unit * (slope * eps + 5e-4 + 1.1e-2) + 1e-4;
+    let (mut worst, mut count) = (0.0f64, 0usize);
+    for (a, b) in images[0].iter().zip(&images[1]) {
+        if a[3] < 1.0 {
+            continue;
+        }
+        count += 1;
+        worst = worst.max(f64::from((a[0] - b[0]).abs()));
+    }
+    eprintln!(
+        "sphere: max angle(B, N) {:.2}°, worst |phong-cone − phong| {worst:.2e} (tolerance {tolerance:.2e}) over {count} pixels",
+        eps.to_degrees()
+    );
+    assert!(count > 1000);
+    assert!(worst <= tolerance, "phong-cone differs from phong by {worst} on a convex sphere");
+}
+
+/// The error study's claim, kept as a regression test at a small size: on the bowl (non-convex),
+/// `phong-cone` is closer to the ground truth than both the paper's `phong` and Lagarde's
+/// heuristic, at n = 1 and n = 10 (noise-corrected RMSE; README's table has 0.016 vs 0.049 vs
+/// 0.140 at n = 1 and 0.015 vs 0.023 vs 0.037 at n = 10, margins far beyond the noise of the
+/// estimate at 64 spp).
+#[test]
+fn phong_cone_beats_phong_and_lagarde_on_the_bowl() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("compare.json");
+    let bowl = common::root().join("assets/scenes/bowl.glb");
+    let out = ambient(
+        dir.path(),
+        &[
+            "compare",
+            bowl.to_str().unwrap(),
+            "--models",
+            "phong,phong-lagarde,phong-cone",
+            "--exponents",
+            "1,10",
+            "--spp",
+            "64",
+            "--size",
+            "160x90",
+            "--json",
+            json.to_str().unwrap(),
+        ],
+    );
+    eprintln!("{out}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let exponents = v["exponents"].as_array().unwrap();
+    assert_eq!(exponents.len(), 2);
+    for e in exponents {
+        let clean = |m: &str| e["models"][m]["rmse_without_noise"].as_f64().unwrap();
+        let (p, l, c) = (clean("phong"), clean("phong-lagarde"), clean("phong-cone"));
+        assert!(c < l && c < p, "n = {}: phong-cone {c} vs phong-lagarde {l} vs phong {p}", e["n"]);
+    }
+}
+
 /// `ambient compare` on the default scene, Lambert with `k_d = 1/π`, `i_a = 1`: the GPU image
 /// is the cosine-weighted visibility `V_c` interpolated from the vertices; the reference integrates
 /// it per pixel. Their difference is per-vertex interpolation (contact shadows vary faster than

@@ -1,9 +1,10 @@
-//! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η LUT;
+//! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η and cone LUTs;
 //! `cargo xtask scenes [--check]` the procedural scenes in `assets/scenes/`; `cargo xtask golden --update`
 //! re-renders the golden images in `tests/golden/` (the only way they are rewritten).
 
 use std::path::{Path, PathBuf};
 
+use ambient_core::cone_lut::{self, ConeLutSpec};
 use ambient_core::lut::LutSpec;
 use ambient_core::lut_files;
 use anyhow::{Context, bail};
@@ -18,7 +19,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Task {
-    /// Regenerate assets/eta_lut.{exr,f32,json} with the default settings.
+    /// Regenerate assets/eta_lut.* and assets/cone_lut.* with the default settings.
     Lut {
         /// Only check that the committed files are fresh; write nothing.
         #[arg(long)]
@@ -51,11 +52,16 @@ fn main() -> anyhow::Result<()> {
                 if let Err(why) = lut_files::check_fresh(&dir, spec) {
                     bail!("the committed LUT is stale:\n{why}\nrun `cargo xtask lut` and commit");
                 }
-                println!("assets/eta_lut.* are fresh");
+                if let Err(why) = cone_lut::check_fresh(&dir, ConeLutSpec::default()) {
+                    bail!("the committed cone LUT is stale:\n{why}\nrun `cargo xtask lut` and commit");
+                }
+                println!("assets/eta_lut.* and assets/cone_lut.* are fresh");
             } else {
                 let (lut, meta) = lut_files::generate_with_metadata(spec)?;
                 let paths = lut_files::write(&dir, &lut, &meta).context("writing assets/eta_lut.*")?;
-                for p in paths {
+                let (cone, cone_meta) = cone_lut::generate_with_metadata(ConeLutSpec::default())?;
+                let cone_paths = cone_lut::write(&dir, &cone, &cone_meta).context("writing assets/cone_lut.*")?;
+                for p in paths.iter().chain(&cone_paths) {
                     println!("wrote {}", p.display());
                 }
             }

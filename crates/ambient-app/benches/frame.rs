@@ -56,8 +56,8 @@ fn main() {
     let vertices =
         renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&baked.vertices));
     let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles).unwrap();
-    let (lut, _) = ambient_render::default_lut::load().unwrap();
-    let r = Renderer::new(&ctx.device, &ctx.queue, &lut, renderer::DISPLAY_FORMAT).unwrap();
+    let luts = ambient_render::default_lut::load_all().unwrap();
+    let r = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
     let target = Offscreen::new(&ctx.device, SIZE.0, SIZE.1, renderer::DISPLAY_FORMAT).unwrap();
     let (lo, hi) = mesh.bounds;
     let cam =

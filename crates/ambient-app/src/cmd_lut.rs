@@ -1,24 +1,47 @@
-//! `ambient lut`: generate the η lookup texture, measure it as a shader samples it, write the files.
+//! `ambient lut`: generate the η lookup texture (`--kind eta`, 2D) or the cone table of the
+//! `phong-cone` model (`--kind cone`, 3D), measure it as a shader samples it, write the files.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
+use ambient_core::cone_lut::{self, AlphaMapping, ConeLut, ConeLutSpec, DeltaMapping};
 use ambient_core::lut::{EtaLut, LutSpec, MEASURED_FILTERS, NMapping, StorageFormat, ThetaMapping};
 use ambient_core::lut_files;
 use anyhow::Context;
 
-/// Generate the η lookup texture `g = (n+1)·η(θ, n)`.
+/// Which table to generate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Kind {
+    /// The η table `g = (n+1)·η(θ, n)` of the `phong` model (2D: θ × n).
+    Eta,
+    /// The cone table `g_c = (n+1)·S(δ, α, n)` of the `phong-cone` model (3D: δ − α × α × n).
+    Cone,
+}
+
+/// Generate a lookup texture: the η table (`g = (n+1)·η(θ, n)`) or the cone table.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output folder for eta_lut.exr, eta_lut.f32 and eta_lut.json (created if missing).
+    /// eta (eta_lut.*) or cone (cone_lut.*).
+    #[arg(long, value_enum, default_value_t = Kind::Eta)]
+    kind: Kind,
+    /// Output folder for the .exr, .f32 and .json files (created if missing).
     #[arg(long, required_unless_present = "sweep")]
     out: Option<PathBuf>,
-    /// Texels along θ (columns).
-    #[arg(long, default_value_t = LutSpec::default().width)]
-    width: u32,
-    /// Texels along n (rows).
-    #[arg(long, default_value_t = LutSpec::default().height)]
-    height: u32,
+    /// Texels along θ (eta; default 128) or along d = δ − α (cone; default 128).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Texels along n (eta; default 128) or along α (cone; default 64).
+    #[arg(long)]
+    height: Option<u32>,
+    /// cone: texels along n (default 32).
+    #[arg(long)]
+    depth: Option<u32>,
+    /// cone: mapping of d = δ − α: linear or sqrt (packed towards the cap's rim).
+    #[arg(long, default_value_t = ConeLutSpec::default().delta_mapping)]
+    delta_mapping: DeltaMapping,
+    /// cone: mapping of the aperture α: linear or sqrt.
+    #[arg(long, default_value_t = ConeLutSpec::default().alpha_mapping)]
+    alpha_mapping: AlphaMapping,
     /// Smallest Phong exponent (row 0).
     #[arg(long, default_value_t = LutSpec::default().n_min)]
     n_min: f64,
@@ -43,8 +66,8 @@ pub struct Args {
 impl Args {
     fn spec(&self) -> LutSpec {
         LutSpec {
-            width: self.width,
-            height: self.height,
+            width: self.width.unwrap_or(LutSpec::default().width),
+            height: self.height.unwrap_or(LutSpec::default().height),
             n_min: self.n_min,
             n_max: self.n_max,
             theta_mapping: self.theta_mapping,
@@ -52,9 +75,99 @@ impl Args {
             format: self.format,
         }
     }
+
+    fn cone_spec(&self) -> ConeLutSpec {
+        let d = ConeLutSpec::default();
+        ConeLutSpec {
+            width: self.width.unwrap_or(d.width),
+            height: self.height.unwrap_or(d.height),
+            depth: self.depth.unwrap_or(d.depth),
+            n_min: self.n_min,
+            n_max: self.n_max,
+            delta_mapping: self.delta_mapping,
+            alpha_mapping: self.alpha_mapping,
+            n_mapping: self.n_mapping,
+            format: self.format,
+        }
+    }
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    match args.kind {
+        Kind::Eta => run_eta(args),
+        Kind::Cone => run_cone(args),
+    }
+}
+
+fn run_cone(args: &Args) -> anyhow::Result<()> {
+    let spec = args.cone_spec();
+    spec.validate()?;
+    if args.sweep {
+        println!(
+            "{}x{}x{} {:?}, n in [{}, {}] ({} mapping): max |error| of (n+1)*S as sampled (8-bit weights)",
+            spec.width, spec.height, spec.depth, spec.format, spec.n_min, spec.n_max, spec.n_mapping
+        );
+        println!(
+            "{:<14} {:<14} {:>12} {:>12} {:>16} {:>12}",
+            "delta-mapping", "alpha-mapping", "max (all)", "rms (all)", "max (α >= 15°)", "rms (α>=15°)"
+        );
+        for delta_mapping in DeltaMapping::ALL {
+            for alpha_mapping in AlphaMapping::ALL {
+                let lut = ConeLut::generate(ConeLutSpec { delta_mapping, alpha_mapping, ..spec })?;
+                let e = lut.measure(&MEASURED_FILTERS[1..]);
+                println!(
+                    "{:<14} {:<14} {:>12.3e} {:>12.3e} {:>16.3e} {:>12.3e}",
+                    delta_mapping.to_string(),
+                    alpha_mapping.to_string(),
+                    e[0].max_abs_error,
+                    e[0].rms_abs_error,
+                    e[1].max_abs_error,
+                    e[1].rms_abs_error
+                );
+            }
+        }
+        return Ok(());
+    }
+    let Some(out) = &args.out else {
+        anyhow::bail!("--out DIR is required");
+    };
+    let start = Instant::now();
+    let (lut, meta) = cone_lut::generate_with_metadata(spec)?;
+    let paths =
+        cone_lut::write(out, &lut, &meta).with_context(|| format!("writing the cone LUT into {}", out.display()))?;
+    println!(
+        "cone LUT {}x{}x{} ({:?}, delta-mapping {}, alpha-mapping {}, n-mapping {}, n in [{}, {}]) in {:.1?}",
+        spec.width,
+        spec.height,
+        spec.depth,
+        spec.format,
+        spec.delta_mapping,
+        spec.alpha_mapping,
+        spec.n_mapping,
+        spec.n_min,
+        spec.n_max,
+        start.elapsed()
+    );
+    for e in &meta.errors {
+        println!(
+            "  {} ({}): max_abs_error {:.3e} at delta {:.2} deg, alpha {:.2} deg, n {:.2}; rms {:.3e} over {} points",
+            e.filter,
+            e.region,
+            e.max_abs_error,
+            e.max_at_delta_deg,
+            e.max_at_alpha_deg,
+            e.max_at_n,
+            e.rms_abs_error,
+            e.points
+        );
+    }
+    for p in paths {
+        println!("  wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn run_eta(args: &Args) -> anyhow::Result<()> {
     let spec = args.spec();
     spec.validate()?;
     if args.sweep {

@@ -23,7 +23,8 @@ const DEFAULT_SIZE: (u32, u32) = (480, 270);
 pub struct Args {
     /// The scene: a .gltf or .glb file. Default: the embedded scene.
     scene: Option<PathBuf>,
-    /// traditional, lambert, phong, v-u or v-c.
+    /// traditional, lambert, phong, v-u or v-c (a cone variant renders the exact integral it
+    /// approximates: lambert-cone that of lambert, phong-cone and phong-lagarde that of phong).
     #[arg(long, default_value = "phong")]
     model: Model,
     /// Samples per pixel (each one primary ray and one or two visibility rays).
@@ -123,6 +124,10 @@ pub struct CompareArgs {
     /// The models to compare (comma list).
     #[arg(long, value_delimiter = ',', default_values_t = Model::REFLECTION)]
     models: Vec<Model>,
+    /// Phong exponents to compare at (comma list); default: the one of --n. Models without a
+    /// specular term are rendered once and reported at every exponent.
+    #[arg(long, value_delimiter = ',')]
+    exponents: Vec<f32>,
     /// Samples per pixel of the reference.
     #[arg(long, default_value_t = 256)]
     spp: u32,
@@ -133,31 +138,46 @@ pub struct CompareArgs {
     /// Seed of the reference's sample sequence.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Write the table as JSON: {"models": {"lambert": {"rmse": …, "psnr": …}, …}, …}.
+    /// Write the table as JSON: {"models": {"lambert": {"rmse": …, "psnr": …}, …} (at the first
+    /// exponent), "exponents": [{"n": …, "models": {…}}, …], …}.
     #[arg(long, value_name = "FILE")]
     json: Option<PathBuf>,
-    /// Write per model the GPU and reference EXRs and a PNG of |GPU − reference| into this folder.
+    /// Write per model (and exponent) the GPU and reference EXRs and a PNG of |GPU − reference|
+    /// into this folder.
     #[arg(long, value_name = "DIR")]
     images: Option<PathBuf>,
+    /// Write one PNG of the per-pixel error |GPU − reference| of every model at the first
+    /// exponent, side by side and labelled (the heat map of --images: black 0, white ≥ 0.1).
+    #[arg(long, value_name = "FILE")]
+    error_figure: Option<PathBuf>,
     #[command(flatten)]
     view: ViewArgs,
     #[command(flatten)]
     bake: BakeArgs,
 }
 
+/// Whether a model's image depends on the Phong exponent.
+fn uses_exponent(model: Model) -> bool {
+    matches!(model.ground_truth(), Model::Phong) || model == Model::Eta
+}
+
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     if let Some(m) = args.models.iter().find(|m| !reference::supports(**m)) {
-        bail!("--models: {m} has no reference (use traditional, lambert, phong, v-u, v-c)");
+        bail!("--models: {m} has no reference (use the reflection models, v-u or v-c)");
+    }
+    let exponents = if args.exponents.is_empty() { vec![args.view.n] } else { args.exponents.clone() };
+    if let Some(n) = exponents.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
+        bail!("--exponents: {n} must be finite and >= 0");
     }
     let size = args.view.size.unwrap_or(DEFAULT_SIZE);
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     let bake = cmd_bake::bake_scene(&ground.scene, &args.bake)?;
     let gpu = Gpu::new(&ground.scene, &bake)?;
     let renderer = gpu.renderer(renderer::LINEAR_FORMAT)?;
-    let mut table = BTreeMap::new();
     println!(
-        "{:<12} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",
+        "{:<14} {:>7} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",
         "model",
+        "n",
         "RMSE",
         "PSNR dB",
         "bias",
@@ -169,27 +189,73 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         args.gpu_supersampling,
         args.gpu_supersampling
     );
-    for &model in &args.models {
-        let frame = args.view.frame(model, &gpu.mesh, size)?;
-        let image = gpu.render_supersampled(&renderer, &frame, size, args.gpu_supersampling)?;
-        let truth = ground.render(&args.view, model, size, args.spp, args.seed)?;
-        let e = images::error(&image.pixels, &truth.pixels, &truth.std_error);
-        println!(
-            "{:<12} {:>10.5} {:>9.2} {:>+11.5} {:>10.5} {:>10.5}",
-            model.name(),
-            e.rmse,
-            e.psnr,
-            e.mean_difference,
-            e.reference_noise,
-            e.rmse_without_noise
-        );
-        if let Some(dir) = &args.images {
-            let name = model.name();
-            images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
-            images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
-            write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
+    // Reference images by (ground-truth model, exponent if it matters), and errors of the models
+    // that do not depend on n, so that nothing is rendered twice.
+    let mut truths: BTreeMap<(String, u32), ReferenceImage> = BTreeMap::new();
+    let mut fixed: BTreeMap<String, images::Error> = BTreeMap::new();
+    let mut by_exponent = Vec::new();
+    let mut figure = Vec::new();
+    if let Some(path) = &args.error_figure
+        && images::kind(path)? != images::Kind::Png
+    {
+        bail!("{}: --error-figure writes a .png", path.display());
+    }
+    for (index, &n) in exponents.iter().enumerate() {
+        let view = ViewArgs { n, ..args.view.clone() };
+        let mut table = BTreeMap::new();
+        for &model in &args.models {
+            let e = if let (false, Some(e)) = (uses_exponent(model), fixed.get(model.name())) {
+                *e
+            } else {
+                let frame = view.frame(model, &gpu.mesh, size)?;
+                let image = gpu.render_supersampled(&renderer, &frame, size, args.gpu_supersampling)?;
+                let truth_model = model.ground_truth();
+                let key = (truth_model.name().to_owned(), if uses_exponent(model) { n.to_bits() } else { 0 });
+                if !truths.contains_key(&key) {
+                    truths.insert(key.clone(), ground.render(&view, truth_model, size, args.spp, args.seed)?);
+                }
+                let truth = &truths[&key];
+                let e = images::error(&image.pixels, &truth.pixels, &truth.std_error);
+                if index == 0 && args.error_figure.is_some() {
+                    let label = format!("{} (n = {n}): RMSE {:.4}", model.name(), e.rmse_without_noise);
+                    figure.push((label, heat_map(&image.pixels, &truth.pixels)));
+                }
+                if let Some(dir) = &args.images {
+                    let name =
+                        if uses_exponent(model) { format!("{}-n{n}", model.name()) } else { model.name().to_owned() };
+                    images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
+                    images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
+                    write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
+                }
+                if !uses_exponent(model) {
+                    fixed.insert(model.name().to_owned(), e);
+                }
+                e
+            };
+            if index > 0 && !uses_exponent(model) {
+                // Reported once, at the first exponent (the JSON repeats it at every one).
+                table.insert(model.name().to_owned(), e);
+                continue;
+            }
+            println!(
+                "{:<14} {:>7} {:>10.5} {:>9.2} {:>+11.5} {:>10.5} {:>10.5}",
+                model.name(),
+                if uses_exponent(model) { n.to_string() } else { "-".to_owned() },
+                e.rmse,
+                e.psnr,
+                e.mean_difference,
+                e.reference_noise,
+                e.rmse_without_noise
+            );
+            table.insert(model.name().to_owned(), e);
         }
-        table.insert(model.name().to_owned(), e);
+        by_exponent.push((n, table));
+    }
+    if let Some(path) = &args.error_figure {
+        let image = crate::cmd_render::labelled_panels(&figure, size)?;
+        images::create_parent(path)?;
+        image.save(path).with_context(|| format!("writing {}", path.display()))?;
+        println!("wrote {}", path.display());
     }
     if let Some(path) = &args.json {
         let json = serde_json::json!({
@@ -197,7 +263,11 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
             "size": [size.0, size.1],
             "spp": args.spp,
             "adapter": gpu.ctx.adapter_name(),
-            "models": table,
+            "models": by_exponent[0].1,
+            "exponents": by_exponent
+                .iter()
+                .map(|(n, t)| serde_json::json!({"n": n, "models": t}))
+                .collect::<Vec<_>>(),
         });
         let text = serde_json::to_string_pretty(&json)?;
         images::create_parent(path)?;
@@ -209,13 +279,16 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
 
 /// |GPU − reference| as a heat map: black 0, white ≥ 0.1 (10% of a unit radiance), through red and yellow.
 fn write_error_image(path: &Path, size: (u32, u32), a: &[[f32; 4]], b: &[[f32; 4]]) -> anyhow::Result<()> {
-    let heat: Vec<[f32; 4]> = a
-        .iter()
+    images::write_png(path, size.0, size.1, &heat_map(a, b))
+}
+
+/// The heat map of [`write_error_image`].
+fn heat_map(a: &[[f32; 4]], b: &[[f32; 4]]) -> Vec<[f32; 4]> {
+    a.iter()
         .zip(b)
         .map(|(p, q)| {
             let t = 3.0 * ((0..3).map(|k| (p[k] - q[k]).abs()).fold(0.0f32, f32::max) / 0.1).min(1.0);
             [t.min(1.0), (t - 1.0).clamp(0.0, 1.0), (t - 2.0).clamp(0.0, 1.0), 1.0]
         })
-        .collect();
-    images::write_png(path, size.0, size.1, &heat)
+        .collect()
 }

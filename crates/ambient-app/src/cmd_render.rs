@@ -151,8 +151,8 @@ impl Gpu {
 
     /// A renderer for `format` with the embedded η LUT.
     pub fn renderer(&self, format: wgpu::TextureFormat) -> anyhow::Result<Renderer> {
-        let (lut, _) = ambient_render::default_lut::load()?;
-        Ok(Renderer::new(&self.ctx.device, &self.ctx.queue, &lut, format)?)
+        let luts = ambient_render::default_lut::load_all()?;
+        Ok(Renderer::new(&self.ctx.device, &self.ctx.queue, &luts, format)?)
     }
 
     /// Renders `frame` at `factor`² samples per pixel (an ordered grid: the image rendered `factor`
@@ -261,13 +261,34 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     let gpu = Gpu::new(&scene, &bake)?;
     let renderer = gpu.renderer(renderer::DISPLAY_FORMAT)?;
     let (w, h) = args.view.size.unwrap_or((640, 480));
-    let (fw, fh) = (3 * w, h + LABEL_BAND);
-    let mut rgb = vec![255u8; fw as usize * fh as usize * 3];
-    for (k, model) in Model::REFLECTION.into_iter().enumerate() {
+    let m = args.view.material()?;
+    let mut panels = Vec::new();
+    for model in Model::PAPER {
         let image = gpu.render(&renderer, &args.view.frame(model, &gpu.mesh, (w, h))?, (w, h))?;
+        let label = match model {
+            Model::Traditional => format!("{}: k_a·2π·i_a·V_u (k_a = {})", model.title(), m.k_a),
+            Model::Lambert => format!("{}: k_d·π·i_a·V_c (k_d = {})", model.title(), m.k_d),
+            _ => format!("{}: + k_s·2π·i_a·η(θ, n) (k_s = {}, n = {})", model.title(), m.k_s, m.n),
+        };
+        panels.push((label, image.pixels));
+    }
+    let image = labelled_panels(&panels, (w, h))?;
+    images::create_parent(&args.out)?;
+    image.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    println!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Panels of `w × h` display pixels (values in [0, 1]) side by side, each under its label: one
+/// RGB image for figures.
+pub fn labelled_panels(panels: &[(String, Vec<[f32; 4]>)], (w, h): (u32, u32)) -> anyhow::Result<image::RgbImage> {
+    let count = u32::try_from(panels.len()).context("too many panels")?;
+    let (fw, fh) = (count * w, h + LABEL_BAND);
+    let mut rgb = vec![255u8; fw as usize * fh as usize * 3];
+    for (k, (_, pixels)) in panels.iter().enumerate() {
         for i in 0..h as usize {
             for j in 0..w as usize {
-                let p = image.pixels[i * w as usize + j];
+                let p = pixels[i * w as usize + j];
                 let o = ((i + LABEL_BAND as usize) * fw as usize + k * w as usize + j) * 3;
                 for c in 0..3 {
                     rgb[o + c] = (p[c].clamp(0.0, 1.0) * 255.0).round() as u8;
@@ -279,16 +300,10 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     {
         use plotters::prelude::*;
         let root = BitMapBackend::with_buffer(&mut rgb, (fw, fh)).into_drawing_area();
-        let m = args.view.material()?;
-        for (k, model) in Model::REFLECTION.into_iter().enumerate() {
-            let label = match model {
-                Model::Traditional => format!("{}: k_a·2π·i_a·V_u (k_a = {})", model.title(), m.k_a),
-                Model::Lambert => format!("{}: k_d·π·i_a·V_c (k_d = {})", model.title(), m.k_d),
-                _ => format!("{}: + k_s·2π·i_a·η(θ, n) (k_s = {}, n = {})", model.title(), m.k_s, m.n),
-            };
+        for (k, (label, _)) in panels.iter().enumerate() {
             let size = (f64::from(w) / 34.0).clamp(10.0, 22.0);
             root.draw(&Text::new(
-                label,
+                label.as_str(),
                 (k as i32 * w as i32 + 8, (LABEL_BAND as i32 - size as i32) / 2),
                 (crate::cmd_plot::FONT, size).into_font().color(&BLACK),
             ))
@@ -296,9 +311,5 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
         }
         root.present().map_err(|e| anyhow!("drawing the labels: {e}"))?;
     }
-    let image = image::RgbImage::from_raw(fw, fh, rgb).context("internal error: figure buffer size")?;
-    images::create_parent(&args.out)?;
-    image.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
-    println!("wrote {}", args.out.display());
-    Ok(())
+    image::RgbImage::from_raw(fw, fh, rgb).context("internal error: figure buffer size")
 }

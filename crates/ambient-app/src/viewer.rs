@@ -365,8 +365,8 @@ impl Gfx {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&gpu.device, &config);
-        let (lut, _) = ambient_render::default_lut::load()?;
-        let renderer = Renderer::new(&gpu.device, &gpu.queue, &lut, format)?;
+        let luts = ambient_render::default_lut::load_all()?;
+        let renderer = Renderer::new(&gpu.device, &gpu.queue, &luts, format)?;
         let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         let egui_state = egui_winit::State::new(
             egui.clone(),
@@ -508,12 +508,16 @@ impl App {
         ui.label(egui::RichText::new(&self.scene_label).small());
         ui.separator();
         ui.label("Model");
-        for m in Model::ALL {
-            if m == Model::VU {
-                ui.label(egui::RichText::new("debug views").small());
-            }
+        for m in Model::REFLECTION {
             ui.radio_value(&mut self.model, m, m.title());
         }
+        // The debug views by their short names, wrapped: the panel fits a 720-pixel window.
+        ui.horizontal_wrapped(|ui| {
+            ui.label(egui::RichText::new("debug:").small());
+            for m in Model::ALL.into_iter().filter(|m| m.is_debug()) {
+                ui.selectable_value(&mut self.model, m, m.name()).on_hover_text(m.title());
+            }
+        });
         ui.separator();
         let s = &mut self.settings;
         ui.add(egui::Slider::new(&mut s.i_a, 0.0..=4.0).text("i_a"));
@@ -544,7 +548,7 @@ impl App {
             }
         }
         ui.separator();
-        ui.label("Open a glTF (.gltf / .glb), or drop one on the window");
+        ui.label("Open a .gltf / .glb (or drop one here):");
         ui.horizontal(|ui| {
             ui.add(egui::TextEdit::singleline(&mut self.path_field).desired_width(200.0));
             if ui.button("Open").clicked() && !self.path_field.trim().is_empty() {
@@ -568,7 +572,11 @@ impl App {
             self.shown_ms = self.frame_ms;
             self.shown_at = Some(Instant::now());
         }
-        ui.label(format!("{:.1} ms per frame, {:.1} FPS", self.shown_ms, 1000.0 / self.shown_ms.max(1e-3)));
+        if self.shown_ms > 0.0 {
+            ui.label(format!("{:.1} ms per frame, {:.1} FPS", self.shown_ms, 1000.0 / self.shown_ms));
+        } else {
+            ui.label("measuring the frame time…");
+        }
         ui.label(egui::RichText::new(&self.status).small());
         ui.label(egui::RichText::new("drag: orbit · right/middle drag: pan · wheel: zoom · Esc: quit").small());
     }

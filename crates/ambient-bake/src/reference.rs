@@ -67,16 +67,17 @@ pub struct ReferenceImage {
 #[derive(Debug, PartialEq, thiserror::Error)]
 pub enum ReferenceError {
     /// The model has no reference.
-    #[error("the reference renders traditional, lambert, phong, v-u and v-c, not '{0}'")]
+    #[error("the reference renders traditional, lambert, phong (and their cone variants), v-u and v-c, not '{0}'")]
     Model(Model),
     /// A setting is out of range.
     #[error("{0}")]
     Settings(String),
 }
 
-/// Whether `model` has a reference.
+/// Whether `model` has a reference. The cone and heuristic variants share the exact integral of
+/// the model they approximate ([`Model::ground_truth`]), which is what is rendered for them.
 pub fn supports(model: Model) -> bool {
-    matches!(model, Model::Traditional | Model::Lambert | Model::Phong | Model::VU | Model::VC)
+    matches!(model.ground_truth(), Model::Traditional | Model::Lambert | Model::Phong | Model::VU | Model::VC)
 }
 
 /// Renders the ground truth of `model` for `scene` (whose BVH is `tracer`), with the offset and
@@ -95,6 +96,7 @@ pub fn render(
     if !supports(model) {
         return Err(ReferenceError::Model(model));
     }
+    let model = model.ground_truth();
     if settings.spp == 0 {
         return Err(ReferenceError::Settings("--spp must be at least 1".into()));
     }

@@ -145,21 +145,33 @@ pub fn write(dir: &Path, lut: &EtaLut, meta: &LutMetadata) -> Result<[PathBuf; 3
 }
 
 fn write_exr(path: &Path, lut: &EtaLut) -> Result<(), LutFileError> {
+    write_exr_r(path, lut.spec.width as usize, lut.spec.height as usize, &lut.values, lut.spec.format)
+}
+
+/// Write `values` (row-major, `width × height`, row 0 first) as an OpenEXR file with one channel
+/// `R` in `format`.
+pub fn write_exr_r(
+    path: &Path,
+    width: usize,
+    height: usize,
+    values: &[f32],
+    format: StorageFormat,
+) -> Result<(), LutFileError> {
     use exr::prelude::*;
-    let (w, h) = (lut.spec.width as usize, lut.spec.height as usize);
-    let at = |p: Vec2<usize>| lut.values[p.y() * w + p.x()];
-    let result = match lut.spec.format {
+    let at = |p: Vec2<usize>| values[p.y() * width + p.x()];
+    let result = match format {
         StorageFormat::F16 => Image::from_channels(
-            (w, h),
+            (width, height),
             SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (f16::from_f32(at(p)),)),
         )
         .write()
         .to_file(path),
-        StorageFormat::F32 => {
-            Image::from_channels((w, h), SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (at(p),)))
-                .write()
-                .to_file(path)
-        }
+        StorageFormat::F32 => Image::from_channels(
+            (width, height),
+            SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (at(p),)),
+        )
+        .write()
+        .to_file(path),
     };
     result.map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })
 }

@@ -43,6 +43,16 @@ pub enum Model {
     Lambert = 1,
     /// `k_d · π i_a · V_c + k_s · 2π i_a · η(θ, n)` (eqs. (9), (16)).
     Phong = 2,
+    /// Beyond the paper (DESIGN.md §5): diffuse as [`Model::Phong`]; specular `k_s · 2π i_a ·
+    /// S(δ, α, n)`, the Phong lobe integrated over the mirrored unblocked cone
+    /// ([`crate::cone::cone_specular`]), from the cone LUT.
+    PhongCone = 3,
+    /// `k_d · π i_a · lambert_cone(β, α)`: the Lambert term from the cone alone
+    /// ([`crate::cone::lambert_cone`]), to measure the cone approximation against `V_c`.
+    LambertCone = 4,
+    /// The industry heuristic: [`Model::Phong`] with η scaled by Lagarde's specular occlusion of
+    /// `V_c` ([`crate::cone::lagarde_specular_occlusion`]).
+    PhongLagarde = 5,
     /// Debug: `V_u` as grey.
     VU = 16,
     /// Debug: `V_c` as grey.
@@ -59,10 +69,13 @@ pub enum Model {
 
 impl Model {
     /// Every model and debug view, in the order the CLI and the viewer list them.
-    pub const ALL: [Model; 9] = [
+    pub const ALL: [Model; 12] = [
         Model::Traditional,
         Model::Lambert,
+        Model::LambertCone,
         Model::Phong,
+        Model::PhongLagarde,
+        Model::PhongCone,
         Model::VU,
         Model::VC,
         Model::BentNormal,
@@ -71,8 +84,22 @@ impl Model {
         Model::NDotV,
     ];
 
-    /// The three reflection models (not the debug views).
-    pub const REFLECTION: [Model; 3] = [Model::Traditional, Model::Lambert, Model::Phong];
+    /// The reflection models (not the debug views): the paper's three and the cone models.
+    pub const REFLECTION: [Model; 6] =
+        [Model::Traditional, Model::Lambert, Model::LambertCone, Model::Phong, Model::PhongLagarde, Model::PhongCone];
+
+    /// The paper's three models.
+    pub const PAPER: [Model; 3] = [Model::Traditional, Model::Lambert, Model::Phong];
+
+    /// The model whose exact integral this one approximates, which the CPU ground truth renders:
+    /// the cone and heuristic variants approximate the same integral as the paper's model.
+    pub fn ground_truth(self) -> Model {
+        match self {
+            Model::LambertCone => Model::Lambert,
+            Model::PhongCone | Model::PhongLagarde => Model::Phong,
+            m => m,
+        }
+    }
 
     /// The id the shaders switch on.
     pub fn id(self) -> u32 {
@@ -85,6 +112,9 @@ impl Model {
             Model::Traditional => "traditional",
             Model::Lambert => "lambert",
             Model::Phong => "phong",
+            Model::PhongCone => "phong-cone",
+            Model::LambertCone => "lambert-cone",
+            Model::PhongLagarde => "phong-lagarde",
             Model::VU => "v-u",
             Model::VC => "v-c",
             Model::BentNormal => "bent-normal",
@@ -100,6 +130,9 @@ impl Model {
             Model::Traditional => "Traditional (ambient occlusion)",
             Model::Lambert => "Generalised Lambert",
             Model::Phong => "Generalised Phong",
+            Model::PhongCone => "Phong, specular over the cone",
+            Model::LambertCone => "Lambert from the cone",
+            Model::PhongLagarde => "Phong × Lagarde occlusion",
             Model::VU => "V_u (unoccluded fraction)",
             Model::VC => "V_c (cosine-weighted visibility)",
             Model::BentNormal => "Bent normal",

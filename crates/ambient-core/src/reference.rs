@@ -65,6 +65,36 @@ pub fn eta_defining_integral(theta: f64, n: f64) -> f64 {
     total / (2.0 * PI)
 }
 
+/// `S(δ, α, n)` of [`crate::cone`] straight from its definition, in coordinates about the cap's
+/// axis `A` (not about `V`, as the production code): `L` at polar angle `ρ ∈ [0, α]` from `A` and
+/// azimuth `ψ`, so `R·V = cos ρ cos δ + sin ρ sin δ cos ψ` and
+///
+/// ```text
+/// S = (1/2π) ∫_0^α sin ρ ∫_0^{2π} max(R·V, 0)^n dψ dρ.
+/// ```
+///
+/// `R·V` falls with `ψ` on `[0, π]` and is positive for `cos ψ > −cot ρ cot δ`; `ρ` is split where
+/// that bound leaves `[−1, 1]` (`ρ = |π/2 − δ|`) and at the lobe's peak `ρ = δ`. Angles in radians.
+pub fn cone_specular_2d(delta: f64, alpha: f64, n: f64) -> f64 {
+    let (sd, cd) = delta.sin_cos();
+    let inner = |rho: f64| -> f64 {
+        let (sr, cr) = rho.sin_cos();
+        let rv = |psi: f64| (cr * cd + sr * sd * psi.cos()).max(0.0).powf(n);
+        let psi0 = if sr * sd == 0.0 {
+            if cr * cd > 0.0 { PI } else { 0.0 }
+        } else {
+            (-(cr * cd) / (sr * sd)).clamp(-1.0, 1.0).acos()
+        };
+        2.0 * sr * graded_integral(rv, 0.0, psi0)
+    };
+    let mut cuts: Vec<f64> =
+        [0.0, (FRAC_PI_2 - delta).abs(), delta, alpha].into_iter().filter(|&c| c <= alpha).collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let total: f64 = cuts.windows(2).map(|w| graded_integral(inner, w[0], w[1])).sum();
+    total / (2.0 * PI)
+}
+
 /// Point `k` of the R2 low-discrepancy sequence in `[0, 1)²` (Roberts 2018: additive recurrence
 /// with the inverse powers of the plastic number), for test points aligned with no grid.
 pub fn r2(k: u32) -> (f64, f64) {

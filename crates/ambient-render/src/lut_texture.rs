@@ -1,8 +1,9 @@
-//! The η LUT as a GPU texture: `R16Float` (filterable everywhere), its linear clamp-to-edge
-//! sampler (the one the renderer uses), and its uniform parameters.
+//! The η LUT (2D) and the cone LUT (3D) as GPU textures: `R16Float` (filterable everywhere), the
+//! linear clamp-to-edge sampler both are read with, and their uniform parameters.
 
 use std::mem::offset_of;
 
+use ambient_core::cone_lut::ConeLut;
 use ambient_core::lut::{EtaLut, StorageFormat};
 use half::f16;
 use wgpu::util::DeviceExt;
@@ -114,5 +115,92 @@ impl EtaLutTexture {
             usage: wgpu::BufferUsages::UNIFORM,
         });
         Ok(Self { texture, view, sampler, params })
+    }
+}
+
+/// Uniform block mirrored by `ConeLutParams` in `shaders/cone_lut.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ConeLutParams {
+    /// Texels along `d = δ − α`, `α` and `n`.
+    pub size: [f32; 3],
+    /// Smallest exponent of the table.
+    pub n_min: f32,
+    /// Largest exponent of the table.
+    pub n_max: f32,
+    /// [`ambient_core::cone_lut::DeltaMapping::shader_id`].
+    pub delta_mapping: u32,
+    /// [`ambient_core::cone_lut::AlphaMapping::shader_id`].
+    pub alpha_mapping: u32,
+    /// [`ambient_core::lut::NMapping::shader_id`].
+    pub n_mapping: u32,
+}
+
+impl ConeLutParams {
+    /// Field names and byte offsets, compared with the WGSL struct in a test.
+    pub const FIELD_OFFSETS: [(&'static str, usize); 6] = [
+        ("size", offset_of!(Self, size)),
+        ("n_min", offset_of!(Self, n_min)),
+        ("n_max", offset_of!(Self, n_max)),
+        ("delta_mapping", offset_of!(Self, delta_mapping)),
+        ("alpha_mapping", offset_of!(Self, alpha_mapping)),
+        ("n_mapping", offset_of!(Self, n_mapping)),
+    ];
+
+    /// Parameters of a table.
+    pub fn of(lut: &ConeLut) -> Self {
+        let s = lut.spec;
+        Self {
+            size: [s.width as f32, s.height as f32, s.depth as f32],
+            n_min: s.n_min as f32,
+            n_max: s.n_max as f32,
+            delta_mapping: s.delta_mapping.shader_id(),
+            alpha_mapping: s.alpha_mapping.shader_id(),
+            n_mapping: s.n_mapping.shader_id(),
+        }
+    }
+}
+
+/// The uploaded cone table: a 3D `R16Float` texture (trilinear filtering, sampled with
+/// [`sampler_descriptor`]'s sampler) and its uniform parameters.
+pub struct ConeLutTexture {
+    /// The 3D texture.
+    pub texture: wgpu::Texture,
+    /// A view of it.
+    pub view: wgpu::TextureView,
+    /// The uniform buffer holding [`ConeLutParams`].
+    pub params: wgpu::Buffer,
+}
+
+impl ConeLutTexture {
+    /// Upload `lut` (an f16 table).
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lut: &ConeLut) -> Result<Self, LutUploadError> {
+        if lut.spec.format != StorageFormat::F16 {
+            return Err(LutUploadError::Format(lut.spec.format));
+        }
+        let s = lut.spec;
+        let texels: Vec<u16> = lut.values.iter().map(|&v| f16::from_f32(v).to_bits()).collect();
+        let texture = device.create_texture_with_data(
+            queue,
+            &wgpu::TextureDescriptor {
+                label: Some("cone-lut"),
+                size: wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: s.depth },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::R16Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            },
+            wgpu::util::TextureDataOrder::LayerMajor,
+            bytemuck::cast_slice(&texels),
+        );
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("cone-lut params"),
+            contents: bytemuck::bytes_of(&ConeLutParams::of(lut)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        Ok(Self { texture, view, params })
     }
 }

@@ -9,12 +9,12 @@
 use std::mem::offset_of;
 
 use ambient_core::camera::Camera;
-use ambient_core::lut::EtaLut;
 use ambient_core::models::{Material, Model};
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
-use crate::lut_texture::{EtaLutTexture, LutUploadError};
+use crate::default_lut::Luts;
+use crate::lut_texture::{ConeLutTexture, EtaLutTexture, LutUploadError};
 
 /// Depth buffer format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -97,8 +97,8 @@ pub struct Globals {
     pub n: f32,
     /// The η LUT's v texture coordinate of `n` (filled in by [`Renderer::draw`]).
     pub eta_v: f32,
-    /// Padding.
-    pub _pad1: u32,
+    /// The cone LUT's z texture coordinate of `n` (filled in by [`Renderer::draw`]).
+    pub cone_w: f32,
     /// Padding.
     pub _pad2: u32,
     /// Colour of the flat pipeline.
@@ -117,7 +117,7 @@ impl Globals {
         ("k_s", offset_of!(Self, k_s)),
         ("n", offset_of!(Self, n)),
         ("eta_v", offset_of!(Self, eta_v)),
-        ("_pad1", offset_of!(Self, _pad1)),
+        ("cone_w", offset_of!(Self, cone_w)),
         ("_pad2", offset_of!(Self, _pad2)),
         ("flat_color", offset_of!(Self, flat_color)),
     ];
@@ -155,7 +155,7 @@ impl Frame {
             k_s: m.k_s,
             n: m.n,
             eta_v: 0.0,
-            _pad1: 0,
+            cone_w: 0.0,
             _pad2: 0,
             flat_color: [0.5, 0.5, 0.5, 1.0],
         }
@@ -261,19 +261,24 @@ pub struct Renderer {
     /// The uploaded η LUT.
     pub lut: EtaLutTexture,
     lut_spec: ambient_core::lut::LutSpec,
+    /// The uploaded cone LUT.
+    pub cone_lut: ConeLutTexture,
+    cone_spec: ambient_core::cone_lut::ConeLutSpec,
     /// The colour target format the pipelines were built for.
     pub format: wgpu::TextureFormat,
 }
 
 impl Renderer {
-    /// Builds the pipelines for colour targets of `format` and uploads the η LUT.
+    /// Builds the pipelines for colour targets of `format` and uploads the η and cone LUTs.
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
-        lut_data: &EtaLut,
+        luts: &Luts,
         format: wgpu::TextureFormat,
     ) -> Result<Self, LutUploadError> {
+        let lut_data = &luts.eta;
         let lut = EtaLutTexture::new(device, queue, lut_data)?;
+        let cone_lut = ConeLutTexture::new(device, queue, &luts.cone)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ambient.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source().into()),
@@ -309,6 +314,17 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                uniform(4),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 5,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D3,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
             ],
         });
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
@@ -325,6 +341,8 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 1, resource: lut.params.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&lut.view) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&lut.sampler) },
+                wgpu::BindGroupEntry { binding: 4, resource: cone_lut.params.as_entire_binding() },
+                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&cone_lut.view) },
             ],
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -340,6 +358,8 @@ impl Renderer {
             globals,
             lut,
             lut_spec: lut_data.spec,
+            cone_lut,
+            cone_spec: luts.cone.spec,
             format,
         })
     }
@@ -431,7 +451,12 @@ impl Renderer {
     ) {
         let pipeline = self.pipeline(device, shading);
         let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(globals.n));
-        let globals = Globals { eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32, ..*globals };
+        let (_, _, z) = self.cone_spec.texel_coords(0.0, 0.0, f64::from(globals.n));
+        let globals = Globals {
+            eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32,
+            cone_w: ((z + 0.5) / f64::from(self.cone_spec.depth)) as f32,
+            ..*globals
+        };
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
         let (color, depth) = target;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

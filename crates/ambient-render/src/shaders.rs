@@ -5,14 +5,25 @@ pub const ETA_LUT: &str = include_str!("../../../shaders/eta_lut.wgsl");
 /// `shaders/eta_lut_probe.wgsl`: the compute shader of the GPU LUT test.
 pub const ETA_LUT_PROBE: &str = include_str!("../../../shaders/eta_lut_probe.wgsl");
 
+/// `shaders/cone_lut.wgsl`: the cone table's params struct and sampling functions.
+pub const CONE_LUT: &str = include_str!("../../../shaders/cone_lut.wgsl");
+/// `shaders/cone_probe.wgsl`: the compute shader of the GPU cone test.
+pub const CONE_PROBE: &str = include_str!("../../../shaders/cone_probe.wgsl");
+
 /// `shaders/models.wgsl`: the reflection models as pure functions.
 pub const MODELS: &str = include_str!("../../../shaders/models.wgsl");
 /// `shaders/ambient.wgsl`: the scene renderer's bindings and entry points.
 pub const AMBIENT: &str = include_str!("../../../shaders/ambient.wgsl");
 
-/// The scene renderer's module: the generated model ids, [`ETA_LUT`], [`MODELS`], [`AMBIENT`].
+/// The scene renderer's module: the generated model ids, [`ETA_LUT`], [`CONE_LUT`], [`MODELS`],
+/// [`AMBIENT`].
 pub fn ambient_source() -> String {
-    compose(&[&ambient_core::models::Model::wgsl_constants(), ETA_LUT, MODELS, AMBIENT])
+    compose(&[&ambient_core::models::Model::wgsl_constants(), ETA_LUT, CONE_LUT, MODELS, AMBIENT])
+}
+
+/// The cone probe module: the model ids, [`ETA_LUT`], [`CONE_LUT`], [`MODELS`], [`CONE_PROBE`].
+pub fn cone_probe_source() -> String {
+    compose(&[&ambient_core::models::Model::wgsl_constants(), ETA_LUT, CONE_LUT, MODELS, CONE_PROBE])
 }
 
 /// Concatenate WGSL parts, in order, into one module source.
@@ -45,6 +56,7 @@ mod tests {
         validate("eta_lut.wgsl", ETA_LUT);
         validate("eta_lut.wgsl + eta_lut_probe.wgsl", &eta_lut_probe_source());
         validate("ambient.wgsl", &ambient_source());
+        validate("cone_probe.wgsl", &cone_probe_source());
     }
 
     /// Size and member offsets of a WGSL struct.
@@ -99,6 +111,17 @@ mod tests {
         for m in ambient_core::models::Model::ALL {
             assert!(MODELS.contains(&format!("case {}:", m.wgsl_name())), "no case for {m} in models.wgsl");
         }
+    }
+
+    /// The Rust `ConeLutParams` and the WGSL struct have the same size and field offsets.
+    #[test]
+    fn cone_lut_params_layout_matches_wgsl() {
+        let module = validate("cone_probe.wgsl", &cone_probe_source());
+        let (size, members) = wgsl_layout(&module, "ConeLutParams");
+        assert_eq!(size, std::mem::size_of::<crate::lut_texture::ConeLutParams>());
+        let expected: Vec<(String, usize)> =
+            crate::lut_texture::ConeLutParams::FIELD_OFFSETS.iter().map(|(n, o)| ((*n).to_owned(), *o)).collect();
+        assert_eq!(members, expected);
     }
 
     /// The Rust `EtaLutParams` and the WGSL struct have the same size and field offsets.
