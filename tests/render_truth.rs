@@ -511,6 +511,9 @@ fn bad_render_arguments_give_clear_errors() {
         (vec!["render", "--out", out, "--kd=-1"], "--kd -1"),
         (vec!["reference", "--out", out, "--model", "bent-normal"], "reference renders traditional"),
         (vec!["compare", "--models", "eta"], "eta has no reference"),
+        (vec!["compare", "--exponents=-1"], "--exponents: -1 must be finite and >= 0"),
+        (vec!["compare", "--error-figure", "err.exr"], "--error-figure writes a .png"),
+        (vec!["lut", "--kind", "cone", "--out", out, "--depth", "1"], "128x64x1 is out of range"),
         (vec!["figure3", "--out", "fig.exr"], "figure3 writes a .png"),
     ];
     for (args, expect) in cases {

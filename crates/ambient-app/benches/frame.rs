@@ -4,7 +4,8 @@
 //! screenshot (`ambient render`, a fresh process each time).
 //!
 //! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames,
-//! `-- --no-cold-start` skips the screenshot timing, `AMBIENT_BENCH_MODELS=a,b` limits the models.
+//! `-- --no-cold-start` skips the screenshot timing, `AMBIENT_BENCH_MODELS=a,b` limits the models,
+//! `AMBIENT_BENCH_SIZE=WxH` changes the target size (to tell per-pixel from per-triangle costs).
 //! A frame is: record the pass, submit, wait for the GPU (so lavapipe's work is inside the time).
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
@@ -19,7 +20,16 @@ use ambient_core::models::{Material, Model};
 use ambient_render::gpu::GpuContext;
 use ambient_render::renderer::{self, Frame, GpuMesh, Offscreen, Renderer, Shading};
 
-const SIZE: (u32, u32) = (1280, 720);
+/// The target size: 1280×720, or `AMBIENT_BENCH_SIZE=WxH`.
+fn size() -> (u32, u32) {
+    std::env::var("AMBIENT_BENCH_SIZE")
+        .ok()
+        .and_then(|v| {
+            let (w, h) = v.split_once('x')?;
+            Some((w.parse().ok()?, h.parse().ok()?))
+        })
+        .unwrap_or((1280, 720))
+}
 
 fn knot_scene() -> Scene {
     let mut scene = Scene { source: "torus knot 100k".into(), ..Default::default() };
@@ -36,7 +46,8 @@ fn time_frame(
     frame: &Frame,
     shading: Shading,
 ) -> Duration {
-    let globals = frame.globals(SIZE.0, SIZE.1);
+    let size = size();
+    let globals = frame.globals(size.0, size.1);
     let start = Instant::now();
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     r.draw(&ctx.device, &ctx.queue, &mut encoder, target.target(), mesh, &globals, shading);
@@ -50,6 +61,7 @@ fn main() {
     // Rounds of a few frames of every shader in turn, so that drift of the machine's speed over
     // the run hits every shader alike; the median over all frames of a shader is reported.
     let (rounds, per_round) = if quick { (4, 3) } else { (12, 5) };
+    let size = size();
     let ctx = GpuContext::headless().unwrap();
     let scene = knot_scene();
     let baked = bake(&scene, &BakeSettings { rays: 32, ..Default::default() }, &|_, _| true).unwrap();
@@ -58,10 +70,10 @@ fn main() {
     let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles).unwrap();
     let luts = ambient_render::default_lut::load_all().unwrap();
     let r = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
-    let target = Offscreen::new(&ctx.device, SIZE.0, SIZE.1, renderer::DISPLAY_FORMAT).unwrap();
+    let target = Offscreen::new(&ctx.device, size.0, size.1, renderer::DISPLAY_FORMAT).unwrap();
     let (lo, hi) = mesh.bounds;
     let cam =
-        Camera::frame(lo, hi, camera::default_view_direction(), camera::DEFAULT_FOV_DEG, SIZE.0 as f32 / SIZE.1 as f32);
+        Camera::frame(lo, hi, camera::default_view_direction(), camera::DEFAULT_FOV_DEG, size.0 as f32 / size.1 as f32);
     let frame_of = |model| Frame {
         camera: cam,
         clip: cam.clip_planes(lo, hi),
@@ -77,8 +89,8 @@ fn main() {
         scene.source,
         mesh.triangle_count(),
         scene.vertex_count(),
-        SIZE.0,
-        SIZE.1,
+        size.0,
+        size.1,
         rounds * per_round
     );
     println!();

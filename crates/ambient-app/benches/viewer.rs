@@ -1,5 +1,7 @@
 //! The viewer's frame time in a real window under Xvfb on lavapipe, panel shown, 1280×720, the
-//! default scene, for every model; then the frame time while a fresh bake runs in the background.
+//! default scene, for every model; then the frame time while a fresh bake runs in the background,
+//! with the bake threads at normal priority (`AMBIENT_BAKE_NORMAL_PRIORITY=1`, the baseline) and in
+//! the background class the viewer puts them in (`SCHED_IDLE`), in the same run.
 //! Each row is one `ambient view --frames N` process; the viewer measures its own frame-to-frame
 //! times once the scene is ready (so the first frame's pipeline compile is included in none).
 //!
@@ -24,10 +26,11 @@ fn main() {
     let n: u32 = line.trim().parse().unwrap();
     let cache = tempfile::tempdir().unwrap();
     let config = tempfile::tempdir().unwrap();
-    let view = |extra: &[&str]| -> String {
+    let view_env = |extra: &[&str], env: &[(&str, &str)]| -> String {
         let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
             .args(["view", "--window", "1280x720"])
             .args(extra)
+            .envs(env.iter().copied())
             .env("DISPLAY", format!(":{n}"))
             .env("AMBIENT_CACHE_DIR", cache.path())
             .env("XDG_CONFIG_HOME", config.path())
@@ -38,6 +41,7 @@ fn main() {
         assert!(o.status.success(), "{text}{}", String::from_utf8_lossy(&o.stderr));
         text
     };
+    let view = |extra: &[&str]| view_env(extra, &[]);
     let field = |line: &str, after: &str| -> f64 {
         let rest = &line[line.find(after).unwrap() + after.len()..];
         rest.split_whitespace().next().unwrap().trim_end_matches([',', ')']).parse().unwrap()
@@ -60,24 +64,29 @@ fn main() {
         );
     }
     println!();
-    let out = view(&["--frames", "150", "--model", "phong", "--rebake-at", "5", "--rays", "1024"]);
-    let idle = out.lines().find(|l| l.starts_with("frames:")).unwrap();
-    println!("| phong, a fresh 1024-ray bake of the scene starts at frame 5 | frames | mean (ms) | max (ms) |");
+    println!("| phong, a fresh 1024-ray bake starts at frame 5 | frames | mean (ms) | max (ms) |");
     println!("|---|---|---|---|");
-    if let Some(b) = out.lines().find(|l| l.starts_with("frames while baking:")) {
+    for (label, env) in [
+        ("bake at normal priority", &[("AMBIENT_BAKE_NORMAL_PRIORITY", "1")][..]),
+        ("bake in the background class (the viewer's)", &[][..]),
+    ] {
+        let out = view_env(&["--frames", "150", "--model", "phong", "--rebake-at", "5", "--rays", "1024"], env);
+        let idle = out.lines().find(|l| l.starts_with("frames:")).unwrap();
+        if let Some(b) = out.lines().find(|l| l.starts_with("frames while baking:")) {
+            println!(
+                "| {label}: during the bake | {} | {:.1} | {:.1} |",
+                field(b, "baking: ").trunc(),
+                field(b, "mean frame time "),
+                field(b, "max ")
+            );
+        }
         println!(
-            "| during the bake | {} | {:.1} | {:.1} |",
-            field(b, "baking: ").trunc(),
-            field(b, "mean frame time "),
-            field(b, "max ")
+            "| {label}: before and after | {} | {:.1} | {:.1} |",
+            field(idle, "frames: ").trunc(),
+            field(idle, "mean frame time "),
+            field(idle, "max ")
         );
     }
-    println!(
-        "| before and after | {} | {:.1} | {:.1} |",
-        field(idle, "frames: ").trunc(),
-        field(idle, "mean frame time "),
-        field(idle, "max ")
-    );
     let _ = xvfb.kill();
     let _ = xvfb.wait();
 }

@@ -169,6 +169,11 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     if let Some(n) = exponents.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         bail!("--exponents: {n} must be finite and >= 0");
     }
+    if let Some(path) = &args.error_figure
+        && images::kind(path)? != images::Kind::Png
+    {
+        bail!("{}: --error-figure writes a .png", path.display());
+    }
     let size = args.view.size.unwrap_or(DEFAULT_SIZE);
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     let bake = cmd_bake::bake_scene(&ground.scene, &args.bake)?;
@@ -195,11 +200,6 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let mut fixed: BTreeMap<String, images::Error> = BTreeMap::new();
     let mut by_exponent = Vec::new();
     let mut figure = Vec::new();
-    if let Some(path) = &args.error_figure
-        && images::kind(path)? != images::Kind::Png
-    {
-        bail!("{}: --error-figure writes a .png", path.display());
-    }
     for (index, &n) in exponents.iter().enumerate() {
         let view = ViewArgs { n, ..args.view.clone() };
         let mut table = BTreeMap::new();

@@ -221,6 +221,7 @@ fn start_job(path: Option<PathBuf>, settings: BakeSettings, no_cache: bool, prox
     let what = path.as_ref().map_or_else(|| "the default scene".to_owned(), |p| p.display().to_string());
     let (d, t, c) = (done.clone(), total.clone(), cancel.clone());
     std::thread::spawn(move || {
+        background_priority();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1));
         let work = || -> anyhow::Result<Loaded> {
             let scene = cmd_bake::load_scene(path.as_deref(), &settings)?;
@@ -236,7 +237,10 @@ fn start_job(path: Option<PathBuf>, settings: BakeSettings, no_cache: bool, prox
                 }
                 !c.load(Ordering::Relaxed)
             };
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .start_handler(|_| background_priority())
+                .build()?;
             let dir = ambient_bake::cache::cache_dir();
             let (bake, _) = pool.install(|| {
                 ambient_bake::cache::bake_cached(&scene, &settings, dir.as_deref(), !no_cache, &progress)
@@ -247,6 +251,34 @@ fn start_job(path: Option<PathBuf>, settings: BakeSettings, no_cache: bool, prox
         let _ = proxy.send_event(Wake);
     });
     Job { done, total, cancel, result: rx, what }
+}
+
+/// Moves the calling thread to the background: Linux's `SCHED_IDLE` class, which runs only when no
+/// normal thread wants the CPU (elsewhere: the lowest priority). The loading and baking threads use
+/// it, so that the window's thread and the software rasteriser's threads are never made to wait for
+/// the bake: a frame while a bake runs costs what it costs without one, and the bake takes the CPU
+/// time the frames leave. Lowering one's own priority needs no privileges; a refusal is logged.
+/// `AMBIENT_BAKE_NORMAL_PRIORITY=1` keeps the normal priority (the benchmark's baseline).
+fn background_priority() {
+    if std::env::var_os("AMBIENT_BAKE_NORMAL_PRIORITY").is_some_and(|v| v == "1") {
+        return;
+    }
+    #[cfg(target_os = "linux")]
+    let result = {
+        use thread_priority::unix::{
+            NormalThreadSchedulePolicy, ThreadSchedulePolicy, set_thread_priority_and_policy, thread_native_id,
+        };
+        set_thread_priority_and_policy(
+            thread_native_id(),
+            thread_priority::ThreadPriority::Min,
+            ThreadSchedulePolicy::Normal(NormalThreadSchedulePolicy::Idle),
+        )
+    };
+    #[cfg(not(target_os = "linux"))]
+    let result = thread_priority::set_current_thread_priority(thread_priority::ThreadPriority::Min);
+    if let Err(e) = result {
+        log::warn!("could not lower the bake thread's priority: {e:?}");
+    }
 }
 
 /// The window and everything drawn into it.

@@ -174,7 +174,7 @@ impl ConeLutSpec {
     pub fn validate(&self) -> Result<(), LutSpecError> {
         let side = 2..=2048;
         if !side.contains(&self.width) || !side.contains(&self.height) || !side.contains(&self.depth) {
-            return Err(LutSpecError::Size(self.width, self.height));
+            return Err(LutSpecError::Size3(self.width, self.height, self.depth));
         }
         if !(self.n_min.is_finite() && self.n_max.is_finite() && self.n_min >= 0.0 && self.n_min < self.n_max) {
             return Err(LutSpecError::Range(self.n_min, self.n_max));

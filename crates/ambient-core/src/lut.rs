@@ -218,6 +218,9 @@ pub enum LutSpecError {
     /// Fewer than 2 texels along an axis, or more than the GPU limit of 8192.
     #[error("LUT size {0}x{1} is out of range: each side must be between 2 and 8192 texels")]
     Size(u32, u32),
+    /// A 3D table with fewer than 2 texels along an axis, or more than the 3D-texture limit of 2048.
+    #[error("LUT size {0}x{1}x{2} is out of range: each side must be between 2 and 2048 texels")]
+    Size3(u32, u32, u32),
     /// The exponent range is empty, negative or not finite.
     #[error("exponent range {0}..{1} is invalid: need finite 0 <= n_min < n_max")]
     Range(f64, f64),
