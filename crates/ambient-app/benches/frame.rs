@@ -57,6 +57,8 @@ fn time_frame(
 }
 
 fn main() {
+    // As the `ambient` binary does, so the frames are timed as the program runs them.
+    ambient_render::allocator::tune_for_software_rendering();
     let quick = std::env::args().any(|a| a == "--quick");
     // Rounds of a few frames of every shader in turn, so that drift of the machine's speed over
     // the run hits every shader alike; the median over all frames of a shader is reported.

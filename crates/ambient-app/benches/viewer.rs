@@ -1,7 +1,8 @@
 //! The viewer's frame time in a real window under Xvfb on lavapipe, panel shown, 1280×720, the
 //! default scene, for every model; then the frame time while a fresh bake runs in the background,
 //! with the bake threads at normal priority (`AMBIENT_BAKE_NORMAL_PRIORITY=1`, the baseline) and in
-//! the background class the viewer puts them in (`SCHED_IDLE`), in the same run.
+//! the background class the viewer puts them in (`SCHED_IDLE`), in the same run; and Phong with
+//! glibc's default allocator settings (`AMBIENT_DEFAULT_MALLOC=1`) against the viewer's.
 //! Each row is one `ambient view --frames N` process; the viewer measures its own frame-to-frame
 //! times once the scene is ready (so the first frame's pipeline compile is included in none).
 //!
@@ -62,6 +63,28 @@ fn main() {
             field(line, "median "),
             field(line, "max ")
         );
+    }
+    // The allocator setting (`ambient_render::allocator`) against glibc's default: three rounds,
+    // alternating, so that drift of the machine's speed hits both alike.
+    println!();
+    println!("| phong, 90 frames, 3 alternating rounds | mean frame time per round (ms) | median (ms) | FPS |");
+    println!("|---|---|---|---|");
+    let variants = [
+        ("glibc's default trim threshold", &[("AMBIENT_DEFAULT_MALLOC", "1")][..]),
+        ("the viewer's 512 MiB trim threshold", &[][..]),
+    ];
+    let mut means = [Vec::new(), Vec::new()];
+    for _ in 0..3 {
+        for (k, (_, env)) in variants.iter().enumerate() {
+            let out = view_env(&["--frames", "90", "--model", "phong"], env);
+            let line = out.lines().find(|l| l.starts_with("frames:")).unwrap();
+            means[k].push(field(line, "mean frame time "));
+        }
+    }
+    for ((label, _), m) in variants.iter().zip(&mut means) {
+        let rounds: Vec<String> = m.iter().map(|v| format!("{v:.1}")).collect();
+        m.sort_by(f64::total_cmp);
+        println!("| {label} | {} | {:.1} | {:.1} |", rounds.join(", "), m[1], 1000.0 / m[1]);
     }
     println!();
     println!("| phong, a fresh 1024-ray bake starts at frame 5 | frames | mean (ms) | max (ms) |");

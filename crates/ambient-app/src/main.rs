@@ -45,7 +45,12 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
+    // Before any thread exists (see the module's measurements).
+    let tuned = ambient_render::allocator::tune_for_software_rendering();
     env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("info")).init();
+    if !tuned {
+        log::debug!("glibc's trim threshold was not set (not glibc, or refused)");
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(()) => std::process::ExitCode::SUCCESS,
