@@ -47,24 +47,26 @@ struct VertexIn {
     @location(4) visibility: vec3<f32>,
 };
 
+// The varyings packed four to a location (world + V_u, normal + V_c, bent + cos α): on llvmpipe the
+// cost over the flat shader is mostly per-triangle setup, which grows with the locations a fragment
+// shader reads; packed, traditional went from 1.35× to 1.23× the flat frame time and phong from 1.55×
+// to 1.44× (medians of 5 alternating runs, README, Speed).
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
+    @location(0) world_vu: vec4<f32>,
+    @location(1) normal_vc: vec4<f32>,
     @location(2) color: vec4<f32>,
-    @location(3) bent: vec3<f32>,
-    @location(4) visibility: vec3<f32>,
+    @location(3) bent_ca: vec4<f32>,
 };
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
     var out: VertexOut;
     out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
-    out.world = v.position;
-    out.normal = v.normal;
+    out.world_vu = vec4<f32>(v.position, v.visibility.x);
+    out.normal_vc = vec4<f32>(v.normal, v.visibility.y);
     out.color = v.color;
-    out.bent = v.bent;
-    out.visibility = v.visibility;
+    out.bent_ca = vec4<f32>(v.bent, v.visibility.z);
     return out;
 }
 
@@ -87,14 +89,14 @@ fn finish(value: vec3<f32>, debug: bool) -> vec4<f32> {
 
 @fragment
 fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
-    let normal = normalize(f.normal);
-    let view = normalize(globals.eye - f.world);
+    let normal = normalize(f.normal_vc.xyz);
+    let view = normalize(globals.eye - f.world_vu.xyz);
     var s: Surface;
     s.n_dot_v = dot(normal, view);
-    s.v_u = f.visibility.x;
-    s.v_c = f.visibility.y;
-    s.cos_alpha = f.visibility.z;
-    s.bent = normalize(f.bent);
+    s.v_u = f.world_vu.w;
+    s.v_c = f.normal_vc.w;
+    s.cos_alpha = f.bent_ca.w;
+    s.bent = normalize(f.bent_ca.xyz);
     s.n_dot_b = dot(normal, s.bent);
     s.albedo = select(vec3<f32>(1.0), f.color.rgb, USE_COLOR);
     let l = Light(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
