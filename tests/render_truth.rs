@@ -346,8 +346,8 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
 /// They differ only through (a) the bake's bent normal, which is a Monte Carlo estimate: B′ is
 /// off N by at most ε = max angle(B, N) over the vertices (read from the bake's CSV), so δ is off
 /// θ by at most ε, which moves (n+1)S by at most ε · max |∂(n+1)η/∂θ| (computed here by finite
-/// differences of the closed form); and (b) the two tables' sampling errors (η: 5e-4, cone:
-/// 1.1e-2 at worst, from their metadata). All in units of k_s 2π i_a / (n+1), plus 1e-4 of f32.
+/// differences of the closed form); and (b) the two tables' sampling errors (η: 5e-4; cone: 6e-3
+/// for apertures of 15° and more, from its metadata — the sphere's are all 90°). All in units of k_s 2π i_a / (n+1), plus 1e-4 of f32.
 #[test]
 fn phong_cone_reduces_to_phong_on_a_convex_sphere() {
     if !common::gpu_available() {
@@ -388,7 +388,7 @@ fn phong_cone_reduces_to_phong_on_a_convex_sphere() {
         })
         .fold(0.0, f64::max);
     let unit = ks * 2.0 * PI * ia / (n + 1.0);
-    let tolerance = unit * (slope * eps + 5e-4 + 1.1e-2) + 1e-4;
+    let tolerance = unit * (slope * eps + 5e-4 + 6e-3) + 1e-4;
     let (mut worst, mut count) = (0.0f64, 0usize);
     for (a, b) in images[0].iter().zip(&images[1]) {
         if a[3] < 1.0 {

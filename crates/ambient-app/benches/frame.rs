@@ -45,8 +45,8 @@ fn time_frame(
     mesh: &GpuMesh,
     frame: &Frame,
     shading: Shading,
+    size: (u32, u32),
 ) -> Duration {
-    let size = size();
     let globals = frame.globals(size.0, size.1);
     let start = Instant::now();
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
@@ -112,14 +112,14 @@ fn main() {
     // Warm-up: compiles every pipeline.
     for (_, frame, shading) in &shaders {
         for _ in 0..3 {
-            time_frame(&ctx, &target, &r, &mesh, frame, *shading);
+            time_frame(&ctx, &target, &r, &mesh, frame, *shading, size);
         }
     }
     let mut times: Vec<Vec<Duration>> = vec![Vec::new(); shaders.len()];
     for _ in 0..rounds {
         for (k, (_, frame, shading)) in shaders.iter().enumerate() {
             for _ in 0..per_round {
-                times[k].push(time_frame(&ctx, &target, &r, &mesh, frame, *shading));
+                times[k].push(time_frame(&ctx, &target, &r, &mesh, frame, *shading, size));
             }
         }
     }

@@ -158,7 +158,7 @@ pub struct CompareArgs {
 
 /// Whether a model's image depends on the Phong exponent.
 fn uses_exponent(model: Model) -> bool {
-    matches!(model.ground_truth(), Model::Phong) || model == Model::Eta
+    model.ground_truth() == Model::Phong
 }
 
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {

@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::cone::cone_g;
-use crate::lut::{Filter, LutSpecError, NMapping, StorageFormat};
+use crate::lut::{Filter, LutSpecError, NMapping, StorageFormat, split};
 use crate::lut_files::{self, LutFileError};
 
 /// How `d = δ − α ∈ [−π/2, π/2]` maps to the first axis's `p`.
@@ -339,19 +339,6 @@ impl ConeLut {
     }
 }
 
-/// Integer texel index and fractional weight along one axis, clamped to the edge.
-fn split(x: f64, len: u32, filter: Filter) -> (u32, f64) {
-    let last = f64::from(len - 1);
-    let x = x.clamp(0.0, last);
-    let i = (x.floor() as u32).min(len - 2);
-    let mut f = x - f64::from(i);
-    if let Filter::Quantized(bits) = filter {
-        let scale = f64::from(1u32 << bits);
-        f = (f * scale).round() / scale;
-    }
-    (i, f)
-}
-
 /// Base name of the files.
 pub const BASE_NAME: &str = "cone_lut";
 /// Version of the metadata layout.
@@ -434,7 +421,7 @@ impl ConeLutMetadata {
 
 /// Paths of the three files in `dir`.
 pub fn paths(dir: &Path) -> [PathBuf; 3] {
-    ["exr", "f32", "json"].map(|ext| dir.join(format!("{BASE_NAME}.{ext}")))
+    lut_files::paths_named(dir, BASE_NAME)
 }
 
 /// Generate `spec`, measure it with [`crate::lut::MEASURED_FILTERS`], and build its metadata.
@@ -445,19 +432,11 @@ pub fn generate_with_metadata(spec: ConeLutSpec) -> Result<(ConeLut, ConeLutMeta
     Ok((lut, meta))
 }
 
-/// Write the three files into `dir` (created if missing).
+/// Write the three files into `dir` (created if missing); the EXR stacks the layers.
 pub fn write(dir: &Path, lut: &ConeLut, meta: &ConeLutMetadata) -> Result<[PathBuf; 3], LutFileError> {
-    std::fs::create_dir_all(dir).map_err(|source| LutFileError::Io { path: dir.to_owned(), source })?;
-    let [exr_path, f32_path, json_path] = paths(dir);
     let s = lut.spec;
-    lut_files::write_exr_r(&exr_path, s.width as usize, (s.height * s.depth) as usize, &lut.values, s.format)?;
-    let bytes: Vec<u8> = lut.values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    std::fs::write(&f32_path, bytes).map_err(|source| LutFileError::Io { path: f32_path.clone(), source })?;
-    let mut json = serde_json::to_string_pretty(meta)
-        .map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
-    json.push('\n');
-    std::fs::write(&json_path, json).map_err(|source| LutFileError::Io { path: json_path.clone(), source })?;
-    Ok([exr_path, f32_path, json_path])
+    let size = (s.width as usize, (s.height * s.depth) as usize);
+    lut_files::write_files(dir, BASE_NAME, size, &lut.values, s.format, meta)
 }
 
 /// Parse metadata text (`path` names the source in errors) and check it is consistent.
@@ -496,16 +475,8 @@ pub fn check_fresh(dir: &Path, spec: ConeLutSpec) -> Result<(), String> {
     let (lut, meta) = generate_with_metadata(spec).map_err(|e| e.to_string())?;
     let [exr_path, f32_path, json_path] = paths(dir);
     let mut problems = Vec::new();
-    match lut_files::read_f32(&f32_path) {
-        Ok(v) if v == lut.values => {}
-        Ok(_) => problems.push(format!("{}: texels differ from the generator's", f32_path.display())),
-        Err(e) => problems.push(e.to_string()),
-    }
-    match lut_files::read_exr(&exr_path) {
-        Ok((w, h, v)) if (w, h) == (spec.width as usize, (spec.height * spec.depth) as usize) && v == lut.values => {}
-        Ok(_) => problems.push(format!("{}: size or texels differ from the generator's", exr_path.display())),
-        Err(e) => problems.push(e.to_string()),
-    }
+    let size = (spec.width as usize, (spec.height * spec.depth) as usize);
+    lut_files::check_texels(&exr_path, &f32_path, size, &lut.values, &mut problems);
     match std::fs::read_to_string(&json_path)
         .map_err(|source| LutFileError::Io { path: json_path.clone(), source })
         .and_then(|text| parse_metadata(&json_path, &text))
@@ -542,29 +513,8 @@ pub fn check_fresh(dir: &Path, spec: ConeLutSpec) -> Result<(), String> {
     if problems.is_empty() { Ok(()) } else { Err(problems.join("\n")) }
 }
 
-/// `FromStr` / `Display` with the kebab-case names.
-macro_rules! kebab {
-    ($t:ty, $($name:literal => $v:expr),+) => {
-        impl std::str::FromStr for $t {
-            type Err = String;
-            fn from_str(s: &str) -> Result<Self, String> {
-                match s {
-                    $($name => Ok($v),)+
-                    _ => Err(format!("unknown value '{s}'; expected one of: {}", [$($name),+].join(", "))),
-                }
-            }
-        }
-        impl std::fmt::Display for $t {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                let names = [$(($v, $name)),+];
-                f.write_str(names.iter().find(|(v, _)| v == self).map_or("?", |(_, n)| *n))
-            }
-        }
-    };
-}
-
-kebab!(DeltaMapping, "linear" => DeltaMapping::Linear, "sqrt" => DeltaMapping::Sqrt);
-kebab!(AlphaMapping, "linear" => AlphaMapping::Linear, "sqrt" => AlphaMapping::Sqrt);
+kebab_from_str!(DeltaMapping, "linear" => DeltaMapping::Linear, "sqrt" => DeltaMapping::Sqrt);
+kebab_from_str!(AlphaMapping, "linear" => AlphaMapping::Linear, "sqrt" => AlphaMapping::Sqrt);
 
 #[cfg(test)]
 mod tests {

@@ -376,8 +376,9 @@ impl EtaLut {
     }
 }
 
-/// Integer texel index and fractional weight along one axis, clamped to the edge.
-fn split(x: f64, len: u32, filter: Filter) -> (u32, f64) {
+/// Integer texel index and fractional weight along one axis, clamped to the edge (shared with the
+/// cone table's trilinear emulation).
+pub(crate) fn split(x: f64, len: u32, filter: Filter) -> (u32, f64) {
     let last = f64::from(len - 1);
     let x = x.clamp(0.0, last);
     // x ∈ [0, len−1]; the cell index is at most len−2 so that index+1 stays inside.
@@ -453,28 +454,6 @@ mod tests {
             }
         }
     }
-}
-
-/// `FromStr` / `Display` with the same kebab-case names as the metadata's serde names.
-macro_rules! kebab_from_str {
-    ($t:ty, $($name:literal => $v:expr),+) => {
-        impl std::str::FromStr for $t {
-            type Err = String;
-            fn from_str(s: &str) -> Result<Self, String> {
-                match s {
-                    $($name => Ok($v),)+
-                    _ => Err(format!("unknown value '{s}'; expected one of: {}", [$($name),+].join(", "))),
-                }
-            }
-        }
-        impl std::fmt::Display for $t {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                let names = [$(($v, $name)),+];
-                let name = names.iter().find(|(v, _)| v == self).map_or("?", |(_, n)| *n);
-                f.write_str(name)
-            }
-        }
-    };
 }
 
 kebab_from_str!(ThetaMapping, "linear" => ThetaMapping::Linear, "grazing" => ThetaMapping::Grazing, "one-minus-cos" => ThetaMapping::OneMinusCos);

@@ -58,7 +58,12 @@ pub struct Storage {
 
 /// Paths of the three files in `dir`.
 pub fn paths(dir: &Path) -> [PathBuf; 3] {
-    ["exr", "f32", "json"].map(|ext| dir.join(format!("{BASE_NAME}.{ext}")))
+    paths_named(dir, BASE_NAME)
+}
+
+/// Paths of a table's three files `BASE.exr`, `BASE.f32`, `BASE.json` in `dir`.
+pub fn paths_named(dir: &Path, base: &str) -> [PathBuf; 3] {
+    ["exr", "f32", "json"].map(|ext| dir.join(format!("{base}.{ext}")))
 }
 
 /// Errors while reading or writing the LUT files; each names the file.
@@ -132,10 +137,25 @@ impl LutMetadata {
 
 /// Write the three files into `dir` (created if missing). Returns their paths.
 pub fn write(dir: &Path, lut: &EtaLut, meta: &LutMetadata) -> Result<[PathBuf; 3], LutFileError> {
+    let s = lut.spec;
+    write_files(dir, BASE_NAME, (s.width as usize, s.height as usize), &lut.values, s.format, meta)
+}
+
+/// Write a table's three files into `dir` (created if missing): `values` as an EXR of `size`
+/// (width × height, row 0 first) in `format` and as raw little-endian f32, and `meta` as
+/// pretty-printed JSON. Returns their paths.
+pub fn write_files<M: Serialize>(
+    dir: &Path,
+    base: &str,
+    size: (usize, usize),
+    values: &[f32],
+    format: StorageFormat,
+    meta: &M,
+) -> Result<[PathBuf; 3], LutFileError> {
     std::fs::create_dir_all(dir).map_err(|source| LutFileError::Io { path: dir.to_owned(), source })?;
-    let [exr_path, f32_path, json_path] = paths(dir);
-    write_exr(&exr_path, lut)?;
-    let bytes: Vec<u8> = lut.values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let [exr_path, f32_path, json_path] = paths_named(dir, base);
+    write_exr_r(&exr_path, size.0, size.1, values, format)?;
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(&f32_path, bytes).map_err(|source| LutFileError::Io { path: f32_path.clone(), source })?;
     let mut json = serde_json::to_string_pretty(meta)
         .map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
@@ -144,8 +164,25 @@ pub fn write(dir: &Path, lut: &EtaLut, meta: &LutMetadata) -> Result<[PathBuf; 3
     Ok([exr_path, f32_path, json_path])
 }
 
-fn write_exr(path: &Path, lut: &EtaLut) -> Result<(), LutFileError> {
-    write_exr_r(path, lut.spec.width as usize, lut.spec.height as usize, &lut.values, lut.spec.format)
+/// Freshness of a table's texels: the `.f32` and the `.exr` (of `size`, width × height) must hold
+/// exactly `values`; what differs is pushed to `problems`.
+pub fn check_texels(
+    exr_path: &Path,
+    f32_path: &Path,
+    size: (usize, usize),
+    values: &[f32],
+    problems: &mut Vec<String>,
+) {
+    match read_f32(f32_path) {
+        Ok(v) if v == values => {}
+        Ok(_) => problems.push(format!("{}: texels differ from the generator's", f32_path.display())),
+        Err(e) => problems.push(e.to_string()),
+    }
+    match read_exr(exr_path) {
+        Ok((w, h, v)) if (w, h) == size && v == values => {}
+        Ok(_) => problems.push(format!("{}: size or texels differ from the generator's", exr_path.display())),
+        Err(e) => problems.push(e.to_string()),
+    }
 }
 
 /// Write `values` (row-major, `width × height`, row 0 first) as an OpenEXR file with one channel
@@ -238,16 +275,7 @@ pub fn check_fresh(dir: &Path, spec: LutSpec) -> Result<(), String> {
     let (lut, meta) = generate_with_metadata(spec).map_err(|e| e.to_string())?;
     let [exr_path, f32_path, json_path] = paths(dir);
     let mut problems = Vec::new();
-    match read_f32(&f32_path) {
-        Ok(v) if v == lut.values => {}
-        Ok(_) => problems.push(format!("{}: texels differ from the generator's", f32_path.display())),
-        Err(e) => problems.push(e.to_string()),
-    }
-    match read_exr(&exr_path) {
-        Ok((w, h, v)) if (w, h) == (spec.width as usize, spec.height as usize) && v == lut.values => {}
-        Ok(_) => problems.push(format!("{}: size or texels differ from the generator's", exr_path.display())),
-        Err(e) => problems.push(e.to_string()),
-    }
+    check_texels(&exr_path, &f32_path, (spec.width as usize, spec.height as usize), &lut.values, &mut problems);
     match std::fs::read_to_string(&json_path)
         .map_err(|source| LutFileError::Io { path: json_path.clone(), source })
         .and_then(|text| parse_metadata(&json_path, &text))

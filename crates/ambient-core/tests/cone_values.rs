@@ -52,47 +52,38 @@ fn one_dimensional_reduction_matches_the_definition() {
 #[test]
 fn monte_carlo_agrees() {
     let mut rng = fastrand_like(7);
+    // V = z, B′ in the xz-plane at angle δ from z; ∫ f dω / 2π = 4π E[f] / 2π = 2 E[f].
     for (delta, alpha, n) in [(0.3_f64, 1.0_f64, 2.0), (1.1, 0.6, 5.0), (0.9, 1.5, 10.0), (1.6, 0.8, 1.0)] {
-        // V = z, B′ in the xz-plane at angle δ from z.
-        let axis = [delta.sin(), 0.0, delta.cos()];
-        let samples = 400_000;
-        let (mut sum, mut sum_sq) = (0.0, 0.0);
-        for _ in 0..samples {
-            let z = 2.0 * rng() - 1.0;
-            let phi = 2.0 * PI * rng();
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let dir = [r * phi.cos(), r * phi.sin(), z];
-            let in_cap = dir[0] * axis[0] + dir[2] * axis[2] >= alpha.cos();
-            // ∫ f dω / 2π = 4π E[f] / 2π = 2 E[f].
-            let x = if in_cap { 2.0 * (n + 1.0) * z.max(0.0).powf(n) } else { 0.0 };
-            sum += x;
-            sum_sq += x * x;
-        }
-        let mean = sum / f64::from(samples);
-        let se = ((sum_sq / f64::from(samples) - mean * mean) / f64::from(samples)).sqrt();
+        let (mean, se) = cap_mean(&mut rng, delta, alpha, |z| 2.0 * (n + 1.0) * z.max(0.0).powf(n));
         let exact = cone_g(delta, alpha, n);
         assert!((mean - exact).abs() < 5.0 * se, "δ={delta} α={alpha} n={n}: MC {mean} ± {se} vs {exact}");
     }
-    // The clipped cap's cosine integral by the same sampler: N = z, B at angle β.
+    // The clipped cap's cosine integral by the same sampler: N = z, B at angle β;
+    // (1/π) ∫ max(z, 0) dω = 4 E[…].
     for (beta, alpha) in [(0.2, 0.5), (1.0, 1.0), (1.5, 0.4), (2.0, 0.7), (0.8, FRAC_PI_2)] {
-        let axis = [f64::sin(beta), 0.0, f64::cos(beta)];
-        let samples = 400_000;
-        let (mut sum, mut sum_sq) = (0.0, 0.0);
-        for _ in 0..samples {
-            let z = 2.0 * rng() - 1.0;
-            let phi = 2.0 * PI * rng();
-            let r = (1.0 - z * z).max(0.0).sqrt();
-            let in_cap = r * phi.cos() * axis[0] + z * axis[2] >= f64::cos(alpha);
-            // (1/π) ∫ max(z, 0) dω = 4 E[…].
-            let x = if in_cap { 4.0 * z.max(0.0) } else { 0.0 };
-            sum += x;
-            sum_sq += x * x;
-        }
-        let mean = sum / f64::from(samples);
-        let se = ((sum_sq / f64::from(samples) - mean * mean) / f64::from(samples)).sqrt();
+        let (mean, se) = cap_mean(&mut rng, beta, alpha, |z| 4.0 * z.max(0.0));
         let exact = lambert_cone(beta, alpha);
         assert!((mean - exact).abs() < 5.0 * se, "β={beta} α={alpha}: MC {mean} ± {se} vs {exact}");
     }
+}
+
+/// Mean and standard error of `[L ∈ cap] · f(L_z)` over 400 000 uniform directions `L` on the
+/// sphere, the cap of aperture `alpha` around the axis at angle `tilt` from z in the xz-plane.
+fn cap_mean(rng: &mut impl FnMut() -> f64, tilt: f64, alpha: f64, f: impl Fn(f64) -> f64) -> (f64, f64) {
+    let (axis_x, axis_z) = (tilt.sin(), tilt.cos());
+    let samples = 400_000;
+    let (mut sum, mut sum_sq) = (0.0, 0.0);
+    for _ in 0..samples {
+        let z = 2.0 * rng() - 1.0;
+        let phi = 2.0 * PI * rng();
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let in_cap = r * phi.cos() * axis_x + z * axis_z >= alpha.cos();
+        let x = if in_cap { f(z) } else { 0.0 };
+        sum += x;
+        sum_sq += x * x;
+    }
+    let mean = sum / f64::from(samples);
+    (mean, ((sum_sq / f64::from(samples) - mean * mean) / f64::from(samples)).sqrt())
 }
 
 /// A small deterministic generator (SplitMix64), so this test needs no dependency.

@@ -88,32 +88,11 @@ pub struct EtaLutTexture {
 impl EtaLutTexture {
     /// Upload `lut` (an f16 table) to the device.
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lut: &EtaLut) -> Result<Self, LutUploadError> {
-        if lut.spec.format != StorageFormat::F16 {
-            return Err(LutUploadError::Format(lut.spec.format));
-        }
-        let texels: Vec<u16> = lut.values.iter().map(|&v| f16::from_f32(v).to_bits()).collect();
-        let texture = device.create_texture_with_data(
-            queue,
-            &wgpu::TextureDescriptor {
-                label: Some("eta-lut"),
-                size: wgpu::Extent3d { width: lut.spec.width, height: lut.spec.height, depth_or_array_layers: 1 },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: wgpu::TextureFormat::R16Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            },
-            wgpu::util::TextureDataOrder::LayerMajor,
-            bytemuck::cast_slice(&texels),
-        );
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let size = wgpu::Extent3d { width: lut.spec.width, height: lut.spec.height, depth_or_array_layers: 1 };
+        let (texture, view) =
+            upload_r16(device, queue, "eta-lut", size, wgpu::TextureDimension::D2, lut.spec.format, &lut.values)?;
         let sampler = device.create_sampler(&sampler_descriptor());
-        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("eta-lut params"),
-            contents: bytemuck::bytes_of(&EtaLutParams::of(lut)),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let params = uniform(device, "eta-lut params", bytemuck::bytes_of(&EtaLutParams::of(lut)));
         Ok(Self { texture, view, sampler, params })
     }
 }
@@ -175,32 +154,54 @@ pub struct ConeLutTexture {
 impl ConeLutTexture {
     /// Upload `lut` (an f16 table).
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lut: &ConeLut) -> Result<Self, LutUploadError> {
-        if lut.spec.format != StorageFormat::F16 {
-            return Err(LutUploadError::Format(lut.spec.format));
-        }
         let s = lut.spec;
-        let texels: Vec<u16> = lut.values.iter().map(|&v| f16::from_f32(v).to_bits()).collect();
-        let texture = device.create_texture_with_data(
-            queue,
-            &wgpu::TextureDescriptor {
-                label: Some("cone-lut"),
-                size: wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: s.depth },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D3,
-                format: wgpu::TextureFormat::R16Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                view_formats: &[],
-            },
-            wgpu::util::TextureDataOrder::LayerMajor,
-            bytemuck::cast_slice(&texels),
-        );
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("cone-lut params"),
-            contents: bytemuck::bytes_of(&ConeLutParams::of(lut)),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let size = wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: s.depth };
+        let (texture, view) =
+            upload_r16(device, queue, "cone-lut", size, wgpu::TextureDimension::D3, s.format, &lut.values)?;
+        let params = uniform(device, "cone-lut params", bytemuck::bytes_of(&ConeLutParams::of(lut)));
         Ok(Self { texture, view, params })
     }
+}
+
+/// An `R16Float` texture of `size` holding `values` (x fastest, then y, then layers), and a view of
+/// it. Only f16 tables are uploaded: `R32Float` is not filterable on every device.
+fn upload_r16(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    size: wgpu::Extent3d,
+    dimension: wgpu::TextureDimension,
+    format: StorageFormat,
+    values: &[f32],
+) -> Result<(wgpu::Texture, wgpu::TextureView), LutUploadError> {
+    if format != StorageFormat::F16 {
+        return Err(LutUploadError::Format(format));
+    }
+    let texels: Vec<u16> = values.iter().map(|&v| f16::from_f32(v).to_bits()).collect();
+    let texture = device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some(label),
+            size,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension,
+            format: wgpu::TextureFormat::R16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        bytemuck::cast_slice(&texels),
+    );
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    Ok((texture, view))
+}
+
+/// A uniform buffer holding `contents`.
+fn uniform(device: &wgpu::Device, label: &str, contents: &[u8]) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents,
+        usage: wgpu::BufferUsages::UNIFORM,
+    })
 }

@@ -2,8 +2,11 @@
 //! `cone_lut.wgsl` and the renderer's sampler, `lambert_cone` and Lagarde's factor from
 //! `models.wgsl`, read back and compared with the exact functions and the CPU emulation.
 
+mod common;
+
+use common::{device_or_skip, log_uncaptured};
+
 use std::f64::consts::{FRAC_PI_2, PI};
-use std::io::Write;
 
 use ambient_core::cone::{cone_g, lagarde_specular_occlusion, lambert_cone, phong_roughness};
 use ambient_core::cone_lut::ConeLut;
@@ -11,23 +14,6 @@ use ambient_core::lut::Filter;
 use ambient_render::gpu::GpuContext;
 use ambient_render::lut_texture::{ConeLutTexture, sampler_descriptor};
 use ambient_render::{default_lut, shaders};
-use wgpu::util::DeviceExt;
-
-fn log_uncaptured(line: &str) {
-    let _ = writeln!(std::io::stderr(), "{line}");
-}
-
-fn device_or_skip() -> Option<GpuContext> {
-    let _ = env_logger::builder().is_test(true).try_init();
-    match GpuContext::headless() {
-        Ok(ctx) => Some(ctx),
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
-        Err(e) => {
-            log_uncaptured(&format!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n"));
-            None
-        }
-    }
-}
 
 /// (δ, α, n, cos β) points: a 4-D additive recurrence over δ ∈ [0, π], α ∈ [0, π/2], log-uniform
 /// n ∈ [0, 1024], cos β ∈ [−1, 1], plus points on the rim δ = α and the unoccluded case.
@@ -49,63 +35,14 @@ fn probe_points() -> Vec<[f32; 4]> {
 }
 
 fn run_probe(ctx: &GpuContext, lut: &ConeLut, points: &[[f32; 4]]) -> Vec<[f32; 4]> {
-    let device = &ctx.device;
-    let tex = ConeLutTexture::new(device, &ctx.queue, lut).expect("the default cone LUT is f16");
-    let sampler = device.create_sampler(&sampler_descriptor());
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("cone_probe"),
-        source: wgpu::ShaderSource::Wgsl(shaders::cone_probe_source().into()),
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("cone_probe"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("points"),
-        contents: bytemuck::cast_slice(points),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let size = (points.len() * 16) as u64;
-    let output = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("result"),
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("cone_probe"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&tex.view) },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&sampler) },
-            wgpu::BindGroupEntry { binding: 2, resource: tex.params.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: input.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 4, resource: output.as_entire_binding() },
-        ],
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(points.len().div_ceil(64) as u32, 1, 1);
-    }
-    encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
-    ctx.queue.submit([encoder.finish()]);
-    readback.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map readback"));
-    device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
-    let data = readback.slice(..).get_mapped_range().expect("mapped");
-    bytemuck::cast_slice(&data).to_vec()
+    let tex = ConeLutTexture::new(&ctx.device, &ctx.queue, lut).expect("the default cone LUT is f16");
+    let sampler = ctx.device.create_sampler(&sampler_descriptor());
+    let resources = [
+        wgpu::BindingResource::TextureView(&tex.view),
+        wgpu::BindingResource::Sampler(&sampler),
+        tex.params.as_entire_binding(),
+    ];
+    common::dispatch(ctx, shaders::cone_probe_source(), &resources, points)
 }
 
 #[test]
@@ -136,11 +73,26 @@ fn cone_functions_on_gpu_match_the_cpu() {
             "δ={delta} α={alpha} n={n}: GPU g_c {g_gpu} vs exact {exact}"
         );
         // 2. Against the CPU emulation of the sampler: the WGSL mapping mirrors the Rust one.
-        //    8-bit weights on three axes and f32 coordinates: ≤ 3·2⁻⁹ of the footprint's spread
-        //    (≤ 1), and a texel slope times the f32 coordinate error: 4e-3 in all.
+        //    They may differ by the GPU's weight rounding (8 sub-texel bits on three axes: ≤ 3·2⁻⁹
+        //    of the spread of the 8 texels in the footprint) and by the f32 evaluation of the
+        //    mappings (near the rim the sqrt mapping of d has an unbounded slope: an f32 error of
+        //    1e-7 rad in d moves the coordinate by up to ~0.03 texel), so by at most 1/16 of the
+        //    footprint's spread, plus 1e-5 of f16/f32 rounding.
         let emulated = lut.sample(delta, alpha, n, Filter::Exact);
+        let s = lut.spec;
+        let (x, y, z) = s.texel_coords(delta, alpha, n);
+        let cell = |c: f64, len: u32| (c.clamp(0.0, f64::from(len - 1)).floor() as u32).min(len - 2);
+        let (j, i, k) = (cell(x, s.width), cell(y, s.height), cell(z, s.depth));
+        let footprint: Vec<f32> =
+            (0..8).map(|b| lut.texel(j + (b & 1), i + ((b >> 1) & 1), k + ((b >> 2) & 1))).collect();
+        let spread = f64::from(
+            footprint.iter().copied().fold(f32::MIN, f32::max) - footprint.iter().copied().fold(f32::MAX, f32::min),
+        );
         worst_emulated = worst_emulated.max((g_gpu - emulated).abs());
-        assert!((g_gpu - emulated).abs() <= 4e-3, "δ={delta} α={alpha} n={n}: GPU {g_gpu} vs emulation {emulated}");
+        assert!(
+            (g_gpu - emulated).abs() <= spread / 16.0 + 1e-5,
+            "δ={delta} α={alpha} n={n}: GPU {g_gpu} vs emulation {emulated} (footprint spread {spread:.2e})"
+        );
         // 3. The clipped-cap closed form in f32 against f64: 1e-4 (acos/atan2 in f32 near the
         //    branch boundaries, where sin β √(1 − y²) loses digits).
         let lc = lambert_cone(cos_beta.clamp(-1.0, 1.0).acos(), alpha);

@@ -1,36 +1,16 @@
 //! The default η LUT sampled on the GPU (lavapipe in CI) through `eta_lut.wgsl` and the renderer's
 //! sampler, read back and compared with the exact η and with the CPU emulation of the sampler.
 
+mod common;
+
+use common::{device_or_skip, log_uncaptured};
+
 use ambient_core::eta;
 use ambient_core::lut::{EtaLut, Filter};
 use ambient_core::reference::r2;
 use ambient_render::gpu::GpuContext;
 use ambient_render::lut_texture::EtaLutTexture;
 use ambient_render::{default_lut, shaders};
-use std::io::Write;
-use wgpu::util::DeviceExt;
-
-/// Write to the real stderr, past libtest's capture of `eprintln!`, so that CI logs show the
-/// adapter and the measured errors even when the test passes.
-fn log_uncaptured(line: &str) {
-    let _ = writeln!(std::io::stderr(), "{line}");
-}
-
-/// A headless device, or `None` (with a loud message) where there is none and CI is not set.
-fn device_or_skip() -> Option<GpuContext> {
-    let _ = env_logger::builder().is_test(true).try_init();
-    match GpuContext::headless() {
-        Ok(ctx) => {
-            log_uncaptured(&format!("GPU test on adapter: {}", ctx.adapter_name()));
-            Some(ctx)
-        }
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
-        Err(e) => {
-            log_uncaptured(&format!("\n!!!!!!!! SKIPPING GPU TEST: {e} !!!!!!!!\n"));
-            None
-        }
-    }
-}
 
 /// (θ radians, n) probe points: a 2D low-discrepancy (R2) set over θ ∈ [0°, 90°] and
 /// log-uniform n ∈ [0, 1024], 64 more within 5° of grazing, and the domain's corners.
@@ -51,62 +31,13 @@ fn probe_points() -> Vec<[f32; 2]> {
 }
 
 fn sample_on_gpu(ctx: &GpuContext, lut: &EtaLut, points: &[[f32; 2]]) -> Vec<f32> {
-    let device = &ctx.device;
-    let tex = EtaLutTexture::new(device, &ctx.queue, lut).expect("the default LUT is f16");
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("eta_lut_probe"),
-        source: wgpu::ShaderSource::Wgsl(shaders::eta_lut_probe_source().into()),
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("eta_lut_probe"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("points"),
-        contents: bytemuck::cast_slice(points),
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let size = (points.len() * 4) as u64;
-    let output = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("result"),
-        size,
-        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size,
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("eta_lut_probe"),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[
-            wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&tex.view) },
-            wgpu::BindGroupEntry { binding: 1, resource: wgpu::BindingResource::Sampler(&tex.sampler) },
-            wgpu::BindGroupEntry { binding: 2, resource: tex.params.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 3, resource: input.as_entire_binding() },
-            wgpu::BindGroupEntry { binding: 4, resource: output.as_entire_binding() },
-        ],
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &bind_group, &[]);
-        pass.dispatch_workgroups(points.len().div_ceil(64) as u32, 1, 1);
-    }
-    encoder.copy_buffer_to_buffer(&output, 0, &readback, 0, size);
-    ctx.queue.submit([encoder.finish()]);
-    readback.slice(..).map_async(wgpu::MapMode::Read, |r| r.expect("map readback"));
-    device.poll(wgpu::PollType::wait_indefinitely()).expect("poll");
-    let data = readback.slice(..).get_mapped_range().expect("mapped");
-    bytemuck::cast_slice(&data).to_vec()
+    let tex = EtaLutTexture::new(&ctx.device, &ctx.queue, lut).expect("the default LUT is f16");
+    let resources = [
+        wgpu::BindingResource::TextureView(&tex.view),
+        wgpu::BindingResource::Sampler(&tex.sampler),
+        tex.params.as_entire_binding(),
+    ];
+    common::dispatch(ctx, shaders::eta_lut_probe_source(), &resources, points)
 }
 
 #[test]
