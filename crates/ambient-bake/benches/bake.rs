@@ -1,7 +1,8 @@
 //! Bake throughput: BVH build time and occlusion Mrays/s for procedural meshes, 64 cosine-distributed
 //! rays per vertex (the bake's rotated lattice), obvhs's plain single-ray `ray_traverse_miss` on
 //! obvhs's medium build (the baseline) against the bake's query (64-ray bundles on the padded BVH),
-//! on the same rays in the same run, best of three interleaved runs each. A third column shows the
+//! on the same rays in the same run (generated before any timing: only the casting is timed), best of
+//! three interleaved runs each. A third column shows the
 //! bundle's single-ray fallback on its own. `cargo bench -p ambient-bake` prints the table;
 //! `-- --quick` skips the ~1M-triangle mesh.
 
@@ -25,41 +26,67 @@ enum Query {
     Wide,
 }
 
-/// Casts `RAYS` cosine-distributed rays from every vertex (the bake's directions: the rotated
-/// lattice) and returns (blocked rays, seconds).
-fn cast(tracer: &Tracer, mesh: &shapes::Mesh, query: Query, threads: usize) -> (u64, f64) {
+/// Every vertex's rays, generated before any timing: `RAYS` cosine-distributed directions per vertex
+/// (the bake's directions: the rotated lattice), with the origin (tracer frame, lifted by the offset)
+/// and the normal. All queries cast exactly these rays, and only the casting is timed: generation
+/// (a `sincos` per ray) is the same work for every query, not occlusion.
+struct Rays {
+    origins: Vec<Vec3A>,
+    normals: Vec<Vec3A>,
+    /// `RAYS` directions per vertex, vertex after vertex.
+    dirs: Vec<[f32; 3]>,
+}
+
+/// Ray origins are lifted off the surface by this (tracer frame); back-face hits count beyond twice it.
+const OFFSET: f32 = 1e-4;
+
+fn rays(tracer: &Tracer, mesh: &shapes::Mesh) -> Rays {
+    let (origins, normals) = mesh
+        .positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(&p, &n)| (tracer.to_local(p) + Vec3A::from(n) * OFFSET, Vec3A::from(n)))
+        .unzip();
+    let dirs = (0..mesh.positions.len())
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            let n = mesh.normals[i];
+            let (t, b) = basis(n);
+            let s = ((i as f64 * 0.754_877_666).fract(), (i as f64 * 0.569_840_291).fract());
+            (0..RAYS).map(move |j| {
+                let l = cosine_dir(lattice(j, RAYS, s)).as_vec3();
+                (t * l.x + b * l.y + n * l.z).normalize().to_array()
+            })
+        })
+        .collect();
+    Rays { origins, normals, dirs }
+}
+
+/// Casts every vertex's rays with `query` and returns (blocked rays, seconds).
+fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
-    let offset = 1e-4;
+    let near = 2.0 * OFFSET;
     pool.install(|| {
         let start = Instant::now();
-        let blocked: u64 = (0..mesh.positions.len())
+        let blocked: u64 = (0..rays.origins.len())
             .into_par_iter()
             .with_min_len(64)
             .map(|i| {
-                let n = mesh.normals[i];
-                let (t, b) = basis(n);
-                let origin = tracer.to_local(mesh.positions[i]) + Vec3A::from(n) * offset;
-                let s = ((i as f64 * 0.754_877_666).fract(), (i as f64 * 0.569_840_291).fract());
-                let mut count = 0u64;
-                if query == Query::Bundle {
-                    let mut bundle = Bundle::hemisphere(origin, Vec3A::from(n));
-                    for j in 0..RAYS {
-                        let l = cosine_dir(lattice(j, RAYS, s)).as_vec3();
-                        bundle.push(Vec3A::from((t * l.x + b * l.y + n * l.z).normalize()));
-                    }
-                    return u64::from(tracer.occluded_bundle(&bundle, f32::INFINITY, 2.0 * offset).count_ones());
-                }
-                for j in 0..RAYS {
-                    let l = cosine_dir(lattice(j, RAYS, s)).as_vec3();
-                    let d = Vec3A::from((t * l.x + b * l.y + n * l.z).normalize());
-                    count += u64::from(match query {
-                        Query::Wide => {
-                            tracer.occluded_wide(origin, d, Some(Vec3A::from(n)), f32::INFINITY, 2.0 * offset)
+                let (origin, n) = (rays.origins[i], rays.normals[i]);
+                let dirs = rays.dirs[i * RAYS as usize..(i + 1) * RAYS as usize].iter().map(|&d| Vec3A::from(d));
+                match query {
+                    Query::Bundle => {
+                        let mut bundle = Bundle::hemisphere(origin, n);
+                        for d in dirs {
+                            bundle.push(d);
                         }
-                        _ => tracer.occluded_plain(origin, d, f32::INFINITY),
-                    });
+                        u64::from(tracer.occluded_bundle(&bundle, f32::INFINITY, near).count_ones())
+                    }
+                    Query::Wide => {
+                        dirs.map(|d| u64::from(tracer.occluded_wide(origin, d, Some(n), f32::INFINITY, near))).sum()
+                    }
+                    Query::Plain => dirs.map(|d| u64::from(tracer.occluded_plain(origin, d, f32::INFINITY))).sum(),
                 }
-                count
             })
             .sum();
         (blocked, start.elapsed().as_secs_f64())
@@ -77,18 +104,21 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     for (name, mesh) in &meshes {
-        let rays = mesh.positions.len() as u64 * u64::from(RAYS);
         let plain = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::Medium);
         let fast = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
+        // Both tracers share the normalised frame (same bounds), so these rays serve both.
+        let cast_rays = rays(&fast, mesh);
+        let rays = cast_rays.dirs.len() as u64;
+        assert_eq!(plain.to_local(mesh.positions[0]), fast.to_local(mesh.positions[0]));
         for threads in [1, 2] {
             // Best of three runs each, interleaved, so that both see the same machine state.
             let (mut b0, mut t0, mut b1, mut t1, mut t2) = (0, f64::INFINITY, 0, f64::INFINITY, f64::INFINITY);
             for _ in 0..3 {
-                let (b, t) = cast(&plain, mesh, Query::Plain, threads);
+                let (b, t) = cast(&plain, &cast_rays, Query::Plain, threads);
                 (b0, t0) = (b, t0.min(t));
-                let (b, t) = cast(&fast, mesh, Query::Bundle, threads);
+                let (b, t) = cast(&fast, &cast_rays, Query::Bundle, threads);
                 (b1, t1) = (b, t1.min(t));
-                let (b, t) = cast(&fast, mesh, Query::Wide, threads);
+                let (b, t) = cast(&fast, &cast_rays, Query::Wide, threads);
                 assert_eq!(b, b1, "single-ray and bundle queries disagree");
                 t2 = t2.min(t);
             }
