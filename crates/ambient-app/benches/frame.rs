@@ -10,13 +10,12 @@
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
 
+mod common;
+
 use std::process::Command;
 use std::time::{Duration, Instant};
 
-use ambient_bake::bake::{BakeSettings, bake};
-use ambient_bake::{Scene, shapes};
-use ambient_core::camera::{self, Camera};
-use ambient_core::models::{Material, Model};
+use ambient_core::models::Model;
 use ambient_render::gpu::GpuContext;
 use ambient_render::renderer::{self, Frame, GpuMesh, Offscreen, Renderer, Shading};
 
@@ -29,12 +28,6 @@ fn size() -> (u32, u32) {
             Some((w.parse().ok()?, h.parse().ok()?))
         })
         .unwrap_or((1280, 720))
-}
-
-fn knot_scene() -> Scene {
-    let mut scene = Scene { source: "torus knot 100k".into(), ..Default::default() };
-    shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50).add_to(&mut scene, (0, 0, 0));
-    scene
 }
 
 /// Times one frame of `shading`: record, submit, wait.
@@ -65,25 +58,12 @@ fn main() {
     let (rounds, per_round) = if quick { (4, 3) } else { (12, 5) };
     let size = size();
     let ctx = GpuContext::headless().unwrap();
-    let scene = knot_scene();
-    let baked = bake(&scene, &BakeSettings { rays: 32, ..Default::default() }, &|_, _| true).unwrap();
-    let vertices =
-        renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&baked.vertices));
+    let (scene, vertices) = common::knot();
     let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles).unwrap();
     let luts = ambient_render::default_lut::load_all().unwrap();
     let r = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
     let target = Offscreen::new(&ctx.device, size.0, size.1, renderer::DISPLAY_FORMAT).unwrap();
-    let (lo, hi) = mesh.bounds;
-    let cam =
-        Camera::frame(lo, hi, camera::default_view_direction(), camera::DEFAULT_FOV_DEG, size.0 as f32 / size.1 as f32);
-    let frame_of = |model| Frame {
-        camera: cam,
-        clip: cam.clip_planes(lo, hi),
-        model,
-        material: Material::default(),
-        exposure: 1.0,
-        use_color: false,
-    };
+    let frame_of = |model| common::frame(mesh.bounds, size, model);
 
     println!("adapter: {}", ctx.adapter_name());
     println!(

@@ -11,13 +11,12 @@
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
 
+mod common;
+
 use std::time::{Duration, Instant};
 
-use ambient_bake::bake::{BakeSettings, bake};
-use ambient_bake::{Scene, shapes};
-use ambient_core::camera::{self, Camera};
-use ambient_core::models::{Material, Model};
-use ambient_render::renderer::{self, Frame, GpuMesh, GpuVertex, Offscreen, Renderer, Shading};
+use ambient_core::models::Model;
+use ambient_render::renderer::{self, GpuMesh, GpuVertex, Offscreen, Renderer, Shading};
 use wgpu::util::DeviceExt;
 
 /// Pass 1: depth and triangle id + 1 (0: background).
@@ -100,25 +99,12 @@ fn main() {
     let descriptor =
         wgpu::DeviceDescriptor { required_features: wgpu::Features::PRIMITIVE_INDEX, ..Default::default() };
     let (device, queue) = pollster::block_on(adapter.request_device(&descriptor)).unwrap();
-    let mut scene = Scene { source: "torus knot 100k".into(), ..Default::default() };
-    shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50).add_to(&mut scene, (0, 0, 0));
-    let baked = bake(&scene, &BakeSettings { rays: 32, ..Default::default() }, &|_, _| true).unwrap();
-    let vertices =
-        renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&baked.vertices));
+    let (scene, vertices) = common::knot();
     let mesh = GpuMesh::new(&device, &vertices, &scene.triangles).unwrap();
     let luts = ambient_render::default_lut::load_all().unwrap();
     let r = Renderer::new(&device, &queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
     let target = Offscreen::new(&device, w, h, renderer::DISPLAY_FORMAT).unwrap();
-    let (lo, hi) = mesh.bounds;
-    let cam = Camera::frame(lo, hi, camera::default_view_direction(), camera::DEFAULT_FOV_DEG, w as f32 / h as f32);
-    let frame_of = |model| Frame {
-        camera: cam,
-        clip: cam.clip_planes(lo, hi),
-        model,
-        material: Material::default(),
-        exposure: 1.0,
-        use_color: false,
-    };
+    let frame_of = |model| common::frame(mesh.bounds, (w, h), model);
     let globals = frame_of(Model::Phong).globals(w, h);
     let mut g = [0f32; 20];
     g[..16].copy_from_slice(bytemuck::cast_slice(&globals.view_proj));
@@ -166,13 +152,7 @@ fn main() {
                 buffers: &buffers[..usize::from(vis)],
             },
             primitive: Default::default(),
-            depth_stencil: vis.then(|| wgpu::DepthStencilState {
-                format: renderer::DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: vis.then(renderer::depth_state),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module,

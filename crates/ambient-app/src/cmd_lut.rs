@@ -1,7 +1,7 @@
 //! `ambient lut`: generate the η lookup texture (`--kind eta`, 2D) or the cone table of the
 //! `phong-cone` model (`--kind cone`, 3D), measure it as a shader samples it, write the files.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use ambient_core::cone_lut::{self, AlphaMapping, ConeLut, ConeLutSpec, DeltaMapping};
@@ -76,6 +76,11 @@ impl Args {
         }
     }
 
+    /// The output folder (clap requires it unless `--sweep`).
+    fn out(&self) -> anyhow::Result<&Path> {
+        self.out.as_deref().context("--out DIR is required")
+    }
+
     fn cone_spec(&self) -> ConeLutSpec {
         let d = ConeLutSpec::default();
         ConeLutSpec {
@@ -93,13 +98,18 @@ impl Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    match args.kind {
-        Kind::Eta => run_eta(args),
-        Kind::Cone => run_cone(args),
+    let written = match args.kind {
+        Kind::Eta => run_eta(args)?,
+        Kind::Cone => run_cone(args)?,
+    };
+    for p in written {
+        println!("  wrote {}", p.display());
     }
+    Ok(())
 }
 
-fn run_cone(args: &Args) -> anyhow::Result<()> {
+/// Writes the cone table (or prints the sweep); returns the files written.
+fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
     let spec = args.cone_spec();
     spec.validate()?;
     if args.sweep {
@@ -126,11 +136,9 @@ fn run_cone(args: &Args) -> anyhow::Result<()> {
                 );
             }
         }
-        return Ok(());
+        return Ok(Vec::new());
     }
-    let Some(out) = &args.out else {
-        anyhow::bail!("--out DIR is required");
-    };
+    let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = cone_lut::generate_with_metadata(spec)?;
     let paths =
@@ -161,13 +169,11 @@ fn run_cone(args: &Args) -> anyhow::Result<()> {
             e.points
         );
     }
-    for p in paths {
-        println!("  wrote {}", p.display());
-    }
-    Ok(())
+    Ok(paths.into())
 }
 
-fn run_eta(args: &Args) -> anyhow::Result<()> {
+/// Writes the η table (or prints the sweep); returns the files written.
+fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
     let spec = args.spec();
     spec.validate()?;
     if args.sweep {
@@ -195,11 +201,9 @@ fn run_eta(args: &Args) -> anyhow::Result<()> {
                 );
             }
         }
-        return Ok(());
+        return Ok(Vec::new());
     }
-    let Some(out) = &args.out else {
-        anyhow::bail!("--out DIR is required");
-    };
+    let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = lut_files::generate_with_metadata(spec)?;
     let paths =
@@ -221,8 +225,5 @@ fn run_eta(args: &Args) -> anyhow::Result<()> {
             e.filter, e.max_abs_error, e.max_at_theta_deg, e.max_at_n, e.rms_abs_error, e.points
         );
     }
-    for p in paths {
-        println!("  wrote {}", p.display());
-    }
-    Ok(())
+    Ok(paths.into())
 }

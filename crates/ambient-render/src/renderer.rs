@@ -123,6 +123,17 @@ impl Globals {
     ];
 }
 
+/// The depth test every scene pass uses: [`DEPTH_FORMAT`], nearer wins, depth written.
+pub fn depth_state() -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
+        bias: Default::default(),
+    }
+}
+
 /// Everything one frame needs besides the mesh.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Frame {
@@ -395,13 +406,7 @@ impl Renderer {
             // No culling: glTF surfaces may be open or double-sided, and the CPU reference's
             // ray tracer sees both sides too.
             primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
+            depth_stencil: Some(depth_state()),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
