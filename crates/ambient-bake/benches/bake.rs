@@ -1,10 +1,15 @@
 //! Bake throughput: BVH build time and occlusion Mrays/s for procedural meshes, 64 cosine-distributed
 //! rays per vertex (the bake's rotated lattice), obvhs's plain single-ray `ray_traverse_miss` on
 //! obvhs's medium build (the baseline) against the bake's query (64-ray bundles on the padded BVH),
-//! on the same rays in the same run (generated before any timing: only the casting is timed), best of
-//! three interleaved runs each. A third column shows the
-//! bundle's single-ray fallback on its own. `cargo bench -p ambient-bake` prints the table;
+//! on the same rays in the same run (generated before any timing: only the casting is timed). The
+//! queries take turns on chunks of vertices, three passes each, so that they share the machine's
+//! state. A third column shows the bundle's single-ray fallback on its own. `cargo bench -p ambient-bake` prints the table;
 //! `-- --quick` skips the ~1M-triangle mesh.
+//!
+//! `-- --sample` casts only the bake's bundles, on one thread, from a 2750-vertex sample of the 100k
+//! knot (blocks of 250 vertices every 5000): a short run to measure under cachegrind, which counts
+//! instructions and simulates branch prediction and caches deterministically (README, bake Speed):
+//! `valgrind --tool=cachegrind --cache-sim=yes --branch-sim=yes --LL=2097152,16,64 BENCH --sample`.
 
 use std::time::Instant;
 
@@ -15,6 +20,8 @@ use glam::Vec3A;
 use rayon::prelude::*;
 
 const RAYS: u32 = 64;
+/// Passes over all vertices per query and thread count.
+const PASSES: u64 = 3;
 
 #[derive(Clone, Copy, PartialEq)]
 enum Query {
@@ -22,7 +29,7 @@ enum Query {
     Plain,
     /// The bake's query: 64-ray bundles with tangent-plane culling.
     Bundle,
-    /// Single rays over the decoded nodes with tangent-plane culling (the bundle's fallback).
+    /// Single rays over the decoded nodes (the bundle's fallback).
     Wide,
 }
 
@@ -62,13 +69,18 @@ fn rays(tracer: &Tracer, mesh: &shapes::Mesh) -> Rays {
     Rays { origins, normals, dirs }
 }
 
-/// Casts every vertex's rays with `query` and returns (blocked rays, seconds).
-fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64) {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+/// Casts the rays of vertices `range` with `query` on `pool` and returns (blocked rays, seconds).
+fn cast_range(
+    tracer: &Tracer,
+    rays: &Rays,
+    query: Query,
+    range: std::ops::Range<usize>,
+    pool: &rayon::ThreadPool,
+) -> (u64, f64) {
     let near = 2.0 * OFFSET;
     pool.install(|| {
         let start = Instant::now();
-        let blocked: u64 = (0..rays.origins.len())
+        let blocked: u64 = range
             .into_par_iter()
             .with_min_len(64)
             .map(|i| {
@@ -82,9 +94,7 @@ fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64
                         }
                         u64::from(tracer.occluded_bundle(&bundle, f32::INFINITY, near).count_ones())
                     }
-                    Query::Wide => {
-                        dirs.map(|d| u64::from(tracer.occluded_wide(origin, d, Some(n), f32::INFINITY, near))).sum()
-                    }
+                    Query::Wide => dirs.map(|d| u64::from(tracer.occluded_wide(origin, d, f32::INFINITY, near))).sum(),
                     Query::Plain => dirs.map(|d| u64::from(tracer.occluded_plain(origin, d, f32::INFINITY))).sum(),
                 }
             })
@@ -93,7 +103,34 @@ fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64
     })
 }
 
+/// Casts every vertex's rays with `query` on `threads` threads: (blocked rays, seconds).
+fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    cast_range(tracer, rays, query, 0..rays.origins.len(), &pool)
+}
+
+/// The `--sample` run: the bake's bundles only, one thread, a sample of the 100k knot's vertices.
+fn sample() {
+    let mut mesh = shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50);
+    let tracer = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
+    let keep = |i: usize| (i / 250).is_multiple_of(20);
+    let pick = |v: &[glam::Vec3]| v.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, p)| *p).collect();
+    (mesh.positions, mesh.normals) = (pick(&mesh.positions), pick(&mesh.normals));
+    let sample = rays(&tracer, &mesh);
+    let (blocked, seconds) = cast(&tracer, &sample, Query::Bundle, 1);
+    println!(
+        "sample: {} vertices, {} rays, {blocked} blocked, {:.2} Mrays/s",
+        sample.origins.len(),
+        sample.dirs.len(),
+        sample.dirs.len() as f64 / seconds / 1e6
+    );
+}
+
 fn main() {
+    if std::env::args().any(|a| a == "--sample") {
+        sample();
+        return;
+    }
     let quick = std::env::args().any(|a| a == "--quick");
     let mut meshes = vec![("torus knot 100k", shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50))];
     if !quick {
@@ -111,17 +148,26 @@ fn main() {
         let rays = cast_rays.dirs.len() as u64;
         assert_eq!(plain.to_local(mesh.positions[0]), fast.to_local(mesh.positions[0]));
         for threads in [1, 2] {
-            // Best of three runs each, interleaved, so that both see the same machine state.
-            let (mut b0, mut t0, mut b1, mut t1, mut t2) = (0, f64::INFINITY, 0, f64::INFINITY, f64::INFINITY);
-            for _ in 0..3 {
-                let (b, t) = cast(&plain, &cast_rays, Query::Plain, threads);
-                (b0, t0) = (b, t0.min(t));
-                let (b, t) = cast(&fast, &cast_rays, Query::Bundle, threads);
-                (b1, t1) = (b, t1.min(t));
-                let (b, t) = cast(&fast, &cast_rays, Query::Wide, threads);
-                assert_eq!(b, b1, "single-ray and bundle queries disagree");
-                t2 = t2.min(t);
+            // The queries take turns on chunks of 1024 vertices per thread (tens of milliseconds), three
+            // passes over all vertices: the shared machines' slow spells (±30% between whole runs) then
+            // fall on every query alike. Times are summed per query.
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+            let (chunk, n) = (1024 * threads, cast_rays.origins.len());
+            let queries = [(&plain, Query::Plain), (&fast, Query::Bundle), (&fast, Query::Wide)];
+            let (mut blocked, mut time) = ([0u64; 3], [0.0f64; 3]);
+            for pass in 0..PASSES {
+                for (k, lo) in (0..n).step_by(chunk).enumerate() {
+                    for j in 0..3 {
+                        let q = (j + k + pass as usize) % 3;
+                        let (tracer, query) = queries[q];
+                        let (b, t) = cast_range(tracer, &cast_rays, query, lo..(lo + chunk).min(n), &pool);
+                        blocked[q] += b;
+                        time[q] += t;
+                    }
+                }
             }
+            let ([b0, b1, b2], [t0, t1, t2]) = (blocked.map(|b| b / PASSES), time.map(|t| t / PASSES as f64));
+            assert_eq!(b2, b1, "single-ray and bundle queries disagree");
             let (m0, m1, m2) = (rays as f64 / t0 / 1e6, rays as f64 / t1 / 1e6, rays as f64 / t2 / 1e6);
             println!(
                 "| {name} | {} | {rays} | {:.2} s / {:.2} s | {threads} | {m0:.2} | {m2:.2} | {m1:.2} | {:.2}× |",

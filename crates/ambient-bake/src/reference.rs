@@ -249,13 +249,7 @@ impl Context<'_> {
     fn unblocked(&self, position: DVec3, normal: DVec3, dir: DVec3) -> bool {
         let n = Vec3A::from(normal.as_vec3());
         let origin = self.tracer.to_local(position.as_vec3()) + n * self.offset;
-        !self.tracer.occluded_wide(
-            origin,
-            Vec3A::from(dir.normalize().as_vec3()),
-            Some(n),
-            self.tmax,
-            2.0 * self.offset,
-        )
+        !self.tracer.occluded_wide(origin, Vec3A::from(dir.normalize().as_vec3()), self.tmax, 2.0 * self.offset)
     }
 }
 

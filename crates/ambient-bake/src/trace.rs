@@ -11,10 +11,16 @@
 //!   plain obvhs user gets (it can miss hits closer than 1e-4, which the bake must not);
 //! * [`Tracer::occluded`]: obvhs's traversal on the bake's BVH (padded primitive boxes, the near-hit rule);
 //! * [`Tracer::occluded_bundle`], the bake's: up to 64 rays that share an origin walk the BVH together
-//!   (child boxes decoded to floats once, tested four rays at a time with glam's SSE `Vec4`), geometry
-//!   behind the origin's tangent plane is skipped for the whole bundle, and subtrees that only a few rays
-//!   reach are finished one ray at a time ([`Tracer::occluded_wide`]). Both walks prefetch the nodes
-//!   they will visit and the triangles they will test.
+//!   (child boxes decoded to floats once, tested four rays at a time with glam's SSE `Vec4`). The rays
+//!   are regrouped so that each quad of four points one way, and a box is slab-tested only against the
+//!   quads whose bounding cones can reach it; a box the origin lies deep inside is met by every ray
+//!   without a test; geometry behind the origin's tangent plane is skipped for the whole bundle; and
+//!   subtrees that fewer than 16 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
+//!   Both walks prefetch the nodes they will visit and the triangles they will test.
+//!
+//! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
+//! misses of a 2 MiB L2) on a sample of the benchmark's knot, because wall-clock A/B runs on the shared
+//! 2-core machines vary by ±30%: README's bake Speed section has the numbers.
 
 use std::time::{Duration, Instant};
 
@@ -175,16 +181,16 @@ impl Tracer {
 /// Traversal stack entries: depth ≤ 32 (obvhs's limit) with at most 7 siblings pending per level.
 const STACK: usize = 256;
 
-/// One BVH node with its eight child boxes as floats, structure of arrays: children 0–3 and 4–7 in
-/// two `Vec4`s per bound (SSE on x86). obvhs's compressed nodes spend most of a node visit turning
+/// One BVH node with its eight child boxes as floats, structure of arrays: children 0–3 and 4–7
+/// load as two `Vec4`s per bound (SSE on x86). obvhs's compressed nodes spend most of a node visit turning
 /// their 8-bit child planes into floats; decoding them once at build time removes that from every
 /// visit. The boxes are obvhs's conservative quantised ones, so nothing is lost. Aligned to a cache
 /// line, a node is exactly four (233 bytes padded to 256), which [`prefetch_node`] asks for.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct WideNode {
-    lo: [[Vec4; 2]; 3],
-    hi: [[Vec4; 2]; 3],
+    lo: [[f32; 8]; 3],
+    hi: [[f32; 8]; 3],
     /// Internal child: node index; leaf child: first primitive (BVH order).
     child: [u32; 8],
     /// Leaf child: number of primitives; internal child: 0.
@@ -232,8 +238,7 @@ impl WideNode {
     fn decode(n: &obvhs::cwbvh::node::CwBvhNode) -> Self {
         let ext = n.compute_extent();
         let p = Vec3A::from(n.p);
-        let mut w =
-            WideNode { lo: [[Vec4::ZERO; 2]; 3], hi: [[Vec4::ZERO; 2]; 3], child: [0; 8], count: [0; 8], valid: 0 };
+        let mut w = WideNode { lo: [[0.0; 8]; 3], hi: [[0.0; 8]; 3], child: [0; 8], count: [0; 8], valid: 0 };
         for c in 0..8 {
             if n.is_child_empty(c) {
                 continue;
@@ -241,8 +246,8 @@ impl WideNode {
             let lo = p + ext * Vec3A::new(n.child_min_x[c] as f32, n.child_min_y[c] as f32, n.child_min_z[c] as f32);
             let hi = p + ext * Vec3A::new(n.child_max_x[c] as f32, n.child_max_y[c] as f32, n.child_max_z[c] as f32);
             for k in 0..3 {
-                w.lo[k][c / 4][c % 4] = lo[k];
-                w.hi[k][c / 4][c % 4] = hi[k];
+                w.lo[k][c] = lo[k];
+                w.hi[k][c] = hi[k];
             }
             if n.is_leaf(c) {
                 let (start, count) = n.child_primitives(c);
@@ -259,10 +264,10 @@ impl WideNode {
 
 impl Tracer {
     /// [`Tracer::occluded`] on the decoded nodes: the same answers (the boxes are padded, so the node
-    /// test needs no entry clamp and takes `t_far ≥ 0`), with tangent-plane culling of triangles when
-    /// `normal` is given (`d · normal ≥ 0` promised by the caller).
-    pub fn occluded_wide(&self, origin: Vec3A, dir: Vec3A, normal: Option<Vec3A>, tmax: f32, near: f32) -> bool {
-        !self.wide.is_empty() && self.occluded_wide_from(0, origin, dir, normal, tmax, near, &mut [0; STACK])
+    /// test needs no entry clamp and takes `t_far ≥ 0`).
+    pub fn occluded_wide(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
+        let inv = Ray::new(origin, dir, 0.0, 0.0).inv_direction;
+        !self.wide.is_empty() && self.occluded_wide_from(0, origin, dir, inv, tmax, near, &mut [0; STACK])
     }
 
     /// [`Tracer::occluded_wide`] in the subtree of node `start`, with the caller's traversal stack
@@ -273,13 +278,12 @@ impl Tracer {
         start: u32,
         origin: Vec3A,
         dir: Vec3A,
-        normal: Option<Vec3A>,
+        inv: Vec3A,
         tmax: f32,
         near: f32,
         stack: &mut [u32; STACK],
     ) -> bool {
-        let ray = Ray::new(origin, dir, -FP_BAND, tmax);
-        let inv = ray.inv_direction;
+        let ray = Ray { origin, direction: dir, inv_direction: inv, tmin: -FP_BAND, tmax };
         let (ix, iy, iz) = (Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z));
         let oi = origin * inv;
         let (ox, oy, oz) = (Vec4::splat(oi.x), Vec4::splat(oi.y), Vec4::splat(oi.z));
@@ -291,9 +295,9 @@ impl Tracer {
             let node = &self.wide[stack[sp] as usize];
             let mut hits = 0u32;
             for h in 0..2 {
-                let (x0, x1) = (node.lo[0][h] * ix - ox, node.hi[0][h] * ix - ox);
-                let (y0, y1) = (node.lo[1][h] * iy - oy, node.hi[1][h] * iy - oy);
-                let (z0, z1) = (node.lo[2][h] * iz - oz, node.hi[2][h] * iz - oz);
+                let (x0, x1) = (lanes(&node.lo[0], h) * ix - ox, lanes(&node.hi[0], h) * ix - ox);
+                let (y0, y1) = (lanes(&node.lo[1], h) * iy - oy, lanes(&node.hi[1], h) * iy - oy);
+                let (z0, z1) = (lanes(&node.lo[2], h) * iz - oz, lanes(&node.hi[2], h) * iz - oz);
                 let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1));
                 let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1));
                 let hit = t_near.cmple(t_far.min(tmax4)) & t_far.cmpge(Vec4::ZERO);
@@ -324,9 +328,6 @@ impl Tracer {
                 let count = node.count[c];
                 let start = node.child[c] as usize;
                 for tri in &self.ordered[start..start + count as usize] {
-                    if normal.is_some_and(|n| behind(tri, origin, n)) {
-                        continue;
-                    }
                     if blocks(tri, &ray, tmax, near) {
                         return true;
                     }
@@ -335,6 +336,13 @@ impl Tracer {
         }
         false
     }
+}
+
+/// Lanes `4q..4q + 4` of `a` as a `Vec4` (one load). Lanes are kept as plain `f32` arrays: indexing a
+/// `Vec4` by a variable lane compiles to a jump table.
+#[inline(always)]
+fn lanes(a: &[f32], q: usize) -> Vec4 {
+    Vec4::from_slice(&a[4 * q..4 * q + 4])
 }
 
 /// Asks the cache for node `i` (a hint: nothing is read, nothing can fault).
@@ -384,9 +392,9 @@ pub struct Bundle {
     /// `FP_BAND` behind the plane through the origin with normal `n` cannot block any ray, and is skipped.
     normal: Option<Vec3A>,
     len: usize,
-    /// Directions and their reciprocals, x/y/z, four lanes per `Vec4` (SSE on x86).
-    dir: [[Vec4; QUADS]; 3],
-    inv: [[Vec4; QUADS]; 3],
+    /// Directions and their reciprocals, x/y/z; quad `q` (rays `4q..4q + 4`) loads as one `Vec4`.
+    dir: [[f32; BUNDLE]; 3],
+    inv: [[f32; BUNDLE]; 3],
 }
 
 /// Lanes of four in a bundle.
@@ -395,7 +403,7 @@ const QUADS: usize = BUNDLE / 4;
 impl Bundle {
     /// An empty bundle from `origin` (tracer frame).
     pub fn new(origin: Vec3A) -> Self {
-        Bundle { origin, normal: None, len: 0, dir: [[Vec4::ZERO; QUADS]; 3], inv: [[Vec4::ZERO; QUADS]; 3] }
+        Bundle { origin, normal: None, len: 0, dir: [[0.0; BUNDLE]; 3], inv: [[0.0; BUNDLE]; 3] }
     }
 
     /// An empty bundle of rays in the hemisphere around the unit `normal`: what lies wholly behind
@@ -421,9 +429,9 @@ impl Bundle {
         }
         let (i, a) = (self.len, d.to_array());
         for (k, &x) in a.iter().enumerate() {
-            self.dir[k][i / 4][i % 4] = x;
+            self.dir[k][i] = x;
             // The same reciprocal obvhs's `Ray::new` takes, so node tests agree with the single-ray path.
-            self.inv[k][i / 4][i % 4] = obvhs::ray::safe_inverse(x);
+            self.inv[k][i] = obvhs::ray::safe_inverse(x);
         }
         self.len += 1;
         true
@@ -439,28 +447,199 @@ impl Bundle {
         self.len == 0
     }
 
+    /// Ray `i`'s reciprocal direction (obvhs's `safe_inverse`, as `Ray::new` computes it).
+    fn inverse(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.inv[0][i], self.inv[1][i], self.inv[2][i])
+    }
+
     fn direction(&self, i: usize) -> Vec3A {
-        let (q, l) = (i / 4, i % 4);
-        Vec3A::new(self.dir[0][q][l], self.dir[1][q][l], self.dir[2][q][l])
+        Vec3A::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
     }
 }
 
-/// Below this many live rays a bundle's subtree is finished ray by ray: obvhs's single-ray node test
-/// beats a bundle step that few lanes use (on the benchmark's 100k knot, 2 threads: 3 → 5.8, 5 → 6.5,
-/// 12 → 6.4 Mrays/s; differences near the run-to-run noise).
-const BUNDLE_MIN_RAYS: u32 = 5;
+/// An origin this far inside a box (every side) is at least this far from leaving it along any
+/// direction: twice obvhs's entry clamp, so every ray meets the box under the slab test's rules.
+const INSIDE_MARGIN: f32 = 2.0 * OBVHS_NODE_EPSILON;
+
+/// Bit `q` set when quad `q` (rays `4q..4q+4`) has a ray in `mask`.
+#[inline(always)]
+fn quads_of(mask: u64) -> u32 {
+    // Fold each nibble onto its lowest bit, then gather those bits, doubling the run each step.
+    let m = mask | (mask >> 1);
+    let m = (m | (m >> 2)) & 0x1111_1111_1111_1111;
+    let m = (m | (m >> 3)) & 0x0303_0303_0303_0303;
+    let m = (m | (m >> 6)) & 0x000F_000F_000F_000F;
+    let m = (m | (m >> 12)) & 0x0000_00FF_0000_00FF;
+    ((m | (m >> 24)) & 0xFFFF) as u32
+}
+
+/// A bundle's rays reordered so that the four rays of each quad point close together, with a cone
+/// around each quad's directions: a box outside a quad's cone widened by the box's angular radius is
+/// missed by all four rays, so their slab tests are skipped. Grouped ray `k` is the caller's `perm[k]`.
+struct Grouped {
+    rays: Bundle,
+    perm: [u8; BUNDLE],
+    /// Quad `q`'s cone axis (unit), component `k`: `axis[k][q]`.
+    axis: [[f32; QUADS]; 3],
+    /// Cosine and sine of each quad's cone half-angle, with margin; a quad wider than a hemisphere has
+    /// sine `∞` (every box passes).
+    cos: [f32; QUADS],
+    sin: [f32; QUADS],
+}
+
+impl Grouped {
+    #[inline(never)]
+    fn new(b: &Bundle) -> Self {
+        let n = b.len;
+        // Sort key: the Morton code of the direction's octahedral map, in the frame of the bundle's
+        // hemisphere when it has one (its rays then fill the inner square, without seams).
+        let (t, bt, nz) = match b.normal {
+            Some(nrm) => {
+                let (t, bt) = crate::bake::basis(Vec3::from(nrm));
+                (Vec3A::from(t), Vec3A::from(bt), nrm)
+            }
+            None => (Vec3A::X, Vec3A::Y, Vec3A::Z),
+        };
+        // Counting sort by the Morton index of an 8 × 8 grid over the map: no data-dependent branches
+        // (a comparison sort's mispredictions cost more than the cone test saves).
+        let mut cell = [0u8; BUNDLE];
+        let mut start = [0u8; 65];
+        let splat3 = |v: Vec3A| (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+        let (t, bt, nz) = (splat3(t), splat3(bt), splat3(nz));
+        for q in 0..n.div_ceil(4) {
+            let (dx, dy, dz) = (lanes(&b.dir[0], q), lanes(&b.dir[1], q), lanes(&b.dir[2], q));
+            let x = dx * t.0 + dy * t.1 + dz * t.2;
+            let y = dx * bt.0 + dy * bt.1 + dz * bt.2;
+            let z = dx * nz.0 + dy * nz.1 + dz * nz.2;
+            let s = (x.abs() + y.abs() + z.abs()).max(Vec4::splat(1e-30)).recip();
+            let (u, v) = (x * s, y * s);
+            // The lower half folded over the diamond's edges (octahedral map).
+            let lower = z.cmplt(Vec4::ZERO);
+            let u2 = Vec4::select(lower, (Vec4::ONE - v.abs()).copysign(u), u);
+            let v2 = Vec4::select(lower, (Vec4::ONE - u.abs()).copysign(v), v);
+            let grid = |w: Vec4| ((w + Vec4::ONE) * 4.0).clamp(Vec4::ZERO, Vec4::splat(7.0)).floor();
+            let index = (grid(u2) + grid(v2) * 8.0).to_array();
+            for (l, &i) in index.iter().enumerate().take(n - 4 * q) {
+                let c = MORTON_8X8[i as usize];
+                cell[4 * q + l] = c;
+                start[usize::from(c) + 1] += 1;
+            }
+        }
+        for c in 1..start.len() {
+            start[c] += start[c - 1];
+        }
+        let mut g = Grouped {
+            rays: Bundle::new(b.origin),
+            perm: [0; BUNDLE],
+            axis: [[0.0; QUADS]; 3],
+            cos: [0.0; QUADS],
+            sin: [f32::INFINITY; QUADS],
+        };
+        g.rays.normal = b.normal;
+        for (i, &c) in cell.iter().enumerate().take(n) {
+            let k = usize::from(start[usize::from(c)]);
+            start[usize::from(c)] += 1;
+            g.perm[k] = i as u8;
+            for c in 0..3 {
+                g.rays.dir[c][k] = b.dir[c][i];
+                g.rays.inv[c][k] = b.inv[c][i];
+            }
+        }
+        g.rays.len = n;
+        for q in 0..n.div_ceil(4) {
+            let dirs = (4 * q..(4 * q + 4).min(n)).map(|k| g.rays.direction(k));
+            let sum: Vec3A = dirs.clone().sum();
+            let axis = sum.normalize_or_zero();
+            // Margin: the cone must contain every direction despite rounding in this test and in the slab test.
+            let cos = dirs.map(|d| axis.dot(d)).fold(1.0f32, f32::min) - 1e-4;
+            for c in 0..3 {
+                g.axis[c][q] = axis[c];
+            }
+            if axis != Vec3A::ZERO && cos > 0.0 {
+                g.cos[q] = cos;
+                g.sin[q] = (1.0 - cos * cos).max(0.0).sqrt();
+            }
+        }
+        g
+    }
+
+    /// Which quads' cones can reach the box `[lo, hi]` (given relative to the origin): bit `q` for quad `q`.
+    /// The box lies in a ball of radius `r` around its centre `c`, which the origin sees under the
+    /// half-angle `β` (`sin β = r/|c|`); a ray within `φ` of the axis `a` can only meet the ball when the
+    /// angle between `a` and `c` is at most `φ + β`, i.e. `a · c ≥ |c| cos(φ + β) = cos φ √(|c|² − r²) − sin φ r`.
+    #[inline(always)]
+    fn cone_quads(&self, lo: Vec3A, hi: Vec3A) -> u32 {
+        let c = (lo + hi) * 0.5;
+        // Padded against rounding (tracer frame: coordinates of order 1).
+        let r = (hi - lo).length() * 0.5 * (1.0 + 1e-4) + 1e-6;
+        let d2 = c.length_squared();
+        if d2 <= r * r {
+            return u32::MAX;
+        }
+        let l = Vec4::splat((d2 - r * r).sqrt());
+        let rr = Vec4::splat(r);
+        let (cx, cy, cz) = (Vec4::splat(c.x), Vec4::splat(c.y), Vec4::splat(c.z));
+        let mut out = 0u32;
+        for h in 0..4 {
+            let dot = lanes(&self.axis[0], h) * cx + lanes(&self.axis[1], h) * cy + lanes(&self.axis[2], h) * cz;
+            let rhs = lanes(&self.cos, h) * l - lanes(&self.sin, h) * rr;
+            out |= dot.cmpge(rhs).bitmask() << (4 * h);
+        }
+        out
+    }
+}
+
+/// Cell `u + 8v` of an 8 × 8 grid → its Morton index (the bits of `u` and `v` interleaved).
+const MORTON_8X8: [u8; 64] = {
+    let mut table = [0u8; 64];
+    let mut i = 0;
+    while i < 64 {
+        let (u, v) = (i % 8, i / 8);
+        let mut m = 0;
+        let mut bit = 0;
+        while bit < 3 {
+            m |= ((u >> bit) & 1) << (2 * bit) | ((v >> bit) & 1) << (2 * bit + 1);
+            bit += 1;
+        }
+        table[i] = m as u8;
+        i += 1;
+    }
+    table
+};
+
+/// Below this many live rays a bundle's subtree is finished ray by ray: the single-ray node test
+/// beats a bundle step that few lanes use. Instructions per ray on the knot sample (cachegrind):
+/// 8 → 628, 16 → 598, 24 → 601; at an earlier stage of the code 2 → 987, 5 → 773, 9 → 730,
+/// 16 → 717, 32 → 725.
+const BUNDLE_MIN_RAYS: u32 = 16;
 
 impl Tracer {
     /// [`Tracer::occluded`] for every ray of `bundle` at once; bit `i` of the result is set when ray `i`
     /// is blocked. Same answers as the single-ray query, faster for rays that share their origin: the
     /// bundle walks the BVH together while many of its rays are alive in a subtree, testing each
-    /// child box against all of them in one vectorised pass with the origin's offset computed once,
-    /// and hands subtrees that only a few rays reach to the single-ray traversal.
+    /// child box against the quads of rays whose cones reach it, with the origin's offset computed
+    /// once, and hands subtrees that only a few rays reach to the single-ray traversal.
     pub fn occluded_bundle(&self, bundle: &Bundle, tmax: f32, near: f32) -> u64 {
         let n = bundle.len;
         if n == 0 || self.wide.is_empty() {
             return 0;
         }
+        let grouped = Grouped::new(bundle);
+        let blocked = self.occluded_grouped(&grouped, tmax, near);
+        let mut out = 0u64;
+        let mut m = blocked;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            out |= 1u64 << grouped.perm[k];
+        }
+        out
+    }
+
+    /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`).
+    fn occluded_grouped(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+        let bundle = &g.rays;
+        let n = bundle.len;
         let tmax_nodes = tmax.max(BOX_PADDING);
         let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
         let mut alive = all;
@@ -478,13 +657,22 @@ impl Tracer {
                 while m != 0 {
                     let r = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    if self.occluded_wide_from(ni, o, bundle.direction(r), bundle.normal, tmax, near, &mut ray_stack) {
+                    if self.occluded_wide_from(
+                        ni,
+                        o,
+                        bundle.direction(r),
+                        bundle.inverse(r),
+                        tmax,
+                        near,
+                        &mut ray_stack,
+                    ) {
                         alive &= !(1u64 << r);
                     }
                 }
                 continue;
             }
             let node = &self.wide[ni as usize];
+            let live_quads = quads_of(mask);
             // Children to visit, nearest box last so that it is popped first.
             let mut kids: [(f32, u32, u64); 8] = [(0.0, 0, 0); 8];
             let mut nk = 0;
@@ -494,9 +682,8 @@ impl Tracer {
             while valid != 0 {
                 let c = valid.trailing_zeros() as usize;
                 valid &= valid - 1;
-                let (h, l) = (c / 4, c % 4);
-                let lo = Vec3A::new(node.lo[0][h][l], node.lo[1][h][l], node.lo[2][h][l]);
-                let hi = Vec3A::new(node.hi[0][h][l], node.hi[1][h][l], node.hi[2][h][l]);
+                let lo = Vec3A::new(node.lo[0][c], node.lo[1][c], node.lo[2][c]);
+                let hi = Vec3A::new(node.hi[0][c], node.hi[1][c], node.hi[2][c]);
                 if let Some(n) = bundle.normal {
                     // The box corner farthest along n: behind the tangent plane, so is all of the box.
                     let far = Vec3A::select(n.cmpge(Vec3A::ZERO), hi, lo);
@@ -504,7 +691,13 @@ impl Tracer {
                         continue;
                     }
                 }
-                let hits = slab_mask(bundle, lo - o, hi - o, tmax_nodes, mask);
+                let hits = if (o - lo).min(hi - o).min_element() > INSIDE_MARGIN {
+                    // Deep inside the box, every ray meets it (leaves it past obvhs's 1e-4 entry clamp).
+                    mask
+                } else {
+                    let quads = g.cone_quads(lo - o, hi - o) & live_quads;
+                    slab_mask(bundle, lo - o, hi - o, tmax_nodes, mask, quads)
+                };
                 if hits == 0 {
                     continue;
                 }
@@ -550,16 +743,16 @@ fn behind(tri: &RtTriangle, o: Vec3A, n: Vec3A) -> bool {
 /// Which rays of `mask` meet the box `[lo, hi]` (given relative to the origin) within `[1e-4, tmax]`
 /// — the interval obvhs's node test uses — four lanes at a time, skipping quads with no ray of `mask`.
 #[inline(always)]
-fn slab_mask(b: &Bundle, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64) -> u64 {
+fn slab_mask(b: &Bundle, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32) -> u64 {
     let (lx, ly, lz) = (Vec4::splat(lo.x), Vec4::splat(lo.y), Vec4::splat(lo.z));
     let (hx, hy, hz) = (Vec4::splat(hi.x), Vec4::splat(hi.y), Vec4::splat(hi.z));
     let (eps, tmax) = (Vec4::splat(OBVHS_NODE_EPSILON), Vec4::splat(tmax));
     let mut out = 0u64;
-    for q in 0..QUADS {
-        if (mask >> (4 * q)) & 0xF == 0 {
-            continue;
-        }
-        let (ix, iy, iz) = (b.inv[0][q], b.inv[1][q], b.inv[2][q]);
+    let mut live = quads;
+    while live != 0 {
+        let q = live.trailing_zeros() as usize;
+        live &= live - 1;
+        let (ix, iy, iz) = (lanes(&b.inv[0], q), lanes(&b.inv[1], q), lanes(&b.inv[2], q));
         let (x0, x1) = (lx * ix, hx * ix);
         let (y0, y1) = (ly * iy, hy * iy);
         let (z0, z1) = (lz * iz, hz * iz);
@@ -590,7 +783,7 @@ fn tri_mask(tri: &RtTriangle, b: &Bundle, mask: u64, tmax: f32, near: f32) -> u6
         if (mask >> (4 * q)) & 0xF == 0 {
             continue;
         }
-        let (dx, dy, dz) = (b.dir[0][q], b.dir[1][q], b.dir[2][q]);
+        let (dx, dy, dz) = (lanes(&b.dir[0], q), lanes(&b.dir[1], q), lanes(&b.dir[2], q));
         let side = |p: &(Vec4, Vec4, Vec4)| dx * p.0 + dy * p.1 + dz * p.2;
         let (s0, s1, s2) = (side(&p[0]), side(&p[1]), side(&p[2]));
         let pos = s0.cmpge(Vec4::ZERO) & s1.cmpge(Vec4::ZERO) & s2.cmpge(Vec4::ZERO);
@@ -702,20 +895,7 @@ mod tests {
                 let b_near = brute(&tr, o, d, tmax, near);
                 assert_eq!(tr.occluded(o, d, tmax, near), b_near, "bake query, near {near}, o {o} d {d}");
                 if quality == BuildQuality::High {
-                    assert_eq!(
-                        tr.occluded_wide(o, d, None, tmax, near),
-                        b_near,
-                        "wide query, near {near}, o {o} d {d}"
-                    );
-                    // With a hemisphere normal (any n with d · n ≥ 0) the culling must not change the answer.
-                    let n = (d + 0.9 * Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5)).normalize();
-                    if n.dot(d) >= 0.0 {
-                        assert_eq!(
-                            tr.occluded_wide(o, d, Some(n), tmax, near),
-                            b_near,
-                            "wide culled, o {o} d {d} n {n}"
-                        );
-                    }
+                    assert_eq!(tr.occluded_wide(o, d, tmax, near), b_near, "wide query, near {near}, o {o} d {d}");
                 }
                 hits += b as u32;
             }
@@ -758,5 +938,50 @@ mod tests {
             // Both outcomes must be well represented for the comparison to mean anything.
             assert!((4000..16000).contains(&hits), "{hits} hits of 20000");
         }
+    }
+
+    /// Bundles as the bake casts them (origins lifted off a closed mesh's vertices, cosine-distributed
+    /// lattice directions around the normal, where the cone and inside-box shortcuts apply most), and
+    /// full-sphere bundles from the same origins: every bit equals the single-ray query's answer.
+    #[test]
+    fn bundles_agree_with_single_rays_on_a_mesh() {
+        use crate::bake::{basis, cosine_dir, lattice};
+        let mesh = crate::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
+        let tr = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
+        let mut rng = fastrand::Rng::with_seed(11);
+        let (mut rays, mut blocked) = (0u32, 0u32);
+        for k in 0..600 {
+            let i = rng.usize(..mesh.positions.len());
+            let n = mesh.normals[i];
+            // Offsets as the bake uses them (never 0: an origin on the vertex itself meets the
+            // neighbouring triangles at t = 0, where the two triangle tests' roundings may differ).
+            let offset = [1e-4, 1e-3, 3e-5][k % 3];
+            let o = tr.to_local(mesh.positions[i]) + Vec3A::from(n) * offset;
+            let (t, b) = basis(n);
+            let count = if k % 4 == 0 { rng.usize(1..=BUNDLE) } else { BUNDLE };
+            let s = (rng.f64(), rng.f64());
+            let sphere = k % 5 == 4;
+            let dirs: Vec<Vec3A> = (0..count as u32)
+                .map(|j| {
+                    let l = cosine_dir(lattice(j, count as u32, s)).as_vec3();
+                    let z = if sphere && j % 2 == 1 { -l.z } else { l.z };
+                    Vec3A::from((t * l.x + b * l.y + n * z).normalize())
+                })
+                .collect();
+            let mut bundle = if sphere { Bundle::new(o) } else { Bundle::hemisphere(o, Vec3A::from(n)) };
+            for d in &dirs {
+                assert!(bundle.push(*d));
+            }
+            let near = 2.0 * offset;
+            let got = tr.occluded_bundle(&bundle, f32::INFINITY, near);
+            for (j, d) in dirs.iter().enumerate() {
+                let want = tr.occluded(o, *d, f32::INFINITY, near);
+                assert_eq!(got >> j & 1 == 1, want, "bundle {k} ray {j} of {count}, o {o} d {d}");
+                blocked += want as u32;
+            }
+            rays += count as u32;
+        }
+        // The knot blocks a fifth of the hemisphere rays and the full-sphere ones into the surface.
+        assert!(blocked > rays / 10 && blocked < rays * 6 / 10, "{blocked} of {rays} blocked");
     }
 }
