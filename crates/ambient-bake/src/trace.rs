@@ -392,9 +392,36 @@ pub struct Bundle {
     /// `FP_BAND` behind the plane through the origin with normal `n` cannot block any ray, and is skipped.
     normal: Option<Vec3A>,
     len: usize,
+    /// Directions, x/y/z; quad `q` (rays `4q..4q + 4`) loads as one `Vec4`.
+    dir: [[f32; BUNDLE]; 3],
+}
+
+/// A bundle's rays as the traversal reads them: regrouped (see [`Grouped`]), with reciprocals.
+struct Quads {
+    origin: Vec3A,
+    normal: Option<Vec3A>,
+    len: usize,
     /// Directions and their reciprocals, x/y/z; quad `q` (rays `4q..4q + 4`) loads as one `Vec4`.
     dir: [[f32; BUNDLE]; 3],
     inv: [[f32; BUNDLE]; 3],
+}
+
+impl Quads {
+    /// Ray `i`'s reciprocal direction (obvhs's `safe_inverse`, as `Ray::new` computes it).
+    fn inverse(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.inv[0][i], self.inv[1][i], self.inv[2][i])
+    }
+
+    fn direction(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
+    }
+}
+
+/// obvhs's `safe_inverse` on four lanes, bit for bit: `1/x`, or `±1/ε` where `|x| ≤ ε`.
+#[inline(always)]
+fn safe_inverse4(x: Vec4) -> Vec4 {
+    let small = x.abs().cmple(Vec4::splat(f32::EPSILON));
+    Vec4::select(small, x.signum() / f32::EPSILON, Vec4::ONE / x)
 }
 
 /// Lanes of four in a bundle.
@@ -403,7 +430,7 @@ const QUADS: usize = BUNDLE / 4;
 impl Bundle {
     /// An empty bundle from `origin` (tracer frame).
     pub fn new(origin: Vec3A) -> Self {
-        Bundle { origin, normal: None, len: 0, dir: [[0.0; BUNDLE]; 3], inv: [[0.0; BUNDLE]; 3] }
+        Bundle { origin, normal: None, len: 0, dir: [[0.0; BUNDLE]; 3] }
     }
 
     /// An empty bundle of rays in the hemisphere around the unit `normal`: what lies wholly behind
@@ -430,8 +457,6 @@ impl Bundle {
         let (i, a) = (self.len, d.to_array());
         for (k, &x) in a.iter().enumerate() {
             self.dir[k][i] = x;
-            // The same reciprocal obvhs's `Ray::new` takes, so node tests agree with the single-ray path.
-            self.inv[k][i] = obvhs::ray::safe_inverse(x);
         }
         self.len += 1;
         true
@@ -445,15 +470,6 @@ impl Bundle {
     /// Whether the bundle has no rays.
     pub fn is_empty(&self) -> bool {
         self.len == 0
-    }
-
-    /// Ray `i`'s reciprocal direction (obvhs's `safe_inverse`, as `Ray::new` computes it).
-    fn inverse(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.inv[0][i], self.inv[1][i], self.inv[2][i])
-    }
-
-    fn direction(&self, i: usize) -> Vec3A {
-        Vec3A::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
     }
 }
 
@@ -477,7 +493,7 @@ fn quads_of(mask: u64) -> u32 {
 /// around each quad's directions: a box outside a quad's cone widened by the box's angular radius is
 /// missed by all four rays, so their slab tests are skipped. Grouped ray `k` is the caller's `perm[k]`.
 struct Grouped {
-    rays: Bundle,
+    rays: Quads,
     perm: [u8; BUNDLE],
     /// Quad `q`'s cone axis (unit), component `k`: `axis[k][q]`.
     axis: [[f32; QUADS]; 3],
@@ -529,23 +545,33 @@ impl Grouped {
             start[c] += start[c - 1];
         }
         let mut g = Grouped {
-            rays: Bundle::new(b.origin),
+            rays: Quads {
+                origin: b.origin,
+                normal: b.normal,
+                len: n,
+                dir: [[0.0; BUNDLE]; 3],
+                inv: [[0.0; BUNDLE]; 3],
+            },
             perm: [0; BUNDLE],
             axis: [[0.0; QUADS]; 3],
             cos: [0.0; QUADS],
             sin: [f32::INFINITY; QUADS],
         };
-        g.rays.normal = b.normal;
         for (i, &c) in cell.iter().enumerate().take(n) {
             let k = usize::from(start[usize::from(c)]);
             start[usize::from(c)] += 1;
             g.perm[k] = i as u8;
             for c in 0..3 {
                 g.rays.dir[c][k] = b.dir[c][i];
-                g.rays.inv[c][k] = b.inv[c][i];
             }
         }
-        g.rays.len = n;
+        // The same reciprocals obvhs's `Ray::new` takes, so node tests agree with the single-ray path.
+        for q in 0..n.div_ceil(4) {
+            for c in 0..3 {
+                let inv = safe_inverse4(lanes(&g.rays.dir[c], q)).to_array();
+                g.rays.inv[c][4 * q..4 * q + 4].copy_from_slice(&inv);
+            }
+        }
         for q in 0..n.div_ceil(4) {
             let dirs = (4 * q..(4 * q + 4).min(n)).map(|k| g.rays.direction(k));
             let sum: Vec3A = dirs.clone().sum();
@@ -609,8 +635,8 @@ const MORTON_8X8: [u8; 64] = {
 
 /// Below this many live rays a bundle's subtree is finished ray by ray: the single-ray node test
 /// beats a bundle step that few lanes use. Instructions per ray on the knot sample (cachegrind):
-/// 8 → 628, 16 → 598, 24 → 601; at an earlier stage of the code 2 → 987, 5 → 773, 9 → 730,
-/// 16 → 717, 32 → 725.
+/// 8 → 1142, 16 → 1087, 24 → 1092; at an earlier stage of the code 2 → 1794, 5 → 1405, 9 → 1327,
+/// 16 → 1303, 32 → 1318.
 const BUNDLE_MIN_RAYS: u32 = 16;
 
 impl Tracer {
@@ -743,7 +769,7 @@ fn behind(tri: &RtTriangle, o: Vec3A, n: Vec3A) -> bool {
 /// Which rays of `mask` meet the box `[lo, hi]` (given relative to the origin) within `[1e-4, tmax]`
 /// — the interval obvhs's node test uses — four lanes at a time, skipping quads with no ray of `mask`.
 #[inline(always)]
-fn slab_mask(b: &Bundle, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32) -> u64 {
+fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32) -> u64 {
     let (lx, ly, lz) = (Vec4::splat(lo.x), Vec4::splat(lo.y), Vec4::splat(lo.z));
     let (hx, hy, hz) = (Vec4::splat(hi.x), Vec4::splat(hi.y), Vec4::splat(hi.z));
     let (eps, tmax) = (Vec4::splat(OBVHS_NODE_EPSILON), Vec4::splat(tmax));
@@ -768,7 +794,7 @@ fn slab_mask(b: &Bundle, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32)
 /// side of the three planes through the origin and each edge — then the distance
 /// `t = N·(v0 − o) / N·d` for the range and near-hit rules.
 #[inline(always)]
-fn tri_mask(tri: &RtTriangle, b: &Bundle, mask: u64, tmax: f32, near: f32) -> u64 {
+fn tri_mask(tri: &RtTriangle, b: &Quads, mask: u64, tmax: f32, near: f32) -> u64 {
     let c = tri.v0 - b.origin;
     let v1 = c - tri.e1;
     let v2 = c + tri.e2;
@@ -937,6 +963,20 @@ mod tests {
             }
             // Both outcomes must be well represented for the comparison to mean anything.
             assert!((4000..16000).contains(&hits), "{hits} hits of 20000");
+        }
+    }
+
+    #[test]
+    fn safe_inverse4_is_obvhs_safe_inverse_bit_for_bit() {
+        let mut rng = fastrand::Rng::with_seed(3);
+        let special = [0.0, -0.0, f32::EPSILON, -f32::EPSILON, f32::EPSILON * 1.0000001, 1e-30, -1e-30, 1.0, -1.0];
+        let mut xs: Vec<f32> = special.to_vec();
+        xs.extend((0..100_000).map(|k| (rng.f32() * 2.0 - 1.0) * [1.0, 1e-3, 1e-6, 1e-8][k % 4]));
+        for x4 in xs.chunks_exact(4) {
+            let got = safe_inverse4(Vec4::from_slice(x4)).to_array();
+            for (x, g) in x4.iter().zip(got) {
+                assert_eq!(g.to_bits(), obvhs::ray::safe_inverse(*x).to_bits(), "x = {x:e}");
+            }
         }
     }
 
