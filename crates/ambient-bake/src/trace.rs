@@ -504,6 +504,8 @@ struct Grouped {
 }
 
 impl Grouped {
+    // Out of line: inlined into the bundle walk it measured 1125 instead of 1116 instructions per ray
+    // on the `--sample` run.
     #[inline(never)]
     fn new(b: &Bundle) -> Self {
         let n = b.len;
