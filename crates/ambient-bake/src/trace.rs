@@ -497,8 +497,8 @@ struct Grouped {
     perm: [u8; BUNDLE],
     /// Quad `q`'s cone axis (unit), component `k`: `axis[k][q]`.
     axis: [[f32; QUADS]; 3],
-    /// Cosine and sine of each quad's cone half-angle, with margin; a quad wider than a hemisphere has
-    /// sine `∞` (every box passes).
+    /// Cosine and sine of each quad's cone half-angle `φ`, with margin; a quad whose cone is 90° or
+    /// wider has sine `∞` (every box passes), so `φ < 90°` wherever the test applies.
     cos: [f32; QUADS],
     sin: [f32; QUADS],
 }
@@ -510,7 +510,7 @@ impl Grouped {
     fn new(b: &Bundle) -> Self {
         let n = b.len;
         // Sort key: the Morton code of the direction's octahedral map, in the frame of the bundle's
-        // hemisphere when it has one (its rays then fill the inner square, without seams).
+        // hemisphere when it has one (its rays then fill the map's inner diamond, without seams).
         let (t, bt, nz) = match b.normal {
             Some(nrm) => {
                 let (t, bt) = crate::bake::basis(Vec3::from(nrm));
@@ -594,7 +594,8 @@ impl Grouped {
     /// Which quads' cones can reach the box `[lo, hi]` (given relative to the origin): bit `q` for quad `q`.
     /// The box lies in a ball of radius `r` around its centre `c`, which the origin sees under the
     /// half-angle `β` (`sin β = r/|c|`); a ray within `φ` of the axis `a` can only meet the ball when the
-    /// angle between `a` and `c` is at most `φ + β`, i.e. `a · c ≥ |c| cos(φ + β) = cos φ √(|c|² − r²) − sin φ r`.
+    /// angle between `a` and `c` is at most `φ + β`, i.e. `a · c ≥ |c| cos(φ + β) = cos φ √(|c|² − r²) − sin φ r`
+    /// (`cos` falls monotonically there: `φ < 90°`, and `β < 90°` with the origin outside the ball).
     #[inline(always)]
     fn cone_quads(&self, lo: Vec3A, hi: Vec3A) -> u32 {
         let c = (lo + hi) * 0.5;
