@@ -266,7 +266,8 @@ impl Tracer {
     /// [`Tracer::occluded`] on the decoded nodes: the same answers (the boxes are padded, so the node
     /// test needs no entry clamp and takes `t_far ≥ 0`).
     pub fn occluded_wide(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
-        let inv = Ray::new(origin, dir, 0.0, 0.0).inv_direction;
+        // The reciprocal `Ray::new` takes.
+        let inv = dir.map(obvhs::ray::safe_inverse);
         !self.wide.is_empty() && self.occluded_wide_from(0, origin, dir, inv, tmax, near, &mut [0; STACK])
     }
 
