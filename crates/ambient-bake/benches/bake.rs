@@ -2,14 +2,17 @@
 //! rays per vertex (the bake's rotated lattice), obvhs's plain single-ray `ray_traverse_miss` on
 //! obvhs's medium build (the baseline) against the bake's query (64-ray bundles on the padded BVH),
 //! on the same rays in the same run (generated before any timing: only the casting is timed). The
-//! queries take turns on chunks of vertices, three passes each, so that they share the machine's
-//! state. A third column shows the bundle's single-ray fallback on its own. `cargo bench -p ambient-bake` prints the table;
+//! queries take turns, one pass over all vertices each, three passes, so that slow spells of the
+//! shared machine fall on all of them. A third column shows the bundle's single-ray fallback on its
+//! own. `cargo bench -p ambient-bake` prints the table;
 //! `-- --quick` skips the ~1M-triangle mesh.
 //!
 //! `-- --sample` casts only the bake's bundles, on one thread, from a 2750-vertex sample of the 100k
 //! knot (blocks of 250 vertices every 5000): a short run to measure under cachegrind, which counts
 //! instructions and simulates branch prediction and caches deterministically (README, bake Speed):
 //! `valgrind --tool=cachegrind --cache-sim=yes --branch-sim=yes --LL=2097152,16,64 BENCH --sample`.
+//! `-- --alone` casts the bake's bundles alone over all the 100k knot's vertices, one thread, after
+//! an untimed pass: whole runs of two builds, alternated, compare them in time.
 
 use std::time::Instant;
 
@@ -110,13 +113,17 @@ fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64
 }
 
 /// The `--sample` run: the bake's bundles only, one thread, a sample of the 100k knot's vertices.
-fn sample() {
+/// With `all`, the `--alone` run: every vertex, after one untimed pass.
+fn sample(all: bool) {
     let mut mesh = shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50);
     let tracer = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
-    let keep = |i: usize| (i / 250).is_multiple_of(20);
+    let keep = |i: usize| all || (i / 250).is_multiple_of(20);
     let pick = |v: &[glam::Vec3]| v.iter().enumerate().filter(|(i, _)| keep(*i)).map(|(_, p)| *p).collect();
     (mesh.positions, mesh.normals) = (pick(&mesh.positions), pick(&mesh.normals));
     let sample = rays(&tracer, &mesh);
+    if all {
+        cast(&tracer, &sample, Query::Bundle, 1);
+    }
     let (blocked, seconds) = cast(&tracer, &sample, Query::Bundle, 1);
     println!(
         "sample: {} vertices, {} rays, {blocked} blocked, {:.2} Mrays/s",
@@ -127,8 +134,9 @@ fn sample() {
 }
 
 fn main() {
-    if std::env::args().any(|a| a == "--sample") {
-        sample();
+    let (sampled, alone) = (std::env::args().any(|a| a == "--sample"), std::env::args().any(|a| a == "--alone"));
+    if sampled || alone {
+        sample(alone);
         return;
     }
     let quick = std::env::args().any(|a| a == "--quick");
@@ -148,22 +156,21 @@ fn main() {
         let rays = cast_rays.dirs.len() as u64;
         assert_eq!(plain.to_local(mesh.positions[0]), fast.to_local(mesh.positions[0]));
         for threads in [1, 2] {
-            // The queries take turns on chunks of 1024 vertices per thread (tens of milliseconds), three
-            // passes over all vertices: the shared machines' slow spells (±30% between whole runs) then
-            // fall on every query alike. Times are summed per query.
+            // The queries take turns over all vertices, one whole pass each, in an order rotated per
+            // pass, and the times are summed: a query runs as the bake runs it, alone with its data in
+            // the caches. (Turns on short chunks, tried before, evicted each query's data every few tens
+            // of milliseconds and cost the bundles up to 25% with the 100k mesh.)
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
-            let (chunk, n) = (1024 * threads, cast_rays.origins.len());
+            let n = cast_rays.origins.len();
             let queries = [(&plain, Query::Plain), (&fast, Query::Bundle), (&fast, Query::Wide)];
             let (mut blocked, mut time) = ([0u64; 3], [0.0f64; 3]);
             for pass in 0..PASSES {
-                for (k, lo) in (0..n).step_by(chunk).enumerate() {
-                    for j in 0..3 {
-                        let q = (j + k + pass as usize) % 3;
-                        let (tracer, query) = queries[q];
-                        let (b, t) = cast_range(tracer, &cast_rays, query, lo..(lo + chunk).min(n), &pool);
-                        blocked[q] += b;
-                        time[q] += t;
-                    }
+                for j in 0..3 {
+                    let q = (j + pass as usize) % 3;
+                    let (tracer, query) = queries[q];
+                    let (b, t) = cast_range(tracer, &cast_rays, query, 0..n, &pool);
+                    blocked[q] += b;
+                    time[q] += t;
                 }
             }
             let ([b0, b1, b2], [t0, t1, t2]) = (blocked.map(|b| b / PASSES), time.map(|t| t / PASSES as f64));

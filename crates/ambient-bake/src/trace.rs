@@ -103,7 +103,12 @@ impl Tracer {
             Some((params, pad)) => build_padded(&tris, params, pad),
         };
         let ordered = bvh.primitive_indices.iter().map(|&i| RtTriangle::from(&tris[i as usize])).collect();
-        let wide = depth_first(bvh.nodes.iter().map(WideNode::decode).collect());
+        let mut wide = depth_first(bvh.nodes.iter().map(WideNode::decode).collect());
+        let pad = params.map_or(0.0, |p| p.1);
+        tighten(&mut wide, |i| {
+            let b = tris[bvh.primitive_indices[i as usize] as usize].aabb();
+            Aabb::new(b.min - pad, b.max + pad)
+        });
         Tracer { bvh, triangles: tris, ordered, wide, center, scale, build_time: start.elapsed() }
     }
 
@@ -234,6 +239,40 @@ fn depth_first(nodes: Vec<WideNode>) -> Vec<WideNode> {
         .collect()
 }
 
+/// Shrinks every child box to the box of what lies under it: for a leaf, its triangles' boxes
+/// (`prim_box`, padded as in the build); for an internal child, its own children's shrunk boxes,
+/// intersected with the decoded box. obvhs quantises child boxes outwards to 8 bits of the parent's
+/// extent (a power of two), which can add more than a tenth of a small triangle's size on each side;
+/// the shrunk boxes still contain every triangle (and every spatial-split fragment) with its padding,
+/// since both boxes they are cut from do, so no hit is lost. `nodes` must be in depth-first order
+/// (children after their parent).
+fn tighten(nodes: &mut [WideNode], prim_box: impl Fn(u32) -> Aabb) {
+    let mut own = vec![Aabb::empty(); nodes.len()];
+    for k in (0..nodes.len()).rev() {
+        let mut n = nodes[k];
+        let mut union = Aabb::empty();
+        for c in 0..8 {
+            if n.valid & (1 << c) == 0 {
+                continue;
+            }
+            let inner = if n.count[c] == 0 {
+                own[n.child[c] as usize]
+            } else {
+                (n.child[c]..n.child[c] + u32::from(n.count[c])).fold(Aabb::empty(), |b, i| b.union(&prim_box(i)))
+            };
+            let lo = Vec3A::new(n.lo[0][c], n.lo[1][c], n.lo[2][c]).max(inner.min);
+            let hi = Vec3A::new(n.hi[0][c], n.hi[1][c], n.hi[2][c]).min(inner.max);
+            for a in 0..3 {
+                n.lo[a][c] = lo[a];
+                n.hi[a][c] = hi[a];
+            }
+            union = union.union(&Aabb::new(lo, hi));
+        }
+        own[k] = union;
+        nodes[k] = n;
+    }
+}
+
 impl WideNode {
     fn decode(n: &obvhs::cwbvh::node::CwBvhNode) -> Self {
         let ext = n.compute_extent();
@@ -274,6 +313,7 @@ impl Tracer {
     /// [`Tracer::occluded_wide`] in the subtree of node `start`, with the caller's traversal stack
     /// (reused across calls: a bundle hands many rays to this, and zeroing 1 KiB each time showed).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn occluded_wide_from(
         &self,
         start: u32,
