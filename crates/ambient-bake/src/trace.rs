@@ -659,6 +659,20 @@ impl Grouped {
     }
 }
 
+/// Whether the processor has the features of [`Tracer::occluded_grouped_avx512`] (the standard
+/// library caches the answer).
+#[cfg(target_arch = "x86_64")]
+fn has_avx512() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512vl")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+        && std::arch::is_x86_feature_detected!("avx512dq")
+        && std::arch::is_x86_feature_detected!("bmi1")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("lzcnt")
+        && std::arch::is_x86_feature_detected!("popcnt")
+}
+
 /// Cell `u + 8v` of an 8 × 8 grid → its Morton index (the bits of `u` and `v` interleaved).
 const MORTON_8X8: [u8; 64] = {
     let mut table = [0u8; 64];
@@ -681,7 +695,7 @@ const MORTON_8X8: [u8; 64] = {
 /// beats a bundle step that few lanes use. Instructions per ray on the knot sample (cachegrind):
 /// 8 → 1142, 16 → 1087, 24 → 1092; at an earlier stage of the code 2 → 1794, 5 → 1405, 9 → 1327,
 /// 16 → 1303, 32 → 1318.
-const BUNDLE_MIN_RAYS: u32 = 16;
+const BUNDLE_MIN_RAYS: u32 = 24;
 
 impl Tracer {
     /// [`Tracer::occluded`] for every ray of `bundle` at once; bit `i` of the result is set when ray `i`
@@ -695,7 +709,7 @@ impl Tracer {
             return 0;
         }
         let grouped = Grouped::new(bundle);
-        let blocked = self.occluded_grouped(&grouped, tmax, near);
+        let blocked = self.occluded_grouped_dispatch(&grouped, tmax, near);
         let mut out = 0u64;
         let mut m = blocked;
         while m != 0 {
@@ -706,18 +720,43 @@ impl Tracer {
         out
     }
 
+    /// [`Tracer::occluded_grouped`] compiled for AVX-512 (and BMI, POPCNT) where the processor has it.
+    /// The source and its arithmetic are the same (Rust never fuses a multiply and an add on its own),
+    /// so are the answers (tested); the gain is from the EVEX encoding's 32 vector registers (the
+    /// walks' splats no longer spill) and single-instruction bit counts: 7% in paired runs (README).
+    fn occluded_grouped_dispatch(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+        #[cfg(target_arch = "x86_64")]
+        if has_avx512() {
+            #[allow(unsafe_code)]
+            // SAFETY: the processor has every feature the function is compiled for (checked just above).
+            return unsafe { self.occluded_grouped_avx512(g, tmax, near) };
+        }
+        self.occluded_grouped(g, tmax, near)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,bmi1,bmi2,lzcnt,popcnt")]
+    fn occluded_grouped_avx512(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+        self.occluded_grouped(g, tmax, near)
+    }
+
     /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`).
+    #[inline(always)]
     fn occluded_grouped(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
         let bundle = &g.rays;
         let n = bundle.len;
         let tmax_nodes = tmax.max(BOX_PADDING);
         let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
         let mut alive = all;
-        let mut stack: Vec<(u32, u64)> = Vec::with_capacity(64);
+        // Node and the rays that go on into it; at most 7 pending siblings per level (STACK).
+        let mut stack = [(0u32, 0u64); STACK];
         let mut ray_stack = [0u32; STACK];
-        stack.push((0, all));
+        stack[0] = (0, all);
+        let mut sp = 1;
         let o = bundle.origin;
-        while let Some((ni, mask)) = stack.pop() {
+        while sp > 0 {
+            sp -= 1;
+            let (ni, mask) = stack[sp];
             let mask = mask & alive;
             if mask == 0 {
                 continue;
@@ -795,7 +834,10 @@ impl Tracer {
             }
             let kids = &mut kids[..nk];
             kids.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
-            stack.extend(kids.iter().map(|k| (k.1, k.2)));
+            for k in kids.iter() {
+                stack[sp] = (k.1, k.2);
+                sp += 1;
+            }
         }
         all & !alive
     }
@@ -1058,6 +1100,10 @@ mod tests {
             }
             let near = 2.0 * offset;
             let got = tr.occluded_bundle(&bundle, f32::INFINITY, near);
+            // The portable build of the walk, whichever the processor chose above.
+            let grouped = Grouped::new(&bundle);
+            let dispatched = tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near);
+            assert_eq!(tr.occluded_grouped(&grouped, f32::INFINITY, near), dispatched, "bundle {k}: builds differ");
             for (j, d) in dirs.iter().enumerate() {
                 let want = tr.occluded(o, *d, f32::INFINITY, near);
                 assert_eq!(got >> j & 1 == 1, want, "bundle {k} ray {j} of {count}, o {o} d {d}");
