@@ -15,7 +15,9 @@
 //!   are regrouped so that each quad of four points one way, and a box is slab-tested only against the
 //!   quads whose bounding cones can reach it; a box the origin lies deep inside is met by every ray
 //!   without a test; geometry behind the origin's tangent plane is skipped for the whole bundle; and
-//!   subtrees that fewer than 16 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
+//!   subtrees that fewer than 24 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
+//!   Child boxes are shrunk to the boxes of their geometry (inside obvhs's quantised ones), and the
+//!   bundle walk is also compiled for AVX-512, chosen at run time.
 //!   Both walks prefetch the nodes they will visit and the triangles they will test.
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
@@ -692,9 +694,9 @@ const MORTON_8X8: [u8; 64] = {
 };
 
 /// Below this many live rays a bundle's subtree is finished ray by ray: the single-ray node test
-/// beats a bundle step that few lanes use. Instructions per ray on the knot sample (cachegrind):
-/// 8 → 1142, 16 → 1087, 24 → 1092; at an earlier stage of the code 2 → 1794, 5 → 1405, 9 → 1327,
-/// 16 → 1303, 32 → 1318.
+/// beats a bundle step that few lanes use. Paired in-process timing on the whole 100k knot: 24 is
+/// 4% faster than 16, and 20 and 32 are like 24 (README). Instructions per ray on the knot sample
+/// (cachegrind) barely move: 8 → 1142, 16 → 1087, 24 → 1092 at an earlier stage of the code.
 const BUNDLE_MIN_RAYS: u32 = 24;
 
 impl Tracer {
