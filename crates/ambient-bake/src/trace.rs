@@ -17,7 +17,7 @@
 //!   without a test; geometry behind the origin's tangent plane is skipped for the whole bundle; and
 //!   subtrees that fewer than 24 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
 //!   Child boxes are shrunk to the boxes of their geometry (inside obvhs's quantised ones), and the
-//!   bundle walk is also compiled for AVX-512, chosen at run time.
+//!   bundle walk is also compiled for AVX-512, with 8- and 64-lane box tests, chosen at run time.
 //!   Both walks prefetch the nodes they will visit and the triangles they will test.
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
@@ -309,14 +309,15 @@ impl Tracer {
     pub fn occluded_wide(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
         // The reciprocal `Ray::new` takes.
         let inv = dir.map(obvhs::ray::safe_inverse);
-        !self.wide.is_empty() && self.occluded_wide_from(0, origin, dir, inv, tmax, near, &mut [0; STACK])
+        !self.wide.is_empty() && self.occluded_wide_from::<false>(0, origin, dir, inv, tmax, near, &mut [0; STACK])
     }
 
     /// [`Tracer::occluded_wide`] in the subtree of node `start`, with the caller's traversal stack
     /// (reused across calls: a bundle hands many rays to this, and zeroing 1 KiB each time showed).
+    /// `W8`: the node test as one 8-lane test ([`node_hits8`]), for the AVX-512 build.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn occluded_wide_from(
+    fn occluded_wide_from<const W8: bool>(
         &self,
         start: u32,
         origin: Vec3A,
@@ -337,14 +338,18 @@ impl Tracer {
             sp -= 1;
             let node = &self.wide[stack[sp] as usize];
             let mut hits = 0u32;
-            for h in 0..2 {
-                let (x0, x1) = (lanes(&node.lo[0], h) * ix - ox, lanes(&node.hi[0], h) * ix - ox);
-                let (y0, y1) = (lanes(&node.lo[1], h) * iy - oy, lanes(&node.hi[1], h) * iy - oy);
-                let (z0, z1) = (lanes(&node.lo[2], h) * iz - oz, lanes(&node.hi[2], h) * iz - oz);
-                let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1));
-                let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1));
-                let hit = t_near.cmple(t_far.min(tmax4)) & t_far.cmpge(Vec4::ZERO);
-                hits |= hit.bitmask() << (4 * h);
+            if W8 {
+                hits = node_hits8(node, inv, oi, tmax);
+            } else {
+                for h in 0..2 {
+                    let (x0, x1) = (lanes(&node.lo[0], h) * ix - ox, lanes(&node.hi[0], h) * ix - ox);
+                    let (y0, y1) = (lanes(&node.lo[1], h) * iy - oy, lanes(&node.hi[1], h) * iy - oy);
+                    let (z0, z1) = (lanes(&node.lo[2], h) * iz - oz, lanes(&node.hi[2], h) * iz - oz);
+                    let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1));
+                    let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1));
+                    let hit = t_near.cmple(t_far.min(tmax4)) & t_far.cmpge(Vec4::ZERO);
+                    hits |= hit.bitmask() << (4 * h);
+                }
             }
             let hits = hits & u32::from(node.valid);
             // Internal children first: their nodes are prefetched and pushed, and arrive while the
@@ -379,6 +384,25 @@ impl Tracer {
         }
         false
     }
+}
+
+/// The single-ray node test of [`Tracer::occluded_wide_from`] on all eight children as plain lanes,
+/// for the AVX-512 build, where the compiler makes it one 8-wide test. `min`/`max` are SSE's (the
+/// second operand unless the first is strictly smaller/larger), so every lane computes exactly what the
+/// two `Vec4` halves do.
+#[inline(always)]
+fn node_hits8(node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32 {
+    let mn = |a: f32, b: f32| if a < b { a } else { b };
+    let mx = |a: f32, b: f32| if a > b { a } else { b };
+    let mut hits = 0u32;
+    for c in 0..8 {
+        let slab = |k: usize| (node.lo[k][c] * inv[k] - oi[k], node.hi[k][c] * inv[k] - oi[k]);
+        let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+        let t_near = mx(mx(mn(x0, x1), mn(y0, y1)), mn(z0, z1));
+        let t_far = mn(mn(mx(x0, x1), mx(y0, y1)), mx(z0, z1));
+        hits |= u32::from(t_near <= mn(t_far, tmax) && t_far >= 0.0) << c;
+    }
+    hits
 }
 
 /// Lanes `4q..4q + 4` of `a` as a `Vec4` (one load). Lanes are kept as plain `f32` arrays: indexing a
@@ -722,10 +746,11 @@ impl Tracer {
         out
     }
 
-    /// [`Tracer::occluded_grouped`] compiled for AVX-512 (and BMI, POPCNT) where the processor has it.
-    /// The source and its arithmetic are the same (Rust never fuses a multiply and an add on its own),
-    /// so are the answers (tested); the gain is from the EVEX encoding's 32 vector registers (the
-    /// walks' splats no longer spill) and single-instruction bit counts: 7% in paired runs (README).
+    /// [`Tracer::occluded_grouped`], compiled for AVX-512 (and BMI, POPCNT) where the processor has it,
+    /// with its wide forms: the single-ray node test on all eight children at once ([`node_hits8`]) and
+    /// the bundle's box test on all 64 rays at once ([`slab_mask64`], no cones needed). Every lane
+    /// computes what the portable form computes (Rust never fuses a multiply and an add on its own), so
+    /// the answers are the same (tested bit for bit). README gives the paired gains.
     fn occluded_grouped_dispatch(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
         #[cfg(target_arch = "x86_64")]
         if has_avx512() {
@@ -733,18 +758,19 @@ impl Tracer {
             // SAFETY: the processor has every feature the function is compiled for (checked just above).
             return unsafe { self.occluded_grouped_avx512(g, tmax, near) };
         }
-        self.occluded_grouped(g, tmax, near)
+        self.occluded_grouped::<false>(g, tmax, near)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,bmi1,bmi2,lzcnt,popcnt")]
     fn occluded_grouped_avx512(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
-        self.occluded_grouped(g, tmax, near)
+        self.occluded_grouped::<true>(g, tmax, near)
     }
 
-    /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`).
+    /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`). `W8`: the wide
+    /// forms of the box tests, for the AVX-512 build.
     #[inline(always)]
-    fn occluded_grouped(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+    fn occluded_grouped<const W8: bool>(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
         let bundle = &g.rays;
         let n = bundle.len;
         let tmax_nodes = tmax.max(BOX_PADDING);
@@ -768,7 +794,7 @@ impl Tracer {
                 while m != 0 {
                     let r = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    if self.occluded_wide_from(
+                    if self.occluded_wide_from::<W8>(
                         ni,
                         o,
                         bundle.direction(r),
@@ -805,6 +831,8 @@ impl Tracer {
                 let hits = if (o - lo).min(hi - o).min_element() > INSIDE_MARGIN {
                     // Deep inside the box, every ray meets it (leaves it past obvhs's 1e-4 entry clamp).
                     mask
+                } else if W8 {
+                    slab_mask64(bundle, lo - o, hi - o, tmax_nodes, mask)
                 } else {
                     let quads = g.cone_quads(lo - o, hi - o) & live_quads;
                     slab_mask(bundle, lo - o, hi - o, tmax_nodes, mask, quads)
@@ -873,6 +901,29 @@ fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32) 
         let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1)).max(eps);
         let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1)).min(tmax);
         out |= u64::from(t_near.cmple(t_far).bitmask()) << (4 * q);
+    }
+    out & mask
+}
+
+/// [`slab_mask`] on all 64 lanes without the quads' cones, for the AVX-512 build, where the compiler
+/// makes it four 16-wide tests (cheaper than the cone test and the loop over the quads it passes).
+/// `min`/`max` are SSE's, as in [`node_hits8`], so every lane computes what `slab_mask` does.
+#[inline(always)]
+fn slab_mask64(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64) -> u64 {
+    let mn = |a: f32, b: f32| if a < b { a } else { b };
+    let mx = |a: f32, b: f32| if a > b { a } else { b };
+    let mut out = 0u64;
+    for part in 0..BUNDLE / 16 {
+        let mut bits = 0u16;
+        for j in 0..16 {
+            let i = 16 * part + j;
+            let slab = |k: usize| (lo[k] * b.inv[k][i], hi[k] * b.inv[k][i]);
+            let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+            let t_near = mx(mx(mx(mn(x0, x1), mn(y0, y1)), mn(z0, z1)), OBVHS_NODE_EPSILON);
+            let t_far = mn(mn(mn(mx(x0, x1), mx(y0, y1)), mx(z0, z1)), tmax);
+            bits |= u16::from(t_near <= t_far) << j;
+        }
+        out |= u64::from(bits) << (16 * part);
     }
     out & mask
 }
@@ -1105,7 +1156,11 @@ mod tests {
             // The portable build of the walk, whichever the processor chose above.
             let grouped = Grouped::new(&bundle);
             let dispatched = tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near);
-            assert_eq!(tr.occluded_grouped(&grouped, f32::INFINITY, near), dispatched, "bundle {k}: builds differ");
+            assert_eq!(
+                tr.occluded_grouped::<false>(&grouped, f32::INFINITY, near),
+                dispatched,
+                "bundle {k}: builds differ"
+            );
             for (j, d) in dirs.iter().enumerate() {
                 let want = tr.occluded(o, *d, f32::INFINITY, near);
                 assert_eq!(got >> j & 1 == 1, want, "bundle {k} ray {j} of {count}, o {o} d {d}");
