@@ -72,18 +72,12 @@ fn rays(tracer: &Tracer, mesh: &shapes::Mesh) -> Rays {
     Rays { origins, normals, dirs }
 }
 
-/// Casts the rays of vertices `range` with `query` on `pool` and returns (blocked rays, seconds).
-fn cast_range(
-    tracer: &Tracer,
-    rays: &Rays,
-    query: Query,
-    range: std::ops::Range<usize>,
-    pool: &rayon::ThreadPool,
-) -> (u64, f64) {
+/// Casts every vertex's rays with `query` on `pool` and returns (blocked rays, seconds).
+fn cast_on(tracer: &Tracer, rays: &Rays, query: Query, pool: &rayon::ThreadPool) -> (u64, f64) {
     let near = 2.0 * OFFSET;
     pool.install(|| {
         let start = Instant::now();
-        let blocked: u64 = range
+        let blocked: u64 = (0..rays.origins.len())
             .into_par_iter()
             .with_min_len(64)
             .map(|i| {
@@ -109,7 +103,7 @@ fn cast_range(
 /// Casts every vertex's rays with `query` on `threads` threads: (blocked rays, seconds).
 fn cast(tracer: &Tracer, rays: &Rays, query: Query, threads: usize) -> (u64, f64) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
-    cast_range(tracer, rays, query, 0..rays.origins.len(), &pool)
+    cast_on(tracer, rays, query, &pool)
 }
 
 /// The `--sample` run: the bake's bundles only, one thread, a sample of the 100k knot's vertices.
@@ -161,14 +155,13 @@ fn main() {
             // the caches. (Turns on short chunks, tried before, evicted each query's data every few tens
             // of milliseconds and cost the bundles up to 25% with the 100k mesh.)
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
-            let n = cast_rays.origins.len();
             let queries = [(&plain, Query::Plain), (&fast, Query::Bundle), (&fast, Query::Wide)];
             let (mut blocked, mut time) = ([0u64; 3], [0.0f64; 3]);
             for pass in 0..PASSES {
                 for j in 0..3 {
                     let q = (j + pass as usize) % 3;
                     let (tracer, query) = queries[q];
-                    let (b, t) = cast_range(tracer, &cast_rays, query, 0..n, &pool);
+                    let (b, t) = cast_on(tracer, &cast_rays, query, &pool);
                     blocked[q] += b;
                     time[q] += t;
                 }

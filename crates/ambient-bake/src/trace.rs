@@ -21,7 +21,8 @@
 //!   Both walks prefetch the nodes they will visit and the triangles they will test.
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
-//! misses of a 2 MiB L2) on a sample of the benchmark's knot, because wall-clock A/B runs on the shared
+//! misses of a 2 MiB L2; the portable build only, since valgrind hides AVX-512) on a sample of the
+//! benchmark's knot, and in time by A/B runs paired in one process, because whole runs on the shared
 //! 2-core machines vary by ±30%: README's bake Speed section has the numbers.
 
 use std::time::{Duration, Instant};
@@ -191,7 +192,8 @@ const STACK: usize = 256;
 /// One BVH node with its eight child boxes as floats, structure of arrays: children 0–3 and 4–7
 /// load as two `Vec4`s per bound (SSE on x86). obvhs's compressed nodes spend most of a node visit turning
 /// their 8-bit child planes into floats; decoding them once at build time removes that from every
-/// visit. The boxes are obvhs's conservative quantised ones, so nothing is lost. Aligned to a cache
+/// visit. The boxes start as obvhs's conservative quantised ones and are then shrunk to their
+/// geometry ([`tighten`]), so nothing is lost. Aligned to a cache
 /// line, a node is exactly four (233 bytes padded to 256), which [`prefetch_node`] asks for.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
@@ -244,8 +246,8 @@ fn depth_first(nodes: Vec<WideNode>) -> Vec<WideNode> {
 /// Shrinks every child box to the box of what lies under it: for a leaf, its triangles' boxes
 /// (`prim_box`, padded as in the build); for an internal child, its own children's shrunk boxes,
 /// intersected with the decoded box. obvhs quantises child boxes outwards to 8 bits of the parent's
-/// extent (a power of two), which can add more than a tenth of a small triangle's size on each side;
-/// the shrunk boxes still contain every triangle (and every spatial-split fragment) with its padding,
+/// extent (a power of two); shrinking took the single-ray walks from 554 to 540 instructions per ray
+/// on the `--sample` run. The shrunk boxes still contain every triangle (and every spatial-split fragment) with its padding,
 /// since both boxes they are cut from do, so no hit is lost. `nodes` must be in depth-first order
 /// (children after their parent).
 fn tighten(nodes: &mut [WideNode], prim_box: impl Fn(u32) -> Aabb) {
@@ -1153,14 +1155,12 @@ mod tests {
             }
             let near = 2.0 * offset;
             let got = tr.occluded_bundle(&bundle, f32::INFINITY, near);
-            // The portable build of the walk, whichever the processor chose above.
+            // The portable walk against its wide forms, both compiled portably here (so the wide
+            // forms are checked on any processor), and against the build the processor chose above.
             let grouped = Grouped::new(&bundle);
-            let dispatched = tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near);
-            assert_eq!(
-                tr.occluded_grouped::<false>(&grouped, f32::INFINITY, near),
-                dispatched,
-                "bundle {k}: builds differ"
-            );
+            let portable = tr.occluded_grouped::<false>(&grouped, f32::INFINITY, near);
+            assert_eq!(tr.occluded_grouped::<true>(&grouped, f32::INFINITY, near), portable, "bundle {k}: wide forms");
+            assert_eq!(tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near), portable, "bundle {k}: builds");
             for (j, d) in dirs.iter().enumerate() {
                 let want = tr.occluded(o, *d, f32::INFINITY, near);
                 assert_eq!(got >> j & 1 == 1, want, "bundle {k} ray {j} of {count}, o {o} d {d}");
