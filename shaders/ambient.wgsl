@@ -50,7 +50,7 @@ struct VertexIn {
 // The varyings packed four to a location (world + V_u, normal + V_c, bent + cos α): on llvmpipe the
 // cost over the flat shader is mostly per-triangle setup, which grows with the locations a fragment
 // shader reads; packed, traditional went from 1.35× to 1.23× the flat frame time and phong from 1.55×
-// to 1.44× (medians of 5 alternating runs, README, Speed).
+// to 1.44× (medians of 5 alternating runs, docs/performance.md).
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world_vu: vec4<f32>,
@@ -99,7 +99,7 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     s.bent = normalize(f.bent_ca.xyz);
     s.n_dot_b = dot(normal, s.bent);
     s.albedo = select(vec3<f32>(1.0), f.color.rgb, USE_COLOR);
-    let l = Light(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
+    let m = Material(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
     var eta = 0.0;
     if MODEL == MODEL_PHONG || MODEL == MODEL_ETA || MODEL == MODEL_PHONG_LAGARDE {
         eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params);
@@ -112,7 +112,7 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
         let alpha = acos(clamp(s.cos_alpha, 0.0, 1.0));
         cone_s = cone_lut_g_w(cone_lut, lut_sampler, delta, alpha, globals.cone_w, cone_params) / (globals.n + 1.0);
     }
-    return finish(shade(MODEL, s, l, eta, cone_s), MODEL >= MODEL_V_U);
+    return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U);
 }
 
 // The benchmark's baseline: the same vertex stage and attributes, one flat colour.

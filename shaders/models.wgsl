@@ -1,4 +1,4 @@
-// models.wgsl — the ambient reflection models of DESIGN.md §2 as pure functions (no bindings).
+// models.wgsl — the ambient reflection models of docs/design.md §2 as pure functions (no bindings).
 //
 // The MODEL_* constants are generated from ambient_core::models::Model and prepended to this file;
 // the η and cone lookups come from eta_lut.wgsl and cone_lut.wgsl. Radiance is towards the eye,
@@ -18,7 +18,7 @@ struct Surface {
     albedo: vec3<f32>,
 };
 
-struct Light {
+struct Material {
     i_a: f32,
     k_a: f32,
     k_d: f32,
@@ -27,18 +27,18 @@ struct Light {
 };
 
 // Traditional ambient term with ambient occlusion: k_a · 2π i_a · V_u (eqs. (1), (2)).
-fn model_traditional(s: Surface, l: Light) -> vec3<f32> {
-    return s.albedo * (l.k_a * 2.0 * PI * l.i_a * s.v_u);
+fn model_traditional(s: Surface, m: Material) -> vec3<f32> {
+    return s.albedo * (m.k_a * 2.0 * PI * m.i_a * s.v_u);
 }
 
 // Generalised Lambert: k_d · π i_a · V_c (eq. (5); eq. (6)'s 2π is an erratum, the cosine integral is π).
-fn model_lambert(s: Surface, l: Light) -> vec3<f32> {
-    return s.albedo * (l.k_d * PI * l.i_a * s.v_c);
+fn model_lambert(s: Surface, m: Material) -> vec3<f32> {
+    return s.albedo * (m.k_d * PI * m.i_a * s.v_c);
 }
 
 // Generalised Phong: the Lambert term plus k_s · 2π i_a · η(θ, n) (eqs. (9), (16)), η from the LUT.
-fn model_phong(s: Surface, l: Light, eta: f32) -> vec3<f32> {
-    return model_lambert(s, l) + vec3<f32>(l.k_s * 2.0 * PI * l.i_a * eta);
+fn model_phong(s: Surface, m: Material, eta: f32) -> vec3<f32> {
+    return model_lambert(s, m) + vec3<f32>(m.k_s * 2.0 * PI * m.i_a * eta);
 }
 
 // (1/π) ∫ over the cap C(B, α) clipped to the hemisphere of N of (N·L) dω: the illuminance of a
@@ -62,13 +62,13 @@ fn lambert_cone(cos_beta: f32, cos_alpha: f32) -> f32 {
 }
 
 // Generalised Lambert from the cone alone: k_d · π i_a · lambert_cone(N·B, cos α).
-fn model_lambert_cone(s: Surface, l: Light) -> vec3<f32> {
-    return s.albedo * (l.k_d * PI * l.i_a * lambert_cone(s.n_dot_b, s.cos_alpha));
+fn model_lambert_cone(s: Surface, m: Material) -> vec3<f32> {
+    return s.albedo * (m.k_d * PI * m.i_a * lambert_cone(s.n_dot_b, s.cos_alpha));
 }
 
 // Phong with the specular lobe integrated over the mirrored unblocked cone: `cone_s` = S(δ, α, n).
-fn model_phong_cone(s: Surface, l: Light, cone_s: f32) -> vec3<f32> {
-    return model_lambert(s, l) + vec3<f32>(l.k_s * 2.0 * PI * l.i_a * cone_s);
+fn model_phong_cone(s: Surface, m: Material, cone_s: f32) -> vec3<f32> {
+    return model_lambert(s, m) + vec3<f32>(m.k_s * 2.0 * PI * m.i_a * cone_s);
 }
 
 // GGX roughness of a Phong exponent: 1/√(2n + 1) (ambient_core::cone::phong_roughness).
@@ -83,9 +83,9 @@ fn lagarde_specular_occlusion(n_dot_v: f32, ao: f32, roughness: f32) -> f32 {
 }
 
 // Phong with η scaled by Lagarde's specular occlusion, ao = V_c: the industry heuristic.
-fn model_phong_lagarde(s: Surface, l: Light, eta: f32) -> vec3<f32> {
-    let so = lagarde_specular_occlusion(s.n_dot_v, s.v_c, phong_roughness(l.n));
-    return model_lambert(s, l) + vec3<f32>(l.k_s * 2.0 * PI * l.i_a * eta * so);
+fn model_phong_lagarde(s: Surface, m: Material, eta: f32) -> vec3<f32> {
+    let so = lagarde_specular_occlusion(s.n_dot_v, s.v_c, phong_roughness(m.n));
+    return model_lambert(s, m) + vec3<f32>(m.k_s * 2.0 * PI * m.i_a * eta * so);
 }
 
 // θ = acos(N·V) with N·V clamped to [0, 1] (a back-facing interpolated normal is seen at grazing).
@@ -94,19 +94,19 @@ fn view_angle(n_dot_v: f32) -> f32 {
 }
 
 // Every model and debug view; `eta` is η(θ, n) and `cone_s` is S(δ, α, n) for this fragment.
-fn shade(model: u32, s: Surface, l: Light, eta: f32, cone_s: f32) -> vec3<f32> {
+fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32> {
     switch model {
-        case MODEL_TRADITIONAL: { return model_traditional(s, l); }
-        case MODEL_LAMBERT: { return model_lambert(s, l); }
-        case MODEL_PHONG: { return model_phong(s, l, eta); }
-        case MODEL_PHONG_CONE: { return model_phong_cone(s, l, cone_s); }
-        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, l); }
-        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, l, eta); }
+        case MODEL_TRADITIONAL: { return model_traditional(s, m); }
+        case MODEL_LAMBERT: { return model_lambert(s, m); }
+        case MODEL_PHONG: { return model_phong(s, m, eta); }
+        case MODEL_PHONG_CONE: { return model_phong_cone(s, m, cone_s); }
+        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m); }
+        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta); }
         case MODEL_V_U: { return vec3<f32>(s.v_u); }
         case MODEL_V_C: { return vec3<f32>(s.v_c); }
         case MODEL_BENT_NORMAL: { return 0.5 * (s.bent + 1.0); }
         case MODEL_APERTURE: { return vec3<f32>(acos(clamp(s.cos_alpha, 0.0, 1.0)) / (0.5 * PI)); }
-        case MODEL_ETA: { return vec3<f32>(eta * (l.n + 1.0)); }
+        case MODEL_ETA: { return vec3<f32>(eta * (m.n + 1.0)); }
         case MODEL_N_DOT_V: { return vec3<f32>(clamp(s.n_dot_v, 0.0, 1.0)); }
         default: { return vec3<f32>(1.0, 0.0, 1.0); }
     }

@@ -31,7 +31,7 @@ fn procedural_scenes_are_fresh_and_load() {
         let scene = ambient_bake::load(&path).unwrap_or_else(|e| panic!("{e}"));
         assert!(scene.warnings.is_empty(), "{}: {:?}", spec.name, scene.warnings);
         // Each bakes; the lone sphere is convex, so it sees the whole hemisphere everywhere.
-        let settings = ambient_bake::BakeSettings { rays: 8, ..Default::default() };
+        let settings = ambient_bake::BakeSettings { rays: 8, ..Default::default() }.validate().unwrap();
         let bake = ambient_bake::bake(&scene, &settings, &|_, _| true).unwrap();
         assert!(bake.vertices.iter().all(|v| (0.0..=1.0).contains(&v.v_u) && (0.0..=1.0).contains(&v.v_c)));
         if spec.name == "sphere" {

@@ -128,7 +128,7 @@ fn lut_bad_input_gives_clear_errors() {
     let out = ambient(&["lut", "--out", "x", "--n-min", "5", "--n-max", "2"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("exponent range"));
     let out = ambient(&["lut", "--out", "x", "--theta-mapping", "spiral"]);
-    assert!(String::from_utf8_lossy(&out.stderr).contains("expected one of"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("possible values: linear, grazing, one-minus-cos"));
 }
 
 /// `ambient lut --kind cone`: the three files agree, and the stored texels equal the cone integral
@@ -180,7 +180,7 @@ fn cone_lut_writes_files_whose_texels_match_an_independent_integration() {
             }
         }
     }
-    // The committed default records its measured errors; the README's numbers come from there.
+    // The committed default records its measured errors; docs/design.md's numbers come from there.
     let default = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/cone_lut.json");
     let meta = cone_lut::parse_metadata(&default, &std::fs::read_to_string(&default).expect("committed")).expect("ok");
     for e in &meta.errors {

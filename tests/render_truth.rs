@@ -407,7 +407,7 @@ fn phong_cone_reduces_to_phong_on_a_convex_sphere() {
 
 /// The error study's claim, kept as a regression test at a small size: on the bowl (non-convex),
 /// `phong-cone` is closer to the ground truth than both the paper's `phong` and Lagarde's
-/// heuristic, at n = 1 and n = 10 (noise-corrected RMSE; README's table has 0.016 vs 0.049 vs
+/// heuristic, at n = 1 and n = 10 (noise-corrected RMSE; docs/verification.md's table has 0.016 vs 0.049 vs
 /// 0.140 at n = 1 and 0.015 vs 0.023 vs 0.037 at n = 10, margins far beyond the noise of the
 /// estimate at 64 spp).
 #[test]
@@ -505,7 +505,7 @@ fn bad_render_arguments_give_clear_errors() {
         (vec!["render", "--out", "picture.jpg"], "must end in .png"),
         (vec!["render", "--out", out, "--size", "0x10"], "1 to 16384"),
         (vec!["render", "--out", out, "--size", "big"], "WIDTHxHEIGHT"),
-        (vec!["render", "--out", out, "--model", "glossy"], "unknown model 'glossy'"),
+        (vec!["render", "--out", out, "--model", "glossy"], "invalid value 'glossy'"),
         (vec!["render", "--out", out, "--eye", "1,nan,2"], "three finite numbers"),
         (vec!["render", "--out", out, "--eye", "0,1,0", "--target", "0,1,0"], "eye and the target must differ"),
         (vec!["render", "--out", out, "--kd=-1"], "--kd -1"),

@@ -173,7 +173,7 @@ fn without_a_display_the_viewer_writes_a_png() {
     let (out, err) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(o.status.success(), "{out}{err}");
     assert!(err.contains("no display server"), "{err}");
-    assert!(out.contains("ambient-view.png"), "{out}");
+    assert!(err.contains("wrote") && err.contains("ambient-view.png") && !out.contains("wrote"), "{out}{err}");
     let png = image::open(dir.path().join("ambient-view.png")).unwrap().to_rgb8();
     assert_eq!(png.dimensions(), (1280, 720));
 }

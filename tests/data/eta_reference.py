@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Independent reference values of eta(theta, n) in multiple precision (mpmath), for the tests.
 
-Not the Rust code's formulas: eta is computed from the one-dimensional form of DESIGN.md section 3,
+Not the Rust code's formulas: eta is computed from the one-dimensional form of docs/design.md section 3,
 obtained from the defining integral (paper eq. (8) with the clamp of eq. (9)) by integrating the
 azimuth about V analytically:
 

@@ -1,6 +1,8 @@
 //! Repository automation: `cargo xtask lut [--check]` regenerates (or checks) the committed η and cone LUTs;
 //! `cargo xtask scenes [--check]` the procedural scenes in `assets/scenes/`; `cargo xtask golden --update`
-//! re-renders the golden images in `tests/golden/` (the only way they are rewritten).
+//! re-renders the golden images in `tests/golden/` (the only way they are rewritten);
+//! `cargo xtask completions DIR` writes shell completions of `ambient` and `cargo xtask man DIR` its
+//! man pages (one for the program, one per subcommand), both from the program's own clap definition.
 
 use std::path::{Path, PathBuf};
 
@@ -37,6 +39,37 @@ enum Task {
         #[arg(long)]
         update: bool,
     },
+    /// Write shell completions of `ambient` (bash, zsh, fish, elvish, PowerShell) into DIR.
+    Completions {
+        /// The folder (created if missing).
+        dir: PathBuf,
+    },
+    /// Write the man pages of `ambient` (ambient.1 and ambient-SUBCOMMAND.1) into DIR.
+    Man {
+        /// The folder (created if missing).
+        dir: PathBuf,
+    },
+}
+
+/// Shell completions for every shell clap_complete supports.
+fn completions(dir: &Path) -> anyhow::Result<()> {
+    use clap_complete::Shell;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for shell in [Shell::Bash, Shell::Zsh, Shell::Fish, Shell::Elvish, Shell::PowerShell] {
+        let path = clap_complete::generate_to(shell, &mut ambient_app::command(), "ambient", dir)
+            .with_context(|| format!("writing the {shell} completions into {}", dir.display()))?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// `ambient.1` and one page per subcommand.
+fn man(dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let cmd = ambient_app::command();
+    clap_mangen::generate_to(cmd, dir).with_context(|| format!("writing the man pages into {}", dir.display()))?;
+    println!("wrote the man pages into {}", dir.display());
+    Ok(())
 }
 
 fn workspace_root() -> PathBuf {
@@ -84,6 +117,8 @@ fn main() -> anyhow::Result<()> {
             }
             println!("rewrote tests/golden/*.png: review them (git diff) and commit");
         }
+        Task::Completions { dir } => completions(&dir)?,
+        Task::Man { dir } => man(&dir)?,
         Task::Scenes { check } => {
             let dir = workspace_root().join("assets").join("scenes");
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -109,4 +144,29 @@ fn main() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The generated files exist and describe `ambient`'s real subcommands and options.
+    #[test]
+    fn completions_and_man_pages_are_generated() {
+        let dir = std::env::temp_dir().join(format!("ambient-xtask-{}", std::process::id()));
+        completions(&dir).expect("completions");
+        let bash = std::fs::read_to_string(dir.join("ambient.bash")).expect("ambient.bash");
+        assert!(bash.contains("figure3") && bash.contains("--max-edge"), "bash completions lack the CLI");
+        for f in ["_ambient", "ambient.fish", "ambient.elv", "_ambient.ps1"] {
+            assert!(dir.join(f).is_file(), "{f} missing");
+        }
+        man(&dir).expect("man");
+        let page = std::fs::read_to_string(dir.join("ambient.1")).expect("ambient.1");
+        assert!(
+            page.contains(".TH ambient") && page.contains("unblocked directions"),
+            "ambient.1 lacks the description"
+        );
+        assert!(dir.join("ambient-compare.1").is_file(), "no page for a subcommand");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 
 use ambient_core::models::Model;
 use ambient_render::gpu::GpuContext;
-use ambient_render::renderer::{self, Frame, GpuMesh, Offscreen, Renderer, Shading};
+use ambient_render::readback::Offscreen;
+use ambient_render::renderer::{self, Frame, GpuMesh, Renderer, Shading};
 
 /// The target size: 1280×720, or `AMBIENT_BENCH_SIZE=WxH`.
 fn size() -> (u32, u32) {
@@ -40,7 +41,7 @@ fn time_frame(
     shading: Shading,
     size: (u32, u32),
 ) -> Duration {
-    let globals = frame.globals(size.0, size.1);
+    let globals = r.globals(frame, size.0, size.1);
     let start = Instant::now();
     let mut encoder = ctx.device.create_command_encoder(&Default::default());
     r.draw(&ctx.device, &ctx.queue, &mut encoder, target.target(), mesh, &globals, shading);

@@ -16,7 +16,8 @@ mod common;
 use std::time::{Duration, Instant};
 
 use ambient_core::models::Model;
-use ambient_render::renderer::{self, GpuMesh, GpuVertex, Offscreen, Renderer, Shading};
+use ambient_render::readback::Offscreen;
+use ambient_render::renderer::{self, GpuMesh, GpuVertex, Renderer, Shading};
 use wgpu::util::DeviceExt;
 
 /// Pass 1: depth and triangle id + 1 (0: background).
@@ -105,7 +106,7 @@ fn main() {
     let r = Renderer::new(&device, &queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
     let target = Offscreen::new(&device, w, h, renderer::DISPLAY_FORMAT).unwrap();
     let frame_of = |model| common::frame(mesh.bounds, (w, h), model);
-    let globals = frame_of(Model::Phong).globals(w, h);
+    let globals = r.globals(&frame_of(Model::Phong), w, h);
     let mut g = [0f32; 20];
     g[..16].copy_from_slice(bytemuck::cast_slice(&globals.view_proj));
     g[16..19].copy_from_slice(&globals.eye);

@@ -4,9 +4,9 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use ambient_bake::bake::{BakeSettings, histogram};
+use ambient_bake::bake::{BakeSettings, ValidSettings, histogram};
 use ambient_bake::cache::{self, CacheOutcome};
-use ambient_bake::{Bake, Scene};
+use ambient_bake::{Bake, LoadOptions, Scene};
 use anyhow::Context;
 
 /// The bake options, shared by every subcommand that bakes.
@@ -27,12 +27,27 @@ pub struct BakeArgs {
     /// Bake afresh even when the cache holds this bake (the new bake still replaces the cached one).
     #[arg(long)]
     pub no_cache: bool,
+    /// Read a glTF file's external URIs even where they leave its folder (absolute paths, `..`,
+    /// symbolic links). Unsafe for files from untrusted sources: their URIs could name any file.
+    #[arg(long)]
+    pub allow_outside_uris: bool,
 }
 
 impl BakeArgs {
-    /// The settings these options describe.
-    pub fn settings(&self) -> BakeSettings {
-        BakeSettings { rays: self.rays, max_distance: self.max_distance, offset: self.offset, max_edge: self.max_edge }
+    /// How far the scene's URIs may reach.
+    pub fn load_options(&self) -> LoadOptions {
+        LoadOptions { allow_outside_uris: self.allow_outside_uris }
+    }
+
+    /// The settings these options describe, checked: the one place the CLI's bake options are validated.
+    pub fn settings(&self) -> anyhow::Result<ValidSettings> {
+        let s = BakeSettings {
+            rays: self.rays,
+            max_distance: self.max_distance,
+            offset: self.offset,
+            max_edge: self.max_edge,
+        };
+        Ok(s.validate()?)
     }
 }
 
@@ -43,7 +58,7 @@ pub struct Args {
     scene: Option<PathBuf>,
     #[command(flatten)]
     bake: BakeArgs,
-    /// Write the bake (binary, see ARCHITECTURE.md) to this file.
+    /// Write the bake (binary, see docs/bake.md) to this file.
     #[arg(long, value_name = "FILE")]
     out: Option<PathBuf>,
     /// Write one CSV row per vertex to this file.
@@ -55,10 +70,9 @@ pub struct Args {
 }
 
 /// Loads `path` (`None`: the embedded default scene) and subdivides it as the settings ask.
-pub fn load_scene(path: Option<&Path>, settings: &BakeSettings) -> anyhow::Result<Scene> {
-    settings.validate().map_err(|e| anyhow::anyhow!("{e}"))?;
+pub fn load_scene(path: Option<&Path>, settings: &ValidSettings, options: LoadOptions) -> anyhow::Result<Scene> {
     let scene = match path {
-        Some(p) => ambient_bake::load(p)?,
+        Some(p) => ambient_bake::load_with(p, options)?,
         None => ambient_bake::scenes::default_scene()?,
     };
     match settings.max_edge {
@@ -69,7 +83,7 @@ pub fn load_scene(path: Option<&Path>, settings: &BakeSettings) -> anyhow::Resul
 
 /// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar.
 pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
-    let settings = args.settings();
+    let settings = args.settings()?;
     let bar = indicatif::ProgressBar::new(scene.vertex_count() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} vertices, {per_sec}, ETA {eta}")
@@ -105,17 +119,17 @@ pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let settings = args.bake.settings();
-    let scene = load_scene(args.scene.as_deref(), &settings)?;
+    let settings = args.bake.settings()?;
+    let scene = load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
     let bake = bake_scene(&scene, &args.bake)?;
     if let Some(out) = &args.out {
         let k = cache::key(&scene, &settings);
         cache::write(out, k, settings.rays, &bake.vertices)?;
-        println!("wrote {}", out.display());
+        status!("wrote {}", out.display());
     }
     if let Some(csv) = &args.csv {
         write_csv(csv, &scene, &bake).with_context(|| format!("writing {}", csv.display()))?;
-        println!("wrote {}", csv.display());
+        status!("wrote {}", csv.display());
     }
     if args.stats {
         print!("{}", stats(&scene, &bake));

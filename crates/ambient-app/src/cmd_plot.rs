@@ -38,7 +38,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     register_font()?;
     draw(args).with_context(|| format!("drawing {}", args.out.display()))?;
-    println!("wrote {}", args.out.display());
+    status!("wrote {}", args.out.display());
     Ok(())
 }
 

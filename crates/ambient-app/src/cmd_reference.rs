@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use ambient_bake::reference::{self, ReferenceImage, ReferenceSettings};
 use ambient_bake::trace::{BuildQuality, Tracer};
-use ambient_bake::{BakeSettings, Scene};
+use ambient_bake::{Scene, ValidSettings};
 use ambient_core::models::Model;
 use ambient_render::renderer;
 use anyhow::{Context, anyhow, bail};
@@ -25,7 +25,7 @@ pub struct Args {
     scene: Option<PathBuf>,
     /// traditional, lambert, phong, v-u or v-c (a cone variant renders the exact integral it
     /// approximates: lambert-cone that of lambert, phong-cone and phong-lagarde that of phong).
-    #[arg(long, default_value = "phong")]
+    #[arg(long, default_value = "phong", value_parser = crate::values::names::<Model>(&Model::NAMES))]
     model: Model,
     /// Samples per pixel (each one primary ray and one or two visibility rays).
     #[arg(long, default_value_t = 64)]
@@ -47,14 +47,14 @@ pub struct Args {
 pub struct Ground {
     scene: Scene,
     tracer: Tracer,
-    settings: BakeSettings,
+    settings: ValidSettings,
 }
 
 impl Ground {
     /// Loads (and subdivides) the scene and builds its BVH.
     pub fn new(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<Ground> {
-        let settings = bake.settings();
-        let scene = cmd_bake::load_scene(scene, &settings)?;
+        let settings = bake.settings()?;
+        let scene = cmd_bake::load_scene(scene, &settings, bake.load_options())?;
         scene.validate().map_err(|e| anyhow!("{}: {e}", scene.source))?;
         let tracer = Tracer::new(&scene.positions, &scene.triangles, BuildQuality::High);
         Ok(Ground { scene, tracer, settings })
@@ -101,7 +101,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let image = ground.render(&args.view, args.model, size, args.spp, args.seed)?;
     write(&args.out, kind, &image, args.view.exposure, args.model)?;
     let noise = image.std_error.iter().map(|&e| f64::from(e)).sum::<f64>() / image.std_error.len().max(1) as f64;
-    println!("wrote {} (mean standard error per pixel {noise:.2e})", args.out.display());
+    status!("wrote {} (mean standard error per pixel {noise:.2e})", args.out.display());
     Ok(())
 }
 
@@ -122,7 +122,7 @@ pub struct CompareArgs {
     /// The scene: a .gltf or .glb file. Default: the embedded scene.
     scene: Option<PathBuf>,
     /// The models to compare (comma list).
-    #[arg(long, value_delimiter = ',', default_values_t = Model::REFLECTION)]
+    #[arg(long, value_delimiter = ',', default_values_t = Model::REFLECTION, value_parser = crate::values::names::<Model>(&Model::NAMES))]
     models: Vec<Model>,
     /// Phong exponents to compare at (comma list); default: the one of --n. Models without a
     /// specular term are rendered once and reported at every exponent.
@@ -255,7 +255,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         let image = crate::cmd_render::labelled_panels(&figure, size)?;
         images::create_parent(path)?;
         image.save(path).with_context(|| format!("writing {}", path.display()))?;
-        println!("wrote {}", path.display());
+        status!("wrote {}", path.display());
     }
     if let Some(path) = &args.json {
         let json = serde_json::json!({
@@ -272,7 +272,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         let text = serde_json::to_string_pretty(&json)?;
         images::create_parent(path)?;
         std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
-        println!("wrote {}", path.display());
+        status!("wrote {}", path.display());
     }
     Ok(())
 }

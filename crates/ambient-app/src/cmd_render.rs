@@ -6,7 +6,8 @@ use ambient_bake::{Bake, Scene};
 use ambient_core::camera::{self, Camera};
 use ambient_core::models::{Material, Model};
 use ambient_render::gpu::GpuContext;
-use ambient_render::renderer::{self, Frame, GpuMesh, GpuVertex, Image, Offscreen, Renderer};
+use ambient_render::readback::{Image, Offscreen};
+use ambient_render::renderer::{self, Frame, GpuMesh, GpuVertex, Renderer};
 use anyhow::{Context, anyhow, bail};
 use glam::Vec3;
 
@@ -92,7 +93,7 @@ impl ViewArgs {
     /// The material the options give.
     pub fn material(&self) -> anyhow::Result<Material> {
         let m = Material { i_a: self.ia, k_a: self.ka, k_d: self.kd, k_s: self.ks, n: self.n };
-        m.validate().map_err(|e| anyhow!(e))?;
+        m.validate()?;
         Ok(m)
     }
 
@@ -129,7 +130,7 @@ impl ViewArgs {
 
 /// The GPU vertices of a baked scene.
 pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
-    renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&bake.vertices))
+    renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &bake.vertices)
 }
 
 /// A scene, baked and uploaded, with the device and a renderer per target format.
@@ -193,7 +194,7 @@ impl Gpu {
 
 /// Loads and bakes the scene the options name.
 pub fn prepare(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
-    let scene = cmd_bake::load_scene(scene, &bake.settings())?;
+    let scene = cmd_bake::load_scene(scene, &bake.settings()?, bake.load_options())?;
     let baked = cmd_bake::bake_scene(&scene, bake)?;
     Ok((scene, baked))
 }
@@ -204,7 +205,7 @@ pub struct Args {
     /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/platform.glb).
     scene: Option<PathBuf>,
     /// The model or debug view: traditional, lambert, phong, v-u, v-c, bent-normal, aperture, eta, n-dot-v.
-    #[arg(long, default_value = "phong")]
+    #[arg(long, default_value = "phong", value_parser = crate::values::names::<Model>(&Model::NAMES))]
     model: Model,
     /// Output file: .png (the displayed sRGB image) or .exr (linear radiance before exposure).
     #[arg(long, value_name = "FILE")]
@@ -231,7 +232,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         images::Kind::Png => images::write_png(&args.out, image.width, image.height, &image.pixels)?,
         images::Kind::Exr => images::write_exr(&args.out, image.width, image.height, &image.pixels)?,
     }
-    println!("wrote {} ({} on {})", args.out.display(), args.model, gpu.ctx.adapter_name());
+    status!("wrote {} ({} on {})", args.out.display(), args.model, gpu.ctx.adapter_name());
     Ok(())
 }
 
@@ -275,7 +276,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     let image = labelled_panels(&panels, (w, h))?;
     images::create_parent(&args.out)?;
     image.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
-    println!("wrote {}", args.out.display());
+    status!("wrote {}", args.out.display());
     Ok(())
 }
 

@@ -1,4 +1,4 @@
-//! The per-vertex unblocked-cone bake (DESIGN.md §1 and §4).
+//! The per-vertex unblocked-cone bake (docs/design.md §1; the command and its rules in docs/bake.md).
 //!
 //! For every vertex `P` with normal `N`, rays leave `P + ε N` over the hemisphere `H(N)`:
 //!
@@ -28,6 +28,7 @@ use std::time::{Duration, Instant};
 use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
+use crate::sampling::{basis, cosine_dir, lattice, mix, shift, uniform_dir};
 use crate::scene::Scene;
 use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer};
 
@@ -54,21 +55,51 @@ impl Default for BakeSettings {
     }
 }
 
+/// A bake setting out of range; the message names the option.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum SettingsError {
+    /// Fewer than two rays (one of each estimator).
+    #[error("rays must be at least 2 (one of each kind), not {0}")]
+    Rays(u32),
+    /// A maximum distance that is not positive and finite.
+    #[error("max distance must be a positive finite number, not {0}")]
+    MaxDistance(f32),
+    /// A maximum edge length that is not positive and finite.
+    #[error("max edge must be a positive finite number, not {0}")]
+    MaxEdge(f32),
+    /// A negative or non-finite offset.
+    #[error("offset must be a finite number ≥ 0, not {0}")]
+    Offset(f32),
+}
+
+/// Bake settings that passed [`BakeSettings::validate`]. The bake, the cache and its key take this
+/// type, so settings are checked once, where they enter (the CLI, the viewer, a library caller), and
+/// nothing downstream can receive unchecked ones.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ValidSettings(BakeSettings);
+
+impl std::ops::Deref for ValidSettings {
+    type Target = BakeSettings;
+    fn deref(&self) -> &BakeSettings {
+        &self.0
+    }
+}
+
 impl BakeSettings {
-    /// Checks the values; the message names the bad option.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks the values.
+    pub fn validate(self) -> Result<ValidSettings, SettingsError> {
         if self.rays < 2 {
-            return Err(format!("rays must be at least 2 (one of each kind), not {}", self.rays));
+            return Err(SettingsError::Rays(self.rays));
         }
-        let positive = |name: &str, v: Option<f32>| match v {
-            Some(x) if !(x.is_finite() && x > 0.0) => Err(format!("{name} must be a positive finite number, not {x}")),
+        let positive = |v: Option<f32>, e: fn(f32) -> SettingsError| match v {
+            Some(x) if !(x.is_finite() && x > 0.0) => Err(e(x)),
             _ => Ok(()),
         };
-        positive("max distance", self.max_distance)?;
-        positive("max edge", self.max_edge)?;
+        positive(self.max_distance, SettingsError::MaxDistance)?;
+        positive(self.max_edge, SettingsError::MaxEdge)?;
         match self.offset {
-            Some(x) if !(x.is_finite() && x >= 0.0) => Err(format!("offset must be a finite number ≥ 0, not {x}")),
-            _ => Ok(()),
+            Some(x) if !(x.is_finite() && x >= 0.0) => Err(SettingsError::Offset(x)),
+            _ => Ok(ValidSettings(self)),
         }
     }
 
@@ -83,19 +114,7 @@ impl BakeSettings {
     }
 }
 
-/// The baked data of one vertex. `#[repr(C)]` and plain `f32`s: uploaded to the GPU as is.
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-#[repr(C)]
-pub struct BakedVertex {
-    /// Unoccluded solid-angle fraction `|Π| / 2π`.
-    pub v_u: f32,
-    /// Cosine-weighted visibility `(1/π) ∫_Π (N·L) dω`.
-    pub v_c: f32,
-    /// Bent normal (unit, world space).
-    pub bent: [f32; 3],
-    /// Aperture of the unblocked cone, `cos α = 1 − V_u`.
-    pub cos_alpha: f32,
-}
+pub use ambient_core::baked::BakedVertex;
 
 /// The result of a bake: one [`BakedVertex`] per scene vertex, in scene order.
 #[derive(Clone, Debug, PartialEq)]
@@ -134,12 +153,14 @@ pub enum BakeError {
     /// The progress callback asked to stop.
     #[error("the bake was cancelled")]
     Cancelled,
-    /// A setting is out of range.
-    #[error("invalid bake settings: {0}")]
-    Settings(String),
     /// The scene breaks an invariant.
-    #[error("invalid scene {0}")]
-    Scene(String),
+    #[error("invalid scene {source_name}: {problem}")]
+    Scene {
+        /// The scene's source (file name).
+        source_name: String,
+        /// What is wrong.
+        problem: crate::scene::SceneInvariant,
+    },
 }
 
 /// Vertices per unit of work: the granularity of progress reports and cancellation.
@@ -151,11 +172,10 @@ const CHUNK: usize = 256;
 /// `false` cancels the bake, which then ends with [`BakeError::Cancelled`] within one chunk per thread.
 pub fn bake(
     scene: &Scene,
-    settings: &BakeSettings,
+    settings: &ValidSettings,
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
-    settings.validate().map_err(BakeError::Settings)?;
-    scene.validate().map_err(|e| BakeError::Scene(format!("{}: {e}", scene.source)))?;
+    scene.validate().map_err(|problem| BakeError::Scene { source_name: scene.source.clone(), problem })?;
     let tracer = Tracer::new(&scene.positions, &scene.triangles, BuildQuality::High);
     bake_with(scene, settings, &tracer, progress)
 }
@@ -163,11 +183,10 @@ pub fn bake(
 /// [`bake`] against a BVH the caller built (the benchmark compares BVHs).
 pub fn bake_with(
     scene: &Scene,
-    settings: &BakeSettings,
+    settings: &ValidSettings,
     tracer: &Tracer,
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
-    settings.validate().map_err(BakeError::Settings)?;
     let n = scene.vertex_count();
     let offset = settings.resolved_offset(scene) * tracer.scale();
     let tmax = settings.max_distance.map_or(f32::INFINITY, |d| d * tracer.scale());
@@ -200,50 +219,6 @@ pub fn bake_with(
         trace: start.elapsed(),
     };
     Ok(Bake { vertices, stats })
-}
-
-/// An orthonormal basis `(t, b)` with `t × b = n` (Duff et al. 2017, branchless).
-pub fn basis(n: Vec3) -> (Vec3, Vec3) {
-    let sign = 1.0f32.copysign(n.z);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    (Vec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3::new(b, sign + n.y * n.y * a, -n.y))
-}
-
-/// SplitMix64: a well-mixed 64-bit hash of the vertex index (and the estimator).
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A shift in `[0, 1)²` from a hash.
-fn shift(h: u64) -> (f64, f64) {
-    ((h >> 40) as f64 / (1u64 << 24) as f64, ((h >> 16) & 0xFF_FFFF) as f64 / (1u64 << 24) as f64)
-}
-
-/// Point `j` of the `n`-point Fibonacci lattice, shifted by `s` modulo 1.
-pub fn lattice(j: u32, n: u32, s: (f64, f64)) -> (f64, f64) {
-    /// 1/φ, the golden ratio's inverse.
-    const G: f64 = 0.618_033_988_749_894_8;
-    let frac = |x: f64| x - x.floor();
-    (frac((f64::from(j) + 0.5) / f64::from(n) + s.0), frac(f64::from(j) * G + s.1))
-}
-
-/// Cosine-distributed direction in the local frame (z along the normal), density `cos θ / π`.
-pub fn cosine_dir(u: (f64, f64)) -> DVec3 {
-    let r = u.0.sqrt();
-    let phi = 2.0 * PI * u.1;
-    DVec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u.0).max(0.0).sqrt())
-}
-
-/// Uniformly distributed direction over the hemisphere (z along the normal), density `1 / 2π`.
-pub fn uniform_dir(u: (f64, f64)) -> DVec3 {
-    let z = u.0;
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = 2.0 * PI * u.1;
-    DVec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -303,38 +278,6 @@ pub fn histogram(values: impl Iterator<Item = f32>, bins: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn basis_is_orthonormal_and_right_handed() {
-        let mut rng = fastrand::Rng::with_seed(3);
-        for _ in 0..1000 {
-            let n = Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
-            let (t, b) = basis(n);
-            assert!((t.length() - 1.0).abs() < 1e-5 && (b.length() - 1.0).abs() < 1e-5);
-            assert!(t.dot(b).abs() < 1e-5 && t.dot(n).abs() < 1e-5);
-            assert!((t.cross(b) - n).length() < 1e-5);
-        }
-    }
-
-    /// The two direction maps have the densities the estimators assume: checked by the moments
-    /// E[z] (cosine: 2/3, uniform: 1/2) and E[z²] (1/2, 1/3) over a fine lattice.
-    #[test]
-    fn direction_maps_have_their_densities() {
-        let n = 1 << 16;
-        let mean = |f: fn((f64, f64)) -> DVec3, p: i32| {
-            (0..n).map(|j| f(lattice(j, n, (0.1, 0.2))).z.powi(p)).sum::<f64>() / f64::from(n)
-        };
-        assert!((mean(cosine_dir, 1) - 2.0 / 3.0).abs() < 1e-4);
-        assert!((mean(cosine_dir, 2) - 0.5).abs() < 1e-4);
-        assert!((mean(uniform_dir, 1) - 0.5).abs() < 1e-4);
-        assert!((mean(uniform_dir, 2) - 1.0 / 3.0).abs() < 1e-4);
-        for f in [cosine_dir as fn((f64, f64)) -> DVec3, uniform_dir] {
-            for j in 0..1000 {
-                let d = f(lattice(j, 1000, (0.3, 0.7)));
-                assert!((d.length() - 1.0).abs() < 1e-12 && d.z >= 0.0);
-            }
-        }
-    }
 
     #[test]
     fn settings_are_checked() {

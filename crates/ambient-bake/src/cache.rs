@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
-use crate::bake::{BakeSettings, BakedVertex};
+use crate::bake::{BakedVertex, ValidSettings};
 use crate::scene::Scene;
 
 /// Bumped whenever the file layout or the bake's algorithm changes what a key maps to.
@@ -48,7 +48,7 @@ pub enum CacheError {
 
 /// The cache key of baking `scene` with `settings`: geometry (positions, normals, triangles), the
 /// resolved settings (the scene-relative default offset made explicit), and the format version.
-pub fn key(scene: &Scene, settings: &BakeSettings) -> u128 {
+pub fn key(scene: &Scene, settings: &ValidSettings) -> u128 {
     let mut h = Xxh3::new();
     h.update(MAGIC);
     h.update(&FORMAT_VERSION.to_le_bytes());
@@ -191,12 +191,11 @@ pub enum CacheOutcome {
 /// failed bake.
 pub fn bake_cached(
     scene: &Scene,
-    settings: &BakeSettings,
+    settings: &ValidSettings,
     dir: Option<&Path>,
     reuse: bool,
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<(crate::bake::Bake, CacheOutcome), crate::bake::BakeError> {
-    settings.validate().map_err(crate::bake::BakeError::Settings)?;
     let k = key(scene, settings);
     let mut reason = None;
     if let Some(dir) = dir.filter(|_| reuse) {

@@ -15,16 +15,38 @@ use json::accessor::{ComponentType, Type};
 use json::mesh::{Mode, Semantic};
 use json::validation::Checked;
 
+use crate::asset_files;
+pub use crate::asset_files::LoadOptions;
 use crate::scene::Scene;
 
 /// A scene that could not be loaded: the file and what is wrong with it.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: {message}", path.display())]
+#[error("{}: {problem}", path.display())]
 pub struct SceneError {
     /// The file (or name) of the scene.
     pub path: PathBuf,
     /// What is wrong.
-    pub message: String,
+    pub problem: LoadProblem,
+}
+
+/// What stopped a load.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadProblem {
+    /// The file could not be read, or is not a regular file.
+    #[error(transparent)]
+    File(asset_files::AssetFileError),
+    /// A `.glb` whose container is broken.
+    #[error("not a valid GLB container: {0}")]
+    Container(String),
+    /// The JSON does not parse as glTF.
+    #[error("malformed glTF JSON: {0}")]
+    Json(#[source] serde_json::Error),
+    /// A defect in the file's content.
+    #[error(transparent)]
+    Malformed(#[from] Malformed),
+    /// The loaded scene breaks an invariant (a loader bug, or a file the checks let through).
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneInvariant),
 }
 
 /// Extensions that change how geometry is stored and that this loader decodes.
@@ -38,42 +60,81 @@ const GEOMETRY_EXTENSIONS_UNSUPPORTED: &[&str] =
 /// make the loader allocate.
 const MAX_TRIANGLES: u64 = 1 << 27;
 
-/// Loads a `.gltf` or `.glb` file.
+/// Loads a `.gltf` or `.glb` file; external URIs must resolve to regular files inside its folder.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| SceneError { path: path.to_owned(), message: format!("cannot read: {e}") })?;
-    let base = path.parent().map(Path::to_owned);
-    load_slice(&bytes, path, base.as_deref())
+    load_with(path, LoadOptions::default())
+}
+
+/// [`load`] with explicit options.
+pub fn load_with(path: &Path, options: LoadOptions) -> Result<Scene, SceneError> {
+    let bytes = asset_files::read_whole(path)
+        .map_err(|e| SceneError { path: path.to_owned(), problem: LoadProblem::File(e) })?;
+    let base = match path.parent() {
+        Some(p) if p.as_os_str().is_empty() => Path::new("."),
+        Some(p) => p,
+        None => Path::new("."),
+    };
+    load_slice_with(&bytes, path, Some(base), options)
 }
 
 /// Loads a scene from bytes (`.glb` or glTF JSON). `name` is used in messages; external buffer URIs
-/// are resolved against `base_dir`, and refused when it is `None`.
+/// are resolved against `base_dir` (and must stay inside it), and refused when it is `None`.
 pub fn load_slice(bytes: &[u8], name: &Path, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
-    let err = |message: String| SceneError { path: name.to_owned(), message };
+    load_slice_with(bytes, name, base_dir, LoadOptions::default())
+}
+
+/// [`load_slice`] with explicit options.
+pub fn load_slice_with(
+    bytes: &[u8],
+    name: &Path,
+    base_dir: Option<&Path>,
+    options: LoadOptions,
+) -> Result<Scene, SceneError> {
+    let err = |problem: LoadProblem| SceneError { path: name.to_owned(), problem };
     let (json_bytes, bin) = if bytes.starts_with(b"glTF") {
-        let glb = gltf::binary::Glb::from_slice(bytes).map_err(|e| err(format!("not a valid GLB container: {e}")))?;
+        let glb = gltf::binary::Glb::from_slice(bytes).map_err(|e| err(LoadProblem::Container(e.to_string())))?;
         (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
     } else {
         (bytes.to_vec(), None)
     };
-    let root: json::Root = serde_json::from_slice(&json_bytes).map_err(|e| err(format!("malformed glTF JSON: {e}")))?;
-    let mut loader = Loader { root: &root, base_dir, bin, buffers: Vec::new(), scene: Scene::default() };
+    let root: json::Root = serde_json::from_slice(&json_bytes).map_err(|e| err(LoadProblem::Json(e)))?;
+    let mut loader = Loader { root: &root, base_dir, options, bin, buffers: Vec::new(), scene: Scene::default() };
     loader.scene.source = name.display().to_string();
-    loader.run().map_err(err)?;
+    loader.run().map_err(|e| err(e.into()))?;
     let scene = loader.scene;
-    scene.validate().map_err(err)?;
+    scene.validate().map_err(|e| err(e.into()))?;
     Ok(scene)
 }
 
 struct Loader<'a> {
     root: &'a json::Root,
     base_dir: Option<&'a Path>,
+    options: LoadOptions,
     bin: Option<Vec<u8>>,
     buffers: Vec<Vec<u8>>,
     scene: Scene,
 }
 
-type Res<T> = Result<T, String>;
+/// A defect of the file that stops the load: its message names the element (node, mesh, accessor,
+/// buffer) and what is wrong with it. [`SceneError`] adds the file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct Malformed(pub String);
+
+impl From<&str> for Malformed {
+    fn from(s: &str) -> Self {
+        Malformed(s.to_owned())
+    }
+}
+
+/// `format!` into a [`Malformed`].
+macro_rules! malformed {
+    ($($t:tt)*) => {
+        Malformed(format!($($t)*))
+    };
+}
+
+type Res<T> = Result<T, Malformed>;
 
 impl Loader<'_> {
     fn run(&mut self) -> Res<()> {
@@ -81,7 +142,8 @@ impl Loader<'_> {
         self.load_buffers()?;
         let roots: Vec<usize> = match (self.root.scene, self.root.scenes.as_slice()) {
             (Some(s), scenes) => {
-                let scene = scenes.get(s.value()).ok_or(format!("the default scene {} does not exist", s.value()))?;
+                let scene =
+                    scenes.get(s.value()).ok_or(malformed!("the default scene {} does not exist", s.value()))?;
                 scene.nodes.iter().map(|n| n.value()).collect()
             }
             (None, [first, ..]) => first.nodes.iter().map(|n| n.value()).collect(),
@@ -103,9 +165,10 @@ impl Loader<'_> {
         let mut parent = vec![None; self.root.nodes.len()];
         for (p, n) in self.root.nodes.iter().enumerate() {
             for c in n.children.iter().flatten() {
-                let slot = parent.get_mut(c.value()).ok_or(format!("node {p}: child {} does not exist", c.value()))?;
+                let slot =
+                    parent.get_mut(c.value()).ok_or(malformed!("node {p}: child {} does not exist", c.value()))?;
                 if let Some(q) = *slot {
-                    return Err(format!(
+                    return Err(malformed!(
                         "node {} has two parents ({q} and {p}); glTF nodes must form trees",
                         c.value()
                     ));
@@ -119,12 +182,12 @@ impl Loader<'_> {
         let mut triangles_total: u64 = 0;
         while let Some((index, parent, path)) = stack.pop() {
             if path.contains(&index) {
-                return Err(format!("node {index} is its own ancestor: the node hierarchy has a cycle"));
+                return Err(malformed!("node {index} is its own ancestor: the node hierarchy has a cycle"));
             }
-            let node = self.root.nodes.get(index).ok_or(format!("node {index} does not exist"))?;
-            let world = parent * node_matrix(node).map_err(|m| format!("node {index}: {m}"))?;
+            let node = self.root.nodes.get(index).ok_or(malformed!("node {index} does not exist"))?;
+            let world = parent * node_matrix(node).map_err(|m| malformed!("node {index}: {m}"))?;
             if !world.is_finite() {
-                return Err(format!("node {index}: the world transform is not finite"));
+                return Err(malformed!("node {index}: the world transform is not finite"));
             }
             if let Some(mesh) = node.mesh {
                 self.add_mesh(index, mesh.value(), world, &mut triangles_total)?;
@@ -144,7 +207,7 @@ impl Loader<'_> {
     fn check_extensions(&mut self) -> Res<()> {
         for ext in &self.root.extensions_required {
             if GEOMETRY_EXTENSIONS_UNSUPPORTED.contains(&ext.as_str()) {
-                return Err(format!("required extension {ext} stores geometry in a way this loader cannot decode"));
+                return Err(malformed!("required extension {ext} stores geometry in a way this loader cannot decode"));
             }
             if !GEOMETRY_EXTENSIONS_SUPPORTED.contains(&ext.as_str()) {
                 self.scene.warn(format!("required extension {ext} does not affect geometry; ignored"));
@@ -158,24 +221,21 @@ impl Loader<'_> {
             let want = buffer.byte_length.0;
             let data = match &buffer.uri {
                 None if i == 0 => self.bin.take().ok_or("buffer 0 has no URI and the file has no GLB BIN chunk")?,
-                None => return Err(format!("buffer {i} has no URI (only buffer 0 may use the GLB BIN chunk)")),
+                None => return Err(malformed!("buffer {i} has no URI (only buffer 0 may use the GLB BIN chunk)")),
                 Some(uri) if uri.starts_with("data:") => {
-                    decode_data_uri(uri).map_err(|m| format!("buffer {i}: {m}"))?
+                    decode_data_uri(uri).map_err(|m| malformed!("buffer {i}: {m}"))?
                 }
                 Some(uri) => {
                     let base = self
                         .base_dir
-                        .ok_or(format!("buffer {i}: external URI {uri:?} but no directory to resolve it"))?;
-                    let rel = percent_decode(uri);
-                    if rel.contains("://") {
-                        return Err(format!("buffer {i}: URI {uri:?} is not a relative file path"));
-                    }
-                    let path = base.join(&rel);
-                    std::fs::read(&path).map_err(|e| format!("buffer {i}: cannot read {}: {e}", path.display()))?
+                        .ok_or(malformed!("buffer {i}: external URI {uri:?} but no directory to resolve it"))?;
+                    let path =
+                        asset_files::resolve_uri(base, uri, self.options).map_err(|m| malformed!("buffer {i}: {m}"))?;
+                    asset_files::read_regular(&path, want).map_err(|m| malformed!("buffer {i}: {m}"))?
                 }
             };
             if (data.len() as u64) < want {
-                return Err(format!("buffer {i} is short: byteLength {want} but {} bytes available", data.len()));
+                return Err(malformed!("buffer {i} is short: byteLength {want} but {} bytes available", data.len()));
             }
             self.buffers.push(data);
         }
@@ -183,46 +243,47 @@ impl Loader<'_> {
     }
 
     fn add_mesh(&mut self, node: usize, mesh_index: usize, world: Mat4, total: &mut u64) -> Res<()> {
-        let mesh = self.root.meshes.get(mesh_index).ok_or(format!("node {node}: mesh {mesh_index} does not exist"))?;
+        let mesh =
+            self.root.meshes.get(mesh_index).ok_or(malformed!("node {node}: mesh {mesh_index} does not exist"))?;
         let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
         let mirrored = Mat3::from_mat4(world).determinant() < 0.0;
         for (pi, prim) in mesh.primitives.iter().enumerate() {
-            let at = |m: String| format!("mesh {mesh_index} primitive {pi}: {m}");
+            let at = |m: Malformed| malformed!("mesh {mesh_index} primitive {pi}: {m}");
             let mode = match prim.mode {
                 Checked::Valid(m) => m,
                 Checked::Invalid => return Err(at("invalid primitive mode".into())),
             };
             if matches!(mode, Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip) {
-                self.scene.warn(at(format!("mode {mode:?} has no surface; skipped")));
+                self.scene.warn(at(malformed!("mode {mode:?} has no surface; skipped")).0);
                 continue;
             }
             let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
             let pos_index = attr(Semantic::Positions).ok_or_else(|| at("no POSITION attribute".into()))?;
-            let positions = self.read_vec(pos_index, 3).map_err(|m| at(format!("POSITION: {m}")))?;
+            let positions = self.read_vec(pos_index, 3).map_err(|m| at(malformed!("POSITION: {m}")))?;
             let count = positions.len();
             if let Some(i) = positions.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-                return Err(at(format!("POSITION {i} is not finite ({:?})", positions[i])));
+                return Err(at(malformed!("POSITION {i} is not finite ({:?})", positions[i])));
             }
             let normals = match attr(Semantic::Normals) {
-                Some(a) => Some(self.read_vec(a, 3).map_err(|m| at(format!("NORMAL: {m}")))?),
+                Some(a) => Some(self.read_vec(a, 3).map_err(|m| at(malformed!("NORMAL: {m}")))?),
                 None => None,
             };
             let colors = match attr(Semantic::Colors(0)) {
-                Some(a) => Some(self.read_colors(a).map_err(|m| at(format!("COLOR_0: {m}")))?),
+                Some(a) => Some(self.read_colors(a).map_err(|m| at(malformed!("COLOR_0: {m}")))?),
                 None => None,
             };
             for (what, len) in [("NORMAL", normals.as_ref().map(Vec::len)), ("COLOR_0", colors.as_ref().map(Vec::len))]
             {
                 if let Some(len) = len.filter(|&l| l != count) {
-                    return Err(at(format!("{what} has {len} elements but POSITION has {count}")));
+                    return Err(at(malformed!("{what} has {len} elements but POSITION has {count}")));
                 }
             }
             let indices: Vec<u32> = match prim.indices {
-                Some(a) => self.read_indices(a.value()).map_err(|m| at(format!("indices: {m}")))?,
+                Some(a) => self.read_indices(a.value()).map_err(|m| at(malformed!("indices: {m}")))?,
                 None => (0..count as u32).collect(),
             };
             if let Some(&bad) = indices.iter().find(|&&i| i as usize >= count) {
-                return Err(at(format!("index {bad} is out of range for {count} vertices")));
+                return Err(at(malformed!("index {bad} is out of range for {count} vertices")));
             }
             let mut triangles = assemble(mode, &indices);
             let before = triangles.len();
@@ -232,7 +293,7 @@ impl Loader<'_> {
                 t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0
             });
             if triangles.len() < before {
-                self.scene.warn(at(format!("{} degenerate triangles skipped", before - triangles.len())));
+                self.scene.warn(at(malformed!("{} degenerate triangles skipped", before - triangles.len())).0);
             }
             if mirrored {
                 // A mirroring transform flips the handedness: swap two corners so front faces stay counter-clockwise.
@@ -242,7 +303,7 @@ impl Loader<'_> {
             }
             *total += triangles.len() as u64;
             if *total > MAX_TRIANGLES {
-                return Err(format!("the scene expands to more than {MAX_TRIANGLES} triangles"));
+                return Err(malformed!("the scene expands to more than {MAX_TRIANGLES} triangles"));
             }
             let normals = normals.map(|ns| ns.iter().map(|n| normal_matrix * Vec3::from(*n)).collect());
             let base_color = match prim.material {
@@ -251,10 +312,10 @@ impl Loader<'_> {
                         .root
                         .materials
                         .get(m.value())
-                        .ok_or_else(|| at(format!("material {} does not exist", m.value())))?;
+                        .ok_or_else(|| at(malformed!("material {} does not exist", m.value())))?;
                     let f = mat.pbr_metallic_roughness.base_color_factor.0;
                     if !f.iter().all(|c| c.is_finite()) {
-                        return Err(at(format!("material {}: base colour factor is not finite", m.value())));
+                        return Err(at(malformed!("material {}: base colour factor is not finite", m.value())));
                     }
                     f
                 }
@@ -279,15 +340,15 @@ impl Loader<'_> {
     }
 
     fn read_indices(&self, index: usize) -> Res<Vec<u32>> {
-        let acc = self.root.accessors.get(index).ok_or(format!("accessor {index} does not exist"))?;
+        let acc = self.root.accessors.get(index).ok_or(malformed!("accessor {index} does not exist"))?;
         match acc.component_type {
             Checked::Valid(json::accessor::GenericComponentType(
                 ComponentType::U8 | ComponentType::U16 | ComponentType::U32,
             )) => {}
-            _ => return Err(format!("accessor {index}: indices must be unsigned integers")),
+            _ => return Err(malformed!("accessor {index}: indices must be unsigned integers")),
         }
         if acc.normalized {
-            return Err(format!("accessor {index}: indices must not be normalized"));
+            return Err(malformed!("accessor {index}: indices must not be normalized"));
         }
         let (values, _) = self.read_accessor64(index, &[1])?;
         // Exact: u32 values up to 2^32 − 1 survive the f64 detour.
@@ -302,8 +363,8 @@ impl Loader<'_> {
     }
 
     fn read_accessor64(&self, index: usize, allowed_dims: &[usize]) -> Res<(Vec<f64>, usize)> {
-        let acc = self.root.accessors.get(index).ok_or(format!("accessor {index} does not exist"))?;
-        let at = |m: String| format!("accessor {index}: {m}");
+        let acc = self.root.accessors.get(index).ok_or(malformed!("accessor {index} does not exist"))?;
+        let at = |m: Malformed| malformed!("accessor {index}: {m}");
         let ctype = match acc.component_type {
             Checked::Valid(c) => c.0,
             Checked::Invalid => return Err(at("invalid componentType".into())),
@@ -316,7 +377,7 @@ impl Loader<'_> {
             _ => return Err(at("unsupported or invalid type".into())),
         };
         if !allowed_dims.contains(&dims) {
-            return Err(at(format!("has {dims} components, expected {allowed_dims:?}")));
+            return Err(at(malformed!("has {dims} components, expected {allowed_dims:?}")));
         }
         let count = acc.count.0;
         let csize = component_size(ctype);
@@ -336,14 +397,14 @@ impl Loader<'_> {
             // Sparse-only accessor: zeros, then the substitutions. No buffer bounds the count here,
             // so refuse counts far beyond any real mesh instead of trying to allocate them.
             if count > (1 << 24) {
-                return Err(at(format!("count {count} without a buffer view is implausibly large")));
+                return Err(at(malformed!("count {count} without a buffer view is implausibly large")));
             }
             out = vec![0.0; count as usize * dims];
         }
         if let Some(sparse) = &acc.sparse {
             let n = sparse.count.0;
             if n > count {
-                return Err(at(format!("sparse count {n} exceeds count {count}")));
+                return Err(at(malformed!("sparse count {n} exceeds count {count}")));
             }
             let itype = match sparse.indices.component_type {
                 Checked::Valid(c) => c.0,
@@ -355,14 +416,14 @@ impl Loader<'_> {
             let isize_ = component_size(itype) as u64;
             let (ib, _) = self
                 .view_range(sparse.indices.buffer_view.value(), sparse.indices.byte_offset.0, n, isize_)
-                .map_err(|m| at(format!("sparse indices: {m}")))?;
+                .map_err(|m| at(malformed!("sparse indices: {m}")))?;
             let (vb, _) = self
                 .view_range(sparse.values.buffer_view.value(), sparse.values.byte_offset.0, n, elem)
-                .map_err(|m| at(format!("sparse values: {m}")))?;
+                .map_err(|m| at(malformed!("sparse values: {m}")))?;
             for k in 0..n as usize {
                 let target = component(itype, false, &ib[k * isize_ as usize..]) as u64;
                 if target >= count {
-                    return Err(at(format!("sparse index {target} is out of range for count {count}")));
+                    return Err(at(malformed!("sparse index {target} is out of range for count {count}")));
                 }
                 for c in 0..dims {
                     out[target as usize * dims + c] =
@@ -376,14 +437,15 @@ impl Loader<'_> {
     /// The bytes of `count` elements of `elem` bytes starting at `offset` in buffer view `view`,
     /// checked against the view and the buffer, with the element stride.
     fn view_range(&self, view_index: usize, offset: u64, count: u64, elem: u64) -> Res<(&[u8], usize)> {
-        let view = self.root.buffer_views.get(view_index).ok_or(format!("buffer view {view_index} does not exist"))?;
+        let view =
+            self.root.buffer_views.get(view_index).ok_or(malformed!("buffer view {view_index} does not exist"))?;
         let buffer = self
             .buffers
             .get(view.buffer.value())
-            .ok_or(format!("buffer view {view_index}: buffer {} does not exist", view.buffer.value()))?;
+            .ok_or(malformed!("buffer view {view_index}: buffer {} does not exist", view.buffer.value()))?;
         let stride = match view.byte_stride {
             Some(s) if (s.0 as u64) < elem => {
-                return Err(format!(
+                return Err(malformed!(
                     "buffer view {view_index}: byteStride {} is less than the element size {elem}",
                     s.0
                 ));
@@ -393,15 +455,15 @@ impl Loader<'_> {
         };
         let need = if count == 0 { Some(0) } else { (count - 1).checked_mul(stride).and_then(|x| x.checked_add(elem)) }
             .and_then(|x| x.checked_add(offset))
-            .ok_or(format!("buffer view {view_index}: accessor range overflows"))?;
+            .ok_or(malformed!("buffer view {view_index}: accessor range overflows"))?;
         let view_len = view.byte_length.0;
         if need > view_len {
-            return Err(format!("needs {need} bytes of buffer view {view_index}, which has {view_len}"));
+            return Err(malformed!("needs {need} bytes of buffer view {view_index}, which has {view_len}"));
         }
         let start = view.byte_offset.map_or(0, |o| o.0);
-        let end = start.checked_add(view_len).ok_or(format!("buffer view {view_index}: range overflows"))?;
+        let end = start.checked_add(view_len).ok_or(malformed!("buffer view {view_index}: range overflows"))?;
         if end > buffer.len() as u64 {
-            return Err(format!(
+            return Err(malformed!(
                 "buffer view {view_index} ends at byte {end} but buffer {} has {} bytes",
                 view.buffer.value(),
                 buffer.len()
@@ -464,7 +526,7 @@ fn assemble(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
 }
 
 /// The node's local transform: its matrix, else translation · rotation · scale.
-fn node_matrix(node: &json::Node) -> Result<Mat4, String> {
+fn node_matrix(node: &json::Node) -> Res<Mat4> {
     if let Some(m) = node.matrix {
         return Ok(Mat4::from_cols_array(&m));
     }
@@ -483,34 +545,12 @@ fn node_matrix(node: &json::Node) -> Result<Mat4, String> {
     Ok(Mat4::from_scale_rotation_translation(s, r, t))
 }
 
-fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
-    let (header, data) = uri.split_once(',').ok_or("data URI has no ','")?;
+fn decode_data_uri(uri: &str) -> Res<Vec<u8>> {
+    let (header, data) = uri.split_once(',').ok_or(malformed!("data URI has no ','"))?;
     if !header.ends_with(";base64") {
-        return Err("data URI is not base64-encoded".into());
+        return Err(malformed!("data URI is not base64-encoded"));
     }
-    base64::engine::general_purpose::STANDARD.decode(data.trim()).map_err(|e| format!("data URI: invalid base64: {e}"))
-}
-
-/// Decodes `%XX` escapes of a relative URI (glTF URIs are RFC 3986).
-fn percent_decode(uri: &str) -> String {
-    let b = uri.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'%'
-            && i + 2 < b.len()
-            && let (Some(hi), Some(lo)) = (hex(b[i + 1]), hex(b[i + 2]))
-        {
-            out.push(hi << 4 | lo);
-            i += 3;
-            continue;
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
-fn hex(c: u8) -> Option<u8> {
-    (c as char).to_digit(16).map(|d| d as u8)
+    base64::engine::general_purpose::STANDARD
+        .decode(data.trim())
+        .map_err(|e| malformed!("data URI: invalid base64: {e}"))
 }

@@ -1,4 +1,4 @@
-//! The ground truth (DESIGN.md §6): a CPU renderer that evaluates, per pixel, the ambient integral
+//! The ground truth (docs/design.md §6): a CPU renderer that evaluates, per pixel, the ambient integral
 //! of eq. (9) over the truly unblocked directions by Monte Carlo, with the bake's BVH — no bake, no
 //! per-vertex interpolation of visibility, no LUT.
 //!
@@ -25,7 +25,8 @@ use ambient_core::models::{Material, Model};
 use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
-use crate::bake::{BakeSettings, basis, cosine_dir, uniform_dir};
+use crate::bake::ValidSettings;
+use crate::sampling::{basis, cosine_dir, lobe_dir, uniform_dir};
 use crate::scene::Scene;
 use crate::trace::Tracer;
 
@@ -69,9 +70,18 @@ pub enum ReferenceError {
     /// The model has no reference.
     #[error("the reference renders traditional, lambert, phong (and their cone variants), v-u and v-c, not '{0}'")]
     Model(Model),
-    /// A setting is out of range.
-    #[error("{0}")]
-    Settings(String),
+    /// No samples per pixel.
+    #[error("--spp must be at least 1")]
+    NoSamples,
+    /// An empty image.
+    #[error("the image size must be at least 1x1")]
+    EmptyImage,
+    /// A material coefficient out of range.
+    #[error(transparent)]
+    Material(#[from] ambient_core::models::MaterialError),
+    /// A camera that cannot see.
+    #[error(transparent)]
+    Camera(#[from] ambient_core::camera::CameraError),
 }
 
 /// Whether `model` has a reference. The cone and heuristic variants share the exact integral of
@@ -90,7 +100,7 @@ pub fn render(
     (width, height): (u32, u32),
     model: Model,
     material: &Material,
-    bake: &BakeSettings,
+    bake: &ValidSettings,
     settings: &ReferenceSettings,
 ) -> Result<ReferenceImage, ReferenceError> {
     if !supports(model) {
@@ -98,14 +108,13 @@ pub fn render(
     }
     let model = model.ground_truth();
     if settings.spp == 0 {
-        return Err(ReferenceError::Settings("--spp must be at least 1".into()));
+        return Err(ReferenceError::NoSamples);
     }
     if width == 0 || height == 0 {
-        return Err(ReferenceError::Settings("the image size must be at least 1x1".into()));
+        return Err(ReferenceError::EmptyImage);
     }
-    bake.validate().map_err(ReferenceError::Settings)?;
-    material.validate().map_err(ReferenceError::Settings)?;
-    camera.validate().map_err(|e| ReferenceError::Settings(e.to_string()))?;
+    material.validate()?;
+    camera.validate()?;
     let ctx = Context {
         scene,
         tracer,
@@ -253,16 +262,6 @@ impl Context<'_> {
     }
 }
 
-/// A direction with density `(n+1)/(2π) · (L·axis)^n` on the hemisphere around `axis`.
-pub fn lobe_dir(axis: DVec3, n: f64, u: (f64, f64)) -> DVec3 {
-    // P(cos ≤ z) = z^(n+1) on [0, 1].
-    let z = u.0.powf(1.0 / (n + 1.0));
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = 2.0 * PI * u.1;
-    let (t, b) = basis(axis.as_vec3());
-    (t.as_dvec3() * (r * phi.cos()) + b.as_dvec3() * (r * phi.sin()) + axis * z).normalize()
-}
-
 /// Barycentric weights of `p` (assumed in the plane of the triangle) by sub-triangle areas.
 fn barycentric(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
     let (e0, e1, e2) = (b - a, c - a, p - a);
@@ -288,23 +287,6 @@ fn splitmix(x: u64) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The lobe sampler has the density it claims: the mean of `cos^k` under density
-    /// `(n+1)/(2π) cos^n` is `(n+1)/(n+k+1)`. 200 000 samples: standard error < 1e-3; 5e-3 asserted.
-    #[test]
-    fn lobe_sampler_density() {
-        let axis = DVec3::new(0.3, -0.5, 0.8).normalize();
-        let mut rng = fastrand::Rng::with_seed(7);
-        for &n in &[0.0, 1.0, 7.5, 40.0] {
-            let k = 3.0;
-            let samples = 200_000;
-            let mean: f64 =
-                (0..samples).map(|_| lobe_dir(axis, n, (rng.f64(), rng.f64())).dot(axis).max(0.0).powf(k)).sum::<f64>()
-                    / f64::from(samples);
-            let expect = (n + 1.0) / (n + k + 1.0);
-            assert!((mean - expect).abs() < 5e-3, "n={n}: {mean} vs {expect}");
-        }
-    }
 
     #[test]
     fn barycentric_recovers_weights() {

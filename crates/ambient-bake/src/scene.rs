@@ -76,6 +76,48 @@ impl Bounds {
     }
 }
 
+/// An invariant of [`Scene`] that does not hold.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SceneInvariant {
+    /// The per-vertex arrays differ in length.
+    #[error("{positions} positions but {normals} normals and {colors} colours")]
+    Lengths {
+        /// Positions.
+        positions: usize,
+        /// Normals.
+        normals: usize,
+        /// Colours.
+        colors: usize,
+    },
+    /// Nothing to bake or draw.
+    #[error("the scene contains no triangles")]
+    NoTriangles,
+    /// A triangle refers to a vertex that does not exist.
+    #[error("triangle {triangle:?} indexes past the {vertices} vertices")]
+    IndexPastEnd {
+        /// The triangle's indices.
+        triangle: [u32; 3],
+        /// The vertex count.
+        vertices: usize,
+    },
+    /// A position is NaN or infinite.
+    #[error("vertex {vertex} has a non-finite position {position}")]
+    NonFinitePosition {
+        /// The vertex.
+        vertex: usize,
+        /// Its position.
+        position: Vec3,
+    },
+    /// A normal is not of unit length.
+    #[error("vertex {vertex} has a non-unit normal {normal}")]
+    NonUnitNormal {
+        /// The vertex.
+        vertex: usize,
+        /// Its normal.
+        normal: Vec3,
+    },
+}
+
 impl Scene {
     /// Per-vertex albedo for rendering with colours: `COLOR_0` × the instance's base-colour factor.
     pub fn albedo(&self) -> Vec<[f32; 4]> {
@@ -108,27 +150,26 @@ impl Scene {
     }
 
     /// Checks the invariants every consumer relies on; the loaders and generators call it.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), SceneInvariant> {
         let n = self.positions.len();
         if self.normals.len() != n || self.colors.len() != n {
-            return Err(format!(
-                "{} positions but {} normals and {} colours",
-                n,
-                self.normals.len(),
-                self.colors.len()
-            ));
+            return Err(SceneInvariant::Lengths {
+                positions: n,
+                normals: self.normals.len(),
+                colors: self.colors.len(),
+            });
         }
         if self.triangles.is_empty() {
-            return Err("the scene contains no triangles".into());
+            return Err(SceneInvariant::NoTriangles);
         }
         if let Some(t) = self.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
-            return Err(format!("triangle {t:?} indexes past the {n} vertices"));
+            return Err(SceneInvariant::IndexPastEnd { triangle: *t, vertices: n });
         }
         if let Some(i) = self.positions.iter().position(|p| !p.is_finite()) {
-            return Err(format!("vertex {i} has a non-finite position {}", self.positions[i]));
+            return Err(SceneInvariant::NonFinitePosition { vertex: i, position: self.positions[i] });
         }
         if let Some(i) = self.normals.iter().position(|v| !v.is_finite() || (v.length() - 1.0).abs() > 1e-3) {
-            return Err(format!("vertex {i} has a non-unit normal {}", self.normals[i]));
+            return Err(SceneInvariant::NonUnitNormal { vertex: i, normal: self.normals[i] });
         }
         Ok(())
     }

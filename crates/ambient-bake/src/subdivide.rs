@@ -16,10 +16,24 @@ use crate::scene::Scene;
 /// Most vertices a subdivided scene may have.
 pub const MAX_VERTICES: usize = 1 << 25;
 
+/// Why a scene could not be subdivided.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SubdivideError {
+    /// The edge limit is not a positive finite length.
+    #[error("max edge must be a positive finite length, not {0}")]
+    MaxEdge(f32),
+    /// The result would pass [`MAX_VERTICES`].
+    #[error("subdividing to edges of {0} would create more than {MAX_VERTICES} vertices; choose a longer max edge")]
+    TooManyVertices(f32),
+    /// Splitting stopped with an edge still too long (degenerate input).
+    #[error("subdivision did not converge (triangle {0:?})")]
+    NoConvergence([u32; 3]),
+}
+
 /// Subdivides every instance of `scene` until no triangle edge is longer than `max_edge`.
-pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, String> {
+pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> {
     if !(max_edge.is_finite() && max_edge > 0.0) {
-        return Err(format!("max edge must be a positive finite length, not {max_edge}"));
+        return Err(SubdivideError::MaxEdge(max_edge));
     }
     // Each final triangle has at most the area of an equilateral one with edge `max_edge`, and a mesh
     // has about half as many vertices as triangles: refuse before allocating what cannot fit.
@@ -33,7 +47,7 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, String> {
         .sum();
     let max_edge64 = f64::from(max_edge);
     if area / (0.433 * max_edge64 * max_edge64) / 2.0 > MAX_VERTICES as f64 {
-        return Err(too_many(max_edge));
+        return Err(SubdivideError::TooManyVertices(max_edge));
     }
     let mut out = Scene { source: scene.source.clone(), warnings: scene.warnings.clone(), ..Scene::default() };
     for inst in &scene.instances {
@@ -66,7 +80,7 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, String> {
                 break;
             }
             if out.positions.len() + pos.len() + order.len() > MAX_VERTICES {
-                return Err(too_many(max_edge));
+                return Err(SubdivideError::TooManyVertices(max_edge));
             }
             for (a, b) in order {
                 let (a, b) = (a as usize, b as usize);
@@ -83,7 +97,7 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, String> {
             tris = next;
         }
         if let Some(t) = tris.iter().find(|t| edge_max2(&pos, t) > limit2 * 1.0001) {
-            return Err(format!("subdivision did not converge (triangle {t:?})"));
+            return Err(SubdivideError::NoConvergence(*t));
         }
         out.push_instance((inst.node, inst.mesh, inst.primitive), pos, Some(nrm), Some(col), tris, inst.base_color);
         if let Some(last) = out.instances.last_mut() {
@@ -91,12 +105,6 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, String> {
         }
     }
     Ok(out)
-}
-
-fn too_many(max_edge: f32) -> String {
-    format!(
-        "subdividing to edges of {max_edge} would create more than {MAX_VERTICES} vertices; choose a longer max edge"
-    )
 }
 
 fn edge_max2(pos: &[Vec3], t: &[u32; 3]) -> f32 {

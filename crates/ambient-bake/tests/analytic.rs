@@ -58,7 +58,11 @@ impl Check {
     }
 }
 
-fn run(scene: &Scene, settings: &BakeSettings, probes: std::ops::Range<usize>) -> Vec<ambient_bake::BakedVertex> {
+fn run(
+    scene: &Scene,
+    settings: &ambient_bake::ValidSettings,
+    probes: std::ops::Range<usize>,
+) -> Vec<ambient_bake::BakedVertex> {
     let bake = bake(scene, settings, &|_, _| true).expect("bake");
     bake.vertices[probes].to_vec()
 }
@@ -71,7 +75,7 @@ fn bottom_centre_of_a_cylindrical_well() {
         let mut scene = Scene::default();
         mesh.add_to(&mut scene, (0, 0, 0));
         let (scene, probes) = with_probes(scene, Vec3::new(0.0, -h, 0.0), Vec3::Y);
-        let settings = BakeSettings { rays: RAYS, offset: Some(offset), ..Default::default() };
+        let settings = BakeSettings { rays: RAYS, offset: Some(offset), ..Default::default() }.validate().unwrap();
         let out = run(&scene, &settings, probes);
         // The origin is lifted by the offset: the well it sees is that much shallower.
         let a = f64::from(r).atan2(f64::from(h - offset));
@@ -96,7 +100,8 @@ fn open_plane_and_convex_sphere_see_everything() {
     let mut sphere_scene = Scene::default();
     shapes::sphere(Vec3::ZERO, 1.0, 48, 24).add_to(&mut sphere_scene, (0, 0, 0));
     for (name, s) in [("plane", scene), ("sphere", sphere_scene)] {
-        let bake = bake(&s, &BakeSettings { rays: 256, ..Default::default() }, &|_, _| true).unwrap();
+        let bake =
+            bake(&s, &BakeSettings { rays: 256, ..Default::default() }.validate().unwrap(), &|_, _| true).unwrap();
         for (i, v) in bake.vertices.iter().enumerate() {
             assert_eq!((v.v_u, v.v_c, v.cos_alpha), (1.0, 1.0, 0.0), "{name} vertex {i}");
             let n = s.normals[i];
@@ -118,7 +123,7 @@ fn point_at_the_foot_of_a_tall_wide_wall() {
     // The probe lies on the wall's bottom edge: half the hemisphere goes into the wall.
     let scene = wall_scene(0.0, 50.0, 100.0);
     let (scene, probes) = with_probes(scene, Vec3::ZERO, Vec3::Y);
-    let settings = BakeSettings { rays: RAYS, ..Default::default() };
+    let settings = BakeSettings { rays: RAYS, ..Default::default() }.validate().unwrap();
     let out = run(&scene, &settings, probes);
     let (kc, ku) = settings.split();
     let check = Check { name: "foot of wall", geometric: 1e-9 };
@@ -133,7 +138,7 @@ fn point_at_a_distance_from_a_wide_wall() {
         let scene = wall_scene(d, height, width);
         let (scene, probes) = with_probes(scene, Vec3::ZERO, Vec3::Y);
         let offset = 1e-4 * d.min(height);
-        let settings = BakeSettings { rays: RAYS, offset: Some(offset), ..Default::default() };
+        let settings = BakeSettings { rays: RAYS, offset: Some(offset), ..Default::default() }.validate().unwrap();
         let out = run(&scene, &settings, probes);
         // Lifted by the offset, the wall is that much lower.
         let gamma = f64::from(height - offset).atan2(f64::from(d));
@@ -170,7 +175,9 @@ fn max_distance_ignores_farther_occluders() {
     let (scene, probes) = with_probes(scene, Vec3::new(0.0, -h, 0.0), Vec3::Y);
     for d in [0.8f32, 1.2, 1.6] {
         let offset = 1e-4;
-        let settings = BakeSettings { rays: RAYS, offset: Some(offset), max_distance: Some(d), ..Default::default() };
+        let settings = BakeSettings { rays: RAYS, offset: Some(offset), max_distance: Some(d), ..Default::default() }
+            .validate()
+            .unwrap();
         let out = run(&scene, &settings, probes.clone());
         let a = f64::from(r).atan2(f64::from(h - offset));
         let open = if d <= r { std::f64::consts::FRAC_PI_2 } else { a.max((f64::from(r) / f64::from(d)).asin()) };

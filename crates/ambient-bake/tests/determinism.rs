@@ -18,7 +18,7 @@ fn scene() -> Scene {
     subdivide(&s, 0.25).unwrap()
 }
 
-fn bytes_with_threads(s: &Scene, settings: &BakeSettings, threads: usize) -> Vec<u8> {
+fn bytes_with_threads(s: &Scene, settings: &ambient_bake::ValidSettings, threads: usize) -> Vec<u8> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let b = pool.install(|| bake(s, settings, &|_, _| true)).unwrap();
     bytemuck::cast_slice(&b.vertices).to_vec()
@@ -28,7 +28,7 @@ fn bytes_with_threads(s: &Scene, settings: &BakeSettings, threads: usize) -> Vec
 fn byte_identical_for_any_thread_count_and_run() {
     let s = scene();
     assert!(s.vertex_count() > 1000, "{} vertices", s.vertex_count());
-    let settings = BakeSettings { rays: 64, max_distance: Some(2.0), ..Default::default() };
+    let settings = BakeSettings { rays: 64, max_distance: Some(2.0), ..Default::default() }.validate().unwrap();
     let one = bytes_with_threads(&s, &settings, 1);
     for threads in [2, 3, 8] {
         assert!(one == bytes_with_threads(&s, &settings, threads), "{threads} threads differ from 1");
@@ -43,7 +43,7 @@ fn byte_identical_for_any_thread_count_and_run() {
 #[test]
 fn progress_is_reported_and_cancel_stops_the_bake() {
     let s = scene();
-    let settings = BakeSettings { rays: 16, ..Default::default() };
+    let settings = BakeSettings { rays: 16, ..Default::default() }.validate().unwrap();
     let last = AtomicUsize::new(0);
     bake(&s, &settings, &|done, total| {
         assert!(done <= total && total == s.vertex_count());

@@ -1,4 +1,4 @@
-//! The cone model beyond the paper (DESIGN.md §5): the ambient integrals evaluated over the baked
+//! The cone model beyond the paper (docs/design.md §5): the ambient integrals evaluated over the baked
 //! *unblocked cone* `C(B, α)` instead of the whole hemisphere, and one industry heuristic to
 //! compare it with.
 //!
@@ -31,8 +31,8 @@
 //! square-root ends. The constant part is exact (`1 − cos^m(α − δ)` when `δ < α`); the transition
 //! `φ ∈ [|δ − α|, min(δ + α, π/2)]` is integrated in `w` by Gauss–Legendre on panels graded towards
 //! both ends, which converges geometrically for algebraic end singularities.
-//! `crate::reference::cone_specular_2d` checks it against the two-dimensional definition in
-//! coordinates about the cap's axis instead.
+//! The tests (`tests/cone_values.rs`) check it against the two-dimensional definition integrated
+//! in coordinates about the cap's axis instead.
 //!
 //! # The diffuse cone integral
 //!

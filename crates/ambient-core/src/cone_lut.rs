@@ -153,7 +153,7 @@ pub struct ConeLutSpec {
 }
 
 impl Default for ConeLutSpec {
-    /// The committed table, chosen by `ambient lut --kind cone --sweep` (README.md).
+    /// The committed table, chosen by `ambient lut --kind cone --sweep` (docs/design.md §4).
     fn default() -> Self {
         Self {
             width: 128,
@@ -471,8 +471,8 @@ pub fn from_parts(path: &Path, f32_bytes: &[u8], json: &str) -> Result<(ConeLut,
 
 /// Check the files in `dir` are what the generator produces now for `spec`: identical texels in
 /// the `.f32` and the `.exr`, and metadata equal (measured numbers to 1e-9 relative).
-pub fn check_fresh(dir: &Path, spec: ConeLutSpec) -> Result<(), String> {
-    let (lut, meta) = generate_with_metadata(spec).map_err(|e| e.to_string())?;
+pub fn check_fresh(dir: &Path, spec: ConeLutSpec) -> Result<(), lut_files::Stale> {
+    let (lut, meta) = generate_with_metadata(spec).map_err(|e| lut_files::Stale { problems: vec![e.to_string()] })?;
     let [exr_path, f32_path, json_path] = paths(dir);
     let mut problems = Vec::new();
     let size = (spec.width as usize, (spec.height * spec.depth) as usize);
@@ -510,7 +510,7 @@ pub fn check_fresh(dir: &Path, spec: ConeLutSpec) -> Result<(), String> {
         }
         Err(e) => problems.push(e.to_string()),
     }
-    if problems.is_empty() { Ok(()) } else { Err(problems.join("\n")) }
+    if problems.is_empty() { Ok(()) } else { Err(lut_files::Stale { problems }) }
 }
 
 kebab_from_str!(DeltaMapping, "linear" => DeltaMapping::Linear, "sqrt" => DeltaMapping::Sqrt);

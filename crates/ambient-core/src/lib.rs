@@ -8,12 +8,16 @@
 // Defined before the modules, so that every table module can use it.
 macro_rules! kebab_from_str {
     ($t:ty, $($name:literal => $v:expr),+) => {
+        impl $t {
+            /// Every name `FromStr` accepts, in declaration order.
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+        }
         impl std::str::FromStr for $t {
-            type Err = String;
-            fn from_str(s: &str) -> Result<Self, String> {
+            type Err = $crate::UnknownName;
+            fn from_str(s: &str) -> Result<Self, $crate::UnknownName> {
                 match s {
                     $($name => Ok($v),)+
-                    _ => Err(format!("unknown value '{s}'; expected one of: {}", [$($name),+].join(", "))),
+                    _ => Err($crate::UnknownName { value: s.to_owned(), expected: Self::NAMES }),
                 }
             }
         }
@@ -27,6 +31,17 @@ macro_rules! kebab_from_str {
     };
 }
 
+/// A name that `FromStr` of one of this crate's enums does not know.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown value '{value}'; expected one of: {}", expected.join(", "))]
+pub struct UnknownName {
+    /// What was given.
+    pub value: String,
+    /// The names that are accepted.
+    pub expected: &'static [&'static str],
+}
+
+pub mod baked;
 pub mod camera;
 pub mod cone;
 pub mod cone_lut;

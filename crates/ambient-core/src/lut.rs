@@ -198,7 +198,7 @@ pub struct LutSpec {
 }
 
 impl Default for LutSpec {
-    /// The committed default table, chosen by the measurements recorded in README.md.
+    /// The committed default table, chosen by the measurements recorded in docs/design.md §4.
     fn default() -> Self {
         Self {
             width: 128,

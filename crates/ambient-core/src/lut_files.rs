@@ -268,11 +268,19 @@ pub fn generate_with_metadata(spec: LutSpec) -> Result<(EtaLut, LutMetadata), Lu
     Ok((lut, meta))
 }
 
+/// Committed table files that differ from what the generator makes now: one line per problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}", problems.join("\n"))]
+pub struct Stale {
+    /// Each file that is missing, unreadable or different, and how.
+    pub problems: Vec<String>,
+}
+
 /// Check that the LUT files in `dir` are exactly what the generator produces now for `spec`:
 /// identical texels in the `.f32` and the `.exr`, and metadata equal field by field (measured
 /// errors to 1e-9 relative, since they are sums over 4·10⁵ points). Returns what differs.
-pub fn check_fresh(dir: &Path, spec: LutSpec) -> Result<(), String> {
-    let (lut, meta) = generate_with_metadata(spec).map_err(|e| e.to_string())?;
+pub fn check_fresh(dir: &Path, spec: LutSpec) -> Result<(), Stale> {
+    let (lut, meta) = generate_with_metadata(spec).map_err(|e| Stale { problems: vec![e.to_string()] })?;
     let [exr_path, f32_path, json_path] = paths(dir);
     let mut problems = Vec::new();
     check_texels(&exr_path, &f32_path, (spec.width as usize, spec.height as usize), &lut.values, &mut problems);
@@ -303,5 +311,5 @@ pub fn check_fresh(dir: &Path, spec: LutSpec) -> Result<(), String> {
         }
         Err(e) => problems.push(e.to_string()),
     }
-    if problems.is_empty() { Ok(()) } else { Err(problems.join("\n")) }
+    if problems.is_empty() { Ok(()) } else { Err(Stale { problems }) }
 }

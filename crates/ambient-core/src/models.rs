@@ -1,4 +1,4 @@
-//! The ambient reflection models of DESIGN.md §2 as plain CPU functions (radiance towards the eye,
+//! The ambient reflection models of docs/design.md §2 as plain CPU functions (radiance towards the eye,
 //! ambient light only), with the corrected diffuse constant.
 
 use std::f64::consts::PI;
@@ -30,7 +30,7 @@ pub fn phong(k_d: f64, k_s: f64, n: f64, i_a: f64, v_c: f64, theta: f64) -> f64 
     lambert(k_d, i_a, v_c) + k_s * HEMISPHERE_SOLID_ANGLE * i_a * crate::eta::eta(theta, n)
 }
 
-/// Everything a renderer can draw: the three models of DESIGN.md §2 and the debug views.
+/// Everything a renderer can draw: the three models of docs/design.md §2 and the debug views.
 ///
 /// This enum is the one definition of the ids: the WGSL constants (`MODEL_TRADITIONAL`, …) are
 /// generated from it by [`Model::wgsl_constants`], so Rust and the shaders cannot disagree.
@@ -43,7 +43,7 @@ pub enum Model {
     Lambert = 1,
     /// `k_d · π i_a · V_c + k_s · 2π i_a · η(θ, n)` (eqs. (9), (16)).
     Phong = 2,
-    /// Beyond the paper (DESIGN.md §5): diffuse as [`Model::Phong`]; specular `k_s · 2π i_a ·
+    /// Beyond the paper (docs/design.md §5): diffuse as [`Model::Phong`]; specular `k_s · 2π i_a ·
     /// S(δ, α, n)`, the Phong lobe integrated over the mirrored unblocked cone
     /// ([`crate::cone::cone_specular`]), from the cone LUT.
     PhongCone = 3,
@@ -142,6 +142,22 @@ impl Model {
         }
     }
 
+    /// Every [`Model::name`], in the order of [`Model::ALL`] (a test keeps them in step).
+    pub const NAMES: [&'static str; 12] = [
+        "traditional",
+        "lambert",
+        "lambert-cone",
+        "phong",
+        "phong-lagarde",
+        "phong-cone",
+        "v-u",
+        "v-c",
+        "bent-normal",
+        "aperture",
+        "eta",
+        "n-dot-v",
+    ];
+
     /// Looks a model up by [`Model::name`].
     pub fn from_name(name: &str) -> Option<Model> {
         Model::ALL.into_iter().find(|m| m.name() == name)
@@ -170,16 +186,13 @@ impl std::fmt::Display for Model {
 }
 
 impl std::str::FromStr for Model {
-    type Err = String;
+    type Err = crate::UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Model::from_name(s).ok_or_else(|| {
-            let names: Vec<&str> = Model::ALL.iter().map(|m| m.name()).collect();
-            format!("unknown model '{s}' (expected one of: {})", names.join(", "))
-        })
+        Model::from_name(s).ok_or_else(|| crate::UnknownName { value: s.to_owned(), expected: &Model::NAMES })
     }
 }
 
-/// The material and light of DESIGN.md §2: ambient radiance `i_a`, the coefficients `k_a`, `k_d`,
+/// The material and light of docs/design.md §2: ambient radiance `i_a`, the coefficients `k_a`, `k_d`,
 /// `k_s` and the (real) Phong exponent `n`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
@@ -207,19 +220,34 @@ impl Default for Material {
 
 impl Material {
     /// Checks every value is finite and non-negative.
-    pub fn validate(&self) -> Result<(), String> {
-        for (name, v) in [("ia", self.i_a), ("ka", self.k_a), ("kd", self.k_d), ("ks", self.k_s), ("n", self.n)] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("--{name} {v}: must be finite and >= 0"));
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        for (name, value) in [("ia", self.i_a), ("ka", self.k_a), ("kd", self.k_d), ("ks", self.k_s), ("n", self.n)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(MaterialError { name, value });
             }
         }
         Ok(())
     }
 }
 
+/// A material coefficient that is negative or not finite.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+#[error("--{name} {value}: must be finite and >= 0")]
+pub struct MaterialError {
+    /// The coefficient's option name (`ia`, `ka`, `kd`, `ks`, `n`).
+    pub name: &'static str,
+    /// Its value.
+    pub value: f32,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn names_follow_all() {
+        assert_eq!(Model::ALL.map(Model::name), Model::NAMES);
+    }
     use std::f64::consts::FRAC_PI_2;
 
     /// Gauss–Legendre-free check: a midpoint rule in (α, β) over the hemisphere of the cosine.
@@ -271,7 +299,7 @@ mod tests {
         for m in Model::ALL {
             assert_eq!(m.name().parse::<Model>(), Ok(m));
         }
-        assert!("bogus".parse::<Model>().unwrap_err().contains("traditional"));
+        assert!("bogus".parse::<Model>().unwrap_err().to_string().contains("traditional"));
         assert!(Model::wgsl_constants().contains("const MODEL_BENT_NORMAL: u32 = 18u;"));
     }
 

@@ -65,7 +65,7 @@ pub fn eta_defining_integral(theta: f64, n: f64) -> f64 {
     total / (2.0 * PI)
 }
 
-/// `S(δ, α, n)` of [`crate::cone`] straight from its definition, in coordinates about the cap's
+/// `S(δ, α, n)`, the cone model's specular integral, straight from its definition, in coordinates about the cap's
 /// axis `A` (not about `V`, as the production code): `L` at polar angle `ρ ∈ [0, α]` from `A` and
 /// azimuth `ψ`, so `R·V = cos ρ cos δ + sin ρ sin δ cos ψ` and
 ///

@@ -7,7 +7,7 @@
 //! `clear_page_erms`, `unmap_page_range` under `heap_trim`). A 512 MiB trim threshold keeps the
 //! freed pages for reuse (freed memory is still reused by the process, only not returned to the
 //! kernel until that much is free). Measured in the viewer, Phong on the default scene, 1280×720
-//! under Xvfb: 47.5 and 51.5 ms per frame without it, 39.2 and 39.5 ms with it (README).
+//! under Xvfb: 47.5 and 51.5 ms per frame without it, 39.2 and 39.5 ms with it (docs/performance.md).
 
 /// glibc keeps up to this much freed memory at the top of each heap instead of returning it.
 pub const TRIM_THRESHOLD_BYTES: i32 = 512 << 20;

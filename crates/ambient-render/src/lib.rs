@@ -5,5 +5,6 @@ pub mod allocator;
 pub mod default_lut;
 pub mod gpu;
 pub mod lut_texture;
+pub mod readback;
 pub mod renderer;
 pub mod shaders;

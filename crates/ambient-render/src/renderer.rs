@@ -8,6 +8,7 @@
 
 use std::mem::offset_of;
 
+use ambient_core::baked::BakedVertex;
 use ambient_core::camera::Camera;
 use ambient_core::models::{Material, Model};
 use glam::Vec3;
@@ -55,21 +56,20 @@ impl GpuVertex {
     }
 }
 
-/// Interleaves per-vertex scene data and the bake's cone data `[V_u, V_c, B_x, B_y, B_z, cos α]`
-/// (the field order of `ambient_bake::BakedVertex`, so a bake casts to it with `bytemuck`) into
-/// GPU vertices. The slices must have one entry per vertex (the shortest one bounds the result).
-pub fn interleave(positions: &[Vec3], normals: &[Vec3], colors: &[[f32; 4]], cone: &[[f32; 6]]) -> Vec<GpuVertex> {
+/// Interleaves per-vertex scene data and the bake into GPU vertices. The slices must have one entry
+/// per vertex (the shortest one bounds the result).
+pub fn interleave(positions: &[Vec3], normals: &[Vec3], colors: &[[f32; 4]], baked: &[BakedVertex]) -> Vec<GpuVertex> {
     positions
         .iter()
         .zip(normals)
         .zip(colors)
-        .zip(cone)
-        .map(|(((p, n), c), &[v_u, v_c, bx, by, bz, cos_alpha])| GpuVertex {
+        .zip(baked)
+        .map(|(((p, n), c), b)| GpuVertex {
             position: p.to_array(),
             normal: n.to_array(),
             color: *c,
-            bent: [bx, by, bz],
-            visibility: [v_u, v_c, cos_alpha],
+            bent: b.bent,
+            visibility: [b.v_u, b.v_c, b.cos_alpha],
         })
         .collect()
 }
@@ -95,9 +95,9 @@ pub struct Globals {
     pub k_s: f32,
     /// Phong exponent.
     pub n: f32,
-    /// The η LUT's v texture coordinate of `n` (filled in by [`Renderer::draw`]).
+    /// The η LUT's v texture coordinate of `n` (computed by [`Renderer::globals`]).
     pub eta_v: f32,
-    /// The cone LUT's z texture coordinate of `n` (filled in by [`Renderer::draw`]).
+    /// The cone LUT's z texture coordinate of `n` (computed by [`Renderer::globals`]).
     pub cone_w: f32,
     /// Padding.
     pub _pad2: u32,
@@ -152,26 +152,6 @@ pub struct Frame {
 }
 
 impl Frame {
-    /// The uniform block for a `width × height` target.
-    pub fn globals(&self, width: u32, height: u32) -> Globals {
-        let aspect = width as f32 / height.max(1) as f32;
-        let m = self.material;
-        Globals {
-            view_proj: self.camera.view_proj(aspect, self.clip.0, self.clip.1).to_cols_array_2d(),
-            eye: self.camera.eye.to_array(),
-            exposure: self.exposure,
-            i_a: m.i_a,
-            k_a: m.k_a,
-            k_d: m.k_d,
-            k_s: m.k_s,
-            n: m.n,
-            eta_v: 0.0,
-            cone_w: 0.0,
-            _pad2: 0,
-            flat_color: [0.5, 0.5, 0.5, 1.0],
-        }
-    }
-
     /// The pipeline this frame is drawn with.
     pub fn shading(&self) -> Shading {
         Shading::Model { model: self.model, use_color: self.use_color }
@@ -423,6 +403,29 @@ impl Renderer {
         })
     }
 
+    /// The uniform block of `frame` for a `width × height` target: the one place a [`Globals`] is
+    /// built. The tables' texture coordinates of the exponent `n` are computed here, once per frame.
+    pub fn globals(&self, frame: &Frame, width: u32, height: u32) -> Globals {
+        let aspect = width as f32 / height.max(1) as f32;
+        let m = frame.material;
+        let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(m.n));
+        let (_, _, z) = self.cone_spec.texel_coords(0.0, 0.0, f64::from(m.n));
+        Globals {
+            view_proj: frame.camera.view_proj(aspect, frame.clip.0, frame.clip.1).to_cols_array_2d(),
+            eye: frame.camera.eye.to_array(),
+            exposure: frame.exposure,
+            i_a: m.i_a,
+            k_a: m.k_a,
+            k_d: m.k_d,
+            k_s: m.k_s,
+            n: m.n,
+            eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32,
+            cone_w: ((z + 0.5) / f64::from(self.cone_spec.depth)) as f32,
+            _pad2: 0,
+            flat_color: [0.5, 0.5, 0.5, 1.0],
+        }
+    }
+
     /// Records one frame into `encoder`: clears `color` to transparent black and `depth` to 1, then
     /// draws `mesh` over the whole target. `globals` is written to the uniform buffer now (one frame
     /// per submit).
@@ -455,14 +458,7 @@ impl Renderer {
         shading: Shading,
     ) {
         let pipeline = self.pipeline(device, shading);
-        let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(globals.n));
-        let (_, _, z) = self.cone_spec.texel_coords(0.0, 0.0, f64::from(globals.n));
-        let globals = Globals {
-            eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32,
-            cone_w: ((z + 0.5) / f64::from(self.cone_spec.depth)) as f32,
-            ..*globals
-        };
-        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(&globals));
+        queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
         let (color, depth) = target;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ambient"),
@@ -492,177 +488,6 @@ impl Renderer {
         pass.set_vertex_buffer(0, mesh.vertices.slice(..));
         pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
         pass.draw_indexed(0..mesh.index_count, 0, 0..1);
-    }
-}
-
-/// A colour and a depth texture of one size, rendered into and read back.
-pub struct Offscreen {
-    color: wgpu::Texture,
-    color_view: wgpu::TextureView,
-    depth_view: wgpu::TextureView,
-    readback: wgpu::Buffer,
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    format: wgpu::TextureFormat,
-    padded_row: u32,
-}
-
-/// A read-back image: RGBA, row 0 at the top.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Image {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width × height` RGBA values: linear radiance for [`LINEAR_FORMAT`], sRGB-encoded display
-    /// values in `[0, 1]` for [`DISPLAY_FORMAT`]. Alpha is 1 where the scene covers the pixel, else 0.
-    pub pixels: Vec<[f32; 4]>,
-}
-
-/// Why a frame could not be read back.
-#[derive(Debug, thiserror::Error)]
-pub enum ReadbackError {
-    /// The size is zero or beyond the device's limit.
-    #[error("image size {0}x{1} is not supported (1 to {2} pixels per side)")]
-    Size(u32, u32, u32),
-    /// The target format cannot be read back here.
-    #[error("offscreen format {0:?} is not supported (use Rgba32Float or Rgba8UnormSrgb)")]
-    Format(wgpu::TextureFormat),
-    /// Mapping the buffer failed.
-    #[error("reading the frame back from the GPU failed: {0}")]
-    Map(String),
-}
-
-impl Offscreen {
-    /// Allocates targets of `width × height` in `format` ([`LINEAR_FORMAT`] or [`DISPLAY_FORMAT`]).
-    pub fn new(
-        device: &wgpu::Device,
-        width: u32,
-        height: u32,
-        format: wgpu::TextureFormat,
-    ) -> Result<Self, ReadbackError> {
-        let max = device.limits().max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(ReadbackError::Size(width, height, max));
-        }
-        let bytes_per_pixel = match format {
-            LINEAR_FORMAT => 16,
-            DISPLAY_FORMAT => 4,
-            other => return Err(ReadbackError::Format(other)),
-        };
-        let extent = wgpu::Extent3d { width, height, depth_or_array_layers: 1 };
-        let texture = |label, format, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let color =
-            texture("offscreen color", format, wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC);
-        let depth = texture("offscreen depth", DEPTH_FORMAT, wgpu::TextureUsages::RENDER_ATTACHMENT);
-        let padded_row =
-            (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("offscreen readback"),
-            size: u64::from(padded_row) * u64::from(height),
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        Ok(Offscreen {
-            color_view: color.create_view(&Default::default()),
-            depth_view: depth.create_view(&Default::default()),
-            color,
-            readback,
-            width,
-            height,
-            format,
-            padded_row,
-        })
-    }
-
-    /// The (colour, depth) views to draw into.
-    pub fn target(&self) -> (&wgpu::TextureView, &wgpu::TextureView) {
-        (&self.color_view, &self.depth_view)
-    }
-
-    /// Draws one frame with `renderer` (built for this target's format) and reads it back.
-    pub fn render(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        renderer: &Renderer,
-        mesh: &GpuMesh,
-        frame: &Frame,
-    ) -> Result<Image, ReadbackError> {
-        let mut encoder = device.create_command_encoder(&Default::default());
-        let globals = frame.globals(self.width, self.height);
-        renderer.draw(device, queue, &mut encoder, self.target(), mesh, &globals, frame.shading());
-        self.read(device, queue, encoder)
-    }
-
-    /// Copies the colour target into the readback buffer at the end of `encoder`, submits, waits.
-    pub fn read(
-        &self,
-        device: &wgpu::Device,
-        queue: &wgpu::Queue,
-        mut encoder: wgpu::CommandEncoder,
-    ) -> Result<Image, ReadbackError> {
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.color,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
-        );
-        queue.submit([encoder.finish()]);
-        let slice = self.readback.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| ReadbackError::Map(e.to_string()))?;
-        rx.recv().map_err(|e| ReadbackError::Map(e.to_string()))?.map_err(|e| ReadbackError::Map(e.to_string()))?;
-        let mut pixels = Vec::with_capacity(self.width as usize * self.height as usize);
-        {
-            let data = slice.get_mapped_range().map_err(|e| ReadbackError::Map(e.to_string()))?;
-            for row in data.chunks_exact(self.padded_row as usize) {
-                match self.format {
-                    LINEAR_FORMAT => {
-                        let float = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
-                        pixels.extend(
-                            row[..self.width as usize * 16]
-                                .chunks_exact(16)
-                                .map(|c| [float(&c[0..4]), float(&c[4..8]), float(&c[8..12]), float(&c[12..16])]),
-                        );
-                    }
-                    _ => pixels.extend(
-                        row[..self.width as usize * 4]
-                            .chunks_exact(4)
-                            .map(|c| [c[0], c[1], c[2], c[3]].map(|b| f32::from(b) / 255.0)),
-                    ),
-                }
-            }
-        }
-        self.readback.unmap();
-        Ok(Image { width: self.width, height: self.height, pixels })
     }
 }
 

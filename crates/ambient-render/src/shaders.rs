@@ -113,6 +113,23 @@ mod tests {
         }
     }
 
+    /// The material has one set of names: WGSL's `Material` has exactly the fields of
+    /// `ambient_core::models::Material`, in order (the destructuring below fails to compile when a
+    /// Rust field is added, renamed or removed), and the uniform block carries them under the same names.
+    #[test]
+    fn material_has_one_name_in_rust_and_wgsl() {
+        let ambient_core::models::Material { i_a: _, k_a: _, k_d: _, k_s: _, n: _ } =
+            ambient_core::models::Material::default();
+        let rust = ["i_a", "k_a", "k_d", "k_s", "n"];
+        let module = validate("ambient.wgsl", &ambient_source());
+        let (_, members) = wgsl_layout(&module, "Material");
+        assert_eq!(members.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), rust);
+        let (_, globals) = wgsl_layout(&module, "Globals");
+        for name in rust {
+            assert!(globals.iter().any(|(n, _)| n == name), "Globals has no {name}");
+        }
+    }
+
     /// The Rust `ConeLutParams` and the WGSL struct have the same size and field offsets.
     #[test]
     fn cone_lut_params_layout_matches_wgsl() {

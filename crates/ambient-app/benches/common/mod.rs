@@ -12,9 +12,9 @@ use glam::Vec3;
 pub fn knot() -> (Scene, Vec<GpuVertex>) {
     let mut scene = Scene { source: "torus knot 100k".into(), ..Default::default() };
     shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50).add_to(&mut scene, (0, 0, 0));
-    let baked = bake(&scene, &BakeSettings { rays: 32, ..Default::default() }, &|_, _| true).expect("bake");
-    let vertices =
-        renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), bytemuck::cast_slice(&baked.vertices));
+    let baked =
+        bake(&scene, &BakeSettings { rays: 32, ..Default::default() }.validate().unwrap(), &|_, _| true).expect("bake");
+    let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &baked.vertices);
     (scene, vertices)
 }
 

@@ -1,0 +1,120 @@
+//! The `ambient` program as a library: [`main`] runs it, [`command`] describes its command line (for
+//! `cargo xtask completions` and `cargo xtask man`). Not a library for other programs: those use
+//! `ambient-core`, `ambient-bake` and `ambient-render`.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set by `-q`: status lines are not printed.
+static QUIET: AtomicBool = AtomicBool::new(false);
+
+/// Whether `-q` was given.
+fn quiet() -> bool {
+    QUIET.load(Ordering::Relaxed)
+}
+
+/// A status line ("wrote …"): standard error, so that standard output carries only data; silenced by `-q`.
+macro_rules! status {
+    ($($t:tt)*) => {
+        if !$crate::quiet() {
+            eprintln!($($t)*);
+        }
+    };
+}
+
+mod cmd_bake;
+mod cmd_eta;
+mod cmd_lut;
+mod cmd_plot;
+mod cmd_reference;
+mod cmd_render;
+mod images;
+mod spec;
+mod values;
+mod viewer;
+
+use clap::{CommandFactory, Parser, Subcommand};
+
+/// Ambient reflection as the paper computes it: the integral of the Lambert and Phong models over
+/// the unblocked directions above each point (Zhang & Gao), baked per vertex from glTF scenes,
+/// rendered on the GPU and checked against a CPU ground truth.
+#[derive(Parser)]
+#[command(name = "ambient", version, long_about = None)]
+struct Cli {
+    /// Without a subcommand: the viewer on the embedded default scene.
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Print no status lines ("wrote …") and only errors in the log.
+    #[arg(short, long, global = true, conflicts_with = "verbose")]
+    quiet: bool,
+    /// More log detail (-v: debug, -vv: trace).
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
+}
+
+/// The command line, for generating completions and the man page.
+pub fn command() -> clap::Command {
+    Cli::command()
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// The interactive viewer: live model toggle and parameters, background re-bake.
+    View(viewer::Args),
+    /// Render a baked scene headless on the GPU with one model or debug view (.png or .exr).
+    Render(cmd_render::Args),
+    /// The paper's Fig. 3: the same view in the three models side by side, labelled.
+    Figure3(cmd_render::FigureArgs),
+    /// Render the ground truth on the CPU: the exact ambient integral per pixel by Monte Carlo.
+    Reference(cmd_reference::Args),
+    /// Render each model on the GPU and the ground truth on the CPU; report RMSE and PSNR.
+    Compare(cmd_reference::CompareArgs),
+    /// Bake the per-vertex unblocked-cone data (V_u, V_c, bent normal, aperture) of a glTF scene.
+    Bake(cmd_bake::Args),
+    /// Print η(θ, n), the convex Phong ambient term of eq. (16), for every (θ, n) pair.
+    Eta(cmd_eta::Args),
+    /// Generate the η lookup texture (EXR + raw f32 + JSON metadata) and measure its error.
+    Lut(cmd_lut::Args),
+    /// Plot η against θ for several exponents (the paper's Fig. 1) as a PNG.
+    PlotEta(cmd_plot::Args),
+}
+
+/// Runs the program with the process's arguments.
+pub fn main() -> std::process::ExitCode {
+    // Before any thread exists (see the module's measurements).
+    let tuned = ambient_render::allocator::tune_for_software_rendering();
+    let cli = Cli::parse();
+    QUIET.store(cli.quiet, Ordering::Relaxed);
+    let level = match (cli.quiet, cli.verbose) {
+        (true, _) => "error",
+        (false, 0) => "info",
+        (false, 1) => "debug",
+        (false, _) => "trace",
+    };
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or(level)).init();
+    if !tuned {
+        log::debug!("glibc's trim threshold was not set (not glibc, or refused)");
+    }
+    match run(cli) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            // `{:#}` prints the whole context chain on one line: what was being done, then why.
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    let Some(command) = cli.command else { return viewer::run(&viewer::Args::defaults()) };
+    match command {
+        Command::View(args) => viewer::run(&args),
+        Command::Render(args) => cmd_render::run(&args),
+        Command::Figure3(args) => cmd_render::run_figure(&args),
+        Command::Reference(args) => cmd_reference::run(&args),
+        Command::Compare(args) => cmd_reference::run_compare(&args),
+        Command::Bake(args) => cmd_bake::run(&args),
+        Command::Eta(args) => cmd_eta::run(&args),
+        Command::Lut(args) => cmd_lut::run(&args),
+        Command::PlotEta(args) => cmd_plot::run(&args),
+    }
+}

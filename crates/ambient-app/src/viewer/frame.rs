@@ -1,0 +1,300 @@
+//! One frame of the window, in named steps: run the panel, apply what it asked for, acquire the
+//! swapchain image, draw the scene into the 3D region, draw (or copy the cached) panel, capture a
+//! screenshot if one is due, submit and present.
+
+use std::path::PathBuf;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use ambient_render::readback::Readback;
+use ambient_render::renderer::Frame;
+
+use super::gfx::{Gfx, PanelCache, ui_key};
+use super::orbit::Orbit;
+use super::panel::Actions;
+use super::screenshot::{copy_frame, save_frame, screenshot_path};
+use super::{App, PANEL_WIDTH};
+
+/// What the panel produced this frame.
+struct UiFrame {
+    actions: Actions,
+    shapes: Vec<egui::epaint::ClippedShape>,
+    pixels_per_point: f32,
+    /// egui's wish for the next repaint.
+    repaint: Duration,
+    /// A texture changed: the cached panel must be drawn again.
+    textures_changed: bool,
+}
+
+impl App {
+    /// Draws one frame.
+    pub(super) fn draw(&mut self, gfx: &mut Gfx) -> anyhow::Result<()> {
+        self.time_frame();
+        self.scripted_events();
+        let ui = self.run_ui(gfx);
+        self.apply(&ui.actions);
+        let Some(frame) = acquire(gfx) else { return Ok(()) };
+        let view = frame.texture.create_view(&Default::default());
+        let mut encoder = gfx.gpu.device.create_command_encoder(&Default::default());
+        self.draw_scene(gfx, &mut encoder, &view);
+        let extra = self.draw_panel(gfx, &mut encoder, &view, &frame.texture, &ui);
+        if self.mesh.is_some() {
+            self.frames_ready += 1;
+        }
+        let shot = self.capture(gfx, &mut encoder, &frame.texture, ui.actions.screenshot);
+        gfx.gpu.queue.submit(extra.into_iter().chain([encoder.finish()]));
+        if let Some((path, readback)) = shot {
+            self.save_screenshot(gfx, &path, &readback)?;
+        }
+        gfx.window.pre_present_notify();
+        gfx.gpu.queue.present(frame);
+        for id in self.pending_free.drain(..) {
+            gfx.egui_renderer.free_texture(&id);
+        }
+        if self.args.frames.is_some() || self.job.is_some() || ui.repaint.is_zero() {
+            gfx.window.request_redraw();
+        }
+        Ok(())
+    }
+
+    /// Runs the panel and the keyboard shortcuts, uploads egui's new textures and updates the 3D
+    /// region (what the panel leaves of the window, in physical pixels).
+    fn run_ui(&mut self, gfx: &mut Gfx) -> UiFrame {
+        let raw = gfx.egui_state.take_egui_input(&gfx.window);
+        let mut actions = Actions::default();
+        let mut region_points = egui::Rect::NOTHING;
+        let full = self.egui.clone().run_ui(raw, |ui| {
+            egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.panel(ui, &mut actions));
+            });
+            region_points = ui.available_rect_before_wrap();
+            if ui.input(|i| i.key_pressed(egui::Key::P) || i.key_pressed(egui::Key::F12))
+                && !ui.ctx().egui_wants_keyboard_input()
+            {
+                actions.screenshot = true;
+            }
+            if ui.input(|i| i.key_pressed(egui::Key::R)) && !ui.ctx().egui_wants_keyboard_input() {
+                actions.reset_camera = true;
+            }
+        });
+        let egui::FullOutput { platform_output, mut textures_delta, shapes, pixels_per_point: ppp, viewport_output } =
+            full;
+        gfx.egui_state.handle_platform_output(&gfx.window, platform_output);
+        // Texture uploads now, frees after this frame (or the next, if this one is skipped): egui
+        // requires every delta to be applied.
+        let textures_changed = !textures_delta.set.is_empty();
+        for (id, deltas) in textures_delta.set.drain() {
+            for delta in &deltas {
+                gfx.egui_renderer.update_texture(&gfx.gpu.device, &gfx.gpu.queue, id, delta);
+            }
+        }
+        self.pending_free.extend(textures_delta.free.drain());
+        let (w, h) = (gfx.config.width as f32, gfx.config.height as f32);
+        let x0 = (region_points.min.x * ppp).clamp(0.0, w);
+        let y0 = (region_points.min.y * ppp).clamp(0.0, h);
+        self.region = [
+            x0,
+            y0,
+            ((region_points.max.x * ppp).min(w) - x0).max(1.0),
+            ((region_points.max.y * ppp).min(h) - y0).max(1.0),
+        ];
+        let repaint = viewport_output.get(&egui::ViewportId::ROOT).map_or(Duration::MAX, |v| v.repaint_delay);
+        UiFrame { actions, shapes, pixels_per_point: ppp, repaint, textures_changed }
+    }
+
+    /// Cancel, re-bake, open, reset the view.
+    fn apply(&mut self, actions: &Actions) {
+        if actions.cancel
+            && let Some(job) = &self.job
+        {
+            job.cancel.store(true, Ordering::Relaxed);
+        }
+        if actions.rebake {
+            self.start(self.scene_path.clone());
+        }
+        if let Some(p) = &actions.open {
+            self.start(Some(p.clone()));
+        }
+        if actions.reset_camera
+            && let Some((_, b)) = &self.mesh
+        {
+            self.orbit = Some(Orbit::frame(*b, self.region[2] / self.region[3]));
+        }
+    }
+
+    /// The scene in the 3D region, or a black window while there is none yet.
+    fn draw_scene(&self, gfx: &Gfx, encoder: &mut wgpu::CommandEncoder, view: &wgpu::TextureView) {
+        let (device, queue) = (&gfx.gpu.device, &gfx.gpu.queue);
+        match (&self.mesh, &self.orbit) {
+            (Some((mesh, bounds)), Some(orbit)) => {
+                let cam = orbit.camera();
+                let f = Frame {
+                    camera: cam,
+                    clip: cam.clip_planes(bounds.0, bounds.1),
+                    model: self.model,
+                    material: self.material(),
+                    exposure: self.settings.exposure,
+                    use_color: self.settings.vertex_colors,
+                };
+                let globals = gfx.renderer.globals(&f, self.region[2] as u32, self.region[3] as u32);
+                gfx.renderer.draw_in(
+                    device,
+                    queue,
+                    encoder,
+                    (view, &gfx.depth),
+                    Some(self.region),
+                    mesh,
+                    &globals,
+                    f.shading(),
+                );
+            }
+            _ => {
+                encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("clear"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+            }
+        }
+    }
+
+    /// The panel: drawn into the cached texture only when its triangles change (or a texture did),
+    /// then copied into the frame — on lavapipe drawing it costs ~13 ms, copying it next to nothing.
+    /// Without copy support it is drawn straight into the frame. Returns egui's extra command buffers.
+    fn draw_panel(
+        &mut self,
+        gfx: &mut Gfx,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        frame: &wgpu::Texture,
+        ui: &UiFrame,
+    ) -> Vec<wgpu::CommandBuffer> {
+        let (device, queue) = (&gfx.gpu.device, &gfx.gpu.queue);
+        let ppp = ui.pixels_per_point;
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [gfx.config.width, gfx.config.height],
+            pixels_per_point: ppp,
+        };
+        let jobs = self.egui.tessellate(ui.shapes.clone(), ppp);
+        let panel_px = self.region[0].round() as u32;
+        let key = ui_key(&jobs, [gfx.config.width, gfx.config.height]);
+        let cached = gfx.panel_cache.as_ref().is_some_and(|c| c.key == key) && !ui.textures_changed;
+        let extra = if cached {
+            Vec::new()
+        } else {
+            let extra = gfx.egui_renderer.update_buffers(device, queue, encoder, &jobs, &screen);
+            let target = match &gfx.panel_cache {
+                Some(c) if gfx.can_copy => c.view.clone(),
+                _ if gfx.can_copy => {
+                    let cache = PanelCache::new(device, &gfx.config);
+                    let v = cache.view.clone();
+                    gfx.panel_cache = Some(cache);
+                    v
+                }
+                _ => view.clone(),
+            };
+            let load = if gfx.can_copy { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("egui"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &target,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            gfx.egui_renderer.render(&mut pass, &jobs, &screen);
+            drop(pass);
+            if let Some(c) = &mut gfx.panel_cache {
+                c.key = key;
+            }
+            extra
+        };
+        if let (Some(c), true) = (&gfx.panel_cache, gfx.can_copy && panel_px > 0) {
+            encoder.copy_texture_to_texture(
+                c.texture.as_image_copy(),
+                frame.as_image_copy(),
+                wgpu::Extent3d {
+                    width: panel_px.min(gfx.config.width),
+                    height: gfx.config.height,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
+        extra
+    }
+
+    /// A screenshot is due (the button or key, or a scripted run's last frame with `--screenshot`):
+    /// records the frame's copy and returns where it goes.
+    fn capture(
+        &mut self,
+        gfx: &Gfx,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::Texture,
+        asked: bool,
+    ) -> Option<(PathBuf, Readback)> {
+        let path = if asked {
+            screenshot_path()
+        } else if self.last_scripted_frame() {
+            self.args.screenshot.clone()?
+        } else {
+            return None;
+        };
+        if !gfx.can_capture {
+            self.error = Some("this window surface cannot be read back for screenshots".into());
+            return None;
+        }
+        Some((path, copy_frame(&gfx.gpu.device, encoder, frame)))
+    }
+
+    /// Writes a captured frame. A failure ends a scripted run; interactively it shows in the panel.
+    fn save_screenshot(&mut self, gfx: &Gfx, path: &std::path::Path, readback: &Readback) -> anyhow::Result<()> {
+        match save_frame(&gfx.gpu.device, readback, (gfx.config.width, gfx.config.height), gfx.config.format, path) {
+            Ok(()) => {
+                status!("wrote {}", path.display());
+                self.status = format!("wrote {}", path.display());
+            }
+            Err(e) if self.last_scripted_frame() => return Err(e),
+            Err(e) => self.error = Some(format!("{e:#}")),
+        }
+        Ok(())
+    }
+}
+
+/// The swapchain image to draw into, or `None` when this frame is skipped (the surface was
+/// reconfigured, or the window is minimized or covered).
+fn acquire(gfx: &mut Gfx) -> Option<wgpu::SurfaceTexture> {
+    match gfx.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(f) => Some(f),
+        wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
+            drop(f);
+            let size = gfx.window.inner_size();
+            gfx.resize(size.width, size.height);
+            None
+        }
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            let size = gfx.window.inner_size();
+            gfx.resize(size.width, size.height);
+            None
+        }
+        // Minimized, covered, or a driver hiccup: skip this frame.
+        _ => None,
+    }
+}

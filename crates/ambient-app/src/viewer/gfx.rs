@@ -1,0 +1,176 @@
+//! The window and everything drawn into it: surface, device, renderer, depth buffer, egui, and the
+//! cached panel texture.
+
+use std::sync::Arc;
+
+use ambient_render::gpu::GpuContext;
+use ambient_render::renderer::{self, Renderer};
+use anyhow::{Context, anyhow};
+use winit::event_loop::ActiveEventLoop;
+use winit::window::Window;
+
+/// The window and everything drawn into it.
+pub(super) struct Gfx {
+    pub(super) window: Arc<Window>,
+    pub(super) surface: wgpu::Surface<'static>,
+    pub(super) config: wgpu::SurfaceConfiguration,
+    pub(super) gpu: GpuContext,
+    pub(super) renderer: Renderer,
+    pub(super) depth: wgpu::TextureView,
+    pub(super) egui_renderer: egui_wgpu::Renderer,
+    pub(super) egui_state: egui_winit::State,
+    pub(super) can_capture: bool,
+    /// The swapchain accepts copies (for the cached panel).
+    pub(super) can_copy: bool,
+    pub(super) panel_cache: Option<PanelCache>,
+}
+
+/// The egui panel drawn once into a texture of the window's size and format.
+pub(super) struct PanelCache {
+    pub(super) texture: wgpu::Texture,
+    pub(super) view: wgpu::TextureView,
+    /// [`ui_key`] of what it holds.
+    pub(super) key: u64,
+}
+
+impl PanelCache {
+    pub(super) fn new(device: &wgpu::Device, config: &wgpu::SurfaceConfiguration) -> PanelCache {
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("panel cache"),
+            size: wgpu::Extent3d { width: config.width, height: config.height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: config.format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        PanelCache { texture, view, key: 0 }
+    }
+}
+
+/// A hash of egui's triangles and the window size: equal keys draw equal panels.
+pub(super) fn ui_key(jobs: &[egui::ClippedPrimitive], size: [u32; 2]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    size.hash(&mut h);
+    for job in jobs {
+        for v in [job.clip_rect.min.x, job.clip_rect.min.y, job.clip_rect.max.x, job.clip_rect.max.y] {
+            v.to_bits().hash(&mut h);
+        }
+        if let egui::epaint::Primitive::Mesh(m) = &job.primitive {
+            m.texture_id.hash(&mut h);
+            m.indices.hash(&mut h);
+            for v in &m.vertices {
+                (v.pos.x.to_bits(), v.pos.y.to_bits(), v.uv.x.to_bits(), v.uv.y.to_bits(), v.color.to_array())
+                    .hash(&mut h);
+            }
+        }
+    }
+    h.finish()
+}
+
+fn depth_view(device: &wgpu::Device, w: u32, h: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("window depth"),
+            size: wgpu::Extent3d { width: w.max(1), height: h.max(1), depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: renderer::DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
+impl Gfx {
+    pub(super) fn new(event_loop: &ActiveEventLoop, egui: &egui::Context, size: (u32, u32)) -> anyhow::Result<Gfx> {
+        let window = Arc::new(
+            event_loop
+                .create_window(
+                    Window::default_attributes()
+                        .with_title("ambient — generalised ambient reflection")
+                        .with_inner_size(winit::dpi::LogicalSize::new(size.0, size.1)),
+                )
+                .context("creating the window")?,
+        );
+        let instance = GpuContext::instance();
+        let surface = instance.create_surface(window.clone()).context("creating the window's GPU surface")?;
+        let gpu = GpuContext::with_instance(instance, Some(&surface))?;
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(wgpu::TextureFormat::is_srgb)
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| anyhow!("the window surface offers no format"))?;
+        let can_capture = caps.usages.contains(wgpu::TextureUsages::COPY_SRC);
+        let can_copy = caps.usages.contains(wgpu::TextureUsages::COPY_DST);
+        let px = window.inner_size();
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | if can_capture { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() }
+                | if can_copy { wgpu::TextureUsages::COPY_DST } else { wgpu::TextureUsages::empty() },
+            format,
+            width: px.width.max(1),
+            height: px.height.max(1),
+            present_mode: wgpu::PresentMode::AutoNoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&gpu.device, &config);
+        let luts = ambient_render::default_lut::load_all()?;
+        let renderer = Renderer::new(&gpu.device, &gpu.queue, &luts, format)?;
+        let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let egui_state = egui_winit::State::new(
+            egui.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        log::info!("viewer on {} ({format:?})", gpu.adapter_name());
+        let depth = depth_view(&gpu.device, config.width, config.height);
+        Ok(Gfx {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+            depth,
+            egui_renderer,
+            egui_state,
+            can_capture,
+            can_copy,
+            panel_cache: None,
+        })
+    }
+
+    pub(super) fn resize(&mut self, w: u32, h: u32) {
+        if w == 0 || h == 0 {
+            return;
+        }
+        self.config.width = w;
+        self.config.height = h;
+        self.surface.configure(&self.gpu.device, &self.config);
+        self.depth = depth_view(&self.gpu.device, w, h);
+        self.panel_cache = None;
+    }
+}
+
+/// The embedded fonts (no system fonts needed).
+pub(super) fn install_fonts(ctx: &egui::Context) {
+    let mut fonts = egui::FontDefinitions::empty();
+    fonts.font_data.insert("ubuntu".into(), Arc::new(egui::FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT)));
+    fonts.font_data.insert("hack".into(), Arc::new(egui::FontData::from_static(epaint_default_fonts::HACK_REGULAR)));
+    fonts.families.insert(egui::FontFamily::Proportional, vec!["ubuntu".into(), "hack".into()]);
+    fonts.families.insert(egui::FontFamily::Monospace, vec!["hack".into(), "ubuntu".into()]);
+    ctx.set_fonts(fonts);
+}

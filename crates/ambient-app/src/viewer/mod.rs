@@ -1,0 +1,207 @@
+//! `ambient view` (and `ambient` with no arguments): the interactive viewer — a winit window, a
+//! wgpu surface, the scene renderer in the 3D region and an egui side panel with the models,
+//! parameters, bake settings, a background re-bake with progress and Cancel, file opening, camera,
+//! frame time and screenshots.
+//!
+//! Loading and baking run on a worker thread (a rayon pool one thread smaller than the machine, so
+//! the UI thread keeps a core); the window keeps drawing the old scene until the new one is ready.
+//! With no display server the viewer says so and renders the default scene to a PNG instead.
+//!
+//! The rooms: `shell` (winit's application handler: init, resize, input, render), `frame` (one
+//! frame in named steps), `panel` (the egui side panel), `orbit` (the camera), `settings` (what
+//! persists), `jobs` (background loading and baking), `gfx` (window, surface, renderer, panel
+//! cache), `script` (scripted runs for tests and benchmarks), `screenshot`.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use ambient_bake::bake::BakeSettings;
+use ambient_core::models::Model;
+use ambient_render::renderer::{self, GpuMesh};
+use anyhow::Context;
+use glam::Vec3;
+use winit::event::MouseButton;
+use winit::event_loop::{EventLoop, EventLoopProxy};
+
+use crate::cmd_bake::BakeArgs;
+
+mod frame;
+mod gfx;
+mod jobs;
+mod orbit;
+mod panel;
+mod screenshot;
+mod script;
+mod settings;
+mod shell;
+
+use gfx::{Gfx, install_fonts};
+use jobs::{Job, Wake};
+use orbit::Orbit;
+use settings::{Settings, load_settings};
+
+/// Width of the side panel in logical pixels.
+pub const PANEL_WIDTH: f32 = 300.0;
+
+/// `K:MODEL`.
+fn parse_switch(s: &str) -> Result<(u32, Model), String> {
+    let (k, m) = s.split_once(':').ok_or_else(|| format!("'{s}': expected FRAME:MODEL, e.g. 10:lambert"))?;
+    let k = k.parse::<u32>().map_err(|_| format!("'{s}': the frame must be a whole number"))?;
+    Ok((k, m.parse::<Model>().map_err(|e| e.to_string())?))
+}
+
+/// Open the interactive viewer.
+#[derive(clap::Args, Clone, Debug)]
+pub struct Args {
+    /// The scene: a .gltf or .glb file. Default: the embedded scene.
+    pub scene: Option<PathBuf>,
+    /// The model shown first (default: the last one used, else phong).
+    #[arg(long, value_parser = crate::values::names::<Model>(&Model::NAMES))]
+    pub model: Option<Model>,
+    /// Run this many frames once the scene is ready, then exit (for tests and benchmarks; settings
+    /// are then neither read nor written).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u32>,
+    /// With --frames: write the last frame, panel included, to this PNG.
+    #[arg(long, value_name = "FILE", requires = "frames")]
+    pub screenshot: Option<PathBuf>,
+    /// With --frames: switch to MODEL at frame K.
+    #[arg(long, value_name = "K:MODEL", value_parser = parse_switch, requires = "frames")]
+    pub switch_model_at: Option<(u32, Model)>,
+    /// With --frames: start a fresh re-bake (bypassing the cache) at frame K, to measure the frame
+    /// time while a bake runs.
+    #[arg(long, value_name = "K", requires = "frames")]
+    pub rebake_at: Option<u32>,
+    /// Window size in logical pixels.
+    #[arg(long, value_name = "WxH", value_parser = crate::cmd_render::parse_size, default_value = "1280x720")]
+    pub window: (u32, u32),
+    #[command(flatten)]
+    pub bake: BakeArgs,
+}
+
+impl Args {
+    /// The options of a plain `ambient view`.
+    pub fn defaults() -> Args {
+        #[derive(clap::Parser)]
+        struct Only {
+            #[command(flatten)]
+            view: Args,
+        }
+        <Only as clap::Parser>::parse_from(["ambient"]).view
+    }
+}
+
+/// The viewer's state: options, remembered settings, the scene on the GPU, the job in progress,
+/// the camera, input, and frame-time bookkeeping.
+struct App {
+    args: Args,
+    persist: bool,
+    settings: Settings,
+    model: Model,
+    egui: egui::Context,
+    gfx: Option<Gfx>,
+    proxy: EventLoopProxy<Wake>,
+    mesh: Option<(GpuMesh, (Vec3, Vec3))>,
+    scene_label: String,
+    scene_path: Option<PathBuf>,
+    path_field: String,
+    job: Option<Job>,
+    error: Option<String>,
+    status: String,
+    orbit: Option<Orbit>,
+    /// The 3D region in physical pixels `(x, y, w, h)`.
+    region: [f32; 4],
+    drag: Option<(MouseButton, (f64, f64))>,
+    cursor: (f64, f64),
+    last_frame: Option<Instant>,
+    frame_ms: f32,
+    frames_ready: u32,
+    frame_times: Vec<f32>,
+    exit: Option<anyhow::Result<()>>,
+    pending_free: Vec<egui::TextureId>,
+    shown_ms: f32,
+    shown_at: Option<Instant>,
+    baking_times: Vec<f32>,
+}
+
+/// Runs the viewer; without a display, renders the default view to a PNG instead.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let event_loop = match EventLoop::<Wake>::with_user_event().build() {
+        Ok(l) => l,
+        Err(e) => return no_display(args, &e.to_string()),
+    };
+    let persist = args.frames.is_none();
+    let mut settings = if persist { load_settings() } else { Settings::default() };
+    // Command-line bake options override the remembered ones when given; scripted runs use them alone.
+    if !persist || args.bake.rays != BakeSettings::default().rays {
+        settings.rays = args.bake.rays;
+    }
+    if !persist || args.bake.max_distance.is_some() {
+        settings.max_distance = args.bake.max_distance;
+    }
+    if !persist || args.bake.max_edge.is_some() {
+        settings.max_edge = args.bake.max_edge;
+    }
+    let model = args.model.or_else(|| Model::from_name(&settings.model)).unwrap_or(Model::Phong);
+    let egui = egui::Context::default();
+    install_fonts(&egui);
+    let mut app = App {
+        args: args.clone(),
+        persist,
+        settings,
+        model,
+        egui,
+        gfx: None,
+        proxy: event_loop.create_proxy(),
+        mesh: None,
+        scene_label: "loading…".into(),
+        scene_path: None,
+        path_field: args.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+        job: None,
+        error: None,
+        status: String::new(),
+        orbit: None,
+        region: [0.0, 0.0, 1.0, 1.0],
+        drag: None,
+        cursor: (0.0, 0.0),
+        last_frame: None,
+        frame_ms: 0.0,
+        frames_ready: 0,
+        frame_times: Vec::new(),
+        exit: None,
+        pending_free: Vec::new(),
+        shown_ms: 0.0,
+        shown_at: None,
+        baking_times: Vec::new(),
+    };
+    event_loop.run_app(&mut app).context("running the window's event loop")?;
+    app.exit.unwrap_or(Ok(()))
+}
+
+/// No display server: say so and render the default view headless.
+fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
+    eprintln!("no display server is reachable ({why}); rendering the view to a PNG instead");
+    let out = args.screenshot.clone().unwrap_or_else(|| PathBuf::from("ambient-view.png"));
+    let (scene, bake) = crate::cmd_render::prepare(args.scene.as_deref(), &args.bake)?;
+    let gpu = crate::cmd_render::Gpu::new(&scene, &bake)?;
+    let size = args.window;
+    let model = args.model.unwrap_or(Model::Phong);
+    let view = crate::cmd_render::ViewArgs::defaults();
+    let image = gpu.render(&gpu.renderer(renderer::DISPLAY_FORMAT)?, &view.frame(model, &gpu.mesh, size)?, size)?;
+    crate::images::write_png(&out, size.0, size.1, &image.pixels)?;
+    status!("wrote {} ({model} on {})", out.display(), gpu.ctx.adapter_name());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn switch_argument_parses() {
+        assert_eq!(parse_switch("10:lambert"), Ok((10, Model::Lambert)));
+        assert!(parse_switch("lambert").is_err());
+        assert!(parse_switch("x:phong").is_err());
+        assert!(parse_switch("3:glossy").unwrap_err().contains("unknown value 'glossy'"));
+    }
+}

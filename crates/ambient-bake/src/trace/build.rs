@@ -1,0 +1,153 @@
+//! The bake's BVH: obvhs's build with padded primitive boxes, then its compressed nodes decoded to
+//! float boxes ([`WideNode`]), renumbered depth-first and shrunk to their geometry.
+
+use glam::Vec3A;
+use obvhs::BvhBuildParams;
+use obvhs::aabb::Aabb;
+use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
+use obvhs::ploc::PlocBuilder;
+use obvhs::splits::split_aabbs_preset;
+use obvhs::triangle::Triangle;
+
+/// One BVH node with its eight child boxes as floats, structure of arrays: children 0–3 and 4–7
+/// load as two `Vec4`s per bound (SSE on x86). obvhs's compressed nodes spend most of a node visit turning
+/// their 8-bit child planes into floats; decoding them once at build time removes that from every
+/// visit. The boxes start as obvhs's conservative quantised ones and are then shrunk to their
+/// geometry ([`tighten`]), so nothing is lost. Aligned to a cache
+/// line, a node is exactly four (233 bytes padded to 256), which [`super::arch::prefetch_node`] asks for.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+pub(super) struct WideNode {
+    pub(super) lo: [[f32; 8]; 3],
+    pub(super) hi: [[f32; 8]; 3],
+    /// Internal child: node index; leaf child: first primitive (BVH order).
+    pub(super) child: [u32; 8],
+    /// Leaf child: number of primitives; internal child: 0.
+    pub(super) count: [u8; 8],
+    /// Bit `c`: child `c` exists.
+    pub(super) valid: u8,
+}
+
+/// The nodes renumbered in depth-first order (the root stays 0): a ray's descent then reads memory
+/// mostly forwards, which the hardware prefetcher follows.
+pub(super) fn depth_first(nodes: Vec<WideNode>) -> Vec<WideNode> {
+    if nodes.is_empty() {
+        return nodes;
+    }
+    let mut order = Vec::with_capacity(nodes.len());
+    let mut stack = vec![0u32];
+    while let Some(i) = stack.pop() {
+        order.push(i);
+        let n = &nodes[i as usize];
+        for c in (0..8).rev() {
+            if n.valid & (1 << c) != 0 && n.count[c] == 0 {
+                stack.push(n.child[c]);
+            }
+        }
+    }
+    let mut new_index = vec![0u32; nodes.len()];
+    for (new, &old) in order.iter().enumerate() {
+        new_index[old as usize] = new as u32;
+    }
+    order
+        .iter()
+        .map(|&old| {
+            let mut n = nodes[old as usize];
+            for c in 0..8 {
+                if n.valid & (1 << c) != 0 && n.count[c] == 0 {
+                    n.child[c] = new_index[n.child[c] as usize];
+                }
+            }
+            n
+        })
+        .collect()
+}
+
+/// Shrinks every child box to the box of what lies under it: for a leaf, its triangles' boxes
+/// (`prim_box`, padded as in the build); for an internal child, its own children's shrunk boxes,
+/// intersected with the decoded box. obvhs quantises child boxes outwards to 8 bits of the parent's
+/// extent (a power of two); shrinking took the single-ray walks from 554 to 540 instructions per ray
+/// on the `--sample` run. The shrunk boxes still contain every triangle (and every spatial-split fragment) with its padding,
+/// since both boxes they are cut from do, so no hit is lost. `nodes` must be in depth-first order
+/// (children after their parent).
+pub(super) fn tighten(nodes: &mut [WideNode], prim_box: impl Fn(u32) -> Aabb) {
+    let mut own = vec![Aabb::empty(); nodes.len()];
+    for k in (0..nodes.len()).rev() {
+        let mut n = nodes[k];
+        let mut union = Aabb::empty();
+        for c in 0..8 {
+            if n.valid & (1 << c) == 0 {
+                continue;
+            }
+            let inner = if n.count[c] == 0 {
+                own[n.child[c] as usize]
+            } else {
+                (n.child[c]..n.child[c] + u32::from(n.count[c])).fold(Aabb::empty(), |b, i| b.union(&prim_box(i)))
+            };
+            let lo = Vec3A::new(n.lo[0][c], n.lo[1][c], n.lo[2][c]).max(inner.min);
+            let hi = Vec3A::new(n.hi[0][c], n.hi[1][c], n.hi[2][c]).min(inner.max);
+            for a in 0..3 {
+                n.lo[a][c] = lo[a];
+                n.hi[a][c] = hi[a];
+            }
+            union = union.union(&Aabb::new(lo, hi));
+        }
+        own[k] = union;
+        nodes[k] = n;
+    }
+}
+
+impl WideNode {
+    pub(super) fn decode(n: &obvhs::cwbvh::node::CwBvhNode) -> Self {
+        let ext = n.compute_extent();
+        let p = Vec3A::from(n.p);
+        let mut w = WideNode { lo: [[0.0; 8]; 3], hi: [[0.0; 8]; 3], child: [0; 8], count: [0; 8], valid: 0 };
+        for c in 0..8 {
+            if n.is_child_empty(c) {
+                continue;
+            }
+            let lo = p + ext * Vec3A::new(n.child_min_x[c] as f32, n.child_min_y[c] as f32, n.child_min_z[c] as f32);
+            let hi = p + ext * Vec3A::new(n.child_max_x[c] as f32, n.child_max_y[c] as f32, n.child_max_z[c] as f32);
+            for k in 0..3 {
+                w.lo[k][c] = lo[k];
+                w.hi[k][c] = hi[k];
+            }
+            if n.is_leaf(c) {
+                let (start, count) = n.child_primitives(c);
+                w.child[c] = start;
+                w.count[c] = count as u8;
+            } else {
+                w.child[c] = n.child_node_index(c);
+            }
+            w.valid |= 1 << c;
+        }
+        w
+    }
+}
+
+/// obvhs's `build_cwbvh_from_tris`, with every primitive box (after the spatial pre-splits)
+/// padded by `pad` on all sides.
+pub(super) fn build_padded(tris: &[Triangle], params: BvhBuildParams, pad: f32) -> CwBvh {
+    let mut aabbs: Vec<Aabb> = tris.iter().map(Triangle::aabb).collect();
+    let mut indices: Vec<u32> = (0..tris.len() as u32).collect();
+    if params.pre_split && !tris.is_empty() {
+        let largest = aabbs.iter().map(Aabb::half_area).fold(0.0f32, f32::max);
+        let average = aabbs.iter().map(Aabb::half_area).sum::<f32>() / aabbs.len() as f32;
+        split_aabbs_preset(&mut aabbs, &mut indices, tris, average, largest);
+    }
+    for a in &mut aabbs {
+        *a = Aabb::new(a.min - pad, a.max + pad);
+    }
+    let mut bvh2 = PlocBuilder::with_capacity(aabbs.len()).build(
+        params.ploc_search_distance,
+        &aabbs,
+        indices,
+        params.sort_precision,
+        params.search_depth_threshold,
+    );
+    bvh2.uses_spatial_splits = params.pre_split;
+    ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
+    bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false)
+}

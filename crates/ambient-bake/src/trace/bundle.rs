@@ -1,0 +1,490 @@
+//! The bundle walk ([`Tracer::occluded_bundle`]): up to 64 rays that share an origin traverse the
+//! BVH together, regrouped into direction-coherent quads with bounding cones, and hand subtrees that
+//! few rays reach to the single-ray walk.
+
+use glam::{Vec3, Vec3A, Vec4};
+use obvhs::rt_triangle::RtTriangle;
+
+use super::arch::{prefetch_node, prefetch_tris};
+use super::single::lanes;
+use super::{BOX_PADDING, FP_BAND, OBVHS_NODE_EPSILON, STACK, Tracer};
+
+/// Most rays in one [`Bundle`].
+pub const BUNDLE: usize = 64;
+
+/// Up to [`BUNDLE`] rays that share one origin, in structure-of-arrays form for [`Tracer::occluded_bundle`].
+#[derive(Clone)]
+pub struct Bundle {
+    origin: Vec3A,
+    /// A unit vector `n` with `d · n ≥ 0` for every ray `d`, when known: geometry entirely more than
+    /// `FP_BAND` behind the plane through the origin with normal `n` cannot block any ray, and is skipped.
+    normal: Option<Vec3A>,
+    len: usize,
+    /// Directions, x/y/z; quad `q` (rays `4q..4q + 4`) loads as one `Vec4`.
+    dir: [[f32; BUNDLE]; 3],
+}
+
+/// A bundle's rays as the traversal reads them: regrouped (see [`Grouped`]), with reciprocals.
+pub(super) struct Quads {
+    pub(super) origin: Vec3A,
+    pub(super) normal: Option<Vec3A>,
+    pub(super) len: usize,
+    /// Directions and their reciprocals, x/y/z; quad `q` (rays `4q..4q + 4`) loads as one `Vec4`.
+    pub(super) dir: [[f32; BUNDLE]; 3],
+    pub(super) inv: [[f32; BUNDLE]; 3],
+}
+
+impl Quads {
+    /// Ray `i`'s reciprocal direction (obvhs's `safe_inverse`, as `Ray::new` computes it).
+    pub(super) fn inverse(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.inv[0][i], self.inv[1][i], self.inv[2][i])
+    }
+
+    pub(super) fn direction(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
+    }
+}
+
+/// obvhs's `safe_inverse` on four lanes, bit for bit: `1/x`, or `±1/ε` where `|x| ≤ ε`.
+#[inline(always)]
+pub(super) fn safe_inverse4(x: Vec4) -> Vec4 {
+    let small = x.abs().cmple(Vec4::splat(f32::EPSILON));
+    Vec4::select(small, x.signum() / f32::EPSILON, Vec4::ONE / x)
+}
+
+/// Lanes of four in a bundle.
+pub(super) const QUADS: usize = BUNDLE / 4;
+
+impl Bundle {
+    /// An empty bundle from `origin` (tracer frame).
+    pub fn new(origin: Vec3A) -> Self {
+        Bundle { origin, normal: None, len: 0, dir: [[0.0; BUNDLE]; 3] }
+    }
+
+    /// An empty bundle of rays in the hemisphere around the unit `normal`: what lies wholly behind
+    /// the origin's tangent plane is skipped (a ray pushed outside the hemisphere turns this off).
+    pub fn hemisphere(origin: Vec3A, normal: Vec3A) -> Self {
+        Bundle { normal: Some(normal), ..Bundle::new(origin) }
+    }
+
+    /// Empties the bundle and moves its origin (and hemisphere).
+    pub fn reset(&mut self, origin: Vec3A, normal: Option<Vec3A>) {
+        self.origin = origin;
+        self.normal = normal;
+        self.len = 0;
+    }
+
+    /// Adds a unit direction; returns false (and adds nothing) when the bundle is full.
+    pub fn push(&mut self, d: Vec3A) -> bool {
+        if self.len == BUNDLE {
+            return false;
+        }
+        if self.normal.is_some_and(|n| n.dot(d) < 0.0) {
+            self.normal = None;
+        }
+        let (i, a) = (self.len, d.to_array());
+        for (k, &x) in a.iter().enumerate() {
+            self.dir[k][i] = x;
+        }
+        self.len += 1;
+        true
+    }
+
+    /// Number of rays.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the bundle has no rays.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// An origin this far inside a box (every side) is at least this far from leaving it along any
+/// direction: twice obvhs's entry clamp, so every ray meets the box under the slab test's rules.
+pub(super) const INSIDE_MARGIN: f32 = 2.0 * OBVHS_NODE_EPSILON;
+
+/// Bit `q` set when quad `q` (rays `4q..4q+4`) has a ray in `mask`.
+#[inline(always)]
+pub(super) fn quads_of(mask: u64) -> u32 {
+    // Fold each nibble onto its lowest bit, then gather those bits, doubling the run each step.
+    let m = mask | (mask >> 1);
+    let m = (m | (m >> 2)) & 0x1111_1111_1111_1111;
+    let m = (m | (m >> 3)) & 0x0303_0303_0303_0303;
+    let m = (m | (m >> 6)) & 0x000F_000F_000F_000F;
+    let m = (m | (m >> 12)) & 0x0000_00FF_0000_00FF;
+    ((m | (m >> 24)) & 0xFFFF) as u32
+}
+
+/// A bundle's rays reordered so that the four rays of each quad point close together, with a cone
+/// around each quad's directions: a box outside a quad's cone widened by the box's angular radius is
+/// missed by all four rays, so their slab tests are skipped. Grouped ray `k` is the caller's `perm[k]`.
+pub(super) struct Grouped {
+    pub(super) rays: Quads,
+    pub(super) perm: [u8; BUNDLE],
+    /// Quad `q`'s cone axis (unit), component `k`: `axis[k][q]`.
+    pub(super) axis: [[f32; QUADS]; 3],
+    /// Cosine and sine of each quad's cone half-angle `φ`, with margin; a quad whose cone is 90° or
+    /// wider has sine `∞` (every box passes), so `φ < 90°` wherever the test applies.
+    pub(super) cos: [f32; QUADS],
+    pub(super) sin: [f32; QUADS],
+}
+
+impl Grouped {
+    // Out of line: inlined into the bundle walk it measured 1125 instead of 1116 instructions per ray
+    // on the `--sample` run.
+    #[inline(never)]
+    pub(super) fn new(b: &Bundle) -> Self {
+        let n = b.len;
+        // Sort key: the Morton code of the direction's octahedral map, in the frame of the bundle's
+        // hemisphere when it has one (its rays then fill the map's inner diamond, without seams).
+        let (t, bt, nz) = match b.normal {
+            Some(nrm) => {
+                let (t, bt) = crate::sampling::basis(Vec3::from(nrm));
+                (Vec3A::from(t), Vec3A::from(bt), nrm)
+            }
+            None => (Vec3A::X, Vec3A::Y, Vec3A::Z),
+        };
+        // Counting sort by the Morton index of an 8 × 8 grid over the map: no data-dependent branches
+        // (a comparison sort's mispredictions cost more than the cone test saves).
+        let mut cell = [0u8; BUNDLE];
+        let mut start = [0u8; 65];
+        let splat3 = |v: Vec3A| (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+        let (t, bt, nz) = (splat3(t), splat3(bt), splat3(nz));
+        for q in 0..n.div_ceil(4) {
+            let (dx, dy, dz) = (lanes(&b.dir[0], q), lanes(&b.dir[1], q), lanes(&b.dir[2], q));
+            let x = dx * t.0 + dy * t.1 + dz * t.2;
+            let y = dx * bt.0 + dy * bt.1 + dz * bt.2;
+            let z = dx * nz.0 + dy * nz.1 + dz * nz.2;
+            let s = (x.abs() + y.abs() + z.abs()).max(Vec4::splat(1e-30)).recip();
+            let (u, v) = (x * s, y * s);
+            // The lower half folded over the diamond's edges (octahedral map).
+            let lower = z.cmplt(Vec4::ZERO);
+            let u2 = Vec4::select(lower, (Vec4::ONE - v.abs()).copysign(u), u);
+            let v2 = Vec4::select(lower, (Vec4::ONE - u.abs()).copysign(v), v);
+            let grid = |w: Vec4| ((w + Vec4::ONE) * 4.0).clamp(Vec4::ZERO, Vec4::splat(7.0)).floor();
+            let index = (grid(u2) + grid(v2) * 8.0).to_array();
+            for (l, &i) in index.iter().enumerate().take(n - 4 * q) {
+                let c = MORTON_8X8[i as usize];
+                cell[4 * q + l] = c;
+                start[usize::from(c) + 1] += 1;
+            }
+        }
+        for c in 1..start.len() {
+            start[c] += start[c - 1];
+        }
+        let mut g = Grouped {
+            rays: Quads {
+                origin: b.origin,
+                normal: b.normal,
+                len: n,
+                dir: [[0.0; BUNDLE]; 3],
+                inv: [[0.0; BUNDLE]; 3],
+            },
+            perm: [0; BUNDLE],
+            axis: [[0.0; QUADS]; 3],
+            cos: [0.0; QUADS],
+            sin: [f32::INFINITY; QUADS],
+        };
+        for (i, &c) in cell.iter().enumerate().take(n) {
+            let k = usize::from(start[usize::from(c)]);
+            start[usize::from(c)] += 1;
+            g.perm[k] = i as u8;
+            for c in 0..3 {
+                g.rays.dir[c][k] = b.dir[c][i];
+            }
+        }
+        // The same reciprocals obvhs's `Ray::new` takes, so node tests agree with the single-ray path.
+        for q in 0..n.div_ceil(4) {
+            for c in 0..3 {
+                let inv = safe_inverse4(lanes(&g.rays.dir[c], q)).to_array();
+                g.rays.inv[c][4 * q..4 * q + 4].copy_from_slice(&inv);
+            }
+        }
+        for q in 0..n.div_ceil(4) {
+            let dirs = (4 * q..(4 * q + 4).min(n)).map(|k| g.rays.direction(k));
+            let sum: Vec3A = dirs.clone().sum();
+            let axis = sum.normalize_or_zero();
+            // Margin: the cone must contain every direction despite rounding in this test and in the slab test.
+            let cos = dirs.map(|d| axis.dot(d)).fold(1.0f32, f32::min) - 1e-4;
+            for c in 0..3 {
+                g.axis[c][q] = axis[c];
+            }
+            if axis != Vec3A::ZERO && cos > 0.0 {
+                g.cos[q] = cos;
+                g.sin[q] = (1.0 - cos * cos).max(0.0).sqrt();
+            }
+        }
+        g
+    }
+
+    /// Which quads' cones can reach the box `[lo, hi]` (given relative to the origin): bit `q` for quad `q`.
+    /// The box lies in a ball of radius `r` around its centre `c`, which the origin sees under the
+    /// half-angle `β` (`sin β = r/|c|`); a ray within `φ` of the axis `a` can only meet the ball when the
+    /// angle between `a` and `c` is at most `φ + β`, i.e. `a · c ≥ |c| cos(φ + β) = cos φ √(|c|² − r²) − sin φ r`
+    /// (`cos` falls monotonically there: `φ < 90°`, and `β < 90°` with the origin outside the ball).
+    #[inline(always)]
+    pub(super) fn cone_quads(&self, lo: Vec3A, hi: Vec3A) -> u32 {
+        let c = (lo + hi) * 0.5;
+        // Padded against rounding (tracer frame: coordinates of order 1).
+        let r = (hi - lo).length() * 0.5 * (1.0 + 1e-4) + 1e-6;
+        let d2 = c.length_squared();
+        if d2 <= r * r {
+            return u32::MAX;
+        }
+        let l = Vec4::splat((d2 - r * r).sqrt());
+        let rr = Vec4::splat(r);
+        let (cx, cy, cz) = (Vec4::splat(c.x), Vec4::splat(c.y), Vec4::splat(c.z));
+        let mut out = 0u32;
+        for h in 0..4 {
+            let dot = lanes(&self.axis[0], h) * cx + lanes(&self.axis[1], h) * cy + lanes(&self.axis[2], h) * cz;
+            let rhs = lanes(&self.cos, h) * l - lanes(&self.sin, h) * rr;
+            out |= dot.cmpge(rhs).bitmask() << (4 * h);
+        }
+        out
+    }
+}
+
+/// Cell `u + 8v` of an 8 × 8 grid → its Morton index (the bits of `u` and `v` interleaved).
+pub(super) const MORTON_8X8: [u8; 64] = {
+    let mut table = [0u8; 64];
+    let mut i = 0;
+    while i < 64 {
+        let (u, v) = (i % 8, i / 8);
+        let mut m = 0;
+        let mut bit = 0;
+        while bit < 3 {
+            m |= ((u >> bit) & 1) << (2 * bit) | ((v >> bit) & 1) << (2 * bit + 1);
+            bit += 1;
+        }
+        table[i] = m as u8;
+        i += 1;
+    }
+    table
+};
+
+/// Below this many live rays a bundle's subtree is finished ray by ray: the single-ray node test
+/// beats a bundle step that few lanes use. Paired in-process timing on the whole 100k knot: 24 is
+/// 4% faster than 16, and 20 and 32 are like 24 (docs/performance.md). Instructions per ray on the knot sample
+/// (cachegrind) barely move: 8 → 1142, 16 → 1087, 24 → 1092 at an earlier stage of the code.
+const BUNDLE_MIN_RAYS: u32 = 24;
+
+impl Tracer {
+    /// [`Tracer::occluded`] for every ray of `bundle` at once; bit `i` of the result is set when ray `i`
+    /// is blocked. Same answers as the single-ray query, faster for rays that share their origin: the
+    /// bundle walks the BVH together while many of its rays are alive in a subtree, testing each
+    /// child box against the quads of rays whose cones reach it, with the origin's offset computed
+    /// once, and hands subtrees that only a few rays reach to the single-ray traversal.
+    pub fn occluded_bundle(&self, bundle: &Bundle, tmax: f32, near: f32) -> u64 {
+        let n = bundle.len;
+        if n == 0 || self.wide.is_empty() {
+            return 0;
+        }
+        let grouped = Grouped::new(bundle);
+        let blocked = self.occluded_grouped_dispatch(&grouped, tmax, near);
+        let mut out = 0u64;
+        let mut m = blocked;
+        while m != 0 {
+            let k = m.trailing_zeros() as usize;
+            m &= m - 1;
+            out |= 1u64 << grouped.perm[k];
+        }
+        out
+    }
+
+    /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`). `W8`: the wide
+    /// forms of the box tests, for the AVX-512 build.
+    #[inline(always)]
+    pub(super) fn occluded_grouped<const W8: bool>(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+        let bundle = &g.rays;
+        let n = bundle.len;
+        let tmax_nodes = tmax.max(BOX_PADDING);
+        let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let mut alive = all;
+        // Node and the rays that go on into it; at most 7 pending siblings per level (STACK).
+        let mut stack = [(0u32, 0u64); STACK];
+        let mut ray_stack = [0u32; STACK];
+        stack[0] = (0, all);
+        let mut sp = 1;
+        let o = bundle.origin;
+        while sp > 0 {
+            sp -= 1;
+            let (ni, mask) = stack[sp];
+            let mask = mask & alive;
+            if mask == 0 {
+                continue;
+            }
+            if mask.count_ones() < BUNDLE_MIN_RAYS {
+                let mut m = mask;
+                while m != 0 {
+                    let r = m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    if self.occluded_wide_from::<W8>(
+                        ni,
+                        o,
+                        bundle.direction(r),
+                        bundle.inverse(r),
+                        tmax,
+                        near,
+                        &mut ray_stack,
+                    ) {
+                        alive &= !(1u64 << r);
+                    }
+                }
+                continue;
+            }
+            let node = &self.wide[ni as usize];
+            let live_quads = quads_of(mask);
+            // Children to visit, nearest box last so that it is popped first.
+            let mut kids: [(f32, u32, u64); 8] = [(0.0, 0, 0); 8];
+            let mut nk = 0;
+            let mut leaves: [(usize, u64); 8] = [(0, 0); 8];
+            let mut nl = 0;
+            let mut valid = node.valid;
+            while valid != 0 {
+                let c = valid.trailing_zeros() as usize;
+                valid &= valid - 1;
+                let lo = Vec3A::new(node.lo[0][c], node.lo[1][c], node.lo[2][c]);
+                let hi = Vec3A::new(node.hi[0][c], node.hi[1][c], node.hi[2][c]);
+                if let Some(n) = bundle.normal {
+                    // The box corner farthest along n: behind the tangent plane, so is all of the box.
+                    let far = Vec3A::select(n.cmpge(Vec3A::ZERO), hi, lo);
+                    if (far - o).dot(n) < -FP_BAND {
+                        continue;
+                    }
+                }
+                let hits = if (o - lo).min(hi - o).min_element() > INSIDE_MARGIN {
+                    // Deep inside the box, every ray meets it (leaves it past obvhs's 1e-4 entry clamp).
+                    mask
+                } else if W8 {
+                    slab_mask64(bundle, lo - o, hi - o, tmax_nodes, mask)
+                } else {
+                    let quads = g.cone_quads(lo - o, hi - o) & live_quads;
+                    slab_mask(bundle, lo - o, hi - o, tmax_nodes, mask, quads)
+                };
+                if hits == 0 {
+                    continue;
+                }
+                if node.count[c] > 0 {
+                    // Tested after the other children's boxes, so the prefetch has time to land.
+                    prefetch_tris(&self.ordered, node.child[c], node.count[c]);
+                    leaves[nl] = (c, hits);
+                    nl += 1;
+                } else {
+                    prefetch_node(&self.wide, node.child[c]);
+                    // Distance from the origin to the box (0 inside): a cheap near-first key.
+                    let d = (lo - o).max(o - hi).max(Vec3A::ZERO).length_squared();
+                    kids[nk] = (d, node.child[c], hits);
+                    nk += 1;
+                }
+            }
+            for &(c, hits) in &leaves[..nl] {
+                let start = node.child[c] as usize;
+                for tri in &self.ordered[start..start + node.count[c] as usize] {
+                    if bundle.normal.is_some_and(|n| behind(tri, o, n)) {
+                        continue;
+                    }
+                    alive &= !tri_mask(tri, bundle, hits & alive, tmax, near);
+                }
+            }
+            let kids = &mut kids[..nk];
+            kids.sort_unstable_by(|a, b| b.0.total_cmp(&a.0));
+            for k in kids.iter() {
+                stack[sp] = (k.1, k.2);
+                sp += 1;
+            }
+        }
+        all & !alive
+    }
+}
+
+/// Whether all of `tri` lies more than `FP_BAND` behind the plane through `o` with normal `n`, where no
+/// ray `o + t d` with `d · n ≥ 0` and `t ≥ −FP_BAND` can reach it.
+#[inline(always)]
+pub(super) fn behind(tri: &RtTriangle, o: Vec3A, n: Vec3A) -> bool {
+    let h0 = (tri.v0 - o).dot(n);
+    // Vertices: v0, v1 = v0 − e1, v2 = v0 + e2.
+    h0.max(h0 - tri.e1.dot(n)).max(h0 + tri.e2.dot(n)) < -FP_BAND
+}
+
+/// Which rays of `mask` meet the box `[lo, hi]` (given relative to the origin) within `[1e-4, tmax]`
+/// — the interval obvhs's node test uses — four lanes at a time, skipping quads with no ray of `mask`.
+#[inline(always)]
+pub(super) fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32) -> u64 {
+    let (lx, ly, lz) = (Vec4::splat(lo.x), Vec4::splat(lo.y), Vec4::splat(lo.z));
+    let (hx, hy, hz) = (Vec4::splat(hi.x), Vec4::splat(hi.y), Vec4::splat(hi.z));
+    let (eps, tmax) = (Vec4::splat(OBVHS_NODE_EPSILON), Vec4::splat(tmax));
+    let mut out = 0u64;
+    let mut live = quads;
+    while live != 0 {
+        let q = live.trailing_zeros() as usize;
+        live &= live - 1;
+        let (ix, iy, iz) = (lanes(&b.inv[0], q), lanes(&b.inv[1], q), lanes(&b.inv[2], q));
+        let (x0, x1) = (lx * ix, hx * ix);
+        let (y0, y1) = (ly * iy, hy * iy);
+        let (z0, z1) = (lz * iz, hz * iz);
+        let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1)).max(eps);
+        let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1)).min(tmax);
+        out |= u64::from(t_near.cmple(t_far).bitmask()) << (4 * q);
+    }
+    out & mask
+}
+
+/// [`slab_mask`] on all 64 lanes without the quads' cones, for the AVX-512 build, where the compiler
+/// makes it four 16-wide tests (cheaper than the cone test and the loop over the quads it passes).
+/// `min`/`max` are SSE's, as in [`node_hits8`], so every lane computes what `slab_mask` does.
+#[inline(always)]
+pub(super) fn slab_mask64(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64) -> u64 {
+    let mn = |a: f32, b: f32| if a < b { a } else { b };
+    let mx = |a: f32, b: f32| if a > b { a } else { b };
+    let mut out = 0u64;
+    for part in 0..BUNDLE / 16 {
+        let mut bits = 0u16;
+        for j in 0..16 {
+            let i = 16 * part + j;
+            let slab = |k: usize| (lo[k] * b.inv[k][i], hi[k] * b.inv[k][i]);
+            let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
+            let t_near = mx(mx(mx(mn(x0, x1), mn(y0, y1)), mn(z0, z1)), OBVHS_NODE_EPSILON);
+            let t_far = mn(mn(mn(mx(x0, x1), mx(y0, y1)), mx(z0, z1)), tmax);
+            bits |= u16::from(t_near <= t_far) << j;
+        }
+        out |= u64::from(bits) << (16 * part);
+    }
+    out & mask
+}
+
+/// Which rays of `mask` `tri` blocks, under the rule of [`Tracer::occluded`], four lanes at a time:
+/// the shared-origin form of the test — the ray's line meets the triangle when `d` lies on the same
+/// side of the three planes through the origin and each edge — then the distance
+/// `t = N·(v0 − o) / N·d` for the range and near-hit rules.
+#[inline(always)]
+pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: u64, tmax: f32, near: f32) -> u64 {
+    let c = tri.v0 - b.origin;
+    let v1 = c - tri.e1;
+    let v2 = c + tri.e2;
+    let planes = [c.cross(v1), v1.cross(v2), v2.cross(c)];
+    let ng_c = Vec4::splat(tri.ng.dot(c));
+    let splat3 = |v: Vec3A| (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+    let p = planes.map(splat3);
+    let ng = splat3(tri.ng);
+    let (band, tmax, near) = (Vec4::splat(-FP_BAND), Vec4::splat(tmax), Vec4::splat(near));
+    let mut out = 0u64;
+    for q in 0..QUADS {
+        if (mask >> (4 * q)) & 0xF == 0 {
+            continue;
+        }
+        let (dx, dy, dz) = (lanes(&b.dir[0], q), lanes(&b.dir[1], q), lanes(&b.dir[2], q));
+        let side = |p: &(Vec4, Vec4, Vec4)| dx * p.0 + dy * p.1 + dz * p.2;
+        let (s0, s1, s2) = (side(&p[0]), side(&p[1]), side(&p[2]));
+        let pos = s0.cmpge(Vec4::ZERO) & s1.cmpge(Vec4::ZERO) & s2.cmpge(Vec4::ZERO);
+        let neg = s0.cmple(Vec4::ZERO) & s1.cmple(Vec4::ZERO) & s2.cmple(Vec4::ZERO);
+        let det = side(&ng);
+        let t = ng_c / det;
+        // `det > 0`: the ray meets the front face (`ng` is minus the counter-clockwise normal).
+        let in_range = t.cmpge(band) & t.cmple(tmax) & det.cmpne(Vec4::ZERO);
+        let counts = t.cmpge(near) | det.cmpgt(Vec4::ZERO);
+        out |= u64::from(((pos | neg) & in_range & counts).bitmask()) << (4 * q);
+    }
+    out & mask
+}

@@ -1,0 +1,174 @@
+//! The three queries against brute force and against each other.
+
+use glam::Vec4;
+
+use super::bundle::{Grouped, safe_inverse4};
+use super::*;
+
+/// Brute force: any front-face hit in [−FP_BAND, tmax], any back-face hit in [near, tmax].
+fn brute(tr: &Tracer, o: Vec3A, d: Vec3A, tmax: f32, near: f32) -> bool {
+    let ray = Ray::new(o, d, -FP_BAND, tmax);
+    tr.triangles.iter().any(|t| {
+        let hit = t.intersect(&ray);
+        let front = (t.v1 - t.v0).cross(t.v2 - t.v0).dot(d) < 0.0;
+        hit < f32::INFINITY && (hit >= near.max(0.0) || front)
+    })
+}
+
+fn random_soup(n: usize, rng: &mut fastrand::Rng) -> (Vec<Vec3>, Vec<[u32; 3]>) {
+    let mut p = Vec::new();
+    let mut t = Vec::new();
+    for i in 0..n as u32 {
+        let c = Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 10.0;
+        for _ in 0..3 {
+            p.push(c + Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * 1.5);
+        }
+        t.push([3 * i, 3 * i + 1, 3 * i + 2]);
+    }
+    (p, t)
+}
+
+#[test]
+fn queries_agree_with_brute_force_on_random_rays() {
+    let mut rng = fastrand::Rng::with_seed(7);
+    let (p, t) = random_soup(2000, &mut rng);
+    for quality in [BuildQuality::Medium, BuildQuality::High] {
+        let tr = Tracer::new(&p, &t, quality);
+        let mut hits = 0u32;
+        for _ in 0..20_000 {
+            // Half the origins lie on a triangle, where the near-hit rule decides (only the padded
+            // BVH promises exact answers there; the plain one can lose hits closer than 1e-4).
+            let on_surface = quality == BuildQuality::High && rng.bool();
+            let o = if !on_surface {
+                tr.to_local(Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 12.0 - 1.0)
+            } else {
+                let tri = &tr.triangles[rng.usize(..tr.triangles.len())];
+                let (a, b) = (rng.f32(), rng.f32());
+                let (a, b) = if a + b > 1.0 { (1.0 - a, 1.0 - b) } else { (a, b) };
+                tri.v0 + a * (tri.v1 - tri.v0) + b * (tri.v2 - tri.v0)
+            };
+            let d = Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+            let tmax = match rng.u32(0..4) {
+                0 | 1 => f32::INFINITY,
+                2 => 1e-3 + rng.f32() * 0.3,
+                _ if on_surface => rng.f32() * 1e-3,
+                _ => 1e-3 + rng.f32() * 0.01,
+            };
+            let b = brute(&tr, o, d, tmax, 0.0);
+            if !on_surface {
+                assert_eq!(tr.occluded_plain(o, d, tmax), b, "plain query, {quality:?}, o {o} d {d} tmax {tmax}");
+            }
+            assert_eq!(tr.occluded(o, d, tmax, 0.0), b, "bake query, {quality:?}, o {o} d {d}");
+            let near = rng.f32() * 0.05;
+            let b_near = brute(&tr, o, d, tmax, near);
+            assert_eq!(tr.occluded(o, d, tmax, near), b_near, "bake query, near {near}, o {o} d {d}");
+            if quality == BuildQuality::High {
+                assert_eq!(tr.occluded_wide(o, d, tmax, near), b_near, "wide query, near {near}, o {o} d {d}");
+            }
+            hits += b as u32;
+        }
+        // Bundles of rays sharing an origin (on and off surfaces) agree with the single-ray query on
+        // the bake's BVH (on the plain one, hits that graze a tight box can go either way).
+        for k in 0..if quality == BuildQuality::High { 300 } else { 0 } {
+            let o = if k % 2 == 0 {
+                tr.to_local(Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 12.0 - 1.0)
+            } else {
+                let tri = &tr.triangles[rng.usize(..tr.triangles.len())];
+                let (a, b) = (rng.f32() * 0.5, rng.f32() * 0.5);
+                tri.v0 + a * (tri.v1 - tri.v0) + b * (tri.v2 - tri.v0)
+            };
+            let tmax = if rng.bool() { f32::INFINITY } else { rng.f32() * 0.2 };
+            let near = if rng.bool() { 0.0 } else { rng.f32() * 0.02 };
+            // Every third bundle is a hemisphere around a random normal (tangent-plane culling on).
+            let normal =
+                (k % 3 == 0).then(|| Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize());
+            let mut bundle = normal.map_or(Bundle::new(o), |n| Bundle::hemisphere(o, n));
+            let count = rng.usize(1..=BUNDLE);
+            let dirs: Vec<Vec3A> = (0..count)
+                .map(|_| {
+                    let d = Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+                    match normal {
+                        Some(n) if d.dot(n) < 0.0 => -d,
+                        _ => d,
+                    }
+                })
+                .collect();
+            for d in &dirs {
+                assert!(bundle.push(*d));
+            }
+            let got = tr.occluded_bundle(&bundle, tmax, near);
+            for (i, d) in dirs.iter().enumerate() {
+                let want = tr.occluded(o, *d, tmax, near);
+                assert_eq!(got >> i & 1 == 1, want, "bundle ray {i} of {count}, {quality:?}, o {o} d {d}");
+            }
+            assert_eq!(got.checked_shr(count as u32).unwrap_or(0), 0, "bits past the bundle");
+        }
+        // Both outcomes must be well represented for the comparison to mean anything.
+        assert!((4000..16000).contains(&hits), "{hits} hits of 20000");
+    }
+}
+
+#[test]
+fn safe_inverse4_is_obvhs_safe_inverse_bit_for_bit() {
+    let mut rng = fastrand::Rng::with_seed(3);
+    let special = [0.0, -0.0, f32::EPSILON, -f32::EPSILON, f32::EPSILON * 1.0000001, 1e-30, -1e-30, 1.0, -1.0];
+    let mut xs: Vec<f32> = special.to_vec();
+    xs.extend((0..100_000).map(|k| (rng.f32() * 2.0 - 1.0) * [1.0, 1e-3, 1e-6, 1e-8][k % 4]));
+    for x4 in xs.chunks_exact(4) {
+        let got = safe_inverse4(Vec4::from_slice(x4)).to_array();
+        for (x, g) in x4.iter().zip(got) {
+            assert_eq!(g.to_bits(), obvhs::ray::safe_inverse(*x).to_bits(), "x = {x:e}");
+        }
+    }
+}
+
+/// Bundles as the bake casts them (origins lifted off a closed mesh's vertices, cosine-distributed
+/// lattice directions around the normal, where the cone and inside-box shortcuts apply most), and
+/// full-sphere bundles from the same origins: every bit equals the single-ray query's answer.
+#[test]
+fn bundles_agree_with_single_rays_on_a_mesh() {
+    use crate::sampling::{basis, cosine_dir, lattice};
+    let mesh = crate::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
+    let tr = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
+    let mut rng = fastrand::Rng::with_seed(11);
+    let (mut rays, mut blocked) = (0u32, 0u32);
+    for k in 0..600 {
+        let i = rng.usize(..mesh.positions.len());
+        let n = mesh.normals[i];
+        // Offsets as the bake uses them (never 0: an origin on the vertex itself meets the
+        // neighbouring triangles at t = 0, where the two triangle tests' roundings may differ).
+        let offset = [1e-4, 1e-3, 3e-5][k % 3];
+        let o = tr.to_local(mesh.positions[i]) + Vec3A::from(n) * offset;
+        let (t, b) = basis(n);
+        let count = if k % 4 == 0 { rng.usize(1..=BUNDLE) } else { BUNDLE };
+        let s = (rng.f64(), rng.f64());
+        let sphere = k % 5 == 4;
+        let dirs: Vec<Vec3A> = (0..count as u32)
+            .map(|j| {
+                let l = cosine_dir(lattice(j, count as u32, s)).as_vec3();
+                let z = if sphere && j % 2 == 1 { -l.z } else { l.z };
+                Vec3A::from((t * l.x + b * l.y + n * z).normalize())
+            })
+            .collect();
+        let mut bundle = if sphere { Bundle::new(o) } else { Bundle::hemisphere(o, Vec3A::from(n)) };
+        for d in &dirs {
+            assert!(bundle.push(*d));
+        }
+        let near = 2.0 * offset;
+        let got = tr.occluded_bundle(&bundle, f32::INFINITY, near);
+        // The portable walk against its wide forms, both compiled portably here (so the wide
+        // forms are checked on any processor), and against the build the processor chose above.
+        let grouped = Grouped::new(&bundle);
+        let portable = tr.occluded_grouped::<false>(&grouped, f32::INFINITY, near);
+        assert_eq!(tr.occluded_grouped::<true>(&grouped, f32::INFINITY, near), portable, "bundle {k}: wide forms");
+        assert_eq!(tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near), portable, "bundle {k}: builds");
+        for (j, d) in dirs.iter().enumerate() {
+            let want = tr.occluded(o, *d, f32::INFINITY, near);
+            assert_eq!(got >> j & 1 == 1, want, "bundle {k} ray {j} of {count}, o {o} d {d}");
+            blocked += want as u32;
+        }
+        rays += count as u32;
+    }
+    // The knot blocks a fifth of the hemisphere rays and the full-sphere ones into the surface.
+    assert!(blocked > rays / 10 && blocked < rays * 6 / 10, "{blocked} of {rays} blocked");
+}

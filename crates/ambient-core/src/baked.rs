@@ -1,0 +1,40 @@
+//! The bake → renderer contract: what the bake stores for each vertex and the renderer reads. Both
+//! sides use this one type — the bake writes it, the cache stores its bytes, the renderer uploads it
+//! field by field — so a change of the layout is a compile error on both sides, not a silent
+//! reinterpretation of positional floats.
+
+/// The baked data of one vertex (docs/design.md §1). `#[repr(C)]` and plain `f32`s: six floats,
+/// the cache file's record.
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+#[repr(C)]
+pub struct BakedVertex {
+    /// Unoccluded solid-angle fraction `|Π| / 2π`.
+    pub v_u: f32,
+    /// Cosine-weighted visibility `(1/π) ∫_Π (N·L) dω`.
+    pub v_c: f32,
+    /// Bent normal (unit, world space).
+    pub bent: [f32; 3],
+    /// Aperture of the unblocked cone, `cos α = 1 − V_u`.
+    pub cos_alpha: f32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Six tightly packed floats in the order the cache file documents.
+    #[test]
+    fn layout_is_six_floats_in_order() {
+        use std::mem::offset_of;
+        assert_eq!(std::mem::size_of::<BakedVertex>(), 24);
+        assert_eq!(
+            [
+                offset_of!(BakedVertex, v_u),
+                offset_of!(BakedVertex, v_c),
+                offset_of!(BakedVertex, bent),
+                offset_of!(BakedVertex, cos_alpha)
+            ],
+            [0, 4, 8, 20]
+        );
+    }
+}
