@@ -1,7 +1,6 @@
 //! `ambient bake`: load a glTF scene, bake the per-vertex unblocked-cone data, write it.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use ambient_bake::bake::{BakeSettings, ValidSettings, histogram};
@@ -141,11 +140,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 pub const CSV_HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha";
 
 fn write_csv(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    let file = std::fs::File::create(path)?;
-    let mut w = std::io::BufWriter::new(file);
+    Ok(ambient_core::atomic::write_with(path, |w| write_rows(w, scene, bake))?)
+}
+
+fn write_rows(w: &mut dyn std::io::Write, scene: &Scene, bake: &Bake) -> std::io::Result<()> {
     writeln!(w, "{CSV_HEADER}")?;
     let mut line = String::new();
     for inst in &scene.instances {
@@ -176,7 +174,6 @@ fn write_csv(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
             writeln!(w, "{line}")?;
         }
     }
-    w.flush()?;
     Ok(())
 }
 

@@ -33,8 +33,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(n) = args.n.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         anyhow::bail!("--n {n}: exponents must be finite and >= 0");
     }
-    if args.width < 200 || args.height < 150 {
-        anyhow::bail!("--width/--height: the figure needs at least 200x150 pixels");
+    if args.width < 200 || args.height < 150 || args.width > 16384 || args.height > 16384 {
+        anyhow::bail!(
+            "--width {} --height {}: the figure needs 200x150 to 16384x16384 pixels",
+            args.width,
+            args.height
+        );
+    }
+    if args.n.len() > 64 {
+        anyhow::bail!("--n: at most 64 exponents in one figure, not {}", args.n.len());
     }
     register_font()?;
     draw(args).with_context(|| format!("drawing {}", args.out.display()))?;
@@ -47,7 +54,7 @@ fn draw(args: &Args) -> anyhow::Result<()> {
     draw_into(args, &mut pixels)?;
     let image = image::RgbImage::from_raw(args.width, args.height, pixels)
         .ok_or_else(|| anyhow!("internal error: plot buffer has the wrong size"))?;
-    image.save(&args.out)?;
+    crate::images::save_png(&args.out, &image)?;
     Ok(())
 }
 

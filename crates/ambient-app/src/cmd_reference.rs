@@ -9,7 +9,7 @@ use ambient_bake::trace::{BuildQuality, Tracer};
 use ambient_bake::{Scene, ValidSettings};
 use ambient_core::models::Model;
 use ambient_render::renderer;
-use anyhow::{Context, anyhow, bail};
+use anyhow::{anyhow, bail};
 
 use crate::cmd_bake::{self, BakeArgs};
 use crate::cmd_render::{Gpu, ViewArgs};
@@ -253,8 +253,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.error_figure {
         let image = crate::cmd_render::labelled_panels(&figure, size)?;
-        images::create_parent(path)?;
-        image.save(path).with_context(|| format!("writing {}", path.display()))?;
+        images::save_png(path, &image)?;
         status!("wrote {}", path.display());
     }
     if let Some(path) = &args.json {
@@ -270,8 +269,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
                 .collect::<Vec<_>>(),
         });
         let text = serde_json::to_string_pretty(&json)?;
-        images::create_parent(path)?;
-        std::fs::write(path, text + "\n").with_context(|| format!("writing {}", path.display()))?;
+        ambient_core::atomic::write(path, (text + "\n").as_bytes())?;
         status!("wrote {}", path.display());
     }
     Ok(())

@@ -6,7 +6,7 @@ use ambient_bake::{Bake, Scene};
 use ambient_core::camera::{self, Camera};
 use ambient_core::models::{Material, Model};
 use ambient_render::gpu::GpuContext;
-use ambient_render::readback::{Image, Offscreen};
+use ambient_render::readback::{self, Image};
 use ambient_render::renderer::{self, Frame, GpuMesh, GpuVertex, Renderer};
 use anyhow::{Context, anyhow, bail};
 use glam::Vec3;
@@ -187,8 +187,9 @@ impl Gpu {
 
     /// Renders `frame` at `size` into `format` and reads it back.
     pub fn render(&self, renderer: &Renderer, frame: &Frame, size: (u32, u32)) -> anyhow::Result<Image> {
-        let target = Offscreen::new(&self.ctx.device, size.0, size.1, renderer.format)?;
-        Ok(target.render(&self.ctx.device, &self.ctx.queue, renderer, &self.mesh, frame)?)
+        let bytes = u64::from(size.0) * u64::from(size.1) * 16;
+        ambient_core::budget::check(&format!("a {}x{} image", size.0, size.1), bytes)?;
+        Ok(readback::render_image(&self.ctx.device, &self.ctx.queue, renderer, &self.mesh, frame, size, None)?)
     }
 }
 
@@ -274,8 +275,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
         panels.push((label, image.pixels));
     }
     let image = labelled_panels(&panels, (w, h))?;
-    images::create_parent(&args.out)?;
-    image.save(&args.out).with_context(|| format!("writing {}", args.out.display()))?;
+    images::save_png(&args.out, &image)?;
     status!("wrote {}", args.out.display());
     Ok(())
 }

@@ -28,15 +28,25 @@ pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> a
     let bytes: Vec<u8> =
         pixels.iter().flat_map(|p| [p[0], p[1], p[2]]).map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
     let image = image::RgbImage::from_raw(width, height, bytes).context("internal error: image buffer size")?;
-    create_parent(path)?;
-    image.save(path).with_context(|| format!("writing {}", path.display()))
+    save_png(path, &image)
+}
+
+/// Writes an RGB image as PNG, atomically (encoded in memory first: an encoder or disk error leaves
+/// no partial file). The path must end in `.png`.
+pub fn save_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
+    if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        bail!("{}: only .png images are written", path.display());
+    }
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    image.write_to(&mut bytes, image::ImageFormat::Png).with_context(|| format!("encoding {}", path.display()))?;
+    Ok(ambient_core::atomic::write(path, bytes.get_ref())?)
 }
 
 /// Writes linear RGB radiance and coverage as a 32-bit float EXR (channels R, G, B, A).
 pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
     use exr::prelude::*;
-    create_parent(path)?;
     let w = width as usize;
+    let mut bytes = std::io::Cursor::new(Vec::new());
     Image::from_channels(
         (w, height as usize),
         SpecificChannels::rgba(|p: Vec2<usize>| {
@@ -45,8 +55,9 @@ pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> a
         }),
     )
     .write()
-    .to_file(path)
-    .map_err(|e| anyhow::anyhow!("writing {}: {e}", path.display()))
+    .to_buffered(&mut bytes)
+    .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
+    Ok(ambient_core::atomic::write(path, bytes.get_ref())?)
 }
 
 /// What kind of file a path names.
@@ -65,14 +76,6 @@ pub fn kind(path: &Path) -> anyhow::Result<Kind> {
         Some("exr") => Ok(Kind::Exr),
         _ => bail!("{}: the output must end in .png (display image) or .exr (linear radiance)", path.display()),
     }
-}
-
-/// Creates the folder `path` will be written into.
-pub fn create_parent(path: &Path) -> anyhow::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    Ok(())
 }
 
 /// Error of an image against a reference, over the pixels either covers.

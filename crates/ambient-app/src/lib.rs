@@ -49,6 +49,14 @@ struct Cli {
     /// More log detail (-v: debug, -vv: trace).
     #[arg(short, long, global = true, action = clap::ArgAction::Count)]
     verbose: u8,
+    /// Refuse work whose estimated memory passes SIZE (bytes, or with K, M, G, T). Default: half
+    /// of the physical memory, or $AMBIENT_MEMORY_LIMIT.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory)]
+    memory_limit: Option<u64>,
+}
+
+fn parse_memory(s: &str) -> Result<u64, String> {
+    ambient_core::budget::parse_size(s).ok_or_else(|| format!("'{s}': expected a size such as 4096, 512M or 8G"))
 }
 
 /// The command line, for generating completions and the man page.
@@ -84,6 +92,9 @@ pub fn main() -> std::process::ExitCode {
     let tuned = ambient_render::allocator::tune_for_software_rendering();
     let cli = Cli::parse();
     QUIET.store(cli.quiet, Ordering::Relaxed);
+    if let Some(limit) = cli.memory_limit {
+        ambient_core::budget::set_limit(limit);
+    }
     let level = match (cli.quiet, cli.verbose) {
         (true, _) => "error",
         (false, 0) => "info",

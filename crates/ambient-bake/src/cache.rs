@@ -15,7 +15,6 @@
 //! A file that is short, long, fails its checksum, or whose key or vertex count do not match the scene
 //! and settings is refused with a [`CacheError`] saying which; the caller warns and bakes again.
 
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
@@ -137,24 +136,34 @@ pub fn decode(path: &Path, bytes: &[u8], key: u128, vertices: usize) -> Result<V
     Ok(out)
 }
 
-/// Reads a bake file.
+/// Reads a bake file. Only a regular file of exactly the size a bake of `vertices` has is read, so
+/// a FIFO, a device or an oversized file in its place is refused without blocking or allocating.
 pub fn read(path: &Path, key: u128, vertices: usize) -> Result<Vec<BakedVertex>, CacheError> {
-    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => CacheError::Missing(path.to_owned()),
         _ => CacheError::Io(path.to_owned(), e),
+    })?;
+    if !meta.is_file() {
+        return Err(CacheError::Corrupt(path.to_owned(), "not a regular file".into()));
+    }
+    let expected = (vertices as u128) * RECORD as u128 + HEADER as u128 + 8;
+    if u128::from(meta.len()) != expected {
+        return Err(CacheError::Corrupt(
+            path.to_owned(),
+            format!("{} bytes, a bake of {vertices} vertices has {expected}", meta.len()),
+        ));
+    }
+    let bytes = crate::asset_files::read_regular(path, meta.len()).map_err(|e| match e {
+        crate::asset_files::AssetFileError::Io { source, .. } => CacheError::Io(path.to_owned(), source),
+        other => CacheError::Corrupt(path.to_owned(), other.to_string()),
     })?;
     decode(path, &bytes, key, vertices)
 }
 
 /// Writes a bake file atomically (a temporary file in the same folder, then a rename), creating the folder.
 pub fn write(path: &Path, key: u128, rays: u32, vertices: &[BakedVertex]) -> Result<(), CacheError> {
-    let io = |e| CacheError::Io(path.to_owned(), e);
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-    tmp.write_all(&encode(key, rays, vertices)).map_err(io)?;
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
+    ambient_core::atomic::write(path, &encode(key, rays, vertices))
+        .map_err(|e| CacheError::Io(path.to_owned(), e.source))
 }
 
 /// The cache folder: `$AMBIENT_CACHE_DIR`, else the platform cache folder's `ambient/bakes`

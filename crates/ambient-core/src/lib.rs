@@ -41,7 +41,9 @@ pub struct UnknownName {
     pub expected: &'static [&'static str],
 }
 
+pub mod atomic;
 pub mod baked;
+pub mod budget;
 pub mod camera;
 pub mod cone;
 pub mod cone_lut;

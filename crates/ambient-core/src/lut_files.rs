@@ -156,11 +156,13 @@ pub fn write_files<M: Serialize>(
     let [exr_path, f32_path, json_path] = paths_named(dir, base);
     write_exr_r(&exr_path, size.0, size.1, values, format)?;
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    std::fs::write(&f32_path, bytes).map_err(|source| LutFileError::Io { path: f32_path.clone(), source })?;
+    crate::atomic::write(&f32_path, &bytes)
+        .map_err(|e| LutFileError::Io { path: f32_path.clone(), source: e.source })?;
     let mut json = serde_json::to_string_pretty(meta)
         .map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
     json.push('\n');
-    std::fs::write(&json_path, json).map_err(|source| LutFileError::Io { path: json_path.clone(), source })?;
+    crate::atomic::write(&json_path, json.as_bytes())
+        .map_err(|e| LutFileError::Io { path: json_path.clone(), source: e.source })?;
     Ok([exr_path, f32_path, json_path])
 }
 
@@ -196,21 +198,25 @@ pub fn write_exr_r(
 ) -> Result<(), LutFileError> {
     use exr::prelude::*;
     let at = |p: Vec2<usize>| values[p.y() * width + p.x()];
+    // Encoded in memory, then written atomically: a failed write leaves no partial file.
+    let mut bytes = std::io::Cursor::new(Vec::new());
     let result = match format {
         StorageFormat::F16 => Image::from_channels(
             (width, height),
             SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (f16::from_f32(at(p)),)),
         )
         .write()
-        .to_file(path),
+        .to_buffered(&mut bytes),
         StorageFormat::F32 => Image::from_channels(
             (width, height),
             SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (at(p),)),
         )
         .write()
-        .to_file(path),
+        .to_buffered(&mut bytes),
     };
-    result.map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })
+    result.map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })?;
+    crate::atomic::write(path, bytes.get_ref())
+        .map_err(|e| LutFileError::Io { path: path.to_owned(), source: e.source })
 }
 
 /// Read the `R` channel of an EXR written by [`write`] as f32, row-major, row 0 first.

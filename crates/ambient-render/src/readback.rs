@@ -79,6 +79,62 @@ pub struct Offscreen {
     format: wgpu::TextureFormat,
 }
 
+/// Renders `frame` at `size` and reads it back, in tiles when the image is larger than one texture
+/// or one readback buffer may be on this device (`max_texture_dimension_2d`,
+/// `max_buffer_size`), or than `max_tile` when given (for tests). Each tile is drawn with the
+/// projection narrowed to it ([`Renderer::globals_tile`]), so the tiles join without seams.
+pub fn render_image(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    renderer: &Renderer,
+    mesh: &GpuMesh,
+    frame: &Frame,
+    (width, height): (u32, u32),
+    max_tile: Option<(u32, u32)>,
+) -> Result<Image, ReadbackError> {
+    let limits = device.limits();
+    if width == 0 || height == 0 {
+        return Err(ReadbackError::Size(width, height, limits.max_texture_dimension_2d));
+    }
+    let bytes_per_pixel = match renderer.format {
+        LINEAR_FORMAT => 16,
+        DISPLAY_FORMAT => 4,
+        other => return Err(ReadbackError::Format(other)),
+    };
+    let (cap_w, cap_h) = max_tile.unwrap_or((u32::MAX, u32::MAX));
+    let tw = width.min(limits.max_texture_dimension_2d).min(cap_w.max(1));
+    let padded_row = u64::from(
+        (tw * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT,
+    );
+    let rows_fit = (limits.max_buffer_size / padded_row).min(u64::from(u32::MAX)) as u32;
+    let th = height.min(limits.max_texture_dimension_2d).min(cap_h.max(1)).min(rows_fit.max(1));
+    if (tw, th) == (width, height) {
+        return Offscreen::new(device, width, height, renderer.format)?.render(device, queue, renderer, mesh, frame);
+    }
+    let mut pixels = vec![[0.0f32; 4]; width as usize * height as usize];
+    let mut targets: std::collections::HashMap<(u32, u32), Offscreen> = std::collections::HashMap::new();
+    for y0 in (0..height).step_by(th as usize) {
+        for x0 in (0..width).step_by(tw as usize) {
+            let (w, h) = (tw.min(width - x0), th.min(height - y0));
+            let target = match targets.entry((w, h)) {
+                std::collections::hash_map::Entry::Occupied(e) => e.into_mut(),
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(Offscreen::new(device, w, h, renderer.format)?)
+                }
+            };
+            let globals = renderer.globals_tile(frame, (width, height), [x0, y0, w, h]);
+            let mut encoder = device.create_command_encoder(&Default::default());
+            renderer.draw(device, queue, &mut encoder, target.target(), mesh, &globals, frame.shading());
+            let tile = target.read(device, queue, encoder)?;
+            for (r, row) in tile.pixels.chunks_exact(w as usize).enumerate() {
+                let start = (y0 as usize + r) * width as usize + x0 as usize;
+                pixels[start..start + w as usize].copy_from_slice(row);
+            }
+        }
+    }
+    Ok(Image { width, height, pixels })
+}
+
 /// A read-back image: RGBA, row 0 at the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {

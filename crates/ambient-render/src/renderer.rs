@@ -158,13 +158,20 @@ impl Frame {
     }
 }
 
-/// A mesh on the GPU.
+/// A mesh on the GPU, in one or more chunks: a device limits each buffer's size
+/// (`max_buffer_size`, 256 MiB by default; 44 bytes a vertex), so a mesh above that is split into
+/// chunks of consecutive triangles, each with its own vertex and index buffer, drawn one after the
+/// other. Vertices shared across a chunk boundary are copied into both.
 pub struct GpuMesh {
+    chunks: Vec<Chunk>,
+    /// Bounds of the positions (for framing and clip planes).
+    pub bounds: (Vec3, Vec3),
+}
+
+struct Chunk {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
-    /// Bounds of the positions (for framing and clip planes).
-    pub bounds: (Vec3, Vec3),
 }
 
 /// Why a mesh cannot be drawn.
@@ -203,28 +210,89 @@ impl GpuMesh {
             lo = lo.min(v.position.into());
             hi = hi.max(v.position.into());
         }
-        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("vertices"),
-            contents: bytemuck::cast_slice(vertices),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("indices"),
-            contents: bytemuck::cast_slice(triangles),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        Ok(GpuMesh {
-            vertices: vertex_buffer,
-            indices: index_buffer,
-            index_count: (triangles.len() * 3) as u32,
-            bounds: (lo, hi),
-        })
+        let limit = device.limits().max_buffer_size;
+        let max_vertices = (limit / std::mem::size_of::<GpuVertex>() as u64).min(u64::from(u32::MAX)) as usize;
+        let max_triangles = (limit / 12).min(u64::from(u32::MAX / 3)) as usize;
+        let upload = |v: &[GpuVertex], t: &[[u32; 3]]| Chunk {
+            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: bytemuck::cast_slice(v),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
+            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("indices"),
+                contents: bytemuck::cast_slice(t),
+                usage: wgpu::BufferUsages::INDEX,
+            }),
+            index_count: (t.len() * 3) as u32,
+        };
+        let chunks = split_into_chunks(vertices, triangles, max_vertices, max_triangles)
+            .iter()
+            .map(|c| match c {
+                ChunkData::Whole => upload(vertices, triangles),
+                ChunkData::Part(v, t) => upload(v, t),
+            })
+            .collect();
+        Ok(GpuMesh { chunks, bounds: (lo, hi) })
     }
 
     /// Number of triangles.
     pub fn triangle_count(&self) -> u32 {
-        self.index_count / 3
+        self.chunks.iter().map(|c| c.index_count / 3).sum()
     }
+
+    /// Number of chunks (separate draws).
+    pub fn chunk_count(&self) -> usize {
+        self.chunks.len()
+    }
+}
+
+/// One chunk's data: the whole mesh when it fits, else its own vertices and re-indexed triangles.
+enum ChunkData {
+    Whole,
+    Part(Vec<GpuVertex>, Vec<[u32; 3]>),
+}
+
+/// Splits a mesh into chunks of consecutive triangles with at most `max_vertices` vertices and
+/// `max_triangles` triangles each (both at least 3 and 1).
+fn split_into_chunks(
+    vertices: &[GpuVertex],
+    triangles: &[[u32; 3]],
+    max_vertices: usize,
+    max_triangles: usize,
+) -> Vec<ChunkData> {
+    let (max_vertices, max_triangles) = (max_vertices.max(3), max_triangles.max(1));
+    if vertices.len() <= max_vertices && triangles.len() <= max_triangles {
+        return vec![ChunkData::Whole];
+    }
+    let mut out = Vec::new();
+    let mut local = vec![u32::MAX; vertices.len()];
+    let (mut v, mut t): (Vec<GpuVertex>, Vec<[u32; 3]>) = (Vec::new(), Vec::new());
+    let mut used: Vec<u32> = Vec::new();
+    for tri in triangles {
+        let new = tri.iter().filter(|&&i| local[i as usize] == u32::MAX).count();
+        if v.len() + new > max_vertices || t.len() == max_triangles {
+            for &i in &used {
+                local[i as usize] = u32::MAX;
+            }
+            used.clear();
+            out.push(ChunkData::Part(std::mem::take(&mut v), std::mem::take(&mut t)));
+        }
+        let mut mapped = [0u32; 3];
+        for (m, &i) in mapped.iter_mut().zip(tri) {
+            if local[i as usize] == u32::MAX {
+                local[i as usize] = v.len() as u32;
+                v.push(vertices[i as usize]);
+                used.push(i);
+            }
+            *m = local[i as usize];
+        }
+        t.push(mapped);
+    }
+    if !t.is_empty() {
+        out.push(ChunkData::Part(v, t));
+    }
+    out
 }
 
 /// Which pipeline draws: one per model and colour switch (specialised by the shader's override
@@ -426,6 +494,22 @@ impl Renderer {
         }
     }
 
+    /// [`Renderer::globals`] for the tile `[x0, x0 + w) × [y0, y0 + h)` (pixels) of a `full`-sized
+    /// image: the same camera, with the projection narrowed to the tile, so that the tile's pixel
+    /// centres are exactly the full image's (NDC `x' = x·W/w + (W − 2x0)/w − 1`, and likewise for y,
+    /// whose rows run downwards).
+    pub fn globals_tile(&self, frame: &Frame, full: (u32, u32), [x0, y0, w, h]: [u32; 4]) -> Globals {
+        let g = self.globals(frame, full.0, full.1);
+        let (fw, fh, x0, y0, w, h) = (full.0 as f32, full.1 as f32, x0 as f32, y0 as f32, w as f32, h as f32);
+        let tile = glam::Mat4::from_cols(
+            glam::Vec4::new(fw / w, 0.0, 0.0, 0.0),
+            glam::Vec4::new(0.0, fh / h, 0.0, 0.0),
+            glam::Vec4::Z,
+            glam::Vec4::new((fw - 2.0 * x0) / w - 1.0, 1.0 - (fh - 2.0 * y0) / h, 0.0, 1.0),
+        );
+        Globals { view_proj: (tile * glam::Mat4::from_cols_array_2d(&g.view_proj)).to_cols_array_2d(), ..g }
+    }
+
     /// Records one frame into `encoder`: clears `color` to transparent black and `depth` to 1, then
     /// draws `mesh` over the whole target. `globals` is written to the uniform buffer now (one frame
     /// per submit).
@@ -485,15 +569,42 @@ impl Renderer {
             pass.set_viewport(x, y, w, h, 0.0, 1.0);
         }
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_vertex_buffer(0, mesh.vertices.slice(..));
-        pass.set_index_buffer(mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..mesh.index_count, 0, 0..1);
+        for chunk in &mesh.chunks {
+            pass.set_vertex_buffer(0, chunk.vertices.slice(..));
+            pass.set_index_buffer(chunk.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..chunk.index_count, 0, 0..1);
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Chunks hold every triangle once, in order, with the same vertices as the whole mesh, and
+    /// respect both caps.
+    #[test]
+    fn chunks_keep_every_triangle_and_respect_the_caps() {
+        let mut rng = 12345u64;
+        let mut next = || {
+            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (rng >> 33) as u32
+        };
+        let vertices: Vec<GpuVertex> =
+            (0..500).map(|i| GpuVertex { position: [i as f32, 0.0, 0.0], ..Default::default() }).collect();
+        let triangles: Vec<[u32; 3]> = (0..2000).map(|_| [next() % 500, next() % 500, next() % 500]).collect();
+        assert!(matches!(split_into_chunks(&vertices, &triangles, 500, 2000)[..], [ChunkData::Whole]));
+        for (mv, mt) in [(50, 2000), (500, 7), (3, 1), (97, 333)] {
+            let chunks = split_into_chunks(&vertices, &triangles, mv, mt);
+            let mut rebuilt = Vec::new();
+            for c in &chunks {
+                let ChunkData::Part(v, t) = c else { panic!("a split mesh has a whole chunk") };
+                assert!(v.len() <= mv.max(3) && t.len() <= mt && !t.is_empty());
+                rebuilt.extend(t.iter().map(|tri| tri.map(|i| v[i as usize].position[0] as u32)));
+            }
+            assert_eq!(rebuilt, triangles, "caps {mv}, {mt}");
+        }
+    }
 
     /// The attribute offsets are the struct's field offsets, and the stride its size.
     #[test]

@@ -116,8 +116,9 @@ impl Gfx {
                 | if can_capture { wgpu::TextureUsages::COPY_SRC } else { wgpu::TextureUsages::empty() }
                 | if can_copy { wgpu::TextureUsages::COPY_DST } else { wgpu::TextureUsages::empty() },
             format,
-            width: px.width.max(1),
-            height: px.height.max(1),
+            // The device's texture limit bounds the swapchain (a larger window shows its top-left part).
+            width: px.width.clamp(1, gpu.device.limits().max_texture_dimension_2d),
+            height: px.height.clamp(1, gpu.device.limits().max_texture_dimension_2d),
             present_mode: wgpu::PresentMode::AutoNoVsync,
             desired_maximum_frame_latency: 2,
             alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
@@ -157,6 +158,8 @@ impl Gfx {
         if w == 0 || h == 0 {
             return;
         }
+        let max = self.gpu.device.limits().max_texture_dimension_2d;
+        let (w, h) = (w.min(max), h.min(max));
         self.config.width = w;
         self.config.height = h;
         self.surface.configure(&self.gpu.device, &self.config);

@@ -35,6 +35,5 @@ pub(super) fn save_frame(
     let rgb: Vec<u8> =
         data.chunks_exact(4).flat_map(|p| if bgra { [p[2], p[1], p[0]] } else { [p[0], p[1], p[2]] }).collect();
     let image = image::RgbImage::from_raw(w, h, rgb).context("internal error: screenshot size")?;
-    crate::images::create_parent(path)?;
-    image.save(path).with_context(|| format!("writing {}", path.display()))
+    crate::images::save_png(path, &image)
 }

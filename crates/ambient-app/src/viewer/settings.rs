@@ -46,7 +46,17 @@ pub(super) fn settings_path() -> Option<PathBuf> {
 
 pub(super) fn load_settings() -> Settings {
     let Some(path) = settings_path() else { return Settings::default() };
-    match std::fs::read_to_string(&path) {
+    // A regular file of at most 1 MiB: a FIFO or a device in its place is not read (it could block
+    // or never end).
+    let text = match std::fs::metadata(&path) {
+        Err(_) => return Settings::default(),
+        Ok(m) if !m.is_file() || m.len() > 1 << 20 => {
+            log::warn!("{}: not a regular file of at most 1 MiB; using the default settings", path.display());
+            return Settings::default();
+        }
+        Ok(_) => ambient_bake::asset_files::read_whole(&path).map(|b| String::from_utf8_lossy(&b).into_owned()),
+    };
+    match text {
         Ok(text) => serde_json::from_str(&text).unwrap_or_else(|e| {
             log::warn!("{}: unreadable viewer settings, using defaults: {e}", path.display());
             Settings::default()
@@ -57,12 +67,8 @@ pub(super) fn load_settings() -> Settings {
 
 pub(super) fn save_settings(s: &Settings) {
     let Some(path) = settings_path() else { return };
-    let result = path
-        .parent()
-        .map_or(Ok(()), std::fs::create_dir_all)
-        .and_then(|()| std::fs::write(&path, serde_json::to_string_pretty(s).unwrap_or_default()));
-    if let Err(e) = result {
-        log::warn!("{}: could not save the viewer settings: {e}", path.display());
+    if let Err(e) = ambient_core::atomic::write(&path, serde_json::to_string_pretty(s).unwrap_or_default().as_bytes()) {
+        log::warn!("could not save the viewer settings: {e}");
     }
 }
 

@@ -1,0 +1,135 @@
+//! Atomic file writes, for every file the project writes: the contents go to a temporary file in the
+//! target's folder, are flushed and synced, and only then renamed over the target. A write that fails
+//! (a full disk, a vanished folder, an encoder error before the first byte) leaves the target as it
+//! was — no empty or truncated file — and is reported as an error; nothing can claim to have written
+//! a file that is not complete on disk.
+//!
+//! The target may be a symbolic link to a regular file (the link is kept and its target replaced);
+//! a target that exists but is not a regular file (a folder, a device such as `/dev/full`, a FIFO)
+//! is refused rather than replaced.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// A file that could not be written; the target is unchanged.
+#[derive(Debug, thiserror::Error)]
+#[error("writing {}: {source}", path.display())]
+pub struct WriteError {
+    /// The file that was to be written.
+    pub path: PathBuf,
+    /// Why it was not.
+    pub source: std::io::Error,
+}
+
+/// Writes `contents` to `path` atomically, creating its folder.
+pub fn write(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
+    write_with(path, |w| w.write_all(contents))
+}
+
+/// Writes what `fill` writes to `path` atomically, creating its folder.
+pub fn write_with(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), WriteError> {
+    let err = |source| WriteError { path: path.to_owned(), source };
+    let target = resolve_target(path).map_err(err)?;
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).map_err(err)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".ambient-").suffix(".tmp");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        // Replaced files keep their permissions; new ones get the usual 0644 (a temporary file
+        // would otherwise leave them private to the user).
+        let mode = std::fs::metadata(&target).map_or(0o644, |m| m.permissions().mode() & 0o7777);
+        builder.permissions(std::fs::Permissions::from_mode(mode));
+    }
+    let mut tmp = builder.tempfile_in(&dir).map_err(err)?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w).map_err(err)?;
+        w.flush().map_err(err)?;
+    }
+    tmp.as_file().sync_all().map_err(err)?;
+    tmp.persist(&target).map_err(|e| err(e.error))?;
+    Ok(())
+}
+
+/// Where the bytes go: `path` itself, or the regular file a symbolic link at `path` points to. An
+/// existing non-regular file is refused.
+fn resolve_target(path: &Path) -> std::io::Result<PathBuf> {
+    let not_regular = || {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "it exists and is not a regular file (a folder, device or FIFO is not replaced)",
+        )
+    };
+    match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(path.to_owned()),
+        Err(e) => Err(e),
+        Ok(m) if m.file_type().is_symlink() => match std::fs::metadata(path) {
+            Ok(t) if t.is_file() => path.canonicalize(),
+            Ok(_) => Err(not_regular()),
+            // A dangling link: write the file where it points.
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                let dest = std::fs::read_link(path)?;
+                Ok(path.parent().map_or(dest.clone(), |d| d.join(&dest)))
+            }
+            Err(e) => Err(e),
+        },
+        Ok(m) if m.is_file() => Ok(path.to_owned()),
+        Ok(_) => Err(not_regular()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn writes_creates_folders_and_replaces() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let p = dir.path().join("a/b/c.txt");
+        write(&p, b"one").expect("write");
+        write(&p, b"two").expect("rewrite");
+        assert_eq!(std::fs::read(&p).expect("read"), b"two");
+        let leftovers: Vec<_> = std::fs::read_dir(p.parent().expect("dir")).expect("ls").collect();
+        assert_eq!(leftovers.len(), 1, "temporary files left behind");
+    }
+
+    /// A failing writer leaves the old contents (or no file) and no temporary file.
+    #[test]
+    fn a_failed_write_changes_nothing() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let p = dir.path().join("x.bin");
+        let fail = |w: &mut dyn Write| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("encoder failed"))
+        };
+        assert!(write_with(&p, fail).is_err());
+        assert!(!p.exists(), "a failed first write left a file");
+        write(&p, b"old").expect("write");
+        assert!(write_with(&p, fail).is_err());
+        assert_eq!(std::fs::read(&p).expect("read"), b"old");
+        assert_eq!(std::fs::read_dir(dir.path()).expect("ls").count(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn devices_and_folders_are_refused_links_are_followed() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let full = dir.path().join("full.png");
+        std::os::unix::fs::symlink("/dev/full", &full).expect("symlink");
+        let e = write(&full, b"x").expect_err("a link to /dev/full");
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        assert!(write(dir.path(), b"x").is_err(), "a folder as the target");
+        let real = dir.path().join("real.txt");
+        std::fs::write(&real, b"old").expect("write");
+        let link = dir.path().join("link.txt");
+        std::os::unix::fs::symlink(&real, &link).expect("symlink");
+        write(&link, b"new").expect("through the link");
+        assert_eq!(std::fs::read(&real).expect("read"), b"new");
+        assert!(std::fs::symlink_metadata(&link).expect("link").file_type().is_symlink(), "the link was replaced");
+    }
+}
