@@ -103,9 +103,12 @@ impl BakeSettings {
         }
     }
 
-    /// The offset this scene gets.
+    /// The offset this scene gets: as set, else [`DEFAULT_OFFSET_FRACTION`] of the diagonal of the
+    /// scene's robust extent ([`crate::robust::Extent`]: its bounding box without stray vertices).
     pub fn resolved_offset(&self, scene: &Scene) -> f32 {
-        self.offset.unwrap_or_else(|| scene.bounds().map_or(0.0, |b| b.diagonal()) * DEFAULT_OFFSET_FRACTION)
+        self.offset.unwrap_or_else(|| {
+            crate::robust::Extent::of(&scene.positions).map_or(0.0, |e| e.core.diagonal()) * DEFAULT_OFFSET_FRACTION
+        })
     }
 
     /// Rays of the cosine (`V_c`) and uniform (`V_u`) estimators.

@@ -101,9 +101,43 @@ pub fn load_slice_with(
     let mut loader = Loader { root: &root, base_dir, options, bin, buffers: Vec::new(), scene: Scene::default() };
     loader.scene.source = name.display().to_string();
     loader.run().map_err(|e| err(e.into()))?;
-    let scene = loader.scene;
+    let mut scene = loader.scene;
     scene.validate().map_err(|e| err(e.into()))?;
+    warn_about_strays(&mut scene);
     Ok(scene)
+}
+
+/// Names the vertices that lie far outside the rest of the scene ([`crate::robust`]): almost always
+/// a broken file. They are kept (they still occlude), but scale-dependent defaults ignore them.
+fn warn_about_strays(scene: &mut Scene) {
+    let Some(extent) = crate::robust::Extent::of(&scene.positions) else { return };
+    if extent.outliers.is_empty() {
+        return;
+    }
+    let name = |v: u32| {
+        let p = scene.positions[v as usize];
+        match scene.instances.iter().find(|i| (i.first_vertex..i.first_vertex + i.vertex_count).contains(&v)) {
+            Some(i) => format!(
+                "vertex {} of mesh {} primitive {} (node {}) at {p}",
+                v - i.first_vertex,
+                i.mesh,
+                i.primitive,
+                i.node
+            ),
+            None => format!("vertex {v} at {p}"),
+        }
+    };
+    let named: Vec<String> = extent.outliers.iter().take(3).map(|&v| name(v)).collect();
+    let more = extent.outliers.len().saturating_sub(3);
+    let message = format!(
+        "{}{} lie{} far outside the rest of the scene (more than {}x the distance of 99% of the vertices \
+         from its centre); kept as occluders, left out of the default ray offset and the BVH's frame",
+        named.join("; "),
+        if more > 0 { format!(" and {more} more") } else { String::new() },
+        if extent.outliers.len() == 1 { "s" } else { "" },
+        crate::robust::OUTLIER_FACTOR
+    );
+    scene.warn(message);
 }
 
 struct Loader<'a> {
@@ -176,15 +210,28 @@ impl Loader<'_> {
                 *slot = Some(p);
             }
         }
-        // Depth-first with an explicit stack (no recursion limit); the path set detects cycles.
-        let mut stack: Vec<(usize, Mat4, Vec<usize>)> =
-            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, vec![])).collect();
+        // Depth-first with an explicit stack (no recursion limit). A node is flagged while it is on
+        // the current path (set on entry, cleared by its exit marker), which detects cycles in
+        // time linear in the number of nodes, however deep the hierarchy.
+        enum Step {
+            Enter(usize, Mat4),
+            Exit(usize),
+        }
+        let mut on_path = vec![false; self.root.nodes.len()];
+        let mut stack: Vec<Step> = roots.into_iter().rev().map(|n| Step::Enter(n, Mat4::IDENTITY)).collect();
         let mut triangles_total: u64 = 0;
-        while let Some((index, parent, path)) = stack.pop() {
-            if path.contains(&index) {
+        while let Some(step) = stack.pop() {
+            let (index, parent) = match step {
+                Step::Exit(index) => {
+                    on_path[index] = false;
+                    continue;
+                }
+                Step::Enter(index, parent) => (index, parent),
+            };
+            let node = self.root.nodes.get(index).ok_or(malformed!("node {index} does not exist"))?;
+            if std::mem::replace(&mut on_path[index], true) {
                 return Err(malformed!("node {index} is its own ancestor: the node hierarchy has a cycle"));
             }
-            let node = self.root.nodes.get(index).ok_or(malformed!("node {index} does not exist"))?;
             let world = parent * node_matrix(node).map_err(|m| malformed!("node {index}: {m}"))?;
             if !world.is_finite() {
                 return Err(malformed!("node {index}: the world transform is not finite"));
@@ -192,10 +239,9 @@ impl Loader<'_> {
             if let Some(mesh) = node.mesh {
                 self.add_mesh(index, mesh.value(), world, &mut triangles_total)?;
             }
-            let mut child_path = path.clone();
-            child_path.push(index);
+            stack.push(Step::Exit(index));
             for c in node.children.iter().flatten().rev() {
-                stack.push((c.value(), world, child_path.clone()));
+                stack.push(Step::Enter(c.value(), world));
             }
         }
         if self.scene.triangles.is_empty() {

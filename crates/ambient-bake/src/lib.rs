@@ -15,6 +15,7 @@ pub use scene::{Bounds, PrimitiveInstance, Scene};
 pub mod bake;
 pub mod cache;
 pub mod reference;
+pub mod robust;
 pub mod sampling;
 pub mod subdivide;
 pub mod trace;

@@ -65,9 +65,10 @@ impl Bounds {
         Some(Bounds { min, max })
     }
 
-    /// The length of the diagonal.
+    /// The length of the diagonal (computed in f64 where its square would overflow f32).
     pub fn diagonal(&self) -> f32 {
-        (self.max - self.min).length()
+        let d = (self.max - self.min).length();
+        if d.is_finite() { d } else { (self.max.as_dvec3() - self.min.as_dvec3()).length() as f32 }
     }
 
     /// The centre.
@@ -237,6 +238,10 @@ impl Scene {
 /// For a non-indexed primitive (every triangle has its own vertices) this is exactly the flat normal the
 /// glTF specification asks for when normals are missing; for indexed geometry it keeps the vertices (and so
 /// the per-vertex bake) in accessor order instead of splitting them.
+///
+/// Summed in f32; where that overflows (coordinates beyond ~1e19, whose cross products pass f32's
+/// range) the whole list is summed again in f64, so that a scene scaled by 1e20 gets the normals it
+/// has at scale 1.
 pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
     let mut sums = vec![Vec3::ZERO; positions.len()];
     for t in triangles {
@@ -247,12 +252,44 @@ pub fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
             sums[i as usize] += n;
         }
     }
-    sums.into_iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y)).collect()
+    if sums.iter().all(|n| n.is_finite()) {
+        // A finite sum can still square past f32's range: then normalise it scaled down first.
+        let unit = |n: Vec3| n.try_normalize().or_else(|| (n / n.abs().max_element()).try_normalize());
+        return sums.into_iter().map(|n| unit(n).unwrap_or(Vec3::Y)).collect();
+    }
+    let mut sums = vec![glam::DVec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions[i as usize].as_dvec3());
+        let n = (b - a).cross(c - a);
+        for &i in t {
+            sums[i as usize] += n;
+        }
+    }
+    sums.into_iter().map(|n| n.try_normalize().map_or(Vec3::Y, |n| n.as_vec3())).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Huge coordinates get the normals of scale 1.
+    #[test]
+    fn generated_normals_do_not_depend_on_scale() {
+        let p: Vec<Vec3> =
+            (0..16).map(|k| Vec3::new((k % 4) as f32, ((k * 7) % 5) as f32 * 0.3, (k / 4) as f32)).collect();
+        let t: Vec<[u32; 3]> = (0..3)
+            .flat_map(|j| (0..3).map(move |i| j * 4 + i))
+            .flat_map(|a| [[a, a + 4, a + 1], [a + 1, a + 4, a + 5]])
+            .collect();
+        let unit = vertex_normals(&p, &t);
+        // 1e18: the cross products are finite but their squares are not; 1e20: the products overflow.
+        for scale in [1e18f32, 1e20] {
+            let big: Vec<Vec3> = p.iter().map(|v| *v * scale).collect();
+            for (a, b) in unit.iter().zip(vertex_normals(&big, &t)) {
+                assert!((*a - b).length() < 1e-5, "scale {scale}: {a} vs {b}");
+            }
+        }
+    }
 
     #[test]
     fn generated_normals_of_a_ccw_triangle_face_the_viewer() {

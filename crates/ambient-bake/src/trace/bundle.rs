@@ -278,11 +278,17 @@ impl Tracer {
     /// once, and hands subtrees that only a few rays reach to the single-ray traversal.
     pub fn occluded_bundle(&self, bundle: &Bundle, tmax: f32, near: f32) -> u64 {
         let n = bundle.len;
-        if n == 0 || self.wide.is_empty() {
+        if n == 0 || (self.wide.is_empty() && self.far.is_empty()) {
             return 0;
         }
         let grouped = Grouped::new(bundle);
-        let blocked = self.occluded_grouped_dispatch(&grouped, tmax, near);
+        let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let far = self.far.iter().fold(0u64, |m, (_, _, t)| m | tri_mask(t, &grouped.rays, all & !m, tmax, near));
+        let blocked = if self.wide.is_empty() || far == all {
+            far
+        } else {
+            far | self.occluded_grouped_dispatch(&grouped, tmax, near)
+        };
         let mut out = 0u64;
         let mut m = blocked;
         while m != 0 {

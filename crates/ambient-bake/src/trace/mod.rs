@@ -72,11 +72,26 @@ pub enum BuildQuality {
     High,
 }
 
+/// Most triangles kept out of the BVH as far triangles ([`Tracer`]); a scene with more is built
+/// into one BVH as it is.
+const MAX_FAR: usize = 4096;
+
 /// A BVH over world-space triangles with occlusion queries.
+///
+/// The normalised frame is that of the scene's robust extent ([`crate::robust::Extent`]), and the
+/// triangles that touch a stray vertex far outside it (*far* triangles, at most [`MAX_FAR`]) are
+/// kept out of the BVH and tested against every ray by brute force: one such vertex would
+/// otherwise crush all real geometry into one cell of the BVH's spatial sort (a build hundreds of
+/// times slower) and into a sliver of the f32 frame. An ordinary scene has none, and its frame is
+/// its bounding box, as it always was.
 pub struct Tracer {
     bvh: CwBvh,
-    /// Triangles in the normalised frame, for the plain (baseline) query through `primitive_indices`.
+    /// The BVH's triangles in the normalised frame, for the plain (baseline) query through `primitive_indices`.
     triangles: Vec<Triangle>,
+    /// Index in the caller's order of each of `triangles` (`None`: the identity, no far triangles).
+    core_ids: Option<Vec<u32>>,
+    /// The far triangles: index in the caller's order, plain and precomputed forms.
+    far: Vec<(u32, Triangle, RtTriangle)>,
     /// The same triangles in BVH order, precomputed for intersection: the fast path reads them contiguously.
     ordered: Vec<RtTriangle>,
     /// The BVH's nodes with their child boxes decoded to floats, for [`Tracer::occluded_wide`].
@@ -98,19 +113,40 @@ impl Tracer {
     /// Builds with explicit obvhs parameters and box padding (`None`: obvhs's own medium build, unpadded).
     fn build(positions: &[Vec3], triangles: &[[u32; 3]], params: Option<(BvhBuildParams, f32)>) -> Self {
         let start = Instant::now();
-        let bounds = crate::scene::Bounds::of(positions);
+        let extent = crate::robust::Extent::of(positions);
+        let bounds = extent.as_ref().map(|e| e.core);
         let center = bounds.map_or(Vec3::ZERO, |b| b.center());
         let diag = bounds.map_or(0.0, |b| b.diagonal());
         let scale = if diag.is_finite() && diag > 0.0 { 1.0 / diag } else { 1.0 };
         let local = |p: Vec3| Vec3A::from((p - center) * scale);
-        let tris: Vec<Triangle> = triangles
-            .iter()
-            .map(|t| Triangle {
-                v0: local(positions[t[0] as usize]),
-                v1: local(positions[t[1] as usize]),
-                v2: local(positions[t[2] as usize]),
-            })
-            .collect();
+        let tri = |t: &[u32; 3]| Triangle {
+            v0: local(positions[t[0] as usize]),
+            v1: local(positions[t[1] as usize]),
+            v2: local(positions[t[2] as usize]),
+        };
+        let mut stray = vec![false; positions.len()];
+        for &i in extent.as_ref().map_or(&[][..], |e| &e.outliers[..]) {
+            stray[i as usize] = true;
+        }
+        let is_far = |t: &[u32; 3]| t.iter().any(|&i| stray[i as usize]);
+        let far_count = triangles.iter().filter(|t| is_far(t)).count();
+        let (tris, core_ids, far) = if far_count == 0 || far_count > MAX_FAR {
+            (triangles.iter().map(tri).collect::<Vec<_>>(), None, Vec::new())
+        } else {
+            let mut core = Vec::with_capacity(triangles.len() - far_count);
+            let mut ids = Vec::with_capacity(triangles.len() - far_count);
+            let mut far = Vec::with_capacity(far_count);
+            for (i, t) in triangles.iter().enumerate() {
+                let plain = tri(t);
+                if is_far(t) {
+                    far.push((i as u32, plain, RtTriangle::from(&plain)));
+                } else {
+                    core.push(plain);
+                    ids.push(i as u32);
+                }
+            }
+            (core, Some(ids), far)
+        };
         let bvh = match params {
             None => build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default()),
             Some((params, pad)) => build_padded(&tris, params, pad),
@@ -122,7 +158,7 @@ impl Tracer {
             let b = tris[bvh.primitive_indices[i as usize] as usize].aabb();
             Aabb::new(b.min - pad, b.max + pad)
         });
-        Tracer { bvh, triangles: tris, ordered, wide, center, scale, build_time: start.elapsed() }
+        Tracer { bvh, triangles: tris, core_ids, far, ordered, wide, center, scale, build_time: start.elapsed() }
     }
 
     /// Time the build took (frame change, BVH, triangle reordering).
@@ -142,7 +178,18 @@ impl Tracer {
 
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
-        self.triangles.len()
+        self.triangles.len() + self.far.len()
+    }
+
+    /// Number of far triangles (kept out of the BVH, tested by brute force).
+    pub fn far_count(&self) -> usize {
+        self.far.len()
+    }
+
+    /// Whether a far triangle blocks `ray` under the rule of [`Tracer::occluded`].
+    #[inline(always)]
+    fn far_blocks(&self, ray: &Ray, tmax: f32, near: f32) -> bool {
+        self.far.iter().any(|(_, _, t)| blocks(t, ray, tmax, near))
     }
 
     /// Baseline: obvhs's single-ray `ray_traverse_miss` with the plain triangle test through
@@ -151,7 +198,10 @@ impl Tracer {
     pub fn occluded_plain(&self, origin: Vec3A, dir: Vec3A, tmax: f32) -> bool {
         let ray = Ray::new(origin, dir, 0.0, tmax);
         // `intersect` returns the distance of a hit in [tmin, tmax], else infinity.
-        !self.bvh.ray_traverse_miss(ray, |r, id| self.triangles[self.bvh.primitive_indices[id] as usize].intersect(r))
+        self.far.iter().any(|(_, t, _)| t.intersect(&ray) < f32::INFINITY)
+            || !self
+                .bvh
+                .ray_traverse_miss(ray, |r, id| self.triangles[self.bvh.primitive_indices[id] as usize].intersect(r))
     }
 
     /// The bake's query. A hit on the front of a triangle at `t ∈ [−FP_BAND, tmax]` blocks the ray; a
@@ -167,6 +217,9 @@ impl Tracer {
     /// distance checked against `tmax` exactly.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
         let ray = Ray::new(origin, dir, -FP_BAND, tmax.max(BOX_PADDING));
+        if self.far_blocks(&ray, tmax, near) {
+            return true;
+        }
         let mut state = self.bvh.new_traversal(ray.direction);
         let mut node;
         let mut blocked = false;
@@ -191,8 +244,21 @@ impl Tracer {
         let found = self
             .bvh
             .ray_traverse(ray, &mut hit, |r, id| self.triangles[self.bvh.primitive_indices[id] as usize].intersect(r));
-        (found && hit.t.is_finite())
-            .then(|| (self.bvh.primitive_indices[hit.primitive_id as usize], hit.t / self.scale))
+        let core = (found && hit.t.is_finite()).then(|| {
+            let i = self.bvh.primitive_indices[hit.primitive_id as usize];
+            (self.core_ids.as_ref().map_or(i, |ids| ids[i as usize]), hit.t)
+        });
+        let far = self
+            .far
+            .iter()
+            .map(|(i, t, _)| (*i, t.intersect(&ray)))
+            .filter(|(_, t)| t.is_finite())
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        let best = match (core, far) {
+            (Some(c), Some(f)) => Some(if f.1 < c.1 { f } else { c }),
+            (c, f) => c.or(f),
+        };
+        best.map(|(i, t)| (i, t / self.scale))
     }
 }
 

@@ -14,6 +14,12 @@ impl Tracer {
     pub fn occluded_wide(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
         // The reciprocal `Ray::new` takes.
         let inv = dir.map(obvhs::ray::safe_inverse);
+        if !self.far.is_empty() {
+            let ray = Ray { origin, direction: dir, inv_direction: inv, tmin: -FP_BAND, tmax };
+            if self.far_blocks(&ray, tmax, near) {
+                return true;
+            }
+        }
         !self.wide.is_empty() && self.occluded_wide_from::<false>(0, origin, dir, inv, tmax, near, &mut [0; STACK])
     }
 

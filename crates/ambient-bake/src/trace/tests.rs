@@ -8,7 +8,7 @@ use super::*;
 /// Brute force: any front-face hit in [−FP_BAND, tmax], any back-face hit in [near, tmax].
 fn brute(tr: &Tracer, o: Vec3A, d: Vec3A, tmax: f32, near: f32) -> bool {
     let ray = Ray::new(o, d, -FP_BAND, tmax);
-    tr.triangles.iter().any(|t| {
+    tr.triangles.iter().chain(tr.far.iter().map(|f| &f.1)).any(|t| {
         let hit = t.intersect(&ray);
         let front = (t.v1 - t.v0).cross(t.v2 - t.v0).dot(d) < 0.0;
         hit < f32::INFINITY && (hit >= near.max(0.0) || front)
@@ -171,4 +171,60 @@ fn bundles_agree_with_single_rays_on_a_mesh() {
     }
     // The knot blocks a fifth of the hemisphere rays and the full-sphere ones into the surface.
     assert!(blocked > rays / 10 && blocked < rays * 6 / 10, "{blocked} of {rays} blocked");
+}
+
+/// Stray vertices far outside the scene: the triangles that touch them are kept out of the BVH,
+/// and every query still answers as brute force does. The slivers from real vertices out to the
+/// strays cross the scene, so they block rays there and the test cannot pass by ignoring them.
+#[test]
+fn far_triangles_are_found_and_still_block() {
+    let mut rng = fastrand::Rng::with_seed(11);
+    let (mut p, t) = random_soup(2000, &mut rng);
+    for k in 0..6 {
+        let dir = Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+        p[3 * (k * 300) + 2] = Vec3::splat(5.0) + dir * 1e9;
+    }
+    let tr = Tracer::new(&p, &t, BuildQuality::High);
+    assert_eq!(tr.far_count(), 6);
+    assert_eq!(tr.triangle_count(), 2000);
+    // The frame is the scene's, not the strays': a unit of the frame is about the soup's diagonal.
+    assert!((tr.scale() * 17.0 - 1.0).abs() < 0.3, "scale {}", tr.scale());
+    let (mut far_hits, mut disagree) = (0, 0);
+    for k in 0..20_000 {
+        let o = tr.to_local(Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 12.0 - 1.0);
+        let d = Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+        let want = brute(&tr, o, d, f32::INFINITY, 0.0);
+        let only_far = tr.far.iter().any(|f| f.1.intersect(&Ray::new(o, d, 0.0, f32::INFINITY)) < f32::INFINITY);
+        far_hits += u32::from(only_far);
+        disagree += u32::from(tr.occluded(o, d, f32::INFINITY, 0.0) != want);
+        assert_eq!(tr.occluded(o, d, f32::INFINITY, 0.0), tr.occluded_wide(o, d, f32::INFINITY, 0.0), "ray {k}");
+        assert_eq!(tr.occluded(o, d, f32::INFINITY, 0.0), tr.occluded_plain(o, d, f32::INFINITY), "ray {k}");
+    }
+    assert!(far_hits > 100, "only {far_hits} rays meet a far triangle");
+    // The two triangle tests round differently on the slivers' grazing edges: a handful at most.
+    assert!(disagree <= 20, "{disagree} of 20000 rays disagree with brute force");
+    for _ in 0..200 {
+        let o = tr.to_local(Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 12.0 - 1.0);
+        let mut bundle = Bundle::new(o);
+        let dirs: Vec<Vec3A> =
+            (0..BUNDLE).map(|_| Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize()).collect();
+        for d in &dirs {
+            bundle.push(*d);
+        }
+        let got = tr.occluded_bundle(&bundle, f32::INFINITY, 0.0);
+        for (i, d) in dirs.iter().enumerate() {
+            assert_eq!(got >> i & 1 == 1, tr.occluded(o, *d, f32::INFINITY, 0.0), "bundle ray {i}");
+        }
+    }
+    // The closest hit sees far triangles too, and names them in the caller's order.
+    let o = Vec3::splat(5.0);
+    let mut named_far = 0;
+    for _ in 0..2000 {
+        let d = Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+        if let Some((i, _)) = tr.closest_hit(o + d * 30.0, -d) {
+            assert!((i as usize) < t.len());
+            named_far += u32::from(tr.far.iter().any(|f| f.0 == i));
+        }
+    }
+    assert!(named_far > 0, "no closest hit on a far triangle");
 }
