@@ -12,7 +12,8 @@ use anyhow::Context;
 #[derive(clap::Args, Clone, Debug)]
 pub struct BakeArgs {
     /// Rays per vertex: half cosine-distributed (for V_c), half uniform (for V_u); both feed the bent normal.
-    #[arg(long, default_value_t = BakeSettings::default().rays)]
+    #[arg(long, default_value_t = BakeSettings::default().rays,
+          value_parser = clap::value_parser!(u32).range(2..=i64::from(ambient_bake::bake::MAX_RAYS)))]
     pub rays: u32,
     /// Ignore occluders farther than this (scene units). Default: unlimited.
     #[arg(long, value_name = "D")]
@@ -106,8 +107,10 @@ pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
                 bake.stats.trace.as_secs_f64(),
                 bake.stats.mrays_per_s()
             );
-            if let Some(r) = reason {
-                log::warn!("the cached bake was not usable and was replaced: {r}");
+            match (reason, &stored) {
+                (Some(r), Some(_)) => log::warn!("the cached bake was not usable and was replaced: {r}"),
+                (Some(r), None) => log::warn!("the cached bake was not usable (and could not be replaced): {r}"),
+                _ => {}
             }
             if let Some(p) = stored {
                 log::debug!("cached as {}", p.display());

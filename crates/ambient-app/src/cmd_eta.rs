@@ -27,6 +27,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(n) = ns.iter().find(|n| **n < 0.0) {
         bail!("--n {n}: the Phong exponent must be >= 0");
     }
+    // Each list is capped where it is parsed; their product bounds the output.
+    const MAX_PAIRS: usize = 10_000_000;
+    if thetas.len().saturating_mul(ns.len()) > MAX_PAIRS {
+        bail!("--theta and --n give {} pairs; at most {MAX_PAIRS} in one run", thetas.len() as u128 * ns.len() as u128);
+    }
     let mut out = std::io::BufWriter::new(std::io::stdout().lock());
     if args.csv {
         writeln!(out, "theta_deg,n,eta")?;

@@ -28,7 +28,7 @@ pub struct Args {
     #[arg(long, default_value = "phong", value_parser = crate::values::names::<Model>(&Model::NAMES))]
     model: Model,
     /// Samples per pixel (each one primary ray and one or two visibility rays).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=65536))]
     spp: u32,
     /// Seed of the deterministic sample sequence.
     #[arg(long, default_value_t = 0)]
@@ -129,7 +129,7 @@ pub struct CompareArgs {
     #[arg(long, value_delimiter = ',')]
     exponents: Vec<f32>,
     /// Samples per pixel of the reference.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=65536))]
     spp: u32,
     /// GPU samples per pixel along each axis (ordered-grid supersampling), so that silhouettes are
     /// filtered like the reference's jittered samples; 1 compares raw single-sample renders.
@@ -175,9 +175,12 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         bail!("{}: --error-figure writes a .png", path.display());
     }
     let size = args.view.size.unwrap_or(DEFAULT_SIZE);
+    args.view.material()?;
+    // The device first: without one, say so before baking.
+    let ctx = ambient_render::gpu::GpuContext::headless()?;
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     let bake = cmd_bake::bake_scene(&ground.scene, &args.bake)?;
-    let gpu = Gpu::new(&ground.scene, &bake)?;
+    let gpu = Gpu::with_context(ctx, &ground.scene, &bake)?;
     let renderer = gpu.renderer(renderer::LINEAR_FORMAT)?;
     println!(
         "{:<14} {:>7} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",

@@ -144,7 +144,11 @@ pub struct Gpu {
 impl Gpu {
     /// Opens the device and uploads the baked scene.
     pub fn new(scene: &Scene, bake: &Bake) -> anyhow::Result<Gpu> {
-        let ctx = GpuContext::headless()?;
+        Self::with_context(GpuContext::headless()?, scene, bake)
+    }
+
+    /// Uploads the baked scene to an open device.
+    pub fn with_context(ctx: GpuContext, scene: &Scene, bake: &Bake) -> anyhow::Result<Gpu> {
         let mesh = GpuMesh::new(&ctx.device, &gpu_vertices(scene, bake), &scene.triangles)
             .map_err(|e| anyhow!("{}: {e}", scene.source))?;
         Ok(Gpu { ctx, mesh })
@@ -220,8 +224,10 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let kind = images::kind(&args.out)?;
     args.view.material()?;
+    // The device first: without one, say so before baking.
+    let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = Gpu::new(&scene, &bake)?;
+    let gpu = Gpu::with_context(ctx, &scene, &bake)?;
     let size = args.view.size.unwrap_or((1280, 720));
     let frame = args.view.frame(args.model, &gpu.mesh, size)?;
     let format = match kind {
@@ -259,8 +265,10 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
         bail!("{}: figure3 writes a .png", args.out.display());
     }
     args.view.material()?;
+    // The device first: without one, say so before baking.
+    let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = Gpu::new(&scene, &bake)?;
+    let gpu = Gpu::with_context(ctx, &scene, &bake)?;
     let renderer = gpu.renderer(renderer::DISPLAY_FORMAT)?;
     let (w, h) = args.view.size.unwrap_or((640, 480));
     let m = args.view.material()?;

@@ -32,6 +32,10 @@ use crate::sampling::{basis, cosine_dir, lattice, mix, shift, uniform_dir};
 use crate::scene::Scene;
 use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer};
 
+/// Most rays per vertex a bake takes (2^16: far past where the estimates stop improving visibly,
+/// and a bound on the work one option can ask for).
+pub const MAX_RAYS: u32 = 1 << 16;
+
 /// Default self-intersection offset, as a fraction of the scene's bounding diagonal.
 pub const DEFAULT_OFFSET_FRACTION: f32 = 1e-4;
 
@@ -58,8 +62,8 @@ impl Default for BakeSettings {
 /// A bake setting out of range; the message names the option.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum SettingsError {
-    /// Fewer than two rays (one of each estimator).
-    #[error("rays must be at least 2 (one of each kind), not {0}")]
+    /// Fewer than two rays (one of each estimator), or more than [`MAX_RAYS`].
+    #[error("rays must be 2 (one of each kind) to {MAX_RAYS}, not {0}")]
     Rays(u32),
     /// A maximum distance that is not positive and finite.
     #[error("max distance must be a positive finite number, not {0}")]
@@ -88,7 +92,7 @@ impl std::ops::Deref for ValidSettings {
 impl BakeSettings {
     /// Checks the values.
     pub fn validate(self) -> Result<ValidSettings, SettingsError> {
-        if self.rays < 2 {
+        if !(2..=MAX_RAYS).contains(&self.rays) {
             return Err(SettingsError::Rays(self.rays));
         }
         let positive = |v: Option<f32>, e: fn(f32) -> SettingsError| match v {

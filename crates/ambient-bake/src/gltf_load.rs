@@ -351,6 +351,11 @@ impl Loader<'_> {
             if *total > MAX_TRIANGLES {
                 return Err(malformed!("the scene expands to more than {MAX_TRIANGLES} triangles"));
             }
+            // What the scene will take through the bake and the upload: about 110 bytes a vertex
+            // (scene arrays, bake, GPU copy) and 250 a triangle (indices, BVH, its triangle copies).
+            let vertices = (self.scene.positions.len() + count) as u64;
+            let what = format!("the scene ({} triangles, {vertices} vertices after instancing)", *total);
+            ambient_core::budget::check(&what, vertices * 110 + *total * 250).map_err(|e| malformed!("{e}"))?;
             let normals = normals.map(|ns| ns.iter().map(|n| normal_matrix * Vec3::from(*n)).collect());
             let base_color = match prim.material {
                 Some(m) => {

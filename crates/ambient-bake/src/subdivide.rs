@@ -25,6 +25,9 @@ pub enum SubdivideError {
     /// The result would pass [`MAX_VERTICES`].
     #[error("subdividing to edges of {0} would create more than {MAX_VERTICES} vertices; choose a longer max edge")]
     TooManyVertices(f32),
+    /// The estimated result passes the memory budget.
+    #[error(transparent)]
+    Budget(#[from] ambient_core::budget::BudgetError),
     /// Splitting stopped with an edge still too long (degenerate input).
     #[error("subdivision did not converge (triangle {0:?})")]
     NoConvergence([u32; 3]),
@@ -46,9 +49,16 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
         })
         .sum();
     let max_edge64 = f64::from(max_edge);
-    if area / (0.433 * max_edge64 * max_edge64) / 2.0 > MAX_VERTICES as f64 {
+    let estimate = area / (0.433 * max_edge64 * max_edge64) / 2.0;
+    if estimate > MAX_VERTICES as f64 {
         return Err(SubdivideError::TooManyVertices(max_edge));
     }
+    // The area bound counts too few: measured on a subdivided heightfield, the result has 2.3x as
+    // many vertices, and through the bake each took 675 bytes (its arrays, two triangles' indices
+    // and BVH share); 2.5x and 700 bytes are the estimate.
+    let vertices = estimate * 2.5;
+    let what = format!("subdividing to edges of {max_edge} (about {} vertices)", vertices as u64);
+    ambient_core::budget::check(&what, (vertices * 700.0) as u64)?;
     let mut out = Scene { source: scene.source.clone(), warnings: scene.warnings.clone(), ..Scene::default() };
     for inst in &scene.instances {
         let v0 = inst.first_vertex as usize;

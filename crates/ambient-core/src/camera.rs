@@ -39,7 +39,13 @@ pub enum CameraError {
     /// The field of view is outside (0°, 180°).
     #[error("the field of view must be between 0 and 180 degrees (exclusive), got {0}")]
     Fov(f32),
+    /// A coordinate is so large that the view matrix would overflow f32.
+    #[error("the eye and target must lie within {MAX_COORDINATE:e} of the origin (f32 view arithmetic), got {0:e}")]
+    TooFar(f32),
 }
+
+/// The largest eye or target coordinate: squares of distances must stay inside f32's range.
+pub const MAX_COORDINATE: f32 = 1e18;
 
 impl Camera {
     /// A camera at `dir` (from the target towards the eye) that shows all eight corners of the box
@@ -64,11 +70,16 @@ impl Camera {
 
     /// Checks the camera describes a view.
     pub fn validate(&self) -> Result<(), CameraError> {
-        if !(self.eye.is_finite() && self.target.is_finite() && self.up.is_finite() && self.fov_y_deg.is_finite()) {
-            return Err(CameraError::NotFinite);
-        }
+        // The field of view first: a framing with a zero or straight angle puts the eye at infinity.
         if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
             return Err(CameraError::Fov(self.fov_y_deg));
+        }
+        if !(self.eye.is_finite() && self.target.is_finite() && self.up.is_finite()) {
+            return Err(CameraError::NotFinite);
+        }
+        let far = self.eye.abs().max_element().max(self.target.abs().max_element());
+        if far > MAX_COORDINATE {
+            return Err(CameraError::TooFar(far));
         }
         let f = self.target - self.eye;
         if f.length_squared() == 0.0 {
@@ -186,5 +197,8 @@ mod tests {
         assert_eq!(Camera { up: Vec3::Z, ..ok }.validate(), Err(CameraError::BadUp));
         assert_eq!(Camera { fov_y_deg: 180.0, ..ok }.validate(), Err(CameraError::Fov(180.0)));
         assert_eq!(Camera { eye: Vec3::NAN, ..ok }.validate(), Err(CameraError::NotFinite));
+        assert_eq!(Camera { fov_y_deg: 0.0, eye: Vec3::INFINITY, ..ok }.validate(), Err(CameraError::Fov(0.0)));
+        assert_eq!(Camera { eye: Vec3::new(1e30, 0.0, 0.0), ..ok }.validate(), Err(CameraError::TooFar(1e30)));
+        assert!(Camera { eye: Vec3::new(1e17, 1.0, 0.0), ..ok }.validate().is_ok(), "a far but usable eye");
     }
 }

@@ -3,6 +3,7 @@
 //! frame on a device with a tiny `max_buffer_size` (8 KiB: 186 vertices a chunk, a handful of rows
 //! a tile) must equal the frame drawn whole on a normal device.
 
+#[allow(dead_code)] // the compute-dispatch helper serves the probe tests, not this one
 mod common;
 
 use ambient_core::camera::{self, Camera};

@@ -98,7 +98,12 @@ impl Gfx {
                 .context("creating the window")?,
         );
         let instance = GpuContext::instance();
-        let surface = instance.create_surface(window.clone()).context("creating the window's GPU surface")?;
+        let surface = instance.create_surface(window.clone()).map_err(|e| {
+            anyhow!(
+                "no Vulkan driver can draw into this window ({e}); install one (on Debian: apt-get install \
+                 mesa-vulkan-drivers libvulkan1) or use `ambient render` for headless images"
+            )
+        })?;
         let gpu = GpuContext::with_instance(instance, Some(&surface))?;
         let caps = surface.get_capabilities(&gpu.adapter);
         let format = caps
