@@ -79,7 +79,11 @@ fn plot_eta_writes_a_png() {
     // Width and height from the IHDR chunk.
     assert_eq!(u32::from_be_bytes([bytes[16], bytes[17], bytes[18], bytes[19]]), 800);
     assert_eq!(u32::from_be_bytes([bytes[20], bytes[21], bytes[22], bytes[23]]), 300);
-    let bad = ambient(&["plot-eta", "--out", "/nonexistent-dir/fig1.png"]);
+    // A folder that cannot be created (its parent is a file): a clear error naming the path.
+    let blocker = path.with_file_name("a-file");
+    std::fs::write(&blocker, b"x").expect("write");
+    let target = blocker.join("fig1.png");
+    let bad = ambient(&["plot-eta", "--out", target.to_str().expect("utf-8 path")]);
     assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("/nonexistent-dir/fig1.png"));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains(target.to_str().expect("utf-8")));
 }

@@ -314,3 +314,30 @@ fn every_gpu_struct_has_a_layout_test() {
         }
     }
 }
+
+/// Outputs go through `ambient_core::atomic`: no writer outside it creates files directly (a direct
+/// `fs::write`, `File::create` or an image crate `save` would leave partial files on failure).
+#[test]
+fn writes_go_through_the_atomic_writer() {
+    let mut direct = Vec::new();
+    for dir in [
+        "crates/ambient-core/src",
+        "crates/ambient-bake/src",
+        "crates/ambient-render/src",
+        "crates/ambient-app/src",
+        "xtask/src",
+    ] {
+        for (p, t) in rust_files_under(dir) {
+            if p.ends_with("atomic.rs") {
+                continue;
+            }
+            let code = code_of(t.split("#[cfg(test)]\nmod tests {").next().unwrap_or(""));
+            for pattern in ["fs::write(", "File::create(", ".save(", "to_file(", "NamedTempFile"] {
+                if code.contains(pattern) {
+                    direct.push(format!("{}: {pattern}", p.display()));
+                }
+            }
+        }
+    }
+    assert!(direct.is_empty(), "files written outside ambient_core::atomic: {direct:?}");
+}

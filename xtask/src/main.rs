@@ -131,7 +131,7 @@ fn main() -> anyhow::Result<()> {
                         stale.push(path.display().to_string());
                     }
                 } else {
-                    std::fs::write(&path, &bytes).with_context(|| format!("writing {}", path.display()))?;
+                    ambient_core::atomic::write(&path, &bytes)?;
                     println!("wrote {} ({} bytes): {}", path.display(), bytes.len(), spec.description);
                 }
             }

@@ -12,8 +12,7 @@ use anyhow::Context;
 #[derive(clap::Args, Clone, Debug)]
 pub struct BakeArgs {
     /// Rays per vertex: half cosine-distributed (for V_c), half uniform (for V_u); both feed the bent normal.
-    #[arg(long, default_value_t = BakeSettings::default().rays,
-          value_parser = clap::value_parser!(u32).range(2..=i64::from(ambient_bake::bake::MAX_RAYS)))]
+    #[arg(long, default_value_t = BakeSettings::default().rays)]
     pub rays: u32,
     /// Ignore occluders farther than this (scene units). Default: unlimited.
     #[arg(long, value_name = "D")]

@@ -148,9 +148,26 @@ pub fn read(path: &Path, key: u128, vertices: usize) -> Result<Vec<BakedVertex>,
     }
     let expected = (vertices as u128) * RECORD as u128 + HEADER as u128 + 8;
     if u128::from(meta.len()) != expected {
+        // Only the header is read: it tells a bake of another scene from a damaged file.
+        let head = crate::asset_files::read_regular(path, meta.len().min(HEADER as u64)).unwrap_or_default();
+        if head.len() == HEADER && &head[..8] == MAGIC {
+            let version = u32::from_le_bytes([head[8], head[9], head[10], head[11]]);
+            let mut n = [0u8; 8];
+            n.copy_from_slice(&head[32..40]);
+            let n = u64::from_le_bytes(n);
+            if version != FORMAT_VERSION {
+                return Err(CacheError::Stale(
+                    path.to_owned(),
+                    format!("format version {version}, expected {FORMAT_VERSION}"),
+                ));
+            }
+            if n != vertices as u64 && u128::from(meta.len()) == u128::from(n) * RECORD as u128 + HEADER as u128 + 8 {
+                return Err(CacheError::Stale(path.to_owned(), format!("{n} vertices, the scene has {vertices}")));
+            }
+        }
         return Err(CacheError::Corrupt(
             path.to_owned(),
-            format!("{} bytes, a bake of {vertices} vertices has {expected}", meta.len()),
+            format!("{} bytes, a bake of {vertices} vertices has {expected} (truncated or padded)", meta.len()),
         ));
     }
     let bytes = crate::asset_files::read_regular(path, meta.len()).map_err(|e| match e {

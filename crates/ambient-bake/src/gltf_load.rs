@@ -103,41 +103,8 @@ pub fn load_slice_with(
     loader.run().map_err(|e| err(e.into()))?;
     let mut scene = loader.scene;
     scene.validate().map_err(|e| err(e.into()))?;
-    warn_about_strays(&mut scene);
+    crate::robust::warn_about_strays(&mut scene);
     Ok(scene)
-}
-
-/// Names the vertices that lie far outside the rest of the scene ([`crate::robust`]): almost always
-/// a broken file. They are kept (they still occlude), but scale-dependent defaults ignore them.
-fn warn_about_strays(scene: &mut Scene) {
-    let Some(extent) = crate::robust::Extent::of(&scene.positions) else { return };
-    if extent.outliers.is_empty() {
-        return;
-    }
-    let name = |v: u32| {
-        let p = scene.positions[v as usize];
-        match scene.instances.iter().find(|i| (i.first_vertex..i.first_vertex + i.vertex_count).contains(&v)) {
-            Some(i) => format!(
-                "vertex {} of mesh {} primitive {} (node {}) at {p}",
-                v - i.first_vertex,
-                i.mesh,
-                i.primitive,
-                i.node
-            ),
-            None => format!("vertex {v} at {p}"),
-        }
-    };
-    let named: Vec<String> = extent.outliers.iter().take(3).map(|&v| name(v)).collect();
-    let more = extent.outliers.len().saturating_sub(3);
-    let message = format!(
-        "{}{} lie{} far outside the rest of the scene (more than {}x the distance of 99% of the vertices \
-         from its centre); kept as occluders, left out of the default ray offset and the BVH's frame",
-        named.join("; "),
-        if more > 0 { format!(" and {more} more") } else { String::new() },
-        if extent.outliers.len() == 1 { "s" } else { "" },
-        crate::robust::OUTLIER_FACTOR
-    );
-    scene.warn(message);
 }
 
 struct Loader<'a> {

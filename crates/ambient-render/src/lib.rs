@@ -5,6 +5,7 @@ pub mod allocator;
 pub mod default_lut;
 pub mod gpu;
 pub mod lut_texture;
+pub mod mesh;
 pub mod readback;
 pub mod renderer;
 pub mod shaders;
