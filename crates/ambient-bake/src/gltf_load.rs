@@ -301,6 +301,18 @@ impl Loader<'_> {
             let mut triangles = assemble(mode, &indices);
             let before = triangles.len();
             let world_pos: Vec<Vec3> = positions.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
+            // f32 world coordinates beyond this cannot hold the geometry (their spacing passes 1e11)
+            // nor the camera and distance arithmetic built on them.
+            let limit = ambient_core::camera::MAX_COORDINATE;
+            if let Some(i) = world_pos.iter().position(|p| !(p.is_finite() && p.abs().max_element() <= limit)) {
+                return Err(at(malformed!(
+                    "vertex {i} lies at ({:e}, {:e}, {:e}) in the world (node {node}'s transform applied), beyond \
+                     the {limit:e} that f32 coordinates can work with",
+                    world_pos[i].x,
+                    world_pos[i].y,
+                    world_pos[i].z
+                )));
+            }
             triangles.retain(|t| {
                 let [a, b, c] = t.map(|i| world_pos[i as usize]);
                 t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0

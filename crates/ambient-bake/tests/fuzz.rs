@@ -195,3 +195,128 @@ fn mutated_files_never_panic() {
     // Both outcomes must be common, or the mutations are not exercising the loader.
     assert!(ok > ITERATIONS / 20 && err > ITERATIONS / 5, "ok {ok}, err {err}");
 }
+
+/// Floats that stress f32 arithmetic and the BVH: huge, tiny, the edges of the finite range.
+fn extreme(rng: &mut fastrand::Rng) -> f32 {
+    let v = match rng.u32(0..12) {
+        0 => 1e20,
+        1 => 3e11,
+        2 => 1e18,
+        3 => 1e33,
+        4 => f32::MAX,
+        5 => f32::MIN_POSITIVE,
+        6 => 1e-30,
+        7 => 1.4e-45,
+        8 => 1e38,
+        9 => 0.0,
+        10 => 65504.0,
+        _ => rng.f32() * 10f32.powi(rng.i32(-40..39)),
+    };
+    if rng.bool() { -v } else { v }
+}
+
+/// Puts extreme numbers where geometry comes from: node transforms (TRS and matrices), accessor
+/// bounds, and raw position floats in the binary buffer.
+fn mutate_numbers(seed: &GltfBuilder, rng: &mut fastrand::Rng) -> Vec<u8> {
+    let mut b = seed.clone();
+    for _ in 0..rng.u32(1..4) {
+        match rng.u32(0..4) {
+            0 => {
+                let nodes = b.json["nodes"].as_array().map_or(0, Vec::len);
+                if nodes > 0 {
+                    let n = &mut b.json["nodes"][rng.usize(..nodes)];
+                    match rng.u32(0..3) {
+                        0 => n["scale"] = json!([extreme(rng), extreme(rng).abs().max(1e-30), 1.0]),
+                        1 => n["translation"] = json!([extreme(rng), extreme(rng), extreme(rng)]),
+                        _ => {
+                            let mut m = [1.0f32, 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.];
+                            m[rng.usize(..16)] = extreme(rng);
+                            if let Some(obj) = n.as_object_mut() {
+                                obj.remove("translation");
+                                obj.remove("rotation");
+                                obj.remove("scale");
+                            }
+                            n["matrix"] = json!(m);
+                        }
+                    }
+                }
+            }
+            1 => {
+                let accessors = b.json["accessors"].as_array().map_or(0, Vec::len);
+                if accessors > 0 {
+                    let a = &mut b.json["accessors"][rng.usize(..accessors)];
+                    a["min"] = json!([extreme(rng), extreme(rng), extreme(rng)]);
+                    a["max"] = json!([extreme(rng), extreme(rng), extreme(rng)]);
+                }
+            }
+            _ => {
+                // Float slots of the buffer (positions and normals live at 4-byte alignment).
+                let slots = b.bin.len() / 4;
+                if slots > 0 {
+                    let i = 4 * rng.usize(..slots);
+                    b.bin[i..i + 4].copy_from_slice(&extreme(rng).to_le_bytes());
+                }
+            }
+        }
+    }
+    if rng.bool() { b.to_glb() } else { b.to_gltf_embedded() }
+}
+
+/// Numeric extremes in positions and transforms: every file either loads and bakes — finite
+/// results, within a per-case time bound — or is refused with an error naming it; nothing panics.
+/// `AMBIENT_FUZZ_CASES` sets the count (CI runs the default slice; 10⁴ and more by hand).
+#[test]
+fn numeric_extremes_load_and_bake_in_bounded_time() {
+    let cases: usize = std::env::var("AMBIENT_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(10_000);
+    let seeds = seeds();
+    let settings = ambient_bake::BakeSettings { rays: 16, ..Default::default() }.validate().unwrap();
+    let mut rng = fastrand::Rng::with_seed(0xe77e);
+    let (mut baked, mut refused, mut slowest) = (0usize, 0usize, std::time::Duration::ZERO);
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let mut failure = None;
+    for it in 0..cases {
+        let bytes = mutate_numbers(&seeds[it % seeds.len()], &mut rng);
+        let start = std::time::Instant::now();
+        let run = catch_unwind(AssertUnwindSafe(|| {
+            let scene = load_slice(&bytes, Path::new("fuzz.gltf"), None)?;
+            let bake = ambient_bake::bake(&scene, &settings, &|_, _| true).map_err(|e| e.to_string());
+            Ok::<_, ambient_bake::SceneError>(bake)
+        }));
+        let took = start.elapsed();
+        slowest = slowest.max(took);
+        let problem = match run {
+            Ok(Ok(Ok(bake))) => {
+                baked += 1;
+                let sane = |v: &&ambient_bake::BakedVertex| {
+                    (0.0..=1.0).contains(&v.v_u) && (0.0..=1.0).contains(&v.v_c) && v.bent.iter().all(|c| c.is_finite())
+                };
+                let bad = bake.vertices.iter().find(|v| !sane(v));
+                bad.map(|v| format!("non-finite or out-of-range bake {v:?}"))
+            }
+            Ok(Ok(Err(e))) => Some(format!("the bake of a loaded scene failed: {e}")),
+            Ok(Err(e)) if e.to_string().starts_with("fuzz.gltf: ") => {
+                refused += 1;
+                None
+            }
+            Ok(Err(e)) => Some(format!("error does not name the file: {e}")),
+            Err(p) => Some(format!(
+                "panicked: {:?}",
+                p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            )),
+        };
+        let problem = problem.or_else(|| (took.as_secs_f64() > 2.0).then(|| format!("took {took:?}")));
+        if let Some(p) = problem {
+            let path = std::env::temp_dir().join(format!("ambient-fuzz-numeric-{it}.bin"));
+            let _ = std::fs::write(&path, &bytes);
+            failure = Some(format!("case {it}: {p}; input written to {}", path.display()));
+            break;
+        }
+    }
+    std::panic::set_hook(hook);
+    if let Some(f) = failure {
+        panic!("{f}");
+    }
+    eprintln!("{cases} numeric-extreme files: {baked} baked, {refused} refused, 0 panics, slowest {slowest:?}");
+    assert!(baked > cases / 10 && refused > cases / 20, "baked {baked}, refused {refused}");
+}

@@ -48,6 +48,7 @@ pub mod camera;
 pub mod cone;
 pub mod cone_lut;
 pub mod eta;
+pub mod extent;
 pub mod lut;
 pub mod lut_files;
 pub mod models;

@@ -62,7 +62,8 @@ pub fn interleave(positions: &[Vec3], normals: &[Vec3], colors: &[[f32; 4]], bak
 /// other. Vertices shared across a chunk boundary are copied into both.
 pub struct GpuMesh {
     chunks: Vec<Chunk>,
-    /// Bounds of the positions (for framing and clip planes).
+    /// Bounds of the positions without stray vertices ([`ambient_core::extent`]), for framing and
+    /// clip planes.
     pub bounds: (Vec3, Vec3),
 }
 
@@ -103,11 +104,11 @@ impl GpuMesh {
         if let Some(i) = vertices.iter().position(|v| !Vec3::from(v.position).is_finite()) {
             return Err(MeshError::NotFinite(i));
         }
-        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for v in vertices {
-            lo = lo.min(v.position.into());
-            hi = hi.max(v.position.into());
-        }
+        // The robust extent: stray vertices far outside the rest would make the default framing a
+        // dot and the clip range useless (the box of every vertex where there are none).
+        let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from(v.position)).collect();
+        let (lo, hi) =
+            ambient_core::extent::Extent::of(&positions).map_or((Vec3::ZERO, Vec3::ZERO), |e| (e.min, e.max));
         let limit = device.limits().max_buffer_size;
         let max_vertices = (limit / std::mem::size_of::<GpuVertex>() as u64).min(u64::from(u32::MAX)) as usize;
         let max_triangles = (limit / 12).min(u64::from(u32::MAX / 3)) as usize;

@@ -1,0 +1,209 @@
+//! Hostile and extreme input through the `ambient` binary: every case ends with exit 0 or a clean
+//! error (exit 1 or clap's 2) naming the problem — never a panic (101), a signal, a hang or a false
+//! "wrote". Cases are built here: traversal URIs, huge transforms, stray vertices, FIFOs and device
+//! files in place of buffers, cache entries and outputs, oversized images, plots and windows, and
+//! subdivision near its guard.
+
+#![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use ambient_bake::gltf_write::GltfBuilder;
+use ambient_bake::shapes;
+use glam::Vec3;
+use serde_json::json;
+
+/// Runs `ambient` with a private cache, killed after `limit` (a hang fails the test, it does not
+/// stall it).
+fn run(cache: &Path, args: &[&str], limit: Duration) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(args)
+        .env("AMBIENT_CACHE_DIR", cache)
+        .env("XDG_CONFIG_HOME", cache.join("config"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run ambient");
+    let start = Instant::now();
+    while child.try_wait().expect("wait").is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            panic!("ambient {args:?} ran past {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().expect("output")
+}
+
+fn text(o: &Output) -> String {
+    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+}
+
+/// A clean refusal: exit 1 (or clap's 2 for a usage error), the message contains `says`, and no
+/// "wrote" line.
+fn refused(o: &Output, says: &str) {
+    let t = text(o);
+    assert!(matches!(o.status.code(), Some(1 | 2)), "exit {:?}: {t}", o.status.code());
+    assert!(t.contains(says), "expected '{says}' in: {t}");
+    assert!(!t.contains("wrote") && !t.contains("panicked"), "{t}");
+}
+
+const SECOND: Duration = Duration::from_secs(60);
+
+/// Whether the GPU cases can run: a device, or (outside CI) a loud skip.
+fn gpu_or_skip() -> bool {
+    match ambient_render::gpu::GpuContext::headless() {
+        Ok(_) => true,
+        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
+        Err(e) => {
+            eprintln!("\n!!!!!!!! SKIPPING the GPU cases: {e} !!!!!!!!\n");
+            false
+        }
+    }
+}
+
+/// A cube on a floor as a .gltf whose buffer is the external file `uri` (the buffer itself is
+/// written to `bin`).
+fn external_scene(dir: &Path, uri: &str, bin: &Path) -> PathBuf {
+    let mut b = GltfBuilder::default();
+    b.add_mesh(&shapes::plane(Vec3::ZERO, 4.0, 4), "floor", None);
+    b.add_mesh(&shapes::cuboid(Vec3::new(0.0, 0.5, 0.0), Vec3::splat(0.5)), "cube", None);
+    std::fs::write(bin, &b.bin).unwrap();
+    let path = dir.join("scene.gltf");
+    std::fs::write(&path, serde_json::to_vec(&b.document(Some(uri))).unwrap()).unwrap();
+    path
+}
+
+#[test]
+fn traversal_uris_read_nothing_outside_the_folder() {
+    let root = tempfile::tempdir().unwrap();
+    let asset = root.path().join("asset");
+    std::fs::create_dir_all(&asset).unwrap();
+    let cache = root.path().join("cache");
+    for uri in ["../secret.bin", "%2e%2e/secret.bin", "..%2Fsecret.bin"] {
+        let scene = external_scene(&asset, uri, &root.path().join("secret.bin"));
+        let csv = asset.join("out.csv");
+        let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8", "--csv", csv.to_str().unwrap()], SECOND);
+        refused(&o, "outside the asset's folder");
+        assert!(text(&o).contains(uri), "the URI is named: {}", text(&o));
+        assert!(!csv.exists(), "{uri}: a CSV was written");
+        let o = run(
+            &cache,
+            &["bake", scene.to_str().unwrap(), "--rays", "8", "--allow-outside-uris", "--csv", csv.to_str().unwrap()],
+            SECOND,
+        );
+        assert!(o.status.success(), "{uri} with --allow-outside-uris: {}", text(&o));
+        assert!(csv.is_file());
+        std::fs::remove_file(&csv).unwrap();
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn special_files_as_buffers_cache_entries_and_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    // A FIFO as the buffer: refused at once, not waited on.
+    let fifo = dir.path().join("geometry.bin");
+    let scene = external_scene(dir.path(), "geometry.bin", &dir.path().join("unused.bin"));
+    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success(), "mkfifo");
+    refused(&run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8"], SECOND), "not a regular file");
+    // /dev/zero behind a link as the buffer: refused, nothing read.
+    std::fs::remove_file(&fifo).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", &fifo).unwrap();
+    let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8", "--allow-outside-uris"], SECOND);
+    refused(&o, "not a regular file");
+
+    // A FIFO in place of a cache entry: the bake is redone, and nothing waits on it.
+    std::fs::remove_file(&fifo).unwrap();
+    std::fs::copy(dir.path().join("unused.bin"), &fifo).unwrap();
+    let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8"], SECOND);
+    assert!(o.status.success(), "{}", text(&o));
+    let entry = std::fs::read_dir(&cache)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "bake"))
+        .unwrap();
+    std::fs::remove_file(&entry).unwrap();
+    assert!(Command::new("mkfifo").arg(&entry).status().unwrap().success(), "mkfifo");
+    let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8"], SECOND);
+    assert!(o.status.success() && text(&o).contains("not a regular file"), "{}", text(&o));
+
+    // Outputs onto a device: refused, exit 1, no "wrote", the device untouched.
+    let full = dir.path().join("full.csv");
+    std::os::unix::fs::symlink("/dev/full", &full).unwrap();
+    let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8", "--csv", full.to_str().unwrap()], SECOND);
+    refused(&o, "not a regular file");
+    assert!(std::fs::symlink_metadata(&full).unwrap().file_type().is_symlink());
+    let dev = dir.path().join("dev.png");
+    std::os::unix::fs::symlink("/dev/full", &dev).unwrap();
+    refused(&run(&cache, &["plot-eta", "--out", dev.to_str().unwrap()], SECOND), "not a regular file");
+    refused(&run(&cache, &["plot-eta", "--out", dir.path().join("fig.jpg").to_str().unwrap()], SECOND), ".png");
+    assert!(!dir.path().join("fig.jpg").exists(), "a .jpg was left behind");
+}
+
+/// A node scale of 1e20 and a vertex at −1e33 are refused with the vertex and node named; a
+/// stray vertex at 3e11 is baked, with the same answer as without it.
+#[test]
+fn huge_coordinates_are_refused_and_strays_do_not_change_the_bake() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let knot = shapes::torus_knot(2, 3, 1.0, 0.25, 200, 16);
+    let write = |name: &str, knot: &shapes::Mesh, scale: f32| {
+        let mut b = GltfBuilder::default();
+        let n = b.add_mesh(knot, "knot", None);
+        b.json["nodes"][n]["scale"] = json!([scale, scale, scale]);
+        b.add_mesh(&shapes::plane(Vec3::new(0.0, -1.5, 0.0), 8.0, 32), "floor", None);
+        let path = dir.path().join(name);
+        std::fs::write(&path, b.to_glb()).unwrap();
+        path
+    };
+    let huge = write("huge.glb", &knot, 1e20);
+    refused(&run(&cache, &["bake", huge.to_str().unwrap(), "--rays", "8"], SECOND), "node 0");
+    let mut far = knot.clone();
+    far.positions[10] = Vec3::new(-1e33, 0.0, 0.0);
+    refused(&run(&cache, &["bake", write("far.glb", &far, 1.0).to_str().unwrap(), "--rays", "8"], SECOND), "vertex 10");
+
+    let stats = |path: &Path| {
+        let start = Instant::now();
+        let o = run(&cache, &["bake", path.to_str().unwrap(), "--rays", "64", "--no-cache", "--stats"], SECOND);
+        assert!(o.status.success(), "{}", text(&o));
+        let t = text(&o);
+        let mean = t.lines().find(|l| l.starts_with("mean V_c")).and_then(|l| l.split_whitespace().last()).unwrap();
+        (mean.parse::<f64>().unwrap(), start.elapsed(), t)
+    };
+    let (clean, t_clean, _) = stats(&write("clean.glb", &knot, 1.0));
+    let mut stray = knot.clone();
+    stray.positions[10] = Vec3::new(3e11, 0.0, 0.0);
+    let (with_stray, t_stray, log) = stats(&write("stray.glb", &stray, 1.0));
+    assert!(log.contains("vertex 10 of mesh 0") && log.contains("far outside"), "the stray is named: {log}");
+    assert!((clean - with_stray).abs() < 0.02, "mean V_c {clean} clean, {with_stray} with the stray");
+    // Logged, not asserted (a timing is for benchmarks): before the robust frame this took minutes.
+    eprintln!("bake with a stray vertex: {t_stray:?} (clean {t_clean:?})");
+}
+
+/// Sizes an option can make absurd are refused up front, by name.
+#[test]
+fn oversized_images_plots_windows_and_subdivisions_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let out = dir.path().join("big.exr");
+    if gpu_or_skip() {
+        let args = ["--memory-limit", "256M", "render", "--size", "16384x16384", "--out", out.to_str().unwrap()];
+        refused(&run(&cache, &args, SECOND), "memory");
+        assert!(!out.exists());
+        let png = out.with_extension("png");
+        refused(&run(&cache, &["render", "--fov", "0", "--out", png.to_str().unwrap()], SECOND), "field of view");
+        refused(&run(&cache, &["render", "--eye", "1e30,0,0", "--out", png.to_str().unwrap()], SECOND), "within");
+    }
+    refused(&run(&cache, &["plot-eta", "--width", "100000", "--height", "100000"], SECOND), "16384");
+    refused(&run(&cache, &["view", "--window", "100000x100", "--frames", "1"], SECOND), "16384");
+    refused(&run(&cache, &["render", "--size", "0x10", "--out", out.to_str().unwrap()], SECOND), "1 to 16384");
+    refused(&run(&cache, &["bake", "--max-edge", "0.0005", "--rays", "8"], SECOND), "vertices");
+    refused(&run(&cache, &["--memory-limit", "64M", "bake", "--max-edge", "0.01", "--rays", "8"], SECOND), "memory");
+    refused(&run(&cache, &["bake", "--rays", "100000000"], SECOND), "rays");
+    refused(&run(&cache, &["compare", "--spp", "0"], SECOND), "spp");
+    refused(&run(&cache, &["eta", "--theta", "0:90:0.0001", "--n", "0:1000:0.01"], SECOND), "pairs");
+}
