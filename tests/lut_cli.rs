@@ -188,3 +188,81 @@ fn cone_lut_writes_files_whose_texels_match_an_independent_integration() {
         assert!(e.max_abs_error < bound && e.rms_abs_error < 5e-4, "{e:?}");
     }
 }
+
+/// `render --lut DIR` / `--cone-lut DIR`: a generated table of the default size reproduces the
+/// embedded image exactly; a deliberately coarse 8×8 (cone: 4×4×2) table visibly changes it; a
+/// folder without a table, or a table of the other kind, is refused naming the file.
+#[test]
+fn render_uses_generated_tables() {
+    if ambient_render::gpu::GpuContext::headless().is_err() && std::env::var("CI").as_deref() != Ok("true") {
+        eprintln!("\n!!!!!!!! SKIPPING: no GPU adapter !!!!!!!!\n");
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_owned();
+    let run = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+            .args(args)
+            .env("AMBIENT_CACHE_DIR", dir.path().join("cache"))
+            .output()
+            .expect("run ambient");
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    };
+    for (kind, coarse) in [
+        ("eta", vec!["--width", "8", "--height", "8"]),
+        ("cone", vec!["--width", "4", "--height", "4", "--depth", "2"]),
+    ] {
+        run(&["lut", "--kind", kind, "--out", &p(&format!("{kind}-default"))]);
+        let mut args = vec!["lut", "--kind", kind];
+        let out = p(&format!("{kind}-coarse"));
+        args.extend(["--out", out.as_str()]);
+        args.extend(coarse.iter().copied());
+        run(&args);
+    }
+    // The specular term alone, brightened, at a low exponent: where an 8-row table interpolates
+    // between n = 1.7 and n = 6.4 and shows it.
+    let common =
+        ["render", "--n", "3", "--ka", "0", "--kd", "0", "--exposure", "4", "--size", "160x90", "--rays", "16"];
+    let image = |extra: &[&str], name: &str| {
+        let out = p(name);
+        let mut args: Vec<&str> = common.to_vec();
+        args.extend(["--out", out.as_str()]);
+        args.extend(extra);
+        run(&args);
+        image::open(&out).expect("png").to_rgb8()
+    };
+    let (eta_d, cone_d) = (p("eta-default"), p("cone-default"));
+    let mean_diff = |a: &image::RgbImage, b: &image::RgbImage| {
+        a.as_raw().iter().zip(b.as_raw()).map(|(x, y)| f64::from(x.abs_diff(*y))).sum::<f64>() / a.as_raw().len() as f64
+    };
+    // The `eta` view shows the η table's (n+1)·η itself; phong-cone reads the cone table.
+    for (model, flag, default_dir, coarse_dir) in
+        [("eta", "--lut", &eta_d, "eta-coarse"), ("phong-cone", "--cone-lut", &cone_d, "cone-coarse")]
+    {
+        let embedded = image(&["--model", model], &format!("{model}-embedded.png"));
+        let same = image(&["--model", model, flag, default_dir], &format!("{model}-default.png"));
+        assert!(embedded == same, "{model}: the generated default table does not reproduce the embedded image");
+        let coarse = image(&["--model", model, flag, &p(coarse_dir)], &format!("{model}-coarse.png"));
+        let d = mean_diff(&embedded, &coarse);
+        eprintln!("{model} with a coarse table: mean difference {d:.2} levels");
+        let max = embedded.as_raw().iter().zip(coarse.as_raw()).map(|(x, y)| x.abs_diff(*y)).max().unwrap_or(0);
+        eprintln!("{model}: largest difference {max} levels");
+        // An unused table changes nothing (the default tables reproduce the image exactly, above);
+        // "visibly" is taken as a mean of a tenth of a level and at least 4 levels somewhere.
+        assert!(d > 0.1 && max >= 4, "{model} {flag} {coarse_dir}: mean {d}, max {max} levels: the table was not used");
+    }
+    // Refusals name the file.
+    let refused = |args: &[&str], says: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+            .args(args)
+            .env("AMBIENT_CACHE_DIR", dir.path().join("cache"))
+            .output()
+            .expect("run");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.code() == Some(1) && err.contains(says), "{args:?}: {err}");
+    };
+    let out = p("x.png");
+    refused(&["render", "--rays", "8", "--lut", &p("nowhere"), "--out", &out], "eta_lut.json");
+    refused(&["render", "--rays", "8", "--lut", &cone_d, "--out", &out], "eta_lut.json");
+    refused(&["render", "--rays", "8", "--cone-lut", &eta_d, "--out", &out], "cone_lut.json");
+}

@@ -7,6 +7,7 @@ use std::time::Instant;
 use ambient_core::cone_lut::{self, AlphaMapping, ConeLut, ConeLutSpec, DeltaMapping};
 use ambient_core::lut::{EtaLut, LutSpec, MEASURED_FILTERS, NMapping, StorageFormat, ThetaMapping};
 use ambient_core::lut_files;
+use ambient_core::texture_files::{self, Extent3};
 use anyhow::Context;
 
 /// Which table to generate.
@@ -61,6 +62,35 @@ pub struct Args {
     /// nothing.
     #[arg(long)]
     sweep: bool,
+    /// Also write the table as source code: a C header (FILE.h) or a WGSL module (FILE.wgsl), the
+    /// texels as an array with the mapping's constants beside it.
+    #[arg(long, value_name = "FILE")]
+    header: Option<PathBuf>,
+}
+
+/// The engine formats beside the three table files: `BASE.ktx2`, `BASE.dds` (R16 float; 3D when
+/// `size.depth > 1`) and, when asked, the source-code header.
+fn engine_files(
+    out: &Path,
+    base: &str,
+    size: Extent3,
+    values: &[f32],
+    header: Option<&Path>,
+    constants: &[(&str, f64, &str)],
+) -> anyhow::Result<Vec<PathBuf>> {
+    let ktx2 = out.join(format!("{base}.ktx2"));
+    let dds = out.join(format!("{base}.dds"));
+    texture_files::write_ktx2(&ktx2, size, values)?;
+    texture_files::write_dds(&dds, size, values)?;
+    let mut paths = vec![ktx2, dds];
+    if let Some(h) = header {
+        if !h.extension().is_some_and(|e| e == "h" || e == "wgsl") {
+            anyhow::bail!("{}: --header writes a .h (C) or .wgsl file", h.display());
+        }
+        texture_files::write_source(h, base, size, values, constants)?;
+        paths.push(h.to_owned());
+    }
+    Ok(paths)
 }
 
 impl Args {
@@ -141,8 +171,18 @@ fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
     let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = cone_lut::generate_with_metadata(spec)?;
-    let paths =
-        cone_lut::write(out, &lut, &meta).with_context(|| format!("writing the cone LUT into {}", out.display()))?;
+    let mut paths: Vec<PathBuf> = cone_lut::write(out, &lut, &meta)
+        .with_context(|| format!("writing the cone LUT into {}", out.display()))?
+        .into();
+    let constants = [
+        ("delta_mapping", f64::from(spec.delta_mapping.shader_id()), "first axis: d = delta - alpha, mapping id"),
+        ("alpha_mapping", f64::from(spec.alpha_mapping.shader_id()), "second axis: alpha, mapping id"),
+        ("n_mapping", f64::from(spec.n_mapping.shader_id()), "third axis: n, mapping id"),
+        ("n_min", spec.n_min, "exponent of layer 0"),
+        ("n_max", spec.n_max, "exponent of the last layer"),
+    ];
+    let size = Extent3 { width: spec.width, height: spec.height, depth: spec.depth };
+    paths.extend(engine_files(out, "cone_lut", size, &lut.values, args.header.as_deref(), &constants)?);
     println!(
         "cone LUT {}x{}x{} ({:?}, delta-mapping {}, alpha-mapping {}, n-mapping {}, n in [{}, {}]) in {:.1?}",
         spec.width,
@@ -169,7 +209,7 @@ fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
             e.points
         );
     }
-    Ok(paths.into())
+    Ok(paths)
 }
 
 /// Writes the η table (or prints the sweep); returns the files written.
@@ -206,8 +246,16 @@ fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
     let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = lut_files::generate_with_metadata(spec)?;
-    let paths =
-        lut_files::write(out, &lut, &meta).with_context(|| format!("writing the LUT into {}", out.display()))?;
+    let mut paths: Vec<PathBuf> =
+        lut_files::write(out, &lut, &meta).with_context(|| format!("writing the LUT into {}", out.display()))?.into();
+    let constants = [
+        ("theta_mapping", f64::from(spec.theta_mapping.shader_id()), "column mapping id (eta_lut.json: theta_mapping)"),
+        ("n_mapping", f64::from(spec.n_mapping.shader_id()), "row mapping id (eta_lut.json: n_mapping)"),
+        ("n_min", spec.n_min, "exponent of row 0"),
+        ("n_max", spec.n_max, "exponent of the last row"),
+    ];
+    let size = Extent3 { width: spec.width, height: spec.height, depth: 1 };
+    paths.extend(engine_files(out, "eta_lut", size, &lut.values, args.header.as_deref(), &constants)?);
     println!(
         "η LUT {}x{} ({:?}, theta-mapping {}, n-mapping {}, n in [{}, {}]) in {:.1?}",
         spec.width,
@@ -225,5 +273,5 @@ fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
             e.filter, e.max_abs_error, e.max_at_theta_deg, e.max_at_n, e.rms_abs_error, e.points
         );
     }
-    Ok(paths.into())
+    Ok(paths)
 }

@@ -181,7 +181,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     let bake = cmd_bake::bake_scene(&ground.scene, &args.bake)?;
     let gpu = Gpu::with_context(ctx, &ground.scene, &bake)?;
-    let renderer = gpu.renderer(renderer::LINEAR_FORMAT)?;
+    let renderer = gpu.renderer(renderer::LINEAR_FORMAT, &args.view)?;
     println!(
         "{:<14} {:>7} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",
         "model",

@@ -77,6 +77,13 @@ pub struct ViewArgs {
     /// Multiply k_a and k_d by the vertex colour × the base colour.
     #[arg(long)]
     pub vertex_colors: bool,
+    /// Render with the η table generated into DIR by `ambient lut --out DIR` (its mapping from
+    /// DIR/eta_lut.json) instead of the embedded one. The CPU reference needs no table.
+    #[arg(long, value_name = "DIR")]
+    pub lut: Option<PathBuf>,
+    /// Render with the cone table generated into DIR by `ambient lut --kind cone --out DIR`.
+    #[arg(long, value_name = "DIR")]
+    pub cone_lut: Option<PathBuf>,
 }
 
 impl ViewArgs {
@@ -154,9 +161,9 @@ impl Gpu {
         Ok(Gpu { ctx, mesh })
     }
 
-    /// A renderer for `format` with the embedded η LUT.
-    pub fn renderer(&self, format: wgpu::TextureFormat) -> anyhow::Result<Renderer> {
-        let luts = ambient_render::default_lut::load_all()?;
+    /// A renderer for `format` with the tables `view` names (the embedded ones by default).
+    pub fn renderer(&self, format: wgpu::TextureFormat, view: &ViewArgs) -> anyhow::Result<Renderer> {
+        let luts = ambient_render::default_lut::load_with(view.lut.as_deref(), view.cone_lut.as_deref())?;
         Ok(Renderer::new(&self.ctx.device, &self.ctx.queue, &luts, format)?)
     }
 
@@ -234,7 +241,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         images::Kind::Png => renderer::DISPLAY_FORMAT,
         images::Kind::Exr => renderer::LINEAR_FORMAT,
     };
-    let image = gpu.render(&gpu.renderer(format)?, &frame, size)?;
+    let image = gpu.render(&gpu.renderer(format, &args.view)?, &frame, size)?;
     match kind {
         images::Kind::Png => images::write_png(&args.out, image.width, image.height, &image.pixels)?,
         images::Kind::Exr => images::write_exr(&args.out, image.width, image.height, &image.pixels)?,
@@ -269,7 +276,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
     let gpu = Gpu::with_context(ctx, &scene, &bake)?;
-    let renderer = gpu.renderer(renderer::DISPLAY_FORMAT)?;
+    let renderer = gpu.renderer(renderer::DISPLAY_FORMAT, &args.view)?;
     let (w, h) = args.view.size.unwrap_or((640, 480));
     let m = args.view.material()?;
     let mut panels = Vec::new();

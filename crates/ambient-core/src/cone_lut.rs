@@ -413,6 +413,16 @@ impl ConeLutMetadata {
                 ),
                 format!("{BASE_NAME}.f32: raw little-endian f32, index (k*{} + i)*{} + j", s.height, s.width),
                 format!("{BASE_NAME}.json: this file"),
+                format!(
+                    "{BASE_NAME}.ktx2 and {BASE_NAME}.dds (written by `ambient lut --kind cone`, not committed): a true \
+                     3D texture {} x {} x {} (width: d, height: alpha, depth: n), one level, VK_FORMAT_R16_SFLOAT (76) / \
+                     DXGI_FORMAT_R16_FLOAT (54, DX10 header, TEXTURE3D), the f32 texels rounded to f16; sample \
+                     trilinear, clamp to edge, as the mapping above says",
+                    s.width, s.height, s.depth
+                ),
+                "--header FILE.h|FILE.wgsl: the same f16 texels as an f32 array in the .f32 order, with the \
+                 mapping's constants"
+                    .to_owned(),
             ],
             errors,
         }

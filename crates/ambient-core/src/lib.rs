@@ -53,3 +53,4 @@ pub mod lut;
 pub mod lut_files;
 pub mod models;
 pub mod reference;
+pub mod texture_files;

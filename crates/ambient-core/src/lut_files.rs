@@ -128,6 +128,16 @@ impl LutMetadata {
                         "{BASE_NAME}.f32: raw little-endian f32, row-major, row 0 first; the same values as the EXR"
                     ),
                     format!("{BASE_NAME}.json: this file"),
+                    format!(
+                        "{BASE_NAME}.ktx2 and {BASE_NAME}.dds (written by `ambient lut`, not committed): a 2D texture \
+                         {w} x {h}, one level, VK_FORMAT_R16_SFLOAT (76) / DXGI_FORMAT_R16_FLOAT (54), the f32 texels \
+                         rounded to f16, row 0 first; sample as the mapping above says (linear, clamp to edge)",
+                        w = spec.width,
+                        h = spec.height
+                    ),
+                    "--header FILE.h|FILE.wgsl: the same f16 texels as an f32 array, row-major, with the mapping's \
+                     constants (ids as in the shader's mapping functions)"
+                        .to_owned(),
                 ],
             },
             errors,

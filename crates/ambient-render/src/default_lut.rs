@@ -27,16 +27,82 @@ pub struct Luts {
 
 /// The embedded η table and its metadata.
 pub fn load() -> Result<(EtaLut, LutMetadata), LutFileError> {
-    let path = Path::new("assets/eta_lut.json (embedded)");
-    let meta = parse_metadata(path, JSON)?;
-    let values: Vec<f32> = F32_BYTES.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-    if values.len() != (meta.width * meta.height) as usize {
+    eta_from_parts(Path::new("assets/eta_lut.json (embedded)"), F32_BYTES, JSON)
+}
+
+/// An η table from its JSON metadata and raw f32 texels; `path` names the JSON in messages.
+fn eta_from_parts(path: &Path, f32_bytes: &[u8], json: &str) -> Result<(EtaLut, LutMetadata), LutFileError> {
+    let meta = parse_metadata(path, json)?;
+    let expected = (meta.width as usize) * (meta.height as usize);
+    if f32_bytes.len() != 4 * expected {
         return Err(LutFileError::Metadata {
             path: path.to_owned(),
-            message: format!("{} texels in eta_lut.f32, expected {}", values.len(), meta.width * meta.height),
+            message: format!(
+                "{} bytes of texels in eta_lut.f32, expected {} ({expected} texels)",
+                f32_bytes.len(),
+                4 * expected
+            ),
         });
     }
+    if (meta.spec.width, meta.spec.height) != (meta.width, meta.height) {
+        return Err(LutFileError::Metadata {
+            path: path.to_owned(),
+            message: format!(
+                "size {}x{} but the spec says {}x{}",
+                meta.width, meta.height, meta.spec.width, meta.spec.height
+            ),
+        });
+    }
+    let values = f32_bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
     Ok((EtaLut { spec: meta.spec, values }, meta))
+}
+
+/// Reads a regular file of at most `limit` bytes (a table's JSON or texels).
+fn read_file(path: &Path, limit: u64) -> Result<Vec<u8>, LutFileError> {
+    let io = |source| LutFileError::Io { path: path.to_owned(), source };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() || meta.len() > limit {
+        return Err(LutFileError::Metadata {
+            path: path.to_owned(),
+            message: format!("not a regular file of at most {limit} bytes"),
+        });
+    }
+    std::fs::read(path).map_err(io)
+}
+
+/// A generated η table (`ambient lut --out DIR`): `DIR/eta_lut.json` and `DIR/eta_lut.f32`, the
+/// mapping taken from the JSON. A missing file, or a JSON that does not describe the texels, is an
+/// error naming the file.
+pub fn load_eta_dir(dir: &Path) -> Result<EtaLut, LutFileError> {
+    let [_, f32_path, json_path] = ambient_core::lut_files::paths(dir);
+    let json = String::from_utf8_lossy(&read_file(&json_path, 16 << 20)?).into_owned();
+    let bytes = read_file(&f32_path, 1 << 30)?;
+    let (lut, _) = eta_from_parts(&json_path, &bytes, &json)?;
+    lut.spec.validate().map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
+    Ok(lut)
+}
+
+/// A generated cone table (`ambient lut --kind cone --out DIR`), as [`load_eta_dir`].
+pub fn load_cone_dir(dir: &Path) -> Result<ConeLut, LutFileError> {
+    let [_, f32_path, json_path] = cone_lut::paths(dir);
+    let json = String::from_utf8_lossy(&read_file(&json_path, 16 << 20)?).into_owned();
+    let bytes = read_file(&f32_path, 1 << 30)?;
+    let (lut, _) = cone_lut::from_parts(&json_path, &bytes, &json)?;
+    lut.spec.validate().map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
+    Ok(lut)
+}
+
+/// The tables to render with: generated ones from the given folders, the embedded ones otherwise.
+pub fn load_with(eta_dir: Option<&Path>, cone_dir: Option<&Path>) -> Result<Luts, LutFileError> {
+    let eta = match eta_dir {
+        Some(d) => load_eta_dir(d)?,
+        None => load()?.0,
+    };
+    let cone = match cone_dir {
+        Some(d) => load_cone_dir(d)?,
+        None => load_cone()?.0,
+    };
+    Ok(Luts { eta, cone })
 }
 
 /// The embedded cone table and its metadata.

@@ -87,7 +87,12 @@ fn depth_view(device: &wgpu::Device, w: u32, h: u32) -> wgpu::TextureView {
 }
 
 impl Gfx {
-    pub(super) fn new(event_loop: &ActiveEventLoop, egui: &egui::Context, size: (u32, u32)) -> anyhow::Result<Gfx> {
+    pub(super) fn new(
+        event_loop: &ActiveEventLoop,
+        egui: &egui::Context,
+        size: (u32, u32),
+        luts: &ambient_render::default_lut::Luts,
+    ) -> anyhow::Result<Gfx> {
         let window = Arc::new(
             event_loop
                 .create_window(
@@ -131,8 +136,7 @@ impl Gfx {
             color_space: wgpu::SurfaceColorSpace::Auto,
         };
         surface.configure(&gpu.device, &config);
-        let luts = ambient_render::default_lut::load_all()?;
-        let renderer = Renderer::new(&gpu.device, &gpu.queue, &luts, format)?;
+        let renderer = Renderer::new(&gpu.device, &gpu.queue, luts, format)?;
         let egui_renderer = egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         let egui_state = egui_winit::State::new(
             egui.clone(),

@@ -72,6 +72,12 @@ pub struct Args {
     /// time while a bake runs.
     #[arg(long, value_name = "K", requires = "frames")]
     pub rebake_at: Option<u32>,
+    /// Render with the η table generated into DIR (`ambient lut --out DIR`).
+    #[arg(long, value_name = "DIR")]
+    pub lut: Option<PathBuf>,
+    /// Render with the cone table generated into DIR (`ambient lut --kind cone --out DIR`).
+    #[arg(long, value_name = "DIR")]
+    pub cone_lut: Option<PathBuf>,
     /// Window size in logical pixels.
     #[arg(long, value_name = "WxH", value_parser = crate::cmd_render::parse_size, default_value = "1280x720")]
     pub window: (u32, u32),
@@ -187,7 +193,9 @@ fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
     let size = args.window;
     let model = args.model.unwrap_or(Model::Phong);
     let view = crate::cmd_render::ViewArgs::defaults();
-    let image = gpu.render(&gpu.renderer(renderer::DISPLAY_FORMAT)?, &view.frame(model, &gpu.mesh, size)?, size)?;
+    let view = crate::cmd_render::ViewArgs { lut: args.lut.clone(), cone_lut: args.cone_lut.clone(), ..view };
+    let image =
+        gpu.render(&gpu.renderer(renderer::DISPLAY_FORMAT, &view)?, &view.frame(model, &gpu.mesh, size)?, size)?;
     crate::images::write_png(&out, size.0, size.1, &image.pixels)?;
     status!("wrote {} ({model} on {})", out.display(), gpu.ctx.adapter_name());
     Ok(())

@@ -52,7 +52,8 @@ impl ApplicationHandler<Wake> for App {
         if self.gfx.is_some() {
             return;
         }
-        match Gfx::new(event_loop, &self.egui, self.args.window) {
+        let luts = ambient_render::default_lut::load_with(self.args.lut.as_deref(), self.args.cone_lut.as_deref());
+        match luts.map_err(anyhow::Error::from).and_then(|l| Gfx::new(event_loop, &self.egui, self.args.window, &l)) {
             Ok(gfx) => {
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);
