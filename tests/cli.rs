@@ -34,7 +34,7 @@ fn value_lists_name_their_values() {
     assert!(help.contains("possible values") && help.contains("lambert-cone"), "{help}");
 }
 
-/// `lut` writes three files: the "wrote" lines go to standard error, none to standard output, and
+/// `lut` writes five files (EXR, f32, JSON, KTX2, DDS): the "wrote" lines go to standard error, none to standard output, and
 /// `-q` removes them while the files are still written.
 #[test]
 fn status_lines_go_to_stderr_and_quiet_silences_them() {
@@ -44,7 +44,7 @@ fn status_lines_go_to_stderr_and_quiet_silences_them() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     assert!(!stdout.contains("wrote"), "status on stdout: {stdout}");
-    assert_eq!(stderr.matches("wrote").count(), 3, "{stderr}");
+    assert_eq!(stderr.matches("wrote").count(), 5, "{stderr}");
     let quiet = dir.path().join("quiet");
     let out = ambient(&["-q", "lut", "--width", "8", "--height", "8", "--out", quiet.to_str().expect("utf-8")]);
     assert!(out.status.success());
