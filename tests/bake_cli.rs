@@ -291,3 +291,64 @@ fn default_scene_bakes_without_a_file() {
     let (near, far) = (floor(1.0, 1.1), floor(3.5, 3.9));
     assert!(near < 0.8 && far > 0.97, "contact shadow: V_c near the platform {near}, far {far}");
 }
+
+/// `--npz`: NumPy itself reads the archive (an independent reader: `numpy.load`), with the ten
+/// arrays of the documented dtypes and shapes holding exactly the CSV's values, row for row.
+#[test]
+fn npz_is_read_by_numpy_and_equals_the_csv() {
+    let has_numpy = Command::new("python3").args(["-c", "import numpy"]).status().is_ok_and(|s| s.success());
+    if !has_numpy {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI=true but python3 has no numpy (.ci/setup installs it)"
+        );
+        eprintln!("\n!!!!!!!! SKIPPING: python3 with numpy is needed !!!!!!!!\n");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let scene = write_scene(dir.path());
+    let (csv, npz) = (dir.path().join("b.csv"), dir.path().join("b.npz"));
+    let o = ambient(
+        &cache,
+        &[
+            "bake",
+            scene.to_str().unwrap(),
+            "--rays",
+            "16",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--npz",
+            npz.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let script = r#"
+import sys, csv, numpy as np
+z = np.load(sys.argv[1])
+want = {"position": ("<f4", 2), "normal": ("<f4", 2), "bent": ("<f4", 2), "v_u": ("<f4", 1), "v_c": ("<f4", 1),
+        "cos_alpha": ("<f4", 1), "node": ("<u4", 1), "mesh": ("<u4", 1), "primitive": ("<u4", 1), "vertex": ("<u4", 1)}
+assert sorted(z.files) == sorted(want), z.files
+rows = list(csv.DictReader(open(sys.argv[2])))
+for k, (dtype, dims) in want.items():
+    assert z[k].dtype.str == dtype and z[k].ndim == dims and z[k].shape[0] == len(rows), (k, z[k].dtype, z[k].shape)
+cols = {"position": ("px", "py", "pz"), "normal": ("nx", "ny", "nz"), "bent": ("bx", "by", "bz")}
+for i, r in enumerate(rows):
+    for k, names in cols.items():
+        assert all(np.float32(r[c]) == z[k][i][j] for j, c in enumerate(names)), (i, k)
+    for k in ("v_u", "v_c", "cos_alpha"):
+        assert np.float32(r[k]) == z[k][i], (i, k)
+    for k in ("node", "mesh", "primitive", "vertex"):
+        assert int(r[k]) == int(z[k][i]), (i, k)
+print(len(rows), "rows equal")
+"#;
+    let o =
+        Command::new("python3").args(["-c", script, npz.to_str().unwrap(), csv.to_str().unwrap()]).output().unwrap();
+    assert!(
+        o.status.success(),
+        "numpy check failed: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+}

@@ -63,6 +63,10 @@ pub struct Args {
     /// Write one CSV row per vertex to this file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Write the bake as a NumPy archive (numpy.load): position, normal, v_u, v_c, bent,
+    /// cos_alpha, node, mesh, primitive, vertex, in the CSV's row order.
+    #[arg(long, value_name = "FILE")]
+    npz: Option<PathBuf>,
     /// Print counts, timings, ray throughput and the distributions of V_u and V_c.
     #[arg(long)]
     stats: bool,
@@ -131,6 +135,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(csv) = &args.csv {
         write_csv(csv, &scene, &bake).with_context(|| format!("writing {}", csv.display()))?;
         status!("wrote {}", csv.display());
+    }
+    if let Some(npz) = &args.npz {
+        crate::npz::write(npz, &scene, &bake).with_context(|| format!("writing {}", npz.display()))?;
+        status!("wrote {}", npz.display());
     }
     if args.stats {
         print!("{}", stats(&scene, &bake));

@@ -28,6 +28,7 @@ mod cmd_plot;
 mod cmd_reference;
 mod cmd_render;
 mod images;
+mod npz;
 mod spec;
 mod values;
 mod viewer;
