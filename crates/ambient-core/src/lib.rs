@@ -3,6 +3,23 @@
 //! model beyond the paper with its 3D table, the model ids and material
 //! parameters shared by the GPU and CPU renderers, and the pinhole camera they both use.
 //! No GPU dependency: the renderer and the bake build on this crate, never the other way round.
+//!
+//! Entry points: [`eta::eta`] (η for any real exponent), [`models`] (the model formulas and ids,
+//! [`models::Material`]), [`lut`] / [`cone_lut`] (the tables and their files), [`cone`] (the cone
+//! integrals), [`camera::Camera`], [`baked::BakedVertex`] (what a bake stores per vertex),
+//! [`atomic`] (atomic file writes) and [`budget`] (the memory budget). The derivations are in the
+//! repository's `docs/design.md`.
+//!
+//! ```
+//! use ambient_core::eta::eta;
+//! // Head-on, the lobe is whole: η(0, n) = 1/(n+1); at grazing half of it: 1/(2(n+1)).
+//! let n = 10.5;
+//! assert!((eta(0.0, n) - 1.0 / (n + 1.0)).abs() < 1e-12);
+//! assert!((eta(std::f64::consts::FRAC_PI_2, n) - 0.5 / (n + 1.0)).abs() < 1e-12);
+//! // The convex Lambert term is π i_a k_d (the paper's eq. (6) prints 2π).
+//! let m = ambient_core::models::Material::default();
+//! assert!(m.validate().is_ok());
+//! ```
 
 /// `FromStr` / `Display` with the same kebab-case names as the metadata's serde names.
 // Defined before the modules, so that every table module can use it.
