@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use ambient_bake::bake::{BakeSettings, ValidSettings, histogram};
 use ambient_bake::cache::{self, CacheOutcome};
+use ambient_bake::gltf_export::{self, ColorMode};
 use ambient_bake::{Bake, LoadOptions, Scene};
 use anyhow::Context;
 
@@ -50,6 +51,19 @@ impl BakeArgs {
     }
 }
 
+/// The colour `--gltf-out` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum GltfColor {
+    /// V_c as grey.
+    #[value(name = "v-c")]
+    VC,
+    /// V_u as grey.
+    #[value(name = "v-u")]
+    VU,
+    /// No colour attribute.
+    None,
+}
+
 /// Bake the per-vertex unblocked-cone data of a glTF scene.
 #[derive(clap::Args)]
 pub struct Args {
@@ -63,6 +77,13 @@ pub struct Args {
     /// Write one CSV row per vertex to this file.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
+    /// Write the input scene with the bake as vertex attributes (_AMBIENT_VU, _AMBIENT_VC,
+    /// _AMBIENT_BENT, _AMBIENT_COS_ALPHA) and a grey colour, as OUT.glb or OUT.gltf (+ OUT.bin).
+    #[arg(long, value_name = "OUT")]
+    gltf_out: Option<PathBuf>,
+    /// The colour written with --gltf-out: COLOR_0 (or the next free COLOR_n) as V_c or V_u grey.
+    #[arg(long, value_enum, default_value_t = GltfColor::VC)]
+    gltf_color: GltfColor,
     /// Write the bake as a NumPy archive (numpy.load): position, normal, v_u, v_c, bent,
     /// cos_alpha, node, mesh, primitive, vertex, in the CSV's row order.
     #[arg(long, value_name = "FILE")]
@@ -135,6 +156,32 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(csv) = &args.csv {
         write_csv(csv, &scene, &bake).with_context(|| format!("writing {}", csv.display()))?;
         status!("wrote {}", csv.display());
+    }
+    if let Some(out) = &args.gltf_out {
+        let color = match args.gltf_color {
+            GltfColor::VC => ColorMode::VC,
+            GltfColor::VU => ColorMode::VU,
+            GltfColor::None => ColorMode::None,
+        };
+        let options = args.bake.load_options();
+        let warnings = match args.scene.as_deref() {
+            Some(input) => gltf_export::export(input, options, &scene, &bake, &settings, out, color)?,
+            None => gltf_export::export_bytes(
+                std::path::Path::new("default scene (platform)"),
+                ambient_bake::scenes::DEFAULT_GLB,
+                None,
+                options,
+                &scene,
+                &bake,
+                &settings,
+                out,
+                color,
+            )?,
+        };
+        for w in warnings {
+            log::warn!("{}: {w}", out.display());
+        }
+        status!("wrote {}", out.display());
     }
     if let Some(npz) = &args.npz {
         crate::npz::write(npz, &scene, &bake).with_context(|| format!("writing {}", npz.display()))?;

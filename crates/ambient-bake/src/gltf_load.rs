@@ -352,6 +352,9 @@ impl Loader<'_> {
                 None => [1.0; 4],
             };
             self.scene.push_instance((node, mesh_index, pi), world_pos, normals, colors, triangles, base_color);
+            if let Some(inst) = self.scene.instances.last_mut() {
+                inst.world = world.to_cols_array();
+            }
         }
         Ok(())
     }
@@ -556,7 +559,7 @@ fn assemble(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
 }
 
 /// The node's local transform: its matrix, else translation · rotation · scale.
-fn node_matrix(node: &json::Node) -> Res<Mat4> {
+pub(crate) fn node_matrix(node: &json::Node) -> Res<Mat4> {
     if let Some(m) = node.matrix {
         return Ok(Mat4::from_cols_array(&m));
     }
@@ -575,7 +578,7 @@ fn node_matrix(node: &json::Node) -> Res<Mat4> {
     Ok(Mat4::from_scale_rotation_translation(s, r, t))
 }
 
-fn decode_data_uri(uri: &str) -> Res<Vec<u8>> {
+pub(crate) fn decode_data_uri(uri: &str) -> Res<Vec<u8>> {
     let (header, data) = uri.split_once(',').ok_or(malformed!("data URI has no ','"))?;
     if !header.ends_with(";base64") {
         return Err(malformed!("data URI is not base64-encoded"));

@@ -168,6 +168,8 @@ impl GltfBuilder {
         }
         if let Some(obj) = j.as_object_mut() {
             obj.insert("buffers".into(), json!([b]));
+            // glTF forbids empty top-level arrays (the Khronos validator's EMPTY_ENTITY).
+            obj.retain(|_, v| !v.as_array().is_some_and(Vec::is_empty));
         }
         j
     }

@@ -27,6 +27,8 @@ pub struct PrimitiveInstance {
     pub triangle_count: u32,
     /// The material's linear base-colour factor (RGBA), white when the primitive has no material.
     pub base_color: [f32; 4],
+    /// The node's world transform (mesh space → world), column-major; identity for generated meshes.
+    pub world: [f32; 16],
 }
 
 /// A scene flattened to world space.
@@ -229,6 +231,7 @@ impl Scene {
             first_triangle,
             triangle_count,
             base_color,
+            world: glam::Mat4::IDENTITY.to_cols_array(),
         });
     }
 }

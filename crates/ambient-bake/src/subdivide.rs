@@ -112,6 +112,7 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
         out.push_instance((inst.node, inst.mesh, inst.primitive), pos, Some(nrm), Some(col), tris, inst.base_color);
         if let Some(last) = out.instances.last_mut() {
             last.source_vertex_count = inst.source_vertex_count;
+            last.world = inst.world;
         }
     }
     Ok(out)
