@@ -229,3 +229,63 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
         );
     }
 }
+
+/// Round trip: a file written by `--gltf-out` is a first-class input. The loader reads the four
+/// attributes back (bent normals to world space again), `render` uses them instead of baking —
+/// the same image as the bake that wrote them — and `--rebake` bakes afresh.
+#[test]
+fn a_baked_file_renders_from_its_own_bake() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let input = write_asset(dir.path());
+    let out = dir.path().join("baked.glb");
+    let o = ambient(&cache, &["bake", input.to_str().unwrap(), "--rays", "32", "--gltf-out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let fresh = ambient_bake::bake(
+        &ambient_bake::load(&input).unwrap(),
+        &ambient_bake::BakeSettings { rays: 32, ..Default::default() }.validate().unwrap(),
+        &|_, _| true,
+    )
+    .unwrap();
+    let stored = ambient_bake::load(&out).unwrap().stored_bake.expect("the stored bake is read back");
+    assert_eq!(stored.settings.as_ref().and_then(|s| s["rays"].as_u64()), Some(32));
+    assert_eq!(stored.vertices.len(), fresh.vertices.len());
+    for (s, f) in stored.vertices.iter().zip(&fresh.vertices) {
+        assert_eq!((s.v_u, s.v_c, s.cos_alpha), (f.v_u, f.v_c, f.cos_alpha));
+        assert!((Vec3::from(s.bent) - Vec3::from(f.bent)).length() < 1e-5, "{s:?} vs {f:?}");
+    }
+    if ambient_render::gpu::GpuContext::headless().is_err() && std::env::var("CI").as_deref() != Ok("true") {
+        eprintln!("\n!!!!!!!! SKIPPING the render half: no GPU adapter !!!!!!!!\n");
+        return;
+    }
+    let render = |scene: &Path, extra: &[&str], name: &str| {
+        let png = dir.path().join(name);
+        let mut args = vec![
+            "render",
+            scene.to_str().unwrap(),
+            "--model",
+            "v-c",
+            "--size",
+            "96x64",
+            "--rays",
+            "32",
+            "--out",
+            png.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+            .args(&args)
+            .env("AMBIENT_CACHE_DIR", &cache)
+            .env("RUST_LOG", "info")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (image::open(&png).unwrap().to_rgb8(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let (baked_here, _) = render(&input, &[], "input.png");
+    let (from_file, log) = render(&out, &[], "stored.png");
+    assert!(log.contains("using the bake stored in the file"), "{log}");
+    assert!(baked_here == from_file, "the stored bake renders differently from the bake that wrote it");
+    let (_, log) = render(&out, &["--rebake"], "rebaked.png");
+    assert!(!log.contains("using the bake stored"), "{log}");
+}

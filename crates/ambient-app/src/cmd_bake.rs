@@ -27,6 +27,10 @@ pub struct BakeArgs {
     /// Bake afresh even when the cache holds this bake (the new bake still replaces the cached one).
     #[arg(long)]
     pub no_cache: bool,
+    /// Bake even when the file carries a bake of its own (written by `ambient bake --gltf-out`),
+    /// which render, view, figure3 and compare otherwise use as it is.
+    #[arg(long)]
+    pub rebake: bool,
     /// Read a glTF file's external URIs even where they leave its folder (absolute paths, `..`,
     /// symbolic links). Unsafe for files from untrusted sources: their URIs could name any file.
     #[arg(long)]
@@ -105,8 +109,38 @@ pub fn load_scene(path: Option<&Path>, settings: &ValidSettings, options: LoadOp
     }
 }
 
-/// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar.
+/// The bake `scene` carries in its file, unless `--rebake`; else [`bake_fresh`]. A note says when
+/// the stored bake was made with other settings than the ones given.
 pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
+    if let (Some(stored), false) = (&scene.stored_bake, args.rebake) {
+        let given = args.settings()?;
+        let recorded = stored.settings.as_ref();
+        let differs = recorded.is_none_or(|s| {
+            s["rays"].as_u64() != Some(u64::from(given.rays))
+                || s["max_distance"].as_f64().map(|d| d as f32) != given.max_distance
+                || given.offset.is_some_and(|o| s["offset"].as_f64().map(|d| d as f32) != Some(o))
+        });
+        if differs {
+            log::info!(
+                "{}: using the bake stored in the file (made with {}); --rebake bakes with the settings given",
+                scene.source,
+                recorded.map_or_else(|| "unrecorded settings".to_owned(), |s| s.to_string())
+            );
+        } else {
+            log::info!("{}: using the bake stored in the file", scene.source);
+        }
+        let stats = ambient_bake::BakeStats {
+            vertices: stored.vertices.len(),
+            triangles: scene.triangles.len(),
+            ..Default::default()
+        };
+        return Ok(Bake { vertices: stored.vertices.clone(), stats });
+    }
+    bake_fresh(scene, args)
+}
+
+/// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar.
+pub fn bake_fresh(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
     let settings = args.settings()?;
     let bar = indicatif::ProgressBar::new(scene.vertex_count() as u64);
     bar.set_style(
@@ -147,7 +181,8 @@ pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = args.bake.settings()?;
     let scene = load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
-    let bake = bake_scene(&scene, &args.bake)?;
+    // `bake` always bakes: that is what it is for.
+    let bake = bake_fresh(&scene, &args.bake)?;
     if let Some(out) = &args.out {
         let k = cache::key(&scene, &settings);
         cache::write(out, k, settings.rays, &bake.vertices)?;

@@ -6,6 +6,7 @@
 //! file and the problem, or skips a defect with a warning where that is safe (degenerate triangles,
 //! points and lines, zero normals, extensions that do not change geometry).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use base64::Engine as _;
@@ -98,19 +99,54 @@ pub fn load_slice_with(
         (bytes.to_vec(), None)
     };
     let root: json::Root = serde_json::from_slice(&json_bytes).map_err(|e| err(LoadProblem::Json(e)))?;
-    let mut loader = Loader { root: &root, base_dir, options, bin, buffers: Vec::new(), scene: Scene::default() };
+    let mut loader = Loader {
+        root: &root,
+        base_dir,
+        options,
+        bin,
+        buffers: Vec::new(),
+        scene: Scene::default(),
+        stored: Vec::new(),
+    };
     loader.scene.source = name.display().to_string();
     loader.run().map_err(|e| err(e.into()))?;
+    let stored = std::mem::take(&mut loader.stored);
     let mut scene = loader.scene;
     scene.validate().map_err(|e| err(e.into()))?;
+    // A bake stored in the file counts only when every instance carries one.
+    if !stored.is_empty() && stored.iter().all(Option::is_some) {
+        let vertices: Vec<crate::bake::BakedVertex> = stored.into_iter().flatten().flatten().collect();
+        let settings = root.asset.extras.as_ref().and_then(|e| {
+            let v: serde_json::Value = serde_json::from_str(e.get()).ok()?;
+            Some(v.get("ambient_bake")?.clone())
+        });
+        if vertices.len() == scene.vertex_count() {
+            scene.stored_bake = Some(crate::scene::StoredBake { vertices, settings });
+        }
+    } else if stored.iter().any(Option::is_some) {
+        scene.warn("only some primitives carry a stored bake; it is ignored".into());
+    }
     crate::robust::warn_about_strays(&mut scene);
     Ok(scene)
+}
+
+/// A primitive's custom attributes (`_NAME`) by name without the underscore.
+fn attr_custom(prim: &json::mesh::Primitive) -> HashMap<String, usize> {
+    prim.attributes
+        .iter()
+        .filter_map(|(k, v)| match k {
+            Checked::Valid(Semantic::Extras(name)) => Some((name.clone(), v.value())),
+            _ => None,
+        })
+        .collect()
 }
 
 struct Loader<'a> {
     root: &'a json::Root,
     base_dir: Option<&'a Path>,
     options: LoadOptions,
+    /// Per instance, the bake the file stores (`ambient bake --gltf-out`), if any.
+    stored: Vec<Option<Vec<crate::bake::BakedVertex>>>,
     bin: Option<Vec<u8>>,
     buffers: Vec<Vec<u8>>,
     scene: Scene,
@@ -291,6 +327,7 @@ impl Loader<'_> {
                     return Err(at(malformed!("{what} has {len} elements but POSITION has {count}")));
                 }
             }
+            let stored = self.read_stored_bake(&attr_custom(prim), count, normal_matrix).map_err(at)?;
             let indices: Vec<u32> = match prim.indices {
                 Some(a) => self.read_indices(a.value()).map_err(|m| at(malformed!("indices: {m}")))?,
                 None => (0..count as u32).collect(),
@@ -352,11 +389,52 @@ impl Loader<'_> {
                 None => [1.0; 4],
             };
             self.scene.push_instance((node, mesh_index, pi), world_pos, normals, colors, triangles, base_color);
+            self.stored.push(stored);
             if let Some(inst) = self.scene.instances.last_mut() {
                 inst.world = world.to_cols_array();
             }
         }
         Ok(())
+    }
+
+    /// The bake a file written by `ambient bake --gltf-out` carries: all four `_AMBIENT_*`
+    /// attributes, or `None` (also when only some are there, with a warning). The bent normal goes
+    /// from mesh to world space like a normal.
+    fn read_stored_bake(
+        &mut self,
+        custom: &HashMap<String, usize>,
+        count: usize,
+        normal_matrix: Mat3,
+    ) -> Res<Option<Vec<crate::bake::BakedVertex>>> {
+        let names = ["AMBIENT_VU", "AMBIENT_VC", "AMBIENT_BENT", "AMBIENT_COS_ALPHA"];
+        let found: Vec<usize> = names.iter().filter_map(|n| custom.get(*n).copied()).collect();
+        if found.is_empty() {
+            return Ok(None);
+        }
+        if found.len() < names.len() {
+            self.scene.warn("some but not all _AMBIENT_* attributes are present; the stored bake is ignored".into());
+            return Ok(None);
+        }
+        let scalar = |i: usize, what: &str| -> Res<Vec<f32>> {
+            let (v, _) = self.read_accessor(i, &[1]).map_err(|m| malformed!("_{what}: {m}"))?;
+            if v.len() != count || v.iter().any(|x| !(0.0..=1.0).contains(x)) {
+                return Err(malformed!("_{what}: {} values (POSITION has {count}), each must lie in [0, 1]", v.len()));
+            }
+            Ok(v)
+        };
+        let (vu, vc, ca) = (scalar(found[0], names[0])?, scalar(found[1], names[1])?, scalar(found[3], names[3])?);
+        let bent = self.read_vec(found[2], 3).map_err(|m| malformed!("_AMBIENT_BENT: {m}"))?;
+        if bent.len() != count {
+            return Err(malformed!("_AMBIENT_BENT has {} values but POSITION has {count}", bent.len()));
+        }
+        Ok(Some(
+            (0..count)
+                .map(|i| {
+                    let b = (normal_matrix * Vec3::from(bent[i])).try_normalize().unwrap_or(Vec3::Y);
+                    crate::bake::BakedVertex { v_u: vu[i], v_c: vc[i], bent: b.to_array(), cos_alpha: ca[i] }
+                })
+                .collect(),
+        ))
     }
 
     /// Reads a float attribute of `dims` components (float, or normalized/unnormalized integers as

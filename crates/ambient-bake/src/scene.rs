@@ -48,6 +48,17 @@ pub struct Scene {
     pub instances: Vec<PrimitiveInstance>,
     /// Problems that were safe to skip (each also logged as a warning).
     pub warnings: Vec<String>,
+    /// The bake the file itself carries (written by `ambient bake --gltf-out`), one per vertex.
+    pub stored_bake: Option<StoredBake>,
+}
+
+/// A bake read back from a file's `_AMBIENT_*` attributes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredBake {
+    /// Per vertex, in scene order; bent normals in world space.
+    pub vertices: Vec<crate::bake::BakedVertex>,
+    /// The settings it was made with (`asset.extras.ambient_bake`), when recorded.
+    pub settings: Option<serde_json::Value>,
 }
 
 /// An axis-aligned bounding box.

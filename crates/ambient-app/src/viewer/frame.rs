@@ -110,10 +110,10 @@ impl App {
             job.cancel.store(true, Ordering::Relaxed);
         }
         if actions.rebake {
-            self.start(self.scene_path.clone());
+            self.start(self.scene_path.clone(), true);
         }
         if let Some(p) = &actions.open {
-            self.start(Some(p.clone()));
+            self.start(Some(p.clone()), false);
         }
         if actions.reset_camera
             && let Some((_, b)) = &self.mesh

@@ -50,7 +50,7 @@ pub(super) fn start_job(
     path: Option<PathBuf>,
     settings: ValidSettings,
     options: ambient_bake::LoadOptions,
-    no_cache: bool,
+    (no_cache, use_stored): (bool, bool),
     proxy: EventLoopProxy<Wake>,
 ) -> Job {
     let done = Arc::new(AtomicUsize::new(0));
@@ -80,6 +80,15 @@ pub(super) fn start_job(
                 .num_threads(threads)
                 .start_handler(|_| background_priority())
                 .build()?;
+            if let (Some(stored), true) = (&scene.stored_bake, use_stored) {
+                let stats = ambient_bake::BakeStats {
+                    vertices: stored.vertices.len(),
+                    triangles: scene.triangles.len(),
+                    ..Default::default()
+                };
+                let bake = Bake { vertices: stored.vertices.clone(), stats };
+                return Ok(Loaded { scene, bake, path });
+            }
             let dir = ambient_bake::cache::cache_dir();
             let (bake, _) = pool.install(|| {
                 ambient_bake::cache::bake_cached(&scene, &settings, dir.as_deref(), !no_cache, &progress)
@@ -129,7 +138,9 @@ pub(super) fn background_priority() {
 
 impl App {
     /// Starts loading and baking `path` (`None`: the embedded scene), cancelling a job in progress.
-    pub(super) fn start(&mut self, path: Option<PathBuf>) {
+    /// `rebake`: bake even when the file carries a bake (the Re-bake button); a newly opened file's
+    /// own bake is used as it is.
+    pub(super) fn start(&mut self, path: Option<PathBuf>, rebake: bool) {
         if let Some(job) = &self.job {
             job.cancel.store(true, Ordering::Relaxed);
         }
@@ -146,8 +157,14 @@ impl App {
                 return;
             }
         };
-        self.job =
-            Some(start_job(path, settings, self.args.bake.load_options(), self.args.bake.no_cache, self.proxy.clone()));
+        let use_stored = !(rebake || self.args.bake.rebake);
+        self.job = Some(start_job(
+            path,
+            settings,
+            self.args.bake.load_options(),
+            (self.args.bake.no_cache, use_stored),
+            self.proxy.clone(),
+        ));
     }
 
     /// Picks up a finished job.

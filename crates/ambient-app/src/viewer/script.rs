@@ -26,7 +26,7 @@ impl App {
     pub(super) fn scripted_events(&mut self) {
         if self.args.rebake_at == Some(self.frames_ready) && self.job.is_none() && self.mesh.is_some() {
             self.args.bake.no_cache = true;
-            self.start(self.scene_path.clone());
+            self.start(self.scene_path.clone(), true);
         }
         if let (Some(n), Some((k, m))) = (self.args.frames, self.args.switch_model_at)
             && self.frames_ready == k

@@ -58,7 +58,7 @@ impl ApplicationHandler<Wake> for App {
                 gfx.window.request_redraw();
                 self.gfx = Some(gfx);
                 let path = self.args.scene.clone();
-                self.start(path);
+                self.start(path, false);
             }
             Err(e) => {
                 self.exit = Some(Err(e));
@@ -84,7 +84,7 @@ impl ApplicationHandler<Wake> for App {
             WindowEvent::RedrawRequested => self.redraw(event_loop),
             WindowEvent::DroppedFile(path) => {
                 self.path_field = path.display().to_string();
-                self.start(Some(path));
+                self.start(Some(path), false);
             }
             WindowEvent::KeyboardInput { event, .. } if !consumed && event.state == ElementState::Pressed => {
                 if let Some(o) = &mut self.orbit {
