@@ -56,7 +56,7 @@ pub struct Scene {
 #[derive(Clone, Debug, PartialEq)]
 pub struct StoredBake {
     /// Per vertex, in scene order; bent normals in world space.
-    pub vertices: Vec<crate::bake::BakedVertex>,
+    pub vertices: Vec<ambient_core::baked::BakedVertex>,
     /// The settings it was made with (`asset.extras.ambient_bake`), when recorded.
     pub settings: Option<serde_json::Value>,
 }
