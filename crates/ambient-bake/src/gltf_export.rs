@@ -223,7 +223,9 @@ pub fn export_bytes(
             }
         };
         mesh_of_node.insert(inst.node, m);
-        if doc["nodes"][inst.node].get("skin").is_some() || doc["meshes"][m].get("weights").is_some() {
+        let morphed = doc["meshes"][m].get("weights").is_some()
+            || doc["meshes"][m]["primitives"].as_array().is_some_and(|p| p.iter().any(|p| p.get("targets").is_some()));
+        if doc["nodes"][inst.node].get("skin").is_some() || morphed {
             warnings.push(format!("node {}: skinned or morphed mesh {} baked in its rest pose", inst.node, inst.mesh));
         }
     }
