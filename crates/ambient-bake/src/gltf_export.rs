@@ -295,24 +295,8 @@ pub fn export_bytes(
         o.remove("buffers");
     }
     if glb {
-        let mut js = serde_json::to_vec(&doc).map_err(|e| bad(e.to_string()))?;
-        while !js.len().is_multiple_of(4) {
-            js.push(b' ');
-        }
-        let total = 12 + 8 + js.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-        let mut file = Vec::with_capacity(total);
-        file.extend_from_slice(b"glTF");
-        file.extend_from_slice(&2u32.to_le_bytes());
-        file.extend_from_slice(&(total as u32).to_le_bytes());
-        file.extend_from_slice(&(js.len() as u32).to_le_bytes());
-        file.extend_from_slice(b"JSON");
-        file.extend_from_slice(&js);
-        if !bin.is_empty() {
-            file.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-            file.extend_from_slice(b"BIN\0");
-            file.extend_from_slice(&bin);
-        }
-        ambient_core::atomic::write(out, &file)?;
+        let js = serde_json::to_vec(&doc).map_err(|e| bad(e.to_string()))?;
+        ambient_core::atomic::write(out, &crate::gltf_write::glb_container(js, bin))?;
     } else {
         ambient_core::atomic::write(&bin_path, &bin)?;
         let mut js = serde_json::to_vec_pretty(&doc).map_err(|e| bad(e.to_string()))?;
