@@ -201,8 +201,10 @@ fn far_triangles_are_found_and_still_block() {
         assert_eq!(tr.occluded(o, d, f32::INFINITY, 0.0), tr.occluded_plain(o, d, f32::INFINITY), "ray {k}");
     }
     assert!(far_hits > 100, "only {far_hits} rays meet a far triangle");
-    // The two triangle tests round differently on the slivers' grazing edges: a handful at most.
-    assert!(disagree <= 20, "{disagree} of 20000 rays disagree with brute force");
+    // The brute force uses obvhs's plain triangle test, the queries the precomputed one; they could
+    // round apart on a grazing edge, but on these fixed rays none does (IEEE arithmetic, no FMA
+    // contraction: the same on every processor).
+    assert_eq!(disagree, 0, "rays that disagree with brute force ({far_hits} meet a far triangle)");
     for _ in 0..200 {
         let o = tr.to_local(Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 12.0 - 1.0);
         let mut bundle = Bundle::new(o);
