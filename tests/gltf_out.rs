@@ -6,6 +6,8 @@
 
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -254,8 +256,7 @@ fn a_baked_file_renders_from_its_own_bake() {
         assert_eq!((s.v_u, s.v_c, s.cos_alpha), (f.v_u, f.v_c, f.cos_alpha));
         assert!((Vec3::from(s.bent) - Vec3::from(f.bent)).length() < 1e-5, "{s:?} vs {f:?}");
     }
-    if ambient_render::gpu::GpuContext::headless().is_err() && std::env::var("CI").as_deref() != Ok("true") {
-        eprintln!("\n!!!!!!!! SKIPPING the render half: no GPU adapter !!!!!!!!\n");
+    if !common::gpu_available() {
         return;
     }
     let render = |scene: &Path, extra: &[&str], name: &str| {

@@ -6,6 +6,8 @@
 
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -51,18 +53,6 @@ fn refused(o: &Output, says: &str) {
 }
 
 const SECOND: Duration = Duration::from_secs(60);
-
-/// Whether the GPU cases can run: a device, or (outside CI) a loud skip.
-fn gpu_or_skip() -> bool {
-    match ambient_render::gpu::GpuContext::headless() {
-        Ok(_) => true,
-        Err(e) if std::env::var("CI").as_deref() == Ok("true") => panic!("CI=true but no GPU: {e}"),
-        Err(e) => {
-            eprintln!("\n!!!!!!!! SKIPPING the GPU cases: {e} !!!!!!!!\n");
-            false
-        }
-    }
-}
 
 /// A cube on a floor as a .gltf whose buffer is the external file `uri` (the buffer itself is
 /// written to `bin`).
@@ -190,7 +180,7 @@ fn oversized_images_plots_windows_and_subdivisions_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("cache");
     let out = dir.path().join("big.exr");
-    if gpu_or_skip() {
+    if common::gpu_available() {
         let args = ["--memory-limit", "256M", "render", "--size", "16384x16384", "--out", out.to_str().unwrap()];
         refused(&run(&cache, &args, SECOND), "memory");
         assert!(!out.exists());

@@ -1,6 +1,8 @@
 //! `ambient lut` end to end: the three files, their agreement, the texel values against an
 //! independent integration, and the committed default's recorded error against the goal.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -194,8 +196,7 @@ fn cone_lut_writes_files_whose_texels_match_an_independent_integration() {
 /// folder without a table, or a table of the other kind, is refused naming the file.
 #[test]
 fn render_uses_generated_tables() {
-    if ambient_render::gpu::GpuContext::headless().is_err() && std::env::var("CI").as_deref() != Ok("true") {
-        eprintln!("\n!!!!!!!! SKIPPING: no GPU adapter !!!!!!!!\n");
+    if !common::gpu_available() {
         return;
     }
     let dir = tempfile::tempdir().expect("tempdir");
