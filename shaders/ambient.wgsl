@@ -13,6 +13,10 @@ override USE_COLOR: bool = false;
 // clamped to [0, 1], the target's sRGB encoding does the rest). Debug views are shown as data: no
 // exposure, and the stored display value is the value itself.
 override LINEAR_OUTPUT: bool = false;
+// The surface is alpha-tested (glTF MASK): texels under the cutoff are discarded.
+override ALPHA_MASK: bool = false;
+// The surface is blended (glTF BLEND): the output's alpha is the surface's.
+override ALPHA_BLEND: bool = false;
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -38,6 +42,18 @@ struct Globals {
 @group(0) @binding(4) var<uniform> cone_params: ConeLutParams;
 @group(0) @binding(5) var cone_lut: texture_3d<f32>;
 
+// One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour texture's
+// transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff), then (has texture, alpha mode).
+struct SurfaceParams {
+    row0: vec4<f32>,
+    row1: vec4<f32>,
+    flags: vec4<u32>,
+};
+
+@group(1) @binding(0) var<uniform> surface: SurfaceParams;
+@group(1) @binding(1) var base_color_texture: texture_2d<f32>;
+@group(1) @binding(2) var base_color_sampler: sampler;
+
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
@@ -45,6 +61,8 @@ struct VertexIn {
     @location(3) bent: vec3<f32>,
     // (V_u, V_c, cos α)
     @location(4) visibility: vec3<f32>,
+    // (TEXCOORD_0, TEXCOORD_1)
+    @location(5) uv: vec4<f32>,
 };
 
 // The varyings packed four to a location (world + V_u, normal + V_c, bent + cos α): on llvmpipe the
@@ -57,6 +75,8 @@ struct VertexOut {
     @location(1) normal_vc: vec4<f32>,
     @location(2) color: vec4<f32>,
     @location(3) bent_ca: vec4<f32>,
+    // The base-colour texture's coordinate, transformed (affine, so exact per vertex).
+    @location(4) uv: vec2<f32>,
 };
 
 @vertex
@@ -67,6 +87,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.normal_vc = vec4<f32>(v.normal, v.visibility.y);
     out.color = v.color;
     out.bent_ca = vec4<f32>(v.bent, v.visibility.z);
+    let uv = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
+    out.uv = vec2<f32>(dot(surface.row0.xyz, vec3<f32>(uv, 1.0)), dot(surface.row1.xyz, vec3<f32>(uv, 1.0)));
     return out;
 }
 
@@ -75,16 +97,25 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(pow((c + 0.055) / 1.055, vec3<f32>(2.4)), c / 12.92, c <= vec3<f32>(0.04045));
 }
 
-fn finish(value: vec3<f32>, debug: bool) -> vec4<f32> {
+fn finish(value: vec3<f32>, debug: bool, alpha: f32) -> vec4<f32> {
     if LINEAR_OUTPUT {
-        return vec4<f32>(value, 1.0);
+        return vec4<f32>(value, alpha);
     }
     if debug {
         // A debug value is data, not radiance: the display target's sRGB encoding is undone so the
         // stored 8-bit value is the value itself (a v-c pixel of 128 means V_c = 0.5).
-        return vec4<f32>(srgb_to_linear(clamp(value, vec3<f32>(0.0), vec3<f32>(1.0))), 1.0);
+        return vec4<f32>(srgb_to_linear(clamp(value, vec3<f32>(0.0), vec3<f32>(1.0))), alpha);
     }
-    return vec4<f32>(clamp(value * globals.exposure, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    return vec4<f32>(clamp(value * globals.exposure, vec3<f32>(0.0), vec3<f32>(1.0)), alpha);
+}
+
+// The surface's linear RGBA albedo: vertex colour × base-colour factor (in the vertex) × texture.
+fn base_color(f: VertexOut) -> vec4<f32> {
+    var c = f.color;
+    if surface.flags.x != 0u {
+        c = c * textureSample(base_color_texture, base_color_sampler, f.uv);
+    }
+    return c;
 }
 
 @fragment
@@ -98,7 +129,14 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     s.cos_alpha = f.bent_ca.w;
     s.bent = normalize(f.bent_ca.xyz);
     s.n_dot_b = dot(normal, s.bent);
-    s.albedo = select(vec3<f32>(1.0), f.color.rgb, USE_COLOR);
+    var base = vec4<f32>(1.0);
+    if USE_COLOR || ALPHA_MASK || ALPHA_BLEND || MODEL == MODEL_ALBEDO {
+        base = base_color(f);
+    }
+    if ALPHA_MASK && base.a < surface.row1.w {
+        discard;
+    }
+    s.albedo = select(vec3<f32>(1.0), base.rgb, USE_COLOR || MODEL == MODEL_ALBEDO);
     let m = Material(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
     var eta = 0.0;
     if MODEL == MODEL_PHONG || MODEL == MODEL_ETA || MODEL == MODEL_PHONG_LAGARDE {
@@ -112,7 +150,7 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
         let alpha = acos(clamp(s.cos_alpha, 0.0, 1.0));
         cone_s = cone_lut_g_w(cone_lut, lut_sampler, delta, alpha, globals.cone_w, cone_params) / (globals.n + 1.0);
     }
-    return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U);
+    return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
 }
 
 // The benchmark's baseline: the same vertex stage and attributes, one flat colour.

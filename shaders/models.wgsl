@@ -108,6 +108,7 @@ fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32
         case MODEL_APERTURE: { return vec3<f32>(acos(clamp(s.cos_alpha, 0.0, 1.0)) / (0.5 * PI)); }
         case MODEL_ETA: { return vec3<f32>(eta * (m.n + 1.0)); }
         case MODEL_N_DOT_V: { return vec3<f32>(clamp(s.n_dot_v, 0.0, 1.0)); }
+        case MODEL_ALBEDO: { return s.albedo; }
         default: { return vec3<f32>(1.0, 0.0, 1.0); }
     }
 }

@@ -80,7 +80,7 @@ impl Ground {
             model,
             &view.material()?,
             &self.settings,
-            &ReferenceSettings { spp, use_color: view.vertex_colors, seed },
+            &ReferenceSettings { spp, use_color: view.use_albedo(self.scene.has_albedo()), seed },
         )?;
         let secs = start.elapsed().as_secs_f64();
         log::info!(

@@ -74,8 +74,13 @@ pub struct ViewArgs {
     /// Display scale of the radiance (PNG only; debug views are shown as they are).
     #[arg(long, value_name = "V", default_value_t = 1.0)]
     pub exposure: f32,
-    /// Multiply k_a and k_d by the vertex colour × the base colour.
-    #[arg(long)]
+    /// The albedo k_a and k_d are multiplied by: `material` (the glTF base colour × its texture ×
+    /// COLOR_0) or `white`. Default: `material` when the scene has a material, a texture or vertex
+    /// colours, else `white`.
+    #[arg(long, value_name = "MODE")]
+    pub albedo: Option<AlbedoMode>,
+    /// The same as `--albedo material` (the option's former name).
+    #[arg(long, hide = true)]
     pub vertex_colors: bool,
     /// Render with the η table generated into DIR by `ambient lut --out DIR` (its mapping from
     /// DIR/eta_lut.json) instead of the embedded one. The CPU reference needs no table.
@@ -86,7 +91,25 @@ pub struct ViewArgs {
     pub cone_lut: Option<PathBuf>,
 }
 
+/// Where the albedo comes from (`--albedo`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum AlbedoMode {
+    /// The glTF material's base colour × its base-colour texture × `COLOR_0`.
+    Material,
+    /// White everywhere: the geometry's ambient reflection alone.
+    White,
+}
+
 impl ViewArgs {
+    /// Whether to use the material albedo on a scene with (`scene_has`) or without one.
+    pub fn use_albedo(&self, scene_has: bool) -> bool {
+        match (self.albedo, self.vertex_colors) {
+            (Some(AlbedoMode::White), _) => false,
+            (Some(AlbedoMode::Material), _) | (None, true) => true,
+            (None, false) => scene_has,
+        }
+    }
+
     /// The options' defaults, as a command line without them gives.
     pub fn defaults() -> ViewArgs {
         #[derive(clap::Parser)]
@@ -130,14 +153,36 @@ impl ViewArgs {
             model,
             material: self.material()?,
             exposure: self.exposure,
-            use_color: self.vertex_colors,
+            use_color: self.use_albedo(mesh.has_albedo),
         })
     }
 }
 
 /// The GPU vertices of a baked scene.
 pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
-    renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &bake.vertices)
+    renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &scene.uvs, &bake.vertices)
+}
+
+/// Uploads a baked scene with its materials (textures, samplers, alpha modes, culling).
+pub fn upload_scene(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    scene: &Scene,
+    bake: &Bake,
+) -> Result<GpuMesh, renderer::MeshError> {
+    let surfaces = ambient_render::surfaces::GpuSurfaces::new(
+        device,
+        queue,
+        &scene.materials,
+        &scene.images,
+        &ambient_core::surface::SurfaceMaterial::default(),
+    );
+    let default = scene.materials.len() as u32;
+    let per_instance: Vec<u32> = scene.instances.iter().map(|i| i.material.unwrap_or(default)).collect();
+    let surface_of: Vec<u32> = scene.triangle_instances().iter().map(|&i| per_instance[i as usize]).collect();
+    let mut mesh = GpuMesh::with_surfaces(device, &gpu_vertices(scene, bake), &scene.triangles, &surface_of, surfaces)?;
+    mesh.has_albedo = scene.has_albedo();
+    Ok(mesh)
 }
 
 /// A scene, baked and uploaded, with the device and a renderer per target format.
@@ -156,8 +201,7 @@ impl Gpu {
 
     /// Uploads the baked scene to an open device.
     pub fn with_context(ctx: GpuContext, scene: &Scene, bake: &Bake) -> anyhow::Result<Gpu> {
-        let mesh = GpuMesh::new(&ctx.device, &gpu_vertices(scene, bake), &scene.triangles)
-            .map_err(|e| anyhow!("{}: {e}", scene.source))?;
+        let mesh = upload_scene(&ctx.device, &ctx.queue, scene, bake).map_err(|e| anyhow!("{}: {e}", scene.source))?;
         Ok(Gpu { ctx, mesh })
     }
 

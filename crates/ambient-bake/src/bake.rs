@@ -183,15 +183,28 @@ pub fn bake(
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
     scene.validate().map_err(|problem| BakeError::Scene { source_name: scene.source.clone(), problem })?;
-    let tracer = Tracer::new(&scene.positions, &scene.triangles, BuildQuality::High);
-    bake_with(scene, settings, &tracer, progress)
+    // Alpha-tested triangles get their own BVH ([`crate::alpha`]); the main one holds the rest.
+    let (opaque, cutouts) = crate::alpha::Cutouts::split(scene);
+    let tracer = Tracer::new(&scene.positions, &opaque, BuildQuality::High);
+    bake_inner(scene, settings, &tracer, cutouts.as_ref(), progress)
 }
 
-/// [`bake`] against a BVH the caller built (the benchmark compares BVHs).
+/// [`bake`] against a BVH the caller built (the benchmark compares BVHs): everything in `tracer`
+/// occludes as it is (no alpha test).
 pub fn bake_with(
     scene: &Scene,
     settings: &ValidSettings,
     tracer: &Tracer,
+    progress: &(dyn Fn(usize, usize) -> bool + Sync),
+) -> Result<Bake, BakeError> {
+    bake_inner(scene, settings, tracer, None, progress)
+}
+
+fn bake_inner(
+    scene: &Scene,
+    settings: &ValidSettings,
+    tracer: &Tracer,
+    cutouts: Option<&crate::alpha::Cutouts<'_>>,
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
     let n = scene.vertex_count();
@@ -208,7 +221,8 @@ pub fn bake_with(
         }
         for (k, v) in out.iter_mut().enumerate() {
             let i = c * CHUNK + k;
-            *v = bake_vertex(tracer, scene.positions[i], scene.normals[i], i as u64, offset, tmax, kc, ku);
+            let at = (scene.positions[i], scene.normals[i]);
+            *v = bake_vertex(tracer, cutouts, at, i as u64, offset, tmax, kc, ku);
         }
         let d = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
         if !progress(d, n) {
@@ -220,7 +234,7 @@ pub fn bake_with(
     }
     let stats = BakeStats {
         vertices: n,
-        triangles: tracer.triangle_count(),
+        triangles: scene.triangles.len(),
         rays: n as u64 * u64::from(settings.rays),
         bvh_build: tracer.build_time(),
         trace: start.elapsed(),
@@ -229,7 +243,16 @@ pub fn bake_with(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn bake_vertex(tracer: &Tracer, p: Vec3, n: Vec3, index: u64, offset: f32, tmax: f32, kc: u32, ku: u32) -> BakedVertex {
+fn bake_vertex(
+    tracer: &Tracer,
+    cutouts: Option<&crate::alpha::Cutouts<'_>>,
+    (p, n): (Vec3, Vec3),
+    index: u64,
+    offset: f32,
+    tmax: f32,
+    kc: u32,
+    ku: u32,
+) -> BakedVertex {
     let (t, b) = basis(n);
     let to_world = |d: DVec3| (t.as_dvec3() * d.x + b.as_dvec3() * d.y + n.as_dvec3() * d.z).normalize();
     let normal = Vec3A::from(n);
@@ -257,7 +280,11 @@ fn bake_vertex(tracer: &Tracer, p: Vec3, n: Vec3, index: u64, offset: f32, tmax:
             }
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
             for (i, (d, z)) in batch.iter().take(m).enumerate() {
-                if blocked >> i & 1 == 0 {
+                let cut = |c: &crate::alpha::Cutouts<'_>| {
+                    let s = tracer.scale();
+                    c.blocks(p + n * (offset / s), d.as_vec3(), tmax / s, near / s)
+                };
+                if blocked >> i & 1 == 0 && !cutouts.is_some_and(cut) {
                     free += 1;
                     *bent += *d * weight(*z);
                 }

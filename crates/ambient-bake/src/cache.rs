@@ -63,6 +63,26 @@ pub fn key(scene: &Scene, settings: &ValidSettings) -> u128 {
             h.update(&i.to_le_bytes());
         }
     }
+    // Alpha-tested surfaces occlude where their texture is solid: what decides that is part of the
+    // key (nothing is added for scenes without them, so their keys are unchanged).
+    if scene.has_masks() {
+        h.update(b"alpha-mask");
+        for inst in &scene.instances {
+            let m = scene.material_of(inst);
+            h.update(&[m.alpha_mode as u8]);
+            h.update(&m.alpha_cutoff.to_le_bytes());
+            for c in m.base_color {
+                h.update(&c.to_le_bytes());
+            }
+            if let Some(t) = m.texture {
+                h.update(format!("{t:?}").as_bytes());
+                h.update(&scene.images[t.image as usize].rgba);
+            }
+        }
+        for c in scene.uvs.iter().flatten().chain(scene.colors.iter().flatten()) {
+            h.update(&c.to_le_bytes());
+        }
+    }
     h.update(&settings.rays.to_le_bytes());
     h.update(&settings.max_distance.unwrap_or(f32::INFINITY).to_le_bytes());
     h.update(&settings.resolved_offset(scene).to_le_bytes());

@@ -13,6 +13,14 @@
 //!   `R_V = 2N(N·V) − V`, a direction drawn with density `(n+1)/(2π) · max(L·R_V, 0)^n` gives the
 //!   estimator `(2π/(n+1)) · 1{L ∈ H(N), unblocked}`.
 //!
+//! Surfaces as the rasteriser draws them: a primary ray passes through the back of a single-sided
+//! triangle (glTF `doubleSided` false, culled) and through the cut-away texels of an alpha-tested
+//! one (`MASK`), and over a blended one (`BLEND`) it goes on behind it, the layers composited front
+//! to back by their alpha. The albedo is `baseColorFactor × COLOR_0 × baseColorTexture`, the texture
+//! sampled on the CPU (bilinear, level 0, the sampler's wraps; [`Scene::albedo_at`]). Secondary
+//! rays pass through cut-away texels too ([`crate::alpha`]); every other surface blocks them from
+//! either side.
+//!
 //! A pixel's value is the mean over its samples (a missed primary ray contributes 0, like the GPU's
 //! clear colour) and its coverage the fraction of samples that hit. Samples come from a
 //! PCG-family generator seeded by the pixel index and the seed: deterministic, independent of the
@@ -25,6 +33,7 @@ use ambient_core::models::{Material, Model};
 use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
+use crate::alpha::AlphaTest;
 use crate::bake::ValidSettings;
 use crate::sampling::{basis, cosine_dir, lobe_dir, uniform_dir};
 use crate::scene::Scene;
@@ -35,7 +44,7 @@ use crate::trace::Tracer;
 pub struct ReferenceSettings {
     /// Samples per pixel (each: one primary ray, one or two secondary rays).
     pub spp: u32,
-    /// Multiply the ambient and diffuse terms by the vertex colour.
+    /// Multiply the ambient and diffuse terms by the material albedo.
     pub use_color: bool,
     /// Seed of the sample sequence.
     pub seed: u64,
@@ -126,7 +135,9 @@ pub fn render(
         offset: bake.resolved_offset(scene) * tracer.scale(),
         tmax: bake.max_distance.map_or(f32::INFINITY, |d| d * tracer.scale()),
         settings,
-        albedo: settings.use_color.then(|| scene.albedo()),
+        instance_of: scene.triangle_instances(),
+        materials: scene.instances.iter().map(|i| scene.material_of(i)).collect(),
+        alpha: AlphaTest::new(scene),
     };
     let rows: Vec<(Vec<[f32; 4]>, Vec<f32>, u64)> = (0..height).into_par_iter().map(|i| ctx.row(i)).collect();
     let mut image = ReferenceImage {
@@ -155,8 +166,13 @@ struct Context<'a> {
     offset: f32,
     tmax: f32,
     settings: &'a ReferenceSettings,
-    albedo: Option<Vec<[f32; 4]>>,
+    instance_of: Vec<u32>,
+    materials: Vec<ambient_core::surface::SurfaceMaterial>,
+    alpha: Option<AlphaTest<'a>>,
 }
+
+/// Most surfaces one primary ray looks through (blended layers, cut-away texels, culled backs).
+const MAX_LAYERS: usize = 64;
 
 /// What a primary ray found.
 struct SurfacePoint {
@@ -173,50 +189,71 @@ impl Context<'_> {
         for j in 0..self.width {
             let index = u64::from(i) * u64::from(self.width) + u64::from(j);
             let mut rng = fastrand::Rng::with_seed(splitmix(index ^ splitmix(self.settings.seed)));
-            let (mut sum, mut sum_sq, mut hits) = (DVec3::ZERO, 0.0f64, 0u32);
+            let (mut sum, mut sum_sq, mut coverage) = (DVec3::ZERO, 0.0f64, 0.0f64);
             for _ in 0..self.settings.spp {
                 let (x, y) = (f64::from(j) + rng.f64(), f64::from(i) + rng.f64());
                 let (origin, dir) = self.camera.ray(x, y, self.width, self.height);
                 rays += 1;
-                let value = match self.hit(origin, dir) {
-                    None => DVec3::ZERO,
-                    Some(p) => {
-                        hits += 1;
-                        let (v, r) = self.shade(&p, dir.as_dvec3(), &mut rng);
-                        rays += r;
-                        v
-                    }
-                };
+                let mut value = DVec3::ZERO;
+                let mut covered = 0.0;
+                for (p, weight) in self.hits(origin, dir) {
+                    let (v, r) = self.shade(&p, dir.as_dvec3(), &mut rng);
+                    rays += r;
+                    value += v * weight;
+                    covered += weight;
+                }
+                coverage += covered;
                 sum += value;
                 sum_sq += value.x * value.x;
             }
             let k = f64::from(self.settings.spp);
             let mean = sum / k;
             let var = if k > 1.0 { ((sum_sq - k * mean.x * mean.x) / (k - 1.0)).max(0.0) } else { 0.0 };
-            pixels.push([mean.x as f32, mean.y as f32, mean.z as f32, (f64::from(hits) / k) as f32]);
+            pixels.push([mean.x as f32, mean.y as f32, mean.z as f32, (coverage / k) as f32]);
             errors.push((var / k).sqrt() as f32);
         }
         (pixels, errors, rays)
     }
 
-    fn hit(&self, origin: Vec3, dir: Vec3) -> Option<SurfacePoint> {
-        let (tri, t) = self.tracer.closest_hit(origin, dir)?;
-        let [a, b, c] = self.scene.triangles[tri as usize].map(|v| v as usize);
-        let pos = |k: usize| self.scene.positions[k].as_dvec3();
-        let position = origin.as_dvec3() + dir.as_dvec3() * f64::from(t);
-        let (w0, w1, w2) = barycentric(position, pos(a), pos(b), pos(c));
-        let nrm = |k: usize| self.scene.normals[k].as_dvec3();
-        let normal = (nrm(a) * w0 + nrm(b) * w1 + nrm(c) * w2).try_normalize()?;
-        let albedo = if let Some(colors) = &self.albedo {
-            let col = |k: usize| {
-                let [r, g, b, _] = colors[k];
-                DVec3::new(f64::from(r), f64::from(g), f64::from(b))
+    /// The surfaces a primary ray sees, front to back, each with its weight in the pixel: an opaque
+    /// one ends the list with what is left; a blended one takes its alpha of it.
+    fn hits(&self, origin: Vec3, dir: Vec3) -> Vec<(SurfacePoint, f64)> {
+        use ambient_core::surface::AlphaMode;
+        let mut out = Vec::new();
+        let (mut after, mut left) = (0.0f32, 1.0f64);
+        for _ in 0..MAX_LAYERS {
+            let Some((tri, t)) = self.tracer.closest_hit_after(origin, dir, after) else { break };
+            // The next search starts just beyond this hit (relative, so that it moves at any scale).
+            after = t + t.abs().max(1e-30) * 1e-5;
+            let [a, b, c] = self.scene.triangles[tri as usize].map(|v| v as usize);
+            let pos = |k: usize| self.scene.positions[k].as_dvec3();
+            let material = &self.materials[self.instance_of[tri as usize] as usize];
+            let facing = (pos(b) - pos(a)).cross(pos(c) - pos(a)).dot(dir.as_dvec3());
+            if !material.double_sided && facing > 0.0 {
+                continue;
+            }
+            let position = origin.as_dvec3() + dir.as_dvec3() * f64::from(t);
+            let (w0, w1, w2) = barycentric(position, pos(a), pos(b), pos(c));
+            let inst = &self.scene.instances[self.instance_of[tri as usize] as usize];
+            let rgba = self.scene.albedo_at(inst, tri as usize, w1 as f32, w2 as f32);
+            if material.alpha_mode == AlphaMode::Mask && rgba[3] < material.alpha_cutoff {
+                continue;
+            }
+            let nrm = |k: usize| self.scene.normals[k].as_dvec3();
+            let Some(normal) = (nrm(a) * w0 + nrm(b) * w1 + nrm(c) * w2).try_normalize() else { continue };
+            let albedo = if self.settings.use_color {
+                DVec3::new(f64::from(rgba[0]), f64::from(rgba[1]), f64::from(rgba[2]))
+            } else {
+                DVec3::ONE
             };
-            col(a) * w0 + col(b) * w1 + col(c) * w2
-        } else {
-            DVec3::ONE
-        };
-        Some(SurfacePoint { position, normal, albedo })
+            let weight = if material.alpha_mode == AlphaMode::Blend { f64::from(rgba[3].clamp(0.0, 1.0)) } else { 1.0 };
+            out.push((SurfacePoint { position, normal, albedo }, left * weight));
+            left *= 1.0 - weight;
+            if left <= 0.0 {
+                break;
+            }
+        }
+        out
     }
 
     /// One sample's radiance and the number of secondary rays it cast.
@@ -258,7 +295,17 @@ impl Context<'_> {
     fn unblocked(&self, position: DVec3, normal: DVec3, dir: DVec3) -> bool {
         let n = Vec3A::from(normal.as_vec3());
         let origin = self.tracer.to_local(position.as_vec3()) + n * self.offset;
-        !self.tracer.occluded_wide(origin, Vec3A::from(dir.normalize().as_vec3()), self.tmax, 2.0 * self.offset)
+        let d = Vec3A::from(dir.normalize().as_vec3());
+        match &self.alpha {
+            None => !self.tracer.occluded_wide(origin, d, self.tmax, 2.0 * self.offset),
+            Some(alpha) => {
+                let s = f64::from(self.tracer.scale());
+                let world = position + normal * (f64::from(self.offset) / s);
+                !self.tracer.occluded_where(origin, d, self.tmax, 2.0 * self.offset, |tri, t| {
+                    alpha.solid_at(tri, world + dir.normalize() * (f64::from(t) / s))
+                })
+            }
+        }
     }
 }
 

@@ -4,6 +4,7 @@
 //! owns a contiguous range of vertices, in glTF accessor order, followed by any vertices that
 //! pre-bake subdivision added. Triangles index the scene-wide vertex arrays.
 
+use ambient_core::surface::{AlphaMode, Image, SurfaceMaterial};
 use glam::Vec3;
 
 /// One mesh primitive placed in the world by one node.
@@ -29,6 +30,8 @@ pub struct PrimitiveInstance {
     pub base_color: [f32; 4],
     /// The node's world transform (mesh space → world), column-major; identity for generated meshes.
     pub world: [f32; 16],
+    /// Index into [`Scene::materials`]; `None`: the glTF default material (white, opaque, single-sided).
+    pub material: Option<u32>,
 }
 
 /// A scene flattened to world space.
@@ -42,8 +45,14 @@ pub struct Scene {
     pub normals: Vec<Vec3>,
     /// Linear RGBA vertex colours: `COLOR_0` (white when absent); the base-colour factor is kept per instance.
     pub colors: Vec<[f32; 4]>,
+    /// `(TEXCOORD_0, TEXCOORD_1)` per vertex, zero where a primitive has none.
+    pub uvs: Vec<[f32; 4]>,
     /// Triangles as indices into the vertex arrays, counter-clockwise seen from the front.
     pub triangles: Vec<[u32; 3]>,
+    /// The materials the instances use ([`PrimitiveInstance::material`]).
+    pub materials: Vec<SurfaceMaterial>,
+    /// The decoded base-colour images the materials' textures index.
+    pub images: Vec<Image>,
     /// The primitive instances, in the order the scene's node hierarchy visits them.
     pub instances: Vec<PrimitiveInstance>,
     /// Problems that were safe to skip (each also logged as a warning).
@@ -122,6 +131,20 @@ pub enum SceneInvariant {
         /// Its position.
         position: Vec3,
     },
+    /// The texture coordinates do not have one entry per vertex.
+    #[error("{uvs} texture coordinates for {positions} vertices")]
+    UvLength {
+        /// Positions.
+        positions: usize,
+        /// Texture coordinates.
+        uvs: usize,
+    },
+    /// An instance names a material, or a material an image, that does not exist.
+    #[error("instance {instance} refers to a material or image that does not exist")]
+    MaterialIndex {
+        /// The instance.
+        instance: usize,
+    },
     /// A normal is not of unit length.
     #[error("vertex {vertex} has a non-unit normal {normal}")]
     NonUnitNormal {
@@ -142,6 +165,59 @@ impl Scene {
                 for (v, f) in c.iter_mut().zip(inst.base_color) {
                     *v *= f;
                 }
+            }
+        }
+        out
+    }
+
+    /// The material of `instance` (the glTF default material where it has none).
+    pub fn material_of(&self, instance: &PrimitiveInstance) -> SurfaceMaterial {
+        instance.material.and_then(|m| self.materials.get(m as usize)).cloned().unwrap_or_default()
+    }
+
+    /// Whether the scene has anything that colours it: a material, a texture or a vertex colour not
+    /// white. `--albedo material` is the default then; a scene without any renders white either way.
+    pub fn has_albedo(&self) -> bool {
+        !self.materials.is_empty() || self.colors.iter().any(|c| *c != [1.0; 4])
+    }
+
+    /// Whether any material cuts texels away (`MASK`) with a texture whose alpha can do so.
+    pub fn has_masks(&self) -> bool {
+        self.instances.iter().any(|i| {
+            let m = self.material_of(i);
+            m.alpha_mode == AlphaMode::Mask && (m.texture.is_some() || m.base_color[3] < m.alpha_cutoff)
+        })
+    }
+
+    /// The instance each triangle belongs to.
+    pub fn triangle_instances(&self) -> Vec<u32> {
+        let mut out = vec![0u32; self.triangles.len()];
+        for (i, inst) in self.instances.iter().enumerate() {
+            let r = inst.first_triangle as usize..(inst.first_triangle + inst.triangle_count) as usize;
+            if let Some(s) = out.get_mut(r) {
+                s.fill(i as u32);
+            }
+        }
+        out
+    }
+
+    /// The linear RGBA albedo of `instance`'s surface at barycentric `(b1, b2)` of triangle `tri`:
+    /// `baseColorFactor × COLOR_0 × baseColorTexture`, the texture sampled on the CPU
+    /// ([`ambient_core::surface::Image::sample`]: bilinear, level 0, the sampler's wrap modes).
+    pub fn albedo_at(&self, instance: &PrimitiveInstance, tri: usize, b1: f32, b2: f32) -> [f32; 4] {
+        let t = self.triangles[tri].map(|i| i as usize);
+        let b0 = 1.0 - b1 - b2;
+        let lerp4 = |a: [f32; 4], b: [f32; 4], c: [f32; 4]| std::array::from_fn(|k| b0 * a[k] + b1 * b[k] + b2 * c[k]);
+        let color: [f32; 4] = lerp4(self.colors[t[0]], self.colors[t[1]], self.colors[t[2]]);
+        let m = self.material_of(instance);
+        let mut out: [f32; 4] = std::array::from_fn(|k| color[k] * m.base_color[k]);
+        if let Some(tex) = m.texture
+            && let Some(img) = self.images.get(tex.image as usize)
+        {
+            let uv = tex.uv(lerp4(self.uvs[t[0]], self.uvs[t[1]], self.uvs[t[2]]));
+            let s = img.sample(&tex.sampler, uv);
+            for k in 0..4 {
+                out[k] *= s[k];
             }
         }
         out
@@ -173,6 +249,21 @@ impl Scene {
                 colors: self.colors.len(),
             });
         }
+        if self.uvs.len() != n {
+            return Err(SceneInvariant::UvLength { positions: n, uvs: self.uvs.len() });
+        }
+        for (i, inst) in self.instances.iter().enumerate() {
+            let bad = match inst.material {
+                None => false,
+                Some(m) => self
+                    .materials
+                    .get(m as usize)
+                    .is_none_or(|m| m.texture.is_some_and(|t| t.image as usize >= self.images.len())),
+            };
+            if bad {
+                return Err(SceneInvariant::MaterialIndex { instance: i });
+            }
+        }
         if self.triangles.is_empty() {
             return Err(SceneInvariant::NoTriangles);
         }
@@ -196,6 +287,21 @@ impl Scene {
         positions: Vec<Vec3>,
         normals: Option<Vec<Vec3>>,
         colors: Option<Vec<[f32; 4]>>,
+        triangles: Vec<[u32; 3]>,
+        base_color: [f32; 4],
+    ) {
+        self.push_instance_uv(ids, positions, normals, colors, None, triangles, base_color);
+    }
+
+    /// [`Scene::push_instance`] with texture coordinates (`(TEXCOORD_0, TEXCOORD_1)` per vertex).
+    #[allow(clippy::too_many_arguments)]
+    pub fn push_instance_uv(
+        &mut self,
+        ids: (usize, usize, usize),
+        positions: Vec<Vec3>,
+        normals: Option<Vec<Vec3>>,
+        colors: Option<Vec<[f32; 4]>>,
+        uvs: Option<Vec<[f32; 4]>>,
         triangles: Vec<[u32; 3]>,
         base_color: [f32; 4],
     ) {
@@ -229,6 +335,7 @@ impl Scene {
         self.positions.extend(positions);
         self.normals.extend(normals);
         self.colors.extend(colors.unwrap_or_else(|| vec![[1.0; 4]; count]));
+        self.uvs.extend(uvs.unwrap_or_else(|| vec![[0.0; 4]; count]));
         let first_triangle = self.triangles.len() as u32;
         let triangle_count = triangles.len() as u32;
         self.triangles.extend(triangles.into_iter().map(|t| t.map(|i| i + first_vertex)));
@@ -243,6 +350,7 @@ impl Scene {
             triangle_count,
             base_color,
             world: glam::Mat4::IDENTITY.to_cols_array(),
+            material: None,
         });
     }
 }

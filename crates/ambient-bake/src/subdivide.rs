@@ -59,13 +59,20 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
     let vertices = estimate * 2.5;
     let what = format!("subdividing to edges of {max_edge} (about {} vertices)", vertices as u64);
     ambient_core::budget::check(&what, (vertices * 700.0) as u64)?;
-    let mut out = Scene { source: scene.source.clone(), warnings: scene.warnings.clone(), ..Scene::default() };
+    let mut out = Scene {
+        source: scene.source.clone(),
+        warnings: scene.warnings.clone(),
+        materials: scene.materials.clone(),
+        images: scene.images.clone(),
+        ..Scene::default()
+    };
     for inst in &scene.instances {
         let v0 = inst.first_vertex as usize;
         let range = v0..v0 + inst.vertex_count as usize;
         let mut pos = scene.positions[range.clone()].to_vec();
         let mut nrm = scene.normals[range.clone()].to_vec();
-        let mut col = scene.colors[range].to_vec();
+        let mut col = scene.colors[range.clone()].to_vec();
+        let mut uvs = scene.uvs[range].to_vec();
         let t0 = inst.first_triangle as usize;
         let mut tris: Vec<[u32; 3]> = scene.triangles[t0..t0 + inst.triangle_count as usize]
             .iter()
@@ -98,6 +105,8 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
                 nrm.push((nrm[a] + nrm[b]).try_normalize().unwrap_or(nrm[a]));
                 let (ca, cb) = (col[a], col[b]);
                 col.push(std::array::from_fn(|k| 0.5 * (ca[k] + cb[k])));
+                let (ua, ub) = (uvs[a], uvs[b]);
+                uvs.push(std::array::from_fn(|k| 0.5 * (ua[k] + ub[k])));
             }
             let mid = |a: u32, b: u32| mids.get(&(a.min(b), a.max(b))).copied();
             let mut next = Vec::with_capacity(tris.len() * 2);
@@ -109,10 +118,12 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
         if let Some(t) = tris.iter().find(|t| edge_max2(&pos, t) > limit2 * 1.0001) {
             return Err(SubdivideError::NoConvergence(*t));
         }
-        out.push_instance((inst.node, inst.mesh, inst.primitive), pos, Some(nrm), Some(col), tris, inst.base_color);
+        let ids = (inst.node, inst.mesh, inst.primitive);
+        out.push_instance_uv(ids, pos, Some(nrm), Some(col), Some(uvs), tris, inst.base_color);
         if let Some(last) = out.instances.last_mut() {
             last.source_vertex_count = inst.source_vertex_count;
             last.world = inst.world;
+            last.material = inst.material;
         }
     }
     Ok(out)

@@ -70,4 +70,5 @@ pub mod lut;
 pub mod lut_files;
 pub mod models;
 pub mod reference;
+pub mod surface;
 pub mod texture_files;

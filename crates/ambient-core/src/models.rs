@@ -65,11 +65,13 @@ pub enum Model {
     Eta = 20,
     /// Debug: `max(N·V, 0)` as grey.
     NDotV = 21,
+    /// Debug: the surface's albedo (base colour × texture × vertex colour), as is.
+    Albedo = 22,
 }
 
 impl Model {
     /// Every model and debug view, in the order the CLI and the viewer list them.
-    pub const ALL: [Model; 12] = [
+    pub const ALL: [Model; 13] = [
         Model::Traditional,
         Model::Lambert,
         Model::LambertCone,
@@ -82,6 +84,7 @@ impl Model {
         Model::Aperture,
         Model::Eta,
         Model::NDotV,
+        Model::Albedo,
     ];
 
     /// The reflection models (not the debug views): the paper's three and the cone models.
@@ -121,6 +124,7 @@ impl Model {
             Model::Aperture => "aperture",
             Model::Eta => "eta",
             Model::NDotV => "n-dot-v",
+            Model::Albedo => "albedo",
         }
     }
 
@@ -139,11 +143,12 @@ impl Model {
             Model::Aperture => "Aperture α / 90°",
             Model::Eta => "(n+1)·η(θ, n)",
             Model::NDotV => "N·V",
+            Model::Albedo => "Albedo (base colour)",
         }
     }
 
     /// Every [`Model::name`], in the order of [`Model::ALL`] (a test keeps them in step).
-    pub const NAMES: [&'static str; 12] = [
+    pub const NAMES: [&'static str; 13] = [
         "traditional",
         "lambert",
         "lambert-cone",
@@ -156,6 +161,7 @@ impl Model {
         "aperture",
         "eta",
         "n-dot-v",
+        "albedo",
     ];
 
     /// Looks a model up by [`Model::name`].

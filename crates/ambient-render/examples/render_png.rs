@@ -24,7 +24,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let scene = ambient_bake::scenes::default_scene()?;
     let settings = ambient_bake::BakeSettings { rays: 32, ..Default::default() }.validate()?;
     let bake = ambient_bake::bake(&scene, &settings, &|_, _| true)?;
-    let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &bake.vertices);
+    let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &scene.uvs, &bake.vertices);
     let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles)?;
     let luts = ambient_render::default_lut::load_all()?;
     let r = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT)?;

@@ -54,7 +54,13 @@ impl GpuContext {
         let info = adapter.get_info();
         log::info!("GPU adapter: {} ({:?}, driver {} {})", info.name, info.backend, info.driver, info.driver_info);
         let (device, queue) = pollster::block_on(
-            adapter.request_device(&wgpu::DeviceDescriptor { label: Some("ambient"), ..Default::default() }),
+            // Blending into the linear (Rgba32Float) target, for alpha-blended materials, where the
+            // adapter can.
+            adapter.request_device(&wgpu::DeviceDescriptor {
+                label: Some("ambient"),
+                required_features: adapter.features() & wgpu::Features::FLOAT32_BLENDABLE,
+                ..Default::default()
+            }),
         )
         .map_err(|source| GpuError::Device { adapter: info.name.clone(), source })?;
         Ok(Self { instance, adapter, device, queue })

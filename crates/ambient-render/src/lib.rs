@@ -24,3 +24,4 @@ pub mod mesh;
 pub mod readback;
 pub mod renderer;
 pub mod shaders;
+pub mod surfaces;

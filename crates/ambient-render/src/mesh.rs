@@ -6,6 +6,8 @@ use ambient_core::baked::BakedVertex;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
+use crate::surfaces::GpuSurfaces;
+
 /// One vertex as the GPU reads it: geometry and colour from the scene, the bake's unblocked cone.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -20,13 +22,16 @@ pub struct GpuVertex {
     pub bent: [f32; 3],
     /// `(V_u, V_c, cos α)`.
     pub visibility: [f32; 3],
+    /// `(TEXCOORD_0, TEXCOORD_1)`.
+    pub uv: [f32; 4],
 }
 
 impl GpuVertex {
     /// The vertex attributes: tightly packed in field order (a test checks the offsets against the
     /// struct's, and the WGSL locations and types against `VertexIn`).
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3, 4 => Float32x3];
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3, 4 => Float32x3, 5 => Float32x4
+    ];
 
     /// The vertex buffer layout.
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
@@ -39,19 +44,27 @@ impl GpuVertex {
 }
 
 /// Interleaves per-vertex scene data and the bake into GPU vertices. The slices must have one entry
-/// per vertex (the shortest one bounds the result).
-pub fn interleave(positions: &[Vec3], normals: &[Vec3], colors: &[[f32; 4]], baked: &[BakedVertex]) -> Vec<GpuVertex> {
+/// per vertex (the shortest one bounds the result); `uvs` may be empty (all zero).
+pub fn interleave(
+    positions: &[Vec3],
+    normals: &[Vec3],
+    colors: &[[f32; 4]],
+    uvs: &[[f32; 4]],
+    baked: &[BakedVertex],
+) -> Vec<GpuVertex> {
     positions
         .iter()
         .zip(normals)
         .zip(colors)
         .zip(baked)
-        .map(|(((p, n), c), b)| GpuVertex {
+        .enumerate()
+        .map(|(i, (((p, n), c), b))| GpuVertex {
             position: p.to_array(),
             normal: n.to_array(),
             color: *c,
             bent: b.bent,
             visibility: [b.v_u, b.v_c, b.cos_alpha],
+            uv: uvs.get(i).copied().unwrap_or_default(),
         })
         .collect()
 }
@@ -62,6 +75,11 @@ pub fn interleave(positions: &[Vec3], normals: &[Vec3], colors: &[[f32; 4]], bak
 /// other. Vertices shared across a chunk boundary are copied into both.
 pub struct GpuMesh {
     chunks: Vec<Chunk>,
+    /// The materials; `None`: one plain surface (the renderer's).
+    pub(crate) surfaces: Option<GpuSurfaces>,
+    /// Whether the scene has an albedo of its own (materials, textures, vertex colours): what
+    /// `--albedo` defaults to.
+    pub has_albedo: bool,
     /// Bounds of the positions without stray vertices ([`ambient_core::extent`]), for framing and
     /// clip planes.
     pub bounds: (Vec3, Vec3),
@@ -71,6 +89,15 @@ struct Chunk {
     vertices: wgpu::Buffer,
     indices: wgpu::Buffer,
     index_count: u32,
+    /// Runs of triangles of one surface: `(surface, first index, index count)`.
+    groups: Vec<(u32, u32, u32)>,
+}
+
+/// One draw: a chunk's buffers and its runs of one surface each.
+pub(crate) struct Draw<'a> {
+    pub vertices: &'a wgpu::Buffer,
+    pub indices: &'a wgpu::Buffer,
+    pub groups: &'a [(u32, u32, u32)],
 }
 
 /// Why a mesh cannot be drawn.
@@ -93,8 +120,37 @@ pub enum MeshError {
 }
 
 impl GpuMesh {
-    /// Uploads vertices and triangle indices.
+    /// Uploads vertices and triangle indices, drawn as one plain surface (white, unculled).
     pub fn new(device: &wgpu::Device, vertices: &[GpuVertex], triangles: &[[u32; 3]]) -> Result<Self, MeshError> {
+        Self::build(device, vertices, triangles, &vec![0; triangles.len()], None)
+    }
+
+    /// Uploads a mesh whose triangle `i` has material `surface_of[i]` (an index into `surfaces`).
+    /// The triangles are reordered so that each material's are consecutive, the blended ones last.
+    pub fn with_surfaces(
+        device: &wgpu::Device,
+        vertices: &[GpuVertex],
+        triangles: &[[u32; 3]],
+        surface_of: &[u32],
+        surfaces: GpuSurfaces,
+    ) -> Result<Self, MeshError> {
+        let n = surfaces.surfaces.len() as u32;
+        let key = |s: u32| (surfaces.surfaces.get(s as usize).is_some_and(|g| g.faces.blend), s);
+        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
+        order.sort_by_key(|&i| key(surface_of.get(i as usize).copied().unwrap_or(n - 1).min(n - 1)));
+        let sorted: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
+        let ids: Vec<u32> =
+            order.iter().map(|&i| surface_of.get(i as usize).copied().unwrap_or(n - 1).min(n - 1)).collect();
+        Self::build(device, vertices, &sorted, &ids, Some(surfaces))
+    }
+
+    fn build(
+        device: &wgpu::Device,
+        vertices: &[GpuVertex],
+        triangles: &[[u32; 3]],
+        ids: &[u32],
+        surfaces: Option<GpuSurfaces>,
+    ) -> Result<Self, MeshError> {
         if triangles.is_empty() || vertices.is_empty() {
             return Err(MeshError::Empty);
         }
@@ -112,7 +168,18 @@ impl GpuMesh {
         let limit = device.limits().max_buffer_size;
         let max_vertices = (limit / std::mem::size_of::<GpuVertex>() as u64).min(u64::from(u32::MAX)) as usize;
         let max_triangles = (limit / 12).min(u64::from(u32::MAX / 3)) as usize;
-        let upload = |v: &[GpuVertex], t: &[[u32; 3]]| Chunk {
+        let runs = |ids: &[u32]| {
+            let mut out: Vec<(u32, u32, u32)> = Vec::new();
+            for (i, &s) in ids.iter().enumerate() {
+                match out.last_mut() {
+                    Some(last) if last.0 == s => last.2 += 3,
+                    _ => out.push((s, 3 * i as u32, 3)),
+                }
+            }
+            out
+        };
+        let upload = |v: &[GpuVertex], t: &[[u32; 3]], ids: &[u32]| Chunk {
+            groups: runs(ids),
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("vertices"),
                 contents: bytemuck::cast_slice(v),
@@ -125,14 +192,18 @@ impl GpuMesh {
             }),
             index_count: (t.len() * 3) as u32,
         };
+        let mut first = 0usize;
         let chunks = split_into_chunks(vertices, triangles, max_vertices, max_triangles)
             .iter()
             .map(|c| match c {
-                ChunkData::Whole => upload(vertices, triangles),
-                ChunkData::Part(v, t) => upload(v, t),
+                ChunkData::Whole => upload(vertices, triangles, ids),
+                ChunkData::Part(v, t) => {
+                    first += t.len();
+                    upload(v, t, &ids[first - t.len()..first])
+                }
             })
             .collect();
-        Ok(GpuMesh { chunks, bounds: (lo, hi) })
+        Ok(GpuMesh { chunks, surfaces, has_albedo: false, bounds: (lo, hi) })
     }
 
     /// Number of triangles.
@@ -140,9 +211,9 @@ impl GpuMesh {
         self.chunks.iter().map(|c| c.index_count / 3).sum()
     }
 
-    /// Each chunk's vertex buffer, index buffer and index count, in drawing order.
-    pub(crate) fn draws(&self) -> impl Iterator<Item = (&wgpu::Buffer, &wgpu::Buffer, u32)> {
-        self.chunks.iter().map(|c| (&c.vertices, &c.indices, c.index_count))
+    /// Each chunk's buffers and runs of one surface, in drawing order.
+    pub(crate) fn draws(&self) -> impl Iterator<Item = Draw<'_>> {
+        self.chunks.iter().map(|c| Draw { vertices: &c.vertices, indices: &c.indices, groups: &c.groups })
     }
 
     /// Number of chunks (separate draws).
@@ -239,11 +310,12 @@ mod tests {
             offset_of!(GpuVertex, color),
             offset_of!(GpuVertex, bent),
             offset_of!(GpuVertex, visibility),
+            offset_of!(GpuVertex, uv),
         ];
         for (a, o) in GpuVertex::ATTRIBUTES.iter().zip(offsets) {
             assert_eq!(a.offset as usize, o, "location {}", a.shader_location);
         }
-        let last = GpuVertex::ATTRIBUTES[4];
+        let last = GpuVertex::ATTRIBUTES[5];
         assert_eq!(last.offset + last.format.size(), std::mem::size_of::<GpuVertex>() as u64);
     }
 }

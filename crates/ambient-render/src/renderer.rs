@@ -15,6 +15,7 @@ pub use crate::mesh::{GpuMesh, GpuVertex, MeshError, interleave};
 
 use crate::default_lut::Luts;
 use crate::lut_texture::{ConeLutTexture, EtaLutTexture, LutUploadError};
+use crate::surfaces::{Faces, GpuSurfaces};
 
 /// Depth buffer format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -126,7 +127,9 @@ pub enum Shading {
 pub struct Renderer {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    pipelines: std::sync::Mutex<std::collections::HashMap<Shading, wgpu::RenderPipeline>>,
+    pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces), wgpu::RenderPipeline>>,
+    /// The surface of meshes uploaded without materials.
+    plain: GpuSurfaces,
     bind_group: wgpu::BindGroup,
     globals: wgpu::Buffer,
     /// The uploaded η LUT.
@@ -216,15 +219,17 @@ impl Renderer {
                 wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&cone_lut.view) },
             ],
         });
+        let surface_layout = crate::surfaces::layout(device);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ambient"),
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(&layout), Some(&surface_layout)],
             immediate_size: 0,
         });
         Ok(Renderer {
             module,
             layout: pipeline_layout,
             pipelines: Default::default(),
+            plain: GpuSurfaces::plain(device, queue),
             bind_group,
             globals,
             lut,
@@ -235,14 +240,21 @@ impl Renderer {
         })
     }
 
-    /// The pipeline for `shading`, compiled now if it is not yet.
-    pub fn pipeline(&self, device: &wgpu::Device, shading: Shading) -> wgpu::RenderPipeline {
+    /// The pipeline for `shading` of surfaces drawn as `faces`, compiled now if it is not yet.
+    pub fn pipeline(&self, device: &wgpu::Device, shading: Shading, faces: Faces) -> wgpu::RenderPipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        cache.entry(shading).or_insert_with(|| self.build(device, shading)).clone()
+        cache.entry((shading, faces)).or_insert_with(|| self.build(device, shading, faces)).clone()
     }
 
-    fn build(&self, device: &wgpu::Device, shading: Shading) -> wgpu::RenderPipeline {
+    /// Whether blended surfaces can be blended into this renderer's target (an `Rgba32Float`
+    /// target needs the device's `FLOAT32_BLENDABLE`; without it they are drawn opaque).
+    pub fn can_blend(&self, device: &wgpu::Device) -> bool {
+        self.format != wgpu::TextureFormat::Rgba32Float || device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
+    }
+
+    fn build(&self, device: &wgpu::Device, shading: Shading, faces: Faces) -> wgpu::RenderPipeline {
         let linear = f64::from(u8::from(!self.format.is_srgb()));
+        let blend = faces.blend && self.can_blend(device);
         let (entry, constants) = match shading {
             Shading::Model { model, use_color } => (
                 "fs_main",
@@ -250,10 +262,17 @@ impl Renderer {
                     ("MODEL", f64::from(model.id())),
                     ("USE_COLOR", f64::from(u8::from(use_color))),
                     ("LINEAR_OUTPUT", linear),
+                    ("ALPHA_MASK", f64::from(u8::from(faces.mask))),
+                    ("ALPHA_BLEND", f64::from(u8::from(blend))),
                 ],
             ),
             Shading::Flat => ("fs_flat", vec![]),
         };
+        let mut depth = depth_state();
+        if blend {
+            // Blended surfaces are tested against the opaque depth but do not hide each other.
+            depth.depth_write_enabled = Some(false);
+        }
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(entry),
             layout: Some(&self.layout),
@@ -263,10 +282,14 @@ impl Renderer {
                 compilation_options: Default::default(),
                 buffers: &[Some(GpuVertex::layout())],
             },
-            // No culling: glTF surfaces may be open or double-sided, and the CPU reference's
-            // ray tracer sees both sides too.
-            primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
-            depth_stencil: Some(depth_state()),
+            // Back faces are culled where the material is single-sided (glTF `doubleSided`
+            // false); the CPU reference skips them the same way.
+            primitive: wgpu::PrimitiveState {
+                cull_mode: faces.cull.then_some(wgpu::Face::Back),
+                front_face: wgpu::FrontFace::Ccw,
+                ..Default::default()
+            },
+            depth_stencil: Some(depth),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
                 module: &self.module,
@@ -274,7 +297,19 @@ impl Renderer {
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.format,
-                    blend: None,
+                    // "Over": colour a·src + (1 − a)·dst; alpha (coverage) a + (1 − a)·dst.
+                    blend: blend.then_some(wgpu::BlendState {
+                        color: wgpu::BlendComponent {
+                            src_factor: wgpu::BlendFactor::SrcAlpha,
+                            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                            operation: wgpu::BlendOperation::Add,
+                        },
+                        alpha: wgpu::BlendComponent {
+                            src_factor: wgpu::BlendFactor::One,
+                            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+                            operation: wgpu::BlendOperation::Add,
+                        },
+                    }),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),
@@ -353,7 +388,6 @@ impl Renderer {
         globals: &Globals,
         shading: Shading,
     ) {
-        let pipeline = self.pipeline(device, shading);
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
         let (color, depth) = target;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -376,15 +410,33 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&pipeline);
         if let Some([x, y, w, h]) = viewport {
             pass.set_viewport(x, y, w, h, 0.0, 1.0);
         }
         pass.set_bind_group(0, &self.bind_group, &[]);
-        for (vertices, indices, count) in mesh.draws() {
-            pass.set_vertex_buffer(0, vertices.slice(..));
-            pass.set_index_buffer(indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..count, 0, 0..1);
+        let surfaces = mesh.surfaces.as_ref().unwrap_or(&self.plain);
+        // The opaque and masked surfaces first, then the blended ones over them (unsorted: where
+        // blended surfaces overlap, the order of their triangles decides).
+        for blended in [false, true] {
+            let mut current: Option<Faces> = None;
+            for draw in mesh.draws() {
+                pass.set_vertex_buffer(0, draw.vertices.slice(..));
+                pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
+                for &(s, first, count) in draw.groups {
+                    let Some(surface) = surfaces.surfaces.get(s as usize).or(self.plain.surfaces.first()) else {
+                        continue;
+                    };
+                    if surface.faces.blend != blended {
+                        continue;
+                    }
+                    if current != Some(surface.faces) {
+                        pass.set_pipeline(&self.pipeline(device, shading, surface.faces));
+                        current = Some(surface.faces);
+                    }
+                    pass.set_bind_group(1, &surface.bind_group, &[]);
+                    pass.draw_indexed(first..first + count, 0, 0..1);
+                }
+            }
         }
     }
 }

@@ -81,6 +81,17 @@ mod tests {
         assert_eq!(members, expected);
     }
 
+    /// The Rust `SurfaceParams` (group 1) and the WGSL struct have the same size and field offsets.
+    #[test]
+    fn surface_params_layout_matches_wgsl() {
+        let module = validate("ambient.wgsl", &ambient_source());
+        let (size, members) = wgsl_layout(&module, "SurfaceParams");
+        assert_eq!(size, std::mem::size_of::<crate::surfaces::SurfaceParams>());
+        let expected: Vec<(String, usize)> =
+            crate::surfaces::SurfaceParams::FIELD_OFFSETS.iter().map(|(n, o)| ((*n).to_owned(), *o)).collect();
+        assert_eq!(members, expected);
+    }
+
     /// The vertex buffer layout built from `GpuVertex` feeds the shader's `VertexIn` locations with
     /// matching types, and every model id the Rust side knows has a case in the shader's switch.
     #[test]

@@ -26,6 +26,7 @@ fn mesh() -> (Vec<GpuVertex>, Vec<[u32; 3]>) {
                 color: [1.0; 4],
                 bent: [0.0, 1.0, 0.0],
                 visibility: [vis, vis * vis, 1.0 - vis],
+                uv: [0.0; 4],
             });
         }
     }

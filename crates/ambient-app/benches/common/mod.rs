@@ -14,7 +14,7 @@ pub fn knot() -> (Scene, Vec<GpuVertex>) {
     shapes::torus_knot(2, 3, 1.0, 0.12, 1000, 50).add_to(&mut scene, (0, 0, 0));
     let baked =
         bake(&scene, &BakeSettings { rays: 32, ..Default::default() }.validate().unwrap(), &|_, _| true).expect("bake");
-    let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &baked.vertices);
+    let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &scene.uvs, &baked.vertices);
     (scene, vertices)
 }
 

@@ -134,7 +134,7 @@ impl App {
                     model: self.model,
                     material: self.material(),
                     exposure: self.settings.exposure,
-                    use_color: self.settings.vertex_colors,
+                    use_color: mesh.has_albedo && !self.settings.white_albedo,
                 };
                 let globals = gfx.renderer.globals(&f, self.region[2] as u32, self.region[3] as u32);
                 gfx.renderer.draw_in(

@@ -8,13 +8,12 @@ use std::time::{Duration, Instant};
 
 use ambient_bake::bake::{BakeError, BakeSettings, ValidSettings};
 use ambient_bake::{Bake, Scene};
-use ambient_render::renderer::GpuMesh;
 use winit::event_loop::EventLoopProxy;
 
 use super::App;
 use super::orbit::Orbit;
 use crate::cmd_bake;
-use crate::cmd_render::gpu_vertices;
+use crate::cmd_render::upload_scene;
 
 /// How a job ended.
 pub(super) enum Outcome {
@@ -176,8 +175,7 @@ impl App {
         match result {
             Outcome::Loaded(loaded) => {
                 let Some(gfx) = &self.gfx else { return };
-                match GpuMesh::new(&gfx.gpu.device, &gpu_vertices(&loaded.scene, &loaded.bake), &loaded.scene.triangles)
-                {
+                match upload_scene(&gfx.gpu.device, &gfx.gpu.queue, &loaded.scene, &loaded.bake) {
                     Ok(mesh) => {
                         let bounds = mesh.bounds;
                         let new_scene = loaded.path != self.scene_path || self.mesh.is_none();

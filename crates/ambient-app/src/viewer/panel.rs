@@ -50,7 +50,7 @@ impl App {
         ui.add(egui::Slider::new(&mut s.k_s, 0.0..=1.0).text("k_s"));
         ui.add(egui::Slider::new(&mut s.n, 0.0..=1024.0).logarithmic(true).text("n (Phong)"));
         ui.add(egui::Slider::new(&mut s.exposure, 0.05..=20.0).logarithmic(true).text("exposure"));
-        ui.checkbox(&mut s.vertex_colors, "vertex colours");
+        ui.checkbox(&mut s.white_albedo, "white albedo (ignore the materials)");
         ui.separator();
         ui.label("Bake");
         ui.add(egui::Slider::new(&mut s.rays, 2..=4096).logarithmic(true).text("rays"));

@@ -15,7 +15,8 @@ pub(super) struct Settings {
     pub(super) k_s: f32,
     pub(super) n: f32,
     pub(super) exposure: f32,
-    pub(super) vertex_colors: bool,
+    /// Draw with white instead of the scene's material albedo.
+    pub(super) white_albedo: bool,
     pub(super) rays: u32,
     pub(super) max_distance: Option<f32>,
     pub(super) max_edge: Option<f32>,
@@ -32,7 +33,7 @@ impl Default for Settings {
             k_s: m.k_s,
             n: m.n,
             exposure: 1.0,
-            vertex_colors: false,
+            white_albedo: false,
             rays: BakeSettings::default().rays,
             max_distance: None,
             max_edge: None,

@@ -172,13 +172,16 @@ macro_rules! malformed {
 
 type Res<T> = Result<T, Malformed>;
 
-// After the macro: the accessor decoding uses it.
+// After the macro: the accessor decoding and the materials use it.
 mod accessors;
+mod materials;
+pub use materials::MAX_IMAGE_SIDE;
 
 impl Loader<'_> {
     fn run(&mut self) -> Res<()> {
         self.check_extensions()?;
         self.load_buffers()?;
+        self.load_materials()?;
         let roots: Vec<usize> = match (self.root.scene, self.root.scenes.as_slice()) {
             (Some(s), scenes) => {
                 let scene =
@@ -323,6 +326,26 @@ impl Loader<'_> {
                 Some(a) => Some(self.read_colors(a).map_err(|m| at(malformed!("COLOR_0: {m}")))?),
                 None => None,
             };
+            let mut uv_sets = [None, None];
+            for (k, set) in uv_sets.iter_mut().enumerate() {
+                if let Some(a) = attr(Semantic::TexCoords(k as u32)) {
+                    let (v, _) = self.read_accessor(a, &[2]).map_err(|m| at(malformed!("TEXCOORD_{k}: {m}")))?;
+                    if v.len() != 2 * count {
+                        return Err(at(malformed!(
+                            "TEXCOORD_{k} has {} elements but POSITION has {count}",
+                            v.len() / 2
+                        )));
+                    }
+                    if v.iter().any(|c| !c.is_finite()) {
+                        return Err(at(malformed!("TEXCOORD_{k} has a value that is not finite")));
+                    }
+                    *set = Some(v);
+                }
+            }
+            let uvs = (uv_sets[0].is_some() || uv_sets[1].is_some()).then(|| {
+                let get = |k: usize, i: usize, c: usize| uv_sets[k].as_ref().map_or(0.0, |v| v[2 * i + c]);
+                (0..count).map(|i| [get(0, i, 0), get(0, i, 1), get(1, i, 0), get(1, i, 1)]).collect::<Vec<_>>()
+            });
             for (what, len) in [("NORMAL", normals.as_ref().map(Vec::len)), ("COLOR_0", colors.as_ref().map(Vec::len))]
             {
                 if let Some(len) = len.filter(|&l| l != count) {
@@ -390,10 +413,11 @@ impl Loader<'_> {
                 }
                 None => [1.0; 4],
             };
-            self.scene.push_instance((node, mesh_index, pi), world_pos, normals, colors, triangles, base_color);
+            self.scene.push_instance_uv((node, mesh_index, pi), world_pos, normals, colors, uvs, triangles, base_color);
             self.stored.push(stored);
             if let Some(inst) = self.scene.instances.last_mut() {
                 inst.world = world.to_cols_array();
+                inst.material = prim.material.map(|m| m.value() as u32);
             }
         }
         Ok(())

@@ -236,10 +236,50 @@ impl Tracer {
 }
 
 impl Tracer {
+    /// [`Tracer::occluded`]'s rule, but a triangle blocks only where `accept(triangle, t)` says so
+    /// (`triangle` in the order given to [`Tracer::new`], `t` in the tracer's frame): every hit along
+    /// the ray is offered until one is accepted. For surfaces whose texture cuts texels away.
+    pub fn occluded_where(
+        &self,
+        origin: Vec3A,
+        dir: Vec3A,
+        tmax: f32,
+        near: f32,
+        accept: impl Fn(u32, f32) -> bool,
+    ) -> bool {
+        let ray = Ray::new(origin, dir, -FP_BAND, tmax.max(BOX_PADDING));
+        let id_of = |i: u32| self.core_ids.as_ref().map_or(i, |ids| ids[i as usize]);
+        for (i, _, t) in &self.far {
+            if blocks(t, &ray, tmax, near) && accept(*i, t.intersect(&ray)) {
+                return true;
+            }
+        }
+        let mut state = self.bvh.new_traversal(ray.direction);
+        let mut node;
+        let mut blocked = false;
+        'outer: {
+            traverse!(self.bvh, node, state, node.intersect_ray(&ray, state.oct_inv4), {
+                let tri = &self.ordered[state.primitive_id as usize];
+                if blocks(tri, &ray, tmax, near)
+                    && accept(id_of(self.bvh.primitive_indices[state.primitive_id as usize]), tri.intersect(&ray))
+                {
+                    blocked = true;
+                    break 'outer;
+                }
+            });
+        }
+        blocked
+    }
+
     /// The closest triangle a world-space ray meets at `t > 0` (either side): `(triangle index in
     /// the order given to [`Tracer::new`], world distance)`. For primary rays of the reference renderer.
     pub fn closest_hit(&self, origin: Vec3, dir: Vec3) -> Option<(u32, f32)> {
-        let ray = Ray::new(self.to_local(origin), Vec3A::from(dir), 0.0, f32::INFINITY);
+        self.closest_hit_after(origin, dir, 0.0)
+    }
+
+    /// [`Tracer::closest_hit`] among the hits beyond the world distance `after`.
+    pub fn closest_hit_after(&self, origin: Vec3, dir: Vec3, after: f32) -> Option<(u32, f32)> {
+        let ray = Ray::new(self.to_local(origin), Vec3A::from(dir), after * self.scale, f32::INFINITY);
         let mut hit = obvhs::ray::RayHit::none();
         let found = self
             .bvh

@@ -1,0 +1,195 @@
+//! Materials, textures, samplers and images: what the albedo of a surface is made of.
+//!
+//! Only what ambient reflection needs is read: `baseColorFactor`, `baseColorTexture` (with its sampler,
+//! `texCoord` and `KHR_texture_transform`), `alphaMode` / `alphaCutoff` and `doubleSided`. Images are
+//! decoded by the `image` crate (PNG and JPEG) from files, data URIs and buffer views, by `mimeType`
+//! and else by their magic bytes, under a bound on their size. An image that cannot be used (another
+//! format such as KTX2 or WebP, a corrupt file, a missing one) is a warning naming the image and the
+//! problem, and the materials that use it fall back to their factor: the geometry still loads.
+
+use std::collections::HashMap;
+
+use ambient_core::surface::{
+    AlphaMode, Filter, IDENTITY_TRANSFORM, Image, Sampler, SurfaceMaterial, TextureRef, Wrap, texture_transform,
+};
+use gltf::json;
+use json::validation::Checked;
+
+use super::{Loader, Malformed, Res};
+use crate::asset_files;
+
+/// Largest image side accepted (texels): 16384, the largest texture most GPUs take.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+/// Largest decoded size of one image: 1 GiB of RGBA8 (a 16384² image).
+const MAX_IMAGE_BYTES: u64 = 1 << 30;
+
+impl Loader<'_> {
+    /// Reads every material, decoding the images their base-colour textures use (each once).
+    pub(super) fn load_materials(&mut self) -> Res<()> {
+        let mut decoded: HashMap<usize, Option<u32>> = HashMap::new();
+        for (i, mat) in self.root.materials.iter().enumerate() {
+            let name = format!("material {i}{}", mat.name.as_ref().map_or(String::new(), |n| format!(" ({n:?})")));
+            let pbr = &mat.pbr_metallic_roughness;
+            let base_color = pbr.base_color_factor.0;
+            if !base_color.iter().all(|c| c.is_finite()) {
+                return Err(malformed!("{name}: baseColorFactor is not finite"));
+            }
+            let alpha_mode = match mat.alpha_mode {
+                Checked::Valid(json::material::AlphaMode::Opaque) => AlphaMode::Opaque,
+                Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask,
+                Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
+                Checked::Invalid => {
+                    self.scene.warn(format!("{name}: unknown alphaMode; treated as OPAQUE"));
+                    AlphaMode::Opaque
+                }
+            };
+            let alpha_cutoff = mat.alpha_cutoff.map_or(0.5, |c| c.0);
+            if !alpha_cutoff.is_finite() {
+                return Err(malformed!("{name}: alphaCutoff is not finite"));
+            }
+            let texture = match &pbr.base_color_texture {
+                None => None,
+                Some(info) => self.texture_ref(&name, info, &mut decoded)?,
+            };
+            self.scene.materials.push(SurfaceMaterial {
+                name,
+                base_color: base_color.map(|c| c.clamp(0.0, 1.0)),
+                texture,
+                alpha_mode,
+                alpha_cutoff,
+                double_sided: mat.double_sided,
+            });
+        }
+        Ok(())
+    }
+
+    /// The texture reference of `info`, `None` (with a warning) when its image cannot be used.
+    fn texture_ref(
+        &mut self,
+        material: &str,
+        info: &json::texture::Info,
+        decoded: &mut HashMap<usize, Option<u32>>,
+    ) -> Res<Option<TextureRef>> {
+        let ti = info.index.value();
+        let texture =
+            self.root.textures.get(ti).ok_or(malformed!("{material}: base colour texture {ti} does not exist"))?;
+        let source = texture.source.value();
+        if self.root.images.get(source).is_none() {
+            self.scene.warn(format!(
+                "{material}: texture {ti} has no image this loader can decode (only PNG and JPEG are); \
+                 the base colour factor is used alone"
+            ));
+            return Ok(None);
+        }
+        let image = match decoded.get(&source) {
+            Some(&d) => d,
+            None => {
+                let d = match self.decode_image(source) {
+                    Ok(img) => {
+                        self.scene.images.push(img);
+                        Some(self.scene.images.len() as u32 - 1)
+                    }
+                    Err(problem) => {
+                        self.scene
+                            .warn(format!("image {source}: {problem}; its materials use their base colour factor"));
+                        None
+                    }
+                };
+                decoded.insert(source, d);
+                d
+            }
+        };
+        let Some(image) = image else { return Ok(None) };
+        let sampler = match texture.sampler {
+            None => Sampler::default(),
+            Some(s) => {
+                let s = self.root.samplers.get(s.value()).ok_or(malformed!("texture {ti}: sampler does not exist"))?;
+                sampler(s)
+            }
+        };
+        let mut tex_coord = info.tex_coord;
+        let mut transform = IDENTITY_TRANSFORM;
+        if let Some(t) = info.extensions.as_ref().and_then(|e| e.texture_transform.as_ref()) {
+            transform = texture_transform(t.offset.0, t.rotation.0, t.scale.0);
+            if !transform.iter().all(|c| c.is_finite()) {
+                return Err(malformed!("{material}: KHR_texture_transform is not finite"));
+            }
+            tex_coord = t.tex_coord.unwrap_or(tex_coord);
+        }
+        if tex_coord > 1 {
+            self.scene.warn(format!(
+                "{material}: TEXCOORD_{tex_coord} is not read (only TEXCOORD_0 and TEXCOORD_1); the texture is ignored"
+            ));
+            return Ok(None);
+        }
+        Ok(Some(TextureRef { image, sampler, tex_coord, transform }))
+    }
+
+    /// Decodes image `index` to RGBA8; the error says what went wrong, for the warning.
+    fn decode_image(&self, index: usize) -> Result<Image, String> {
+        let img = &self.root.images[index];
+        let (bytes, name): (std::borrow::Cow<[u8]>, String) = match (&img.uri, img.buffer_view) {
+            (Some(uri), _) if uri.starts_with("data:") => {
+                (super::decode_data_uri(uri).map_err(|m| m.0)?.into(), "a data URI".to_owned())
+            }
+            (Some(uri), _) => {
+                let base = self.base_dir.ok_or(format!("external URI {uri:?} but no directory to resolve it"))?;
+                let path = asset_files::resolve_uri(base, uri, self.options).map_err(|e| e.to_string())?;
+                let bytes = asset_files::read_whole(&path).map_err(|e| e.to_string())?;
+                (bytes.into(), path.display().to_string())
+            }
+            (None, Some(view)) => {
+                let v = self.root.buffer_views.get(view.value()).ok_or("its buffer view does not exist")?;
+                let (b, _) = self.view_range(view.value(), 0, 1, v.byte_length.0).map_err(|m| m.0)?;
+                (b.into(), format!("buffer view {}", view.value()))
+            }
+            (None, None) => return Err("it has neither a URI nor a buffer view".into()),
+        };
+        let what = |e: &dyn std::fmt::Display| format!("{name}: {e}");
+        let format = match img.mime_type.as_ref().map(|m| m.0.as_str()) {
+            Some("image/png") => image::ImageFormat::Png,
+            Some("image/jpeg") => image::ImageFormat::Jpeg,
+            _ => match bytes.get(..4) {
+                Some([0x89, b'P', b'N', b'G']) => image::ImageFormat::Png,
+                Some([0xFF, 0xD8, 0xFF, _]) => image::ImageFormat::Jpeg,
+                _ => return Err(what(&"not a PNG or JPEG image (KTX2, WebP and others are not decoded)")),
+            },
+        };
+        let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format);
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_IMAGE_SIDE);
+        limits.max_image_height = Some(MAX_IMAGE_SIDE);
+        limits.max_alloc = Some(MAX_IMAGE_BYTES * 2);
+        reader.limits(limits);
+        let decoded = reader.decode().map_err(|e| what(&e))?;
+        let rgba = decoded.to_rgba8();
+        let (width, height) = rgba.dimensions();
+        if width == 0 || height == 0 {
+            return Err(what(&"the image is empty"));
+        }
+        Ok(Image { name, width, height, rgba: rgba.into_raw() })
+    }
+}
+
+/// A glTF sampler as [`Sampler`]; filters the file leaves out are linear (trilinear minification).
+fn sampler(s: &json::texture::Sampler) -> Sampler {
+    use json::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w: &Checked<WrappingMode>| match w {
+        Checked::Valid(WrappingMode::ClampToEdge) => Wrap::ClampToEdge,
+        Checked::Valid(WrappingMode::MirroredRepeat) => Wrap::MirroredRepeat,
+        _ => Wrap::Repeat,
+    };
+    let mag = match s.mag_filter {
+        Some(Checked::Valid(MagFilter::Nearest)) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min, mipmap) = match s.min_filter {
+        Some(Checked::Valid(MinFilter::Nearest)) => (Filter::Nearest, None),
+        Some(Checked::Valid(MinFilter::Linear)) => (Filter::Linear, None),
+        Some(Checked::Valid(MinFilter::NearestMipmapNearest)) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(Checked::Valid(MinFilter::LinearMipmapNearest)) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(Checked::Valid(MinFilter::NearestMipmapLinear)) => (Filter::Nearest, Some(Filter::Linear)),
+        _ => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Sampler { wrap_s: wrap(&s.wrap_s), wrap_t: wrap(&s.wrap_t), mag, min, mipmap }
+}

@@ -1,0 +1,165 @@
+//! Materials, textures and images: every way the loader reads a base-colour texture, the
+//! texture-coordinate forms of `KHR_mesh_quantization`, and each image it cannot use — a warning
+//! naming the image, the factor kept, the geometry loaded.
+
+#![allow(clippy::unwrap_used)]
+
+use std::path::Path;
+
+use ambient_bake::gltf_write::{GltfBuilder, component};
+use ambient_bake::{Scene, load, load_slice};
+use ambient_core::surface::{AlphaMode, Filter, Wrap};
+use base64::Engine as _;
+use serde_json::{Value, json};
+
+const QUAD: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, -1.0], [0.0, 0.0, -1.0]];
+
+fn png(rgba: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    image::RgbaImage::from_raw(w, h, rgba.to_vec()).unwrap().write_to(&mut out, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
+fn jpeg(w: u32, h: u32) -> Vec<u8> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    image::RgbImage::from_pixel(w, h, image::Rgb([200, 100, 50])).write_to(&mut out, image::ImageFormat::Jpeg).unwrap();
+    out.into_inner()
+}
+
+fn data_uri(mime: &str, bytes: &[u8]) -> String {
+    format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes))
+}
+
+/// A quad with float TEXCOORD_0 whose material has `texture` (the `baseColorTexture` JSON) and
+/// `images`, `samplers` as given.
+fn textured(texture: Value, images: Value, samplers: Value, material_extra: Value) -> GltfBuilder {
+    let mut b = GltfBuilder::default();
+    let pos = b.vec3(&QUAD);
+    let uv: Vec<u8> = [0.0f32, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let uv = b.view(&uv, None);
+    let uv = b.accessor(Some(uv), component::F32, 4, "VEC2", json!({}));
+    let idx = b.indices(&[0, 1, 2, 0, 2, 3], component::U16);
+    let mut material =
+        json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1.0], "baseColorTexture": texture}});
+    for (k, v) in material_extra.as_object().unwrap() {
+        material[k] = v.clone();
+    }
+    b.json["materials"] = json!([material]);
+    b.json["textures"] = json!([{"source": 0, "sampler": 0}]);
+    b.json["images"] = images;
+    b.json["samplers"] = samplers;
+    let m = b.mesh(vec![json!({"attributes": {"POSITION": pos, "TEXCOORD_0": uv}, "indices": idx, "material": 0})]);
+    let n = b.node(json!({"mesh": m}));
+    b.root(n);
+    b
+}
+
+fn load_bytes(bytes: &[u8], dir: Option<&Path>) -> Scene {
+    load_slice(bytes, Path::new("test.gltf"), dir).unwrap()
+}
+
+#[test]
+fn png_and_jpeg_from_data_uris_buffer_views_and_files() {
+    let red = png(&[255, 0, 0, 255, 0, 0, 255, 128], 2, 1);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("t.png"), &red).unwrap();
+    std::fs::write(dir.path().join("t.jpg"), jpeg(4, 4)).unwrap();
+    let sampler = json!([{"wrapS": 33071, "wrapT": 33648, "magFilter": 9728, "minFilter": 9985}]);
+    for images in [
+        json!([{"uri": data_uri("image/png", &red)}]),
+        json!([{"uri": "t.png"}]),
+        json!([{"uri": "t.jpg"}]),
+        json!([{"uri": data_uri("application/octet-stream", &red)}]),
+    ] {
+        let b = textured(json!({"index": 0}), images.clone(), sampler.clone(), json!({}));
+        let s = load_bytes(&b.to_gltf_embedded(), Some(dir.path()));
+        assert!(s.warnings.is_empty(), "{images}: {:?}", s.warnings);
+        let t = s.materials[0].texture.expect("texture");
+        assert_eq!((t.sampler.wrap_s, t.sampler.wrap_t), (Wrap::ClampToEdge, Wrap::MirroredRepeat));
+        assert_eq!(
+            (t.sampler.mag, t.sampler.min, t.sampler.mipmap),
+            (Filter::Nearest, Filter::Linear, Some(Filter::Nearest))
+        );
+        assert_eq!(s.materials[0].base_color, [0.5, 0.5, 0.5, 1.0]);
+        assert_eq!(s.uvs[2], [1.0, 1.0, 0.0, 0.0]);
+    }
+    // From a buffer view, by mimeType.
+    let mut b = textured(
+        json!({"index": 0}),
+        json!([]),
+        json!([{}]),
+        json!({"alphaMode": "MASK", "alphaCutoff": 0.3, "doubleSided": true}),
+    );
+    let view = b.view(&red, None);
+    b.json["images"] = json!([{"bufferView": view, "mimeType": "image/png"}]);
+    let s = load_bytes(&b.to_glb(), None);
+    assert_eq!(s.images[0].rgba, vec![255, 0, 0, 255, 0, 0, 255, 128]);
+    let m = &s.materials[0];
+    assert_eq!((m.alpha_mode, m.alpha_cutoff, m.double_sided), (AlphaMode::Mask, 0.3, true));
+    assert_eq!(s.instances[0].material, Some(0));
+}
+
+/// Every image that cannot be used: a warning that names it, the material keeps its factor and
+/// loses its texture, the geometry loads.
+#[test]
+fn unusable_images_warn_and_fall_back_to_the_factor() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("corrupt.png"), b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
+    std::fs::write(dir.path().join("t.ktx2"), b"\xABKTX 20\xBB\r\n\x1a\n....").unwrap();
+    let webp = b"RIFF\x10\x00\x00\x00WEBPVP8 ";
+    let cases = [
+        (json!([{"uri": "missing.png"}]), "missing.png"),
+        (json!([{"uri": "corrupt.png"}]), "corrupt.png"),
+        (json!([{"uri": "t.ktx2", "mimeType": "image/ktx2"}]), "t.ktx2"),
+        (json!([{"uri": data_uri("image/webp", webp)}]), "not a PNG or JPEG"),
+        (json!([{"uri": "../outside.png"}]), "outside"),
+        (json!([]), "texture 0 has no image"),
+    ];
+    for (images, named) in cases {
+        let b = textured(json!({"index": 0}), images.clone(), json!([{}]), json!({}));
+        let s = load_bytes(&b.to_gltf_embedded(), Some(dir.path()));
+        assert_eq!(s.triangles.len(), 2, "{images}: the geometry loads");
+        assert!(s.materials[0].texture.is_none(), "{images}: no texture");
+        assert_eq!(s.materials[0].base_color, [0.5, 0.5, 0.5, 1.0]);
+        assert!(
+            s.warnings.iter().any(|w| w.contains(named) && (w.contains("image") || w.contains("texture"))),
+            "{images}: warnings {:?} do not name {named}",
+            s.warnings
+        );
+    }
+    // A texture index that does not exist is a defect of the file, not of an image.
+    let b = textured(json!({"index": 7}), json!([]), json!([{}]), json!({}));
+    let e = load_slice(&b.to_gltf_embedded(), Path::new("test.gltf"), None).unwrap_err().to_string();
+    assert!(e.contains("texture 7 does not exist"), "{e}");
+}
+
+/// `KHR_mesh_quantization`'s texture-coordinate forms (normalized u8 and u16, plain float) and
+/// TEXCOORD_1, and `KHR_texture_transform`'s texCoord override.
+#[test]
+fn quantized_texture_coordinates_and_the_second_set() {
+    let mut b = textured(
+        json!({"index": 0, "texCoord": 0, "extensions": {"KHR_texture_transform": {"texCoord": 1, "offset": [0.5, 0.0]}}}),
+        json!([{"uri": data_uri("image/png", &png(&[9; 4], 1, 1))}]),
+        json!([{}]),
+        json!({}),
+    );
+    b.json["extensionsUsed"] = json!(["KHR_mesh_quantization", "KHR_texture_transform"]);
+    let u8s = b.view(&[0, 0, 255, 0, 255, 255, 0, 255], None);
+    let u8s = b.accessor(Some(u8s), component::U8, 4, "VEC2", json!({"normalized": true}));
+    let u16s: Vec<u8> = [0u16, 0, 32768, 0, 65535, 65535, 0, 65535].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let u16s = b.view(&u16s, None);
+    let u16s = b.accessor(Some(u16s), component::U16, 4, "VEC2", json!({"normalized": true}));
+    b.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(u8s);
+    b.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = json!(u16s);
+    let s = load_bytes(&b.to_gltf_embedded(), None);
+    assert_eq!(s.uvs[1][0], 1.0);
+    assert!((s.uvs[1][2] - 32768.0 / 65535.0).abs() < 1e-6);
+    assert_eq!(s.uvs[2], [1.0, 1.0, 1.0, 1.0]);
+    let t = s.materials[0].texture.unwrap();
+    assert_eq!(t.tex_coord, 1);
+    assert_eq!(t.uv([0.0, 0.0, 0.25, 0.5]), [0.75, 0.5]);
+    // load() from a file path reads the same.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("q.gltf"), b.to_gltf_embedded()).unwrap();
+    assert_eq!(load(&dir.path().join("q.gltf")).unwrap().uvs, s.uvs);
+}
