@@ -39,5 +39,5 @@ fn procedural_scenes_are_fresh_and_load() {
         }
     }
     // The embedded default is the committed file.
-    assert!(ambient_bake::scenes::DEFAULT_GLB == std::fs::read(dir.join("platform.glb")).unwrap().as_slice());
+    assert!(ambient_bake::scenes::DEFAULT_GLB == std::fs::read(dir.join("airliner.glb")).unwrap().as_slice());
 }

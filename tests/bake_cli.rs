@@ -269,7 +269,8 @@ fn scanned_bunny_bakes() {
     assert!(mean_vc > 0.8, "mean V_c {mean_vc}: normals inwards?");
 }
 
-/// Without a file argument the embedded default scene is baked; its floor shows the platform's contact shadow.
+/// Without a file argument the embedded default scene is baked; its platform shows the airliner's
+/// shadow under the fuselage.
 #[test]
 fn default_scene_bakes_without_a_file() {
     let dir = tempfile::tempdir().unwrap();
@@ -278,18 +279,20 @@ fn default_scene_bakes_without_a_file() {
     let o = ambient(&dir.path().join("cache"), &["bake", "--rays", "64", "--csv", csv.to_str().unwrap()]);
     assert!(o.status.success(), "{}", text(&o));
     let rows = parse_csv(&csv);
-    // Floor vertices (node 0) just outside the platform's side at x = 1 see it block part of the sky;
-    // far away they see all of it.
-    let floor = |x0: f64, x1: f64| {
+    // The platform's top (node 0, y = 0.12) under the fuselage sees it block part of the sky; its
+    // corner, far from the aircraft, sees nearly all of it.
+    let platform = |x: (f64, f64), z: (f64, f64)| {
         let v: Vec<f64> = rows
             .iter()
-            .filter(|r| r.node == 0 && r.p.z.abs() < 0.5 && r.p.x > x0 && r.p.x < x1)
+            .filter(|r| r.node == 0 && r.p.y > 0.11)
+            .filter(|r| r.p.x > x.0 && r.p.x < x.1 && r.p.z.abs() > z.0 && r.p.z.abs() < z.1)
             .map(|r| r.v_c)
             .collect();
+        assert!(!v.is_empty());
         v.iter().sum::<f64>() / v.len() as f64
     };
-    let (near, far) = (floor(1.0, 1.1), floor(3.5, 3.9));
-    assert!(near < 0.8 && far > 0.97, "contact shadow: V_c near the platform {near}, far {far}");
+    let (under, corner) = (platform((0.6, 1.2), (0.0, 0.1)), platform((2.3, 2.55), (2.1, 2.35)));
+    assert!(under < 0.8 && corner > 0.97, "V_c under the fuselage {under}, at the platform's corner {corner}");
 }
 
 /// `--npz`: NumPy itself reads the archive (an independent reader: `numpy.load`), with the ten

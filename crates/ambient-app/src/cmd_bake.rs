@@ -71,7 +71,7 @@ pub enum GltfColor {
 /// Bake the per-vertex unblocked-cone data of a glTF scene.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/platform.glb).
+    /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/airliner.glb).
     scene: Option<PathBuf>,
     #[command(flatten)]
     bake: BakeArgs,
@@ -202,7 +202,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let warnings = match args.scene.as_deref() {
             Some(input) => gltf_export::export(input, options, &scene, &bake, &settings, out, color)?,
             None => gltf_export::export_bytes(
-                std::path::Path::new("default scene (platform)"),
+                std::path::Path::new("default scene (airliner)"),
                 ambient_bake::scenes::DEFAULT_GLB,
                 None,
                 options,

@@ -258,7 +258,7 @@ pub fn prepare(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<(Scene, 
 /// Render a baked scene headless with one model or debug view.
 #[derive(clap::Args)]
 pub struct Args {
-    /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/platform.glb).
+    /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/airliner.glb).
     scene: Option<PathBuf>,
     /// The model or debug view: traditional, lambert, phong, v-u, v-c, bent-normal, aperture, eta, n-dot-v.
     #[arg(long, default_value = "phong", value_parser = crate::values::names::<Model>(&Model::NAMES))]

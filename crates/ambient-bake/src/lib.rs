@@ -17,6 +17,7 @@
 //! assert!(baked.vertices.iter().all(|v| v.v_u == 1.0 && v.v_c == 1.0));
 //! ```
 
+pub mod airliner;
 pub mod alpha;
 pub mod asset_files;
 pub mod gltf_export;

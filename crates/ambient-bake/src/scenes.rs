@@ -8,29 +8,47 @@ use crate::gltf_write::GltfBuilder;
 use crate::scene::Scene;
 use crate::shapes::{self, Mesh};
 
+/// A named part of a scene with its base colour (`None`: no material).
+pub type Part = (&'static str, Mesh, Option<[f32; 4]>);
+
 /// A procedural scene.
 pub struct SceneSpec {
     /// File stem under `assets/scenes/`.
     pub name: &'static str,
     /// One line for listings.
     pub description: &'static str,
-    build: fn() -> Vec<(&'static str, Mesh)>,
+    build: fn() -> Vec<Part>,
 }
 
 impl SceneSpec {
-    /// The scene's named meshes.
-    pub fn meshes(&self) -> Vec<(&'static str, Mesh)> {
+    /// The scene's named meshes with their base colours (`None`: no material).
+    pub fn meshes(&self) -> Vec<Part> {
         (self.build)()
     }
 
-    /// The scene as `.glb` bytes (deterministic: same bytes on every run and machine).
+    /// The scene as `.glb` bytes (deterministic: same bytes on every run and machine). Each base
+    /// colour becomes one material, shared by the parts that have it.
     pub fn glb(&self) -> Vec<u8> {
         let mut b = GltfBuilder::default();
-        for (name, mesh) in self.meshes() {
-            b.add_mesh(&mesh, name, None);
+        let mut materials: Vec<([f32; 4], usize)> = Vec::new();
+        for (name, mesh, color) in self.meshes() {
+            let material = color.map(|c| match materials.iter().find(|(k, _)| *k == c) {
+                Some(&(_, m)) => m,
+                None => {
+                    let m = b.material(c);
+                    materials.push((c, m));
+                    m
+                }
+            });
+            b.add_mesh(&mesh, name, material);
         }
         b.to_glb()
     }
+}
+
+/// Parts without materials.
+fn plain(parts: Vec<(&'static str, Mesh)>) -> Vec<Part> {
+    parts.into_iter().map(|(n, m)| (n, m, None)).collect()
 }
 
 /// The floor of every scene: 8 × 8 at `y = 0`, 128 × 128 quads (edge 1/16) so contact shadows resolve.
@@ -41,24 +59,29 @@ fn floor() -> Mesh {
 /// Every procedural scene; the first is the default.
 pub const SCENES: &[SceneSpec] = &[
     SceneSpec {
+        name: "airliner",
+        description: "the paper's Fig. 3: a four-engine wide-body airliner (747 proportions) on a platform",
+        build: crate::airliner::scene_parts,
+    },
+    SceneSpec {
         name: "platform",
-        description: "the paper's plane with a platform: a 2 × 0.5 × 2 box standing on the floor",
+        description: "a plane with a platform: a 2 × 0.5 × 2 box standing on the floor",
         build: || {
-            vec![
+            plain(vec![
                 ("floor", floor()),
                 ("platform", shapes::grid_box(Vec3::new(0.0, 0.25, 0.0), Vec3::new(1.0, 0.25, 1.0), 32)),
-            ]
+            ])
         },
     },
     SceneSpec {
         name: "well",
         description: "a cylindrical well of radius 0.5 and depth 1 in the ground",
-        build: || vec![("well", shapes::well(0.5, 1.0, 4.0, 128, 24))],
+        build: || plain(vec![("well", shapes::well(0.5, 1.0, 4.0, 128, 24))]),
     },
     SceneSpec {
         name: "bowl",
         description: "a concave hemispherical bowl (radius 1) resting on the floor",
-        build: || vec![("floor", floor()), ("bowl", shapes::bowl(1.0, 0.08, 96, 24))],
+        build: || plain(vec![("floor", floor()), ("bowl", shapes::bowl(1.0, 0.08, 96, 24))]),
     },
     SceneSpec {
         name: "torus-knot",
@@ -66,25 +89,25 @@ pub const SCENES: &[SceneSpec] = &[
         build: || {
             let knot = shapes::torus_knot(2, 3, 1.2, 0.22, 384, 24);
             let low = knot.positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
-            vec![("floor", floor()), ("torus-knot", knot.translated(Vec3::new(0.0, 0.25 - low, 0.0)))]
+            plain(vec![("floor", floor()), ("torus-knot", knot.translated(Vec3::new(0.0, 0.25 - low, 0.0)))])
         },
     },
     SceneSpec {
         name: "sphere",
         description: "a unit sphere alone: convex, so V_u = V_c = 1 everywhere",
-        build: || vec![("sphere", shapes::sphere(Vec3::ZERO, 1.0, 96, 48))],
+        build: || plain(vec![("sphere", shapes::sphere(Vec3::ZERO, 1.0, 96, 48))]),
     },
 ];
 
 /// The default scene's name.
-pub const DEFAULT_SCENE: &str = "platform";
+pub const DEFAULT_SCENE: &str = "airliner";
 
 /// The default scene as embedded in the binary.
-pub const DEFAULT_GLB: &[u8] = include_bytes!("../../../assets/scenes/platform.glb");
+pub const DEFAULT_GLB: &[u8] = include_bytes!("../../../assets/scenes/airliner.glb");
 
 /// The embedded default scene, loaded.
 pub fn default_scene() -> Result<Scene, crate::SceneError> {
-    crate::load_slice(DEFAULT_GLB, std::path::Path::new("default scene (platform)"), None)
+    crate::load_slice(DEFAULT_GLB, std::path::Path::new("default scene (airliner)"), None)
 }
 
 /// The spec of a scene by name.

@@ -126,33 +126,38 @@ impl Loader<'_> {
     }
 
     /// Decodes image `index` to RGBA8; the error says what went wrong, for the warning.
-    fn decode_image(&self, index: usize) -> Result<Image, String> {
+    fn decode_image(&self, index: usize) -> Result<Image, ImageProblem> {
         let img = &self.root.images[index];
         let (bytes, name): (std::borrow::Cow<[u8]>, String) = match (&img.uri, img.buffer_view) {
             (Some(uri), _) if uri.starts_with("data:") => {
-                (super::decode_data_uri(uri).map_err(|m| m.0)?.into(), "a data URI".to_owned())
+                (super::decode_data_uri(uri).map_err(ImageProblem::Source)?.into(), "a data URI".to_owned())
             }
             (Some(uri), _) => {
-                let base = self.base_dir.ok_or(format!("external URI {uri:?} but no directory to resolve it"))?;
-                let path = asset_files::resolve_uri(base, uri, self.options).map_err(|e| e.to_string())?;
-                let bytes = asset_files::read_whole(&path).map_err(|e| e.to_string())?;
+                let base = self
+                    .base_dir
+                    .ok_or(ImageProblem::Source(malformed!("external URI {uri:?} but no directory to resolve it")))?;
+                let path = asset_files::resolve_uri(base, uri, self.options)?;
+                let bytes = asset_files::read_whole(&path)?;
                 (bytes.into(), path.display().to_string())
             }
             (None, Some(view)) => {
-                let v = self.root.buffer_views.get(view.value()).ok_or("its buffer view does not exist")?;
-                let (b, _) = self.view_range(view.value(), 0, 1, v.byte_length.0).map_err(|m| m.0)?;
+                let v = self
+                    .root
+                    .buffer_views
+                    .get(view.value())
+                    .ok_or(ImageProblem::Source("its buffer view does not exist".into()))?;
+                let (b, _) = self.view_range(view.value(), 0, 1, v.byte_length.0).map_err(ImageProblem::Source)?;
                 (b.into(), format!("buffer view {}", view.value()))
             }
-            (None, None) => return Err("it has neither a URI nor a buffer view".into()),
+            (None, None) => return Err(ImageProblem::Source("it has neither a URI nor a buffer view".into())),
         };
-        let what = |e: &dyn std::fmt::Display| format!("{name}: {e}");
         let format = match img.mime_type.as_ref().map(|m| m.0.as_str()) {
             Some("image/png") => image::ImageFormat::Png,
             Some("image/jpeg") => image::ImageFormat::Jpeg,
             _ => match bytes.get(..4) {
                 Some([0x89, b'P', b'N', b'G']) => image::ImageFormat::Png,
                 Some([0xFF, 0xD8, 0xFF, _]) => image::ImageFormat::Jpeg,
-                _ => return Err(what(&"not a PNG or JPEG image (KTX2, WebP and others are not decoded)")),
+                _ => return Err(ImageProblem::Format(name)),
             },
         };
         let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format);
@@ -161,14 +166,34 @@ impl Loader<'_> {
         limits.max_image_height = Some(MAX_IMAGE_SIDE);
         limits.max_alloc = Some(MAX_IMAGE_BYTES * 2);
         reader.limits(limits);
-        let decoded = reader.decode().map_err(|e| what(&e))?;
+        let decoded = reader.decode().map_err(|e| ImageProblem::Decode(name.clone(), e))?;
         let rgba = decoded.to_rgba8();
         let (width, height) = rgba.dimensions();
         if width == 0 || height == 0 {
-            return Err(what(&"the image is empty"));
+            return Err(ImageProblem::Empty(name));
         }
         Ok(Image { name, width, height, rgba: rgba.into_raw() })
     }
+}
+
+/// Why an image cannot be used (a warning; its materials fall back to their factor).
+#[derive(Debug, thiserror::Error)]
+enum ImageProblem {
+    /// Its bytes cannot be had: a bad data URI or buffer view.
+    #[error(transparent)]
+    Source(Malformed),
+    /// Its file cannot be read or is outside the asset's folder.
+    #[error(transparent)]
+    File(#[from] asset_files::AssetFileError),
+    /// Neither PNG nor JPEG.
+    #[error("{0}: not a PNG or JPEG image (KTX2, WebP and others are not decoded)")]
+    Format(String),
+    /// The decoder refused it.
+    #[error("{0}: {1}")]
+    Decode(String, #[source] image::ImageError),
+    /// No texels.
+    #[error("{0}: the image is empty")]
+    Empty(String),
 }
 
 /// A glTF sampler as [`Sampler`]; filters the file leaves out are linear (trilinear minification).
