@@ -179,7 +179,20 @@ fn cache_is_reused_and_damaged_or_stale_caches_are_rebaked() {
     let (csv1, csv2, out) = (dir.path().join("1.csv"), dir.path().join("2.csv"), dir.path().join("x.bake"));
     let first = ambient(
         &cache,
-        &["bake", s, "--rays", "8", "--csv", csv1.to_str().unwrap(), "--out", out.to_str().unwrap(), "--stats"],
+        // One bake, one cache entry: refinement (which caches each pass) is tested on its own.
+        &[
+            "bake",
+            s,
+            "--rays",
+            "8",
+            "--refine",
+            "off",
+            "--csv",
+            csv1.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--stats",
+        ],
     );
     assert!(first.status.success(), "{}", text(&first));
     let t = text(&first);
@@ -189,13 +202,13 @@ fn cache_is_reused_and_damaged_or_stale_caches_are_rebaked() {
     assert!(out.exists());
     let entries: Vec<_> = std::fs::read_dir(&cache).unwrap().map(|e| e.unwrap().path()).collect();
     assert_eq!(entries.len(), 1, "one cache entry");
-    let second = ambient(&cache, &["bake", s, "--rays", "8", "--csv", csv2.to_str().unwrap()]);
+    let second = ambient(&cache, &["bake", s, "--rays", "8", "--refine", "off", "--csv", csv2.to_str().unwrap()]);
     assert!(text(&second).contains("reused the cached bake"), "{}", text(&second));
     assert_eq!(std::fs::read(&csv1).unwrap(), std::fs::read(&csv2).unwrap());
     // Truncated cache: warned about and rebaked, with the same result.
     let bytes = std::fs::read(&entries[0]).unwrap();
     std::fs::write(&entries[0], &bytes[..bytes.len() / 2]).unwrap();
-    let third = ambient(&cache, &["bake", s, "--rays", "8", "--csv", csv2.to_str().unwrap()]);
+    let third = ambient(&cache, &["bake", s, "--rays", "8", "--refine", "off", "--csv", csv2.to_str().unwrap()]);
     let t = text(&third);
     assert!(third.status.success() && t.contains("corrupt") && t.contains("baked"), "{t}");
     assert_eq!(std::fs::read(&csv1).unwrap(), std::fs::read(&csv2).unwrap());
@@ -203,20 +216,20 @@ fn cache_is_reused_and_damaged_or_stale_caches_are_rebaked() {
     let mut flipped = std::fs::read(&entries[0]).unwrap();
     flipped[60] ^= 4;
     std::fs::write(&entries[0], &flipped).unwrap();
-    let t = text(&ambient(&cache, &["bake", s, "--rays", "8"]));
+    let t = text(&ambient(&cache, &["bake", s, "--rays", "8", "--refine", "off"]));
     assert!(t.contains("checksum"), "{t}");
     // Other settings: a different key, so a fresh bake (not a reuse).
-    let t = text(&ambient(&cache, &["bake", s, "--rays", "16"]));
+    let t = text(&ambient(&cache, &["bake", s, "--rays", "16", "--refine", "off"]));
     assert!(!t.contains("reused") && t.contains("baked"), "{t}");
     // --no-cache bakes even though the cache holds this bake.
-    let t = text(&ambient(&cache, &["bake", s, "--rays", "16", "--no-cache"]));
+    let t = text(&ambient(&cache, &["bake", s, "--rays", "16", "--refine", "off", "--no-cache"]));
     assert!(!t.contains("reused") && t.contains("baked"), "{t}");
     // A cache entry of another scene under this key's name is stale, not reused.
     let other = dir.path().join("other.glb");
     let mut b = GltfBuilder::default();
     b.add_mesh(&shapes::plane(Vec3::ZERO, 1.0, 1), "p", None);
     std::fs::write(&other, b.to_glb()).unwrap();
-    let o = ambient(&cache, &["bake", other.to_str().unwrap(), "--rays", "8"]);
+    let o = ambient(&cache, &["bake", other.to_str().unwrap(), "--rays", "8", "--refine", "off"]);
     assert!(o.status.success(), "{}", text(&o));
     let newest = std::fs::read_dir(&cache)
         .unwrap()
@@ -224,7 +237,7 @@ fn cache_is_reused_and_damaged_or_stale_caches_are_rebaked() {
         .max_by_key(|p| std::fs::metadata(p).unwrap().modified().unwrap())
         .unwrap();
     std::fs::copy(&entries[0], &newest).unwrap();
-    let t = text(&ambient(&cache, &["bake", other.to_str().unwrap(), "--rays", "8"]));
+    let t = text(&ambient(&cache, &["bake", other.to_str().unwrap(), "--rays", "8", "--refine", "off"]));
     assert!(t.contains("stale"), "{t}");
 }
 
@@ -258,7 +271,8 @@ fn scanned_bunny_bakes() {
     let csv = dir.path().join("bunny.csv");
     let o = ambient(
         &dir.path().join("cache"),
-        &["bake", bunny.to_str().unwrap(), "--rays", "8", "--csv", csv.to_str().unwrap()],
+        // The scan's own vertices, row for row (refinement adds its own rows; tested elsewhere).
+        &["bake", bunny.to_str().unwrap(), "--rays", "8", "--refine", "off", "--csv", csv.to_str().unwrap()],
     );
     assert!(o.status.success(), "{}", text(&o));
     let rows = parse_csv(&csv);

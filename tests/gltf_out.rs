@@ -114,6 +114,9 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
             input.to_str().unwrap(),
             "--rays",
             "32",
+            // The file's own vertices carry the bake; refinement's extra vertices are not written.
+            "--refine",
+            "off",
             "--gltf-out",
             out.to_str().unwrap(),
             "--csv",
@@ -215,8 +218,10 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
         return;
     }
     let gltf_out = dir.path().join("out2/baked.gltf");
-    let o =
-        ambient(&cache, &["bake", input.to_str().unwrap(), "--rays", "32", "--gltf-out", gltf_out.to_str().unwrap()]);
+    let o = ambient(
+        &cache,
+        &["bake", input.to_str().unwrap(), "--rays", "32", "--refine", "off", "--gltf-out", gltf_out.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for file in [&input, &out, &gltf_out] {
         let o = Command::new("node").arg(&script).arg(file).output().unwrap();
@@ -241,7 +246,10 @@ fn a_baked_file_renders_from_its_own_bake() {
     let cache = dir.path().join("cache");
     let input = write_asset(dir.path());
     let out = dir.path().join("baked.glb");
-    let o = ambient(&cache, &["bake", input.to_str().unwrap(), "--rays", "32", "--gltf-out", out.to_str().unwrap()]);
+    let o = ambient(
+        &cache,
+        &["bake", input.to_str().unwrap(), "--rays", "32", "--refine", "off", "--gltf-out", out.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let fresh = ambient_bake::bake(
         &ambient_bake::load(&input).unwrap(),
@@ -270,6 +278,8 @@ fn a_baked_file_renders_from_its_own_bake() {
             "96x64",
             "--rays",
             "32",
+            "--refine",
+            "off",
             "--out",
             png.to_str().unwrap(),
         ];

@@ -31,13 +31,32 @@ pub struct BakeArgs {
     /// which render, view, figure3 and compare otherwise use as it is.
     #[arg(long)]
     pub rebake: bool,
+    /// Adaptive refinement: `auto` splits the edges whose end vertices' V_c or V_u differ by more
+    /// than 0.1 (down to 0.5 % of the scene's diagonal, at most 3× the vertices, 6 passes) and
+    /// bakes the new vertices; `off` bakes the mesh as it is.
+    #[arg(long, value_enum, default_value_t = RefineMode::Auto)]
+    pub refine: RefineMode,
     /// Read a glTF file's external URIs even where they leave its folder (absolute paths, `..`,
     /// symbolic links). Unsafe for files from untrusted sources: their URIs could name any file.
     #[arg(long)]
     pub allow_outside_uris: bool,
 }
 
+/// `--refine`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum RefineMode {
+    /// Refine where the visibility changes faster than the mesh's vertices.
+    Auto,
+    /// Bake the mesh as it is.
+    Off,
+}
+
 impl BakeArgs {
+    /// The refinement these options ask for.
+    pub fn refine(&self) -> Option<ambient_bake::refine::Refine> {
+        (self.refine == RefineMode::Auto).then(ambient_bake::refine::Refine::default)
+    }
+
     /// How far the scene's URIs may reach.
     pub fn load_options(&self) -> LoadOptions {
         LoadOptions { allow_outside_uris: self.allow_outside_uris }
@@ -110,8 +129,9 @@ pub fn load_scene(path: Option<&Path>, settings: &ValidSettings, options: LoadOp
 }
 
 /// The bake `scene` carries in its file, unless `--rebake`; else [`bake_fresh`]. A note says when
-/// the stored bake was made with other settings than the ones given.
-pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
+/// the stored bake was made with other settings than the ones given. Returns the scene the bake
+/// belongs to (refined by [`bake_fresh`]; a stored bake is used as it is).
+pub fn bake_scene(scene: Scene, args: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
     if let (Some(stored), false) = (&scene.stored_bake, args.rebake) {
         let given = args.settings()?;
         let recorded = stored.settings.as_ref();
@@ -134,13 +154,15 @@ pub fn bake_scene(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
             triangles: scene.triangles.len(),
             ..Default::default()
         };
-        return Ok(Bake { vertices: stored.vertices.clone(), stats });
+        let bake = Bake { vertices: stored.vertices.clone(), stats };
+        return Ok((scene, bake));
     }
     bake_fresh(scene, args)
 }
 
-/// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar.
-pub fn bake_fresh(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
+/// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar, then refines
+/// it as `--refine` asks; returns the (refined) scene and its bake.
+pub fn bake_fresh(scene: Scene, args: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
     let settings = args.settings()?;
     let bar = indicatif::ProgressBar::new(scene.vertex_count() as u64);
     bar.set_style(
@@ -153,7 +175,26 @@ pub fn bake_fresh(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
     };
     // --no-cache bakes afresh but still leaves the result in the cache for the next run.
     let dir = cache::cache_dir();
-    let (bake, outcome) = cache::bake_cached(scene, &settings, dir.as_deref(), !args.no_cache, &progress)?;
+    let (scene, bake, outcome) = match args.refine() {
+        Some(r) => {
+            let (scene, bake, outcome, stats) =
+                ambient_bake::refine::bake_refined(scene, &settings, &r, dir.as_deref(), !args.no_cache, &progress)?;
+            if stats.passes > 0 {
+                log::info!(
+                    "refined {} → {} vertices in {} passes ({} baked now, the rest cached)",
+                    stats.vertices_before,
+                    stats.vertices_after,
+                    stats.passes,
+                    stats.baked
+                );
+            }
+            (scene, bake, outcome)
+        }
+        None => {
+            let (bake, outcome) = cache::bake_cached(&scene, &settings, dir.as_deref(), !args.no_cache, &progress)?;
+            (scene, bake, outcome)
+        }
+    };
     bar.finish_and_clear();
     match outcome {
         CacheOutcome::Hit(path) => log::info!("reused the cached bake {}", path.display()),
@@ -175,14 +216,14 @@ pub fn bake_fresh(scene: &Scene, args: &BakeArgs) -> anyhow::Result<Bake> {
             }
         }
     }
-    Ok(bake)
+    Ok((scene, bake))
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = args.bake.settings()?;
     let scene = load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
     // `bake` always bakes: that is what it is for.
-    let bake = bake_fresh(&scene, &args.bake)?;
+    let (scene, bake) = bake_fresh(scene, &args.bake)?;
     if let Some(out) = &args.out {
         let k = cache::key(&scene, &settings);
         cache::write(out, k, settings.rays, &bake.vertices)?;

@@ -251,8 +251,7 @@ impl Gpu {
 /// Loads and bakes the scene the options name.
 pub fn prepare(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
     let scene = cmd_bake::load_scene(scene, &bake.settings()?, bake.load_options())?;
-    let baked = cmd_bake::bake_scene(&scene, bake)?;
-    Ok((scene, baked))
+    cmd_bake::bake_scene(scene, bake)
 }
 
 /// Render a baked scene headless with one model or debug view.

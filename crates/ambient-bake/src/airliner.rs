@@ -328,7 +328,7 @@ pub fn platform(half: (f32, f32), height: f32, n: u32) -> Mesh {
 }
 
 /// The airliner scene's parts: the platform (5.2 × 0.12 × 4.8) and the aircraft standing on it.
-pub fn scene_parts() -> Vec<crate::scenes::Part> {
+pub fn scene_parts() -> Vec<shapes::Part> {
     let plane = Airliner::default();
     let mut parts = vec![("platform", platform((2.6, 2.4), plane.ground, 112), Some(PLATFORM))];
     parts.extend(plane.parts().into_iter().map(|(n, m, c)| (n, m, Some(c))));

@@ -173,6 +173,24 @@ pub enum BakeError {
 /// Vertices per unit of work: the granularity of progress reports and cancellation.
 const CHUNK: usize = 256;
 
+/// What occludes in a scene: the BVH of its opaque triangles and, when some are alpha-tested, their
+/// own BVH ([`crate::alpha`]); with the ray offset the scene resolves to. Built once, it serves every
+/// vertex later refinement adds on the same surfaces ([`bake_vertices`]).
+pub struct Occluders<'a> {
+    tracer: Tracer,
+    cutouts: Option<crate::alpha::Cutouts<'a>>,
+    offset: f32,
+}
+
+impl<'a> Occluders<'a> {
+    /// Builds the BVHs of `scene` (with the bake's `High` quality).
+    pub fn new(scene: &'a Scene, settings: &ValidSettings) -> Self {
+        let (opaque, cutouts) = crate::alpha::Cutouts::split(scene);
+        let tracer = Tracer::new(&scene.positions, &opaque, BuildQuality::High);
+        Occluders { tracer, cutouts, offset: settings.resolved_offset(scene) }
+    }
+}
+
 /// Bakes every vertex of `scene` (already subdivided if wanted: see [`crate::subdivide`]).
 ///
 /// `progress(done, total)` is called from worker threads after each chunk of vertices; returning
@@ -183,10 +201,22 @@ pub fn bake(
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
     scene.validate().map_err(|problem| BakeError::Scene { source_name: scene.source.clone(), problem })?;
-    // Alpha-tested triangles get their own BVH ([`crate::alpha`]); the main one holds the rest.
-    let (opaque, cutouts) = crate::alpha::Cutouts::split(scene);
-    let tracer = Tracer::new(&scene.positions, &opaque, BuildQuality::High);
-    bake_inner(scene, settings, &tracer, cutouts.as_ref(), progress)
+    let occluders = Occluders::new(scene, settings);
+    let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
+    let start = Instant::now();
+    let vertices = bake_vertices(scene, settings, &occluders, &all, progress)?;
+    Ok(Bake { vertices, stats: stats(scene, settings, &occluders.tracer, start) })
+}
+
+fn stats(scene: &Scene, settings: &ValidSettings, tracer: &Tracer, start: Instant) -> BakeStats {
+    let n = scene.vertex_count();
+    BakeStats {
+        vertices: n,
+        triangles: scene.triangles.len(),
+        rays: n as u64 * u64::from(settings.rays),
+        bvh_build: tracer.build_time(),
+        trace: start.elapsed(),
+    }
 }
 
 /// [`bake`] against a BVH the caller built (the benchmark compares BVHs): everything in `tracer`
@@ -197,32 +227,50 @@ pub fn bake_with(
     tracer: &Tracer,
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
-    bake_inner(scene, settings, tracer, None, progress)
+    let start = Instant::now();
+    let offset = settings.resolved_offset(scene);
+    let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
+    let vertices = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
+    Ok(Bake { vertices, stats: stats(scene, settings, tracer, start) })
 }
 
-fn bake_inner(
+/// Bakes the vertices `which` of `scene` against `occluders` (built from this scene or one with the
+/// same surfaces), in the order given. Each vertex's rays depend only on its position, normal and
+/// index, so the result does not depend on the thread count.
+pub fn bake_vertices(
     scene: &Scene,
     settings: &ValidSettings,
-    tracer: &Tracer,
-    cutouts: Option<&crate::alpha::Cutouts<'_>>,
+    occluders: &Occluders<'_>,
+    which: &[u32],
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
-) -> Result<Bake, BakeError> {
-    let n = scene.vertex_count();
-    let offset = settings.resolved_offset(scene) * tracer.scale();
+) -> Result<Vec<BakedVertex>, BakeError> {
+    let o = occluders;
+    trace_vertices(scene, settings, (&o.tracer, o.cutouts.as_ref(), o.offset), which, progress)
+}
+
+type Occlusion<'t, 'a> = (&'t Tracer, Option<&'t crate::alpha::Cutouts<'a>>, f32);
+
+fn trace_vertices(
+    scene: &Scene,
+    settings: &ValidSettings,
+    (tracer, cutouts, offset_world): Occlusion<'_, '_>,
+    which: &[u32],
+    progress: &(dyn Fn(usize, usize) -> bool + Sync),
+) -> Result<Vec<BakedVertex>, BakeError> {
+    let n = which.len();
+    let offset = offset_world * tracer.scale();
     let tmax = settings.max_distance.map_or(f32::INFINITY, |d| d * tracer.scale());
     let (kc, ku) = settings.split();
     let done = AtomicUsize::new(0);
     let cancelled = AtomicBool::new(false);
-    let start = Instant::now();
     let mut vertices = vec![BakedVertex::default(); n];
-    vertices.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+    vertices.par_chunks_mut(CHUNK).zip(which.par_chunks(CHUNK)).for_each(|(out, ids)| {
         if cancelled.load(Ordering::Relaxed) {
             return;
         }
-        for (k, v) in out.iter_mut().enumerate() {
-            let i = c * CHUNK + k;
-            let at = (scene.positions[i], scene.normals[i]);
-            *v = bake_vertex(tracer, cutouts, at, i as u64, offset, tmax, kc, ku);
+        for (v, &i) in out.iter_mut().zip(ids) {
+            let at = (scene.positions[i as usize], scene.normals[i as usize]);
+            *v = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, kc, ku);
         }
         let d = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
         if !progress(d, n) {
@@ -232,14 +280,7 @@ fn bake_inner(
     if cancelled.load(Ordering::Relaxed) {
         return Err(BakeError::Cancelled);
     }
-    let stats = BakeStats {
-        vertices: n,
-        triangles: scene.triangles.len(),
-        rays: n as u64 * u64::from(settings.rays),
-        bvh_build: tracer.build_time(),
-        trace: start.elapsed(),
-    };
-    Ok(Bake { vertices, stats })
+    Ok(vertices)
 }
 
 #[allow(clippy::too_many_arguments)]

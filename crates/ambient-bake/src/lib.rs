@@ -31,6 +31,7 @@ pub use scene::{Bounds, PrimitiveInstance, Scene};
 pub mod bake;
 pub mod cache;
 pub mod reference;
+pub mod refine;
 pub mod robust;
 pub mod sampling;
 pub mod subdivide;

@@ -8,8 +8,7 @@ use crate::gltf_write::GltfBuilder;
 use crate::scene::Scene;
 use crate::shapes::{self, Mesh};
 
-/// A named part of a scene with its base colour (`None`: no material).
-pub type Part = (&'static str, Mesh, Option<[f32; 4]>);
+pub use crate::shapes::Part;
 
 /// A procedural scene.
 pub struct SceneSpec {

@@ -6,6 +6,9 @@ use glam::{Vec2, Vec3};
 
 use crate::scene::Scene;
 
+/// A named part of a generated scene with its base colour (`None`: no material).
+pub type Part = (&'static str, Mesh, Option<[f32; 4]>);
+
 /// An indexed triangle mesh with per-vertex normals.
 #[derive(Clone, Debug, Default)]
 pub struct Mesh {

@@ -136,7 +136,7 @@ fn edge_max2(pos: &[Vec3], t: &[u32; 3]) -> f32 {
 
 /// Re-triangulates `t = [a, b, c]` given the midpoints of its edges (edge `e` runs from corner `e` to
 /// corner `e + 1`), keeping the winding.
-fn split(t: [u32; 3], mid: impl Fn(usize) -> Option<u32>, out: &mut Vec<[u32; 3]>) {
+pub(crate) fn split(t: [u32; 3], mid: impl Fn(usize) -> Option<u32>, out: &mut Vec<[u32; 3]>) {
     let m = [mid(0), mid(1), mid(2)];
     match m {
         [None, None, None] => out.push(t),

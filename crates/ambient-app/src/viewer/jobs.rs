@@ -47,7 +47,7 @@ pub(super) struct Wake;
 
 pub(super) fn start_job(
     path: Option<PathBuf>,
-    settings: ValidSettings,
+    (settings, refine): (ValidSettings, Option<ambient_bake::refine::Refine>),
     options: ambient_bake::LoadOptions,
     (no_cache, use_stored): (bool, bool),
     proxy: EventLoopProxy<Wake>,
@@ -89,8 +89,13 @@ pub(super) fn start_job(
                 return Ok(Loaded { scene, bake, path });
             }
             let dir = ambient_bake::cache::cache_dir();
-            let (bake, _) = pool.install(|| {
-                ambient_bake::cache::bake_cached(&scene, &settings, dir.as_deref(), !no_cache, &progress)
+            let (scene, bake) = pool.install(|| match refine {
+                Some(r) => {
+                    ambient_bake::refine::bake_refined(scene, &settings, &r, dir.as_deref(), !no_cache, &progress)
+                        .map(|(s, b, _, _)| (s, b))
+                }
+                None => ambient_bake::cache::bake_cached(&scene, &settings, dir.as_deref(), !no_cache, &progress)
+                    .map(|(b, _)| (scene, b)),
             })?;
             Ok(Loaded { scene, bake, path })
         };
@@ -159,7 +164,7 @@ impl App {
         let use_stored = !(rebake || self.args.bake.rebake);
         self.job = Some(start_job(
             path,
-            settings,
+            (settings, self.args.bake.refine()),
             self.args.bake.load_options(),
             (self.args.bake.no_cache, use_stored),
             self.proxy.clone(),

@@ -1,0 +1,343 @@
+//! Adaptive refinement of the bake: where the visibility changes faster than the mesh's vertices
+//! can show — a long CAD face whose few vertices cannot hold the darkening at its edges, a floor
+//! cell under a wheel — the edges whose end vertices' `V_c` or `V_u` differ by more than
+//! [`Refine::threshold`] (and that are longer than [`Refine::min_edge`] of the scene's diagonal) are
+//! split at their midpoints, only the new vertices are baked, and this repeats until no edge
+//! qualifies, [`Refine::passes`] passes have run, or the vertex budget is spent.
+//!
+//! End vertices that agree prove nothing on a long edge: the four corners of a large floor face all
+//! see the sky while a box stands in its middle. So edges longer than [`Refine::probe_edge`] are
+//! probed: their midpoint is baked, and kept (the edge split) where its value is more than the
+//! threshold from the mean of the ends — the interpolation error the split removes. Probes not kept
+//! cost their rays and nothing else.
+//!
+//! Midpoints lie on the original triangles, so the geometry (and the BVH of the first pass) is
+//! unchanged: the refined mesh draws the same surfaces with more vertices. A split edge is split in
+//! every triangle that has it — keyed by the exact positions of its ends, so also where two faces
+//! meet at a hard edge or a texture seam with vertices of their own, or two primitives touch — and
+//! the triangles are re-cut by [`crate::subdivide`]'s rule, so no T-junction opens a crack. New
+//! vertices interpolate every attribute (normal, colour, texture coordinates). Each pass's result is
+//! cached under its own key, so a second run reads every pass back.
+
+use std::collections::HashMap;
+
+use crate::bake::{Bake, BakeError, BakedVertex, Occluders, ValidSettings, bake_vertices};
+use crate::cache::{self, CacheOutcome};
+use crate::scene::Scene;
+
+/// How far refinement goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Refine {
+    /// Split an edge whose end vertices' `V_c` or `V_u` differ by more than this, or whose midpoint's
+    /// value differs by more than this from the mean of its ends (a probe) — and by more than three
+    /// standard deviations of the estimates' noise (`V(1 − V)/k` for `k` rays), so that a bake with
+    /// few rays does not refine its own noise.
+    pub threshold: f32,
+    /// Only edges longer than this fraction of the scene's bounding diagonal are split.
+    pub min_edge: f32,
+    /// Edges longer than this fraction of the diagonal whose ends agree are probed at the midpoint:
+    /// a long face can hide its occlusion between vertices that all see the same.
+    pub probe_edge: f32,
+    /// At most this many passes.
+    pub passes: u32,
+    /// Stop adding vertices once the scene has this many times its original count.
+    pub max_growth: f32,
+}
+
+impl Default for Refine {
+    /// 0.1 in `V_c` or `V_u` (a step a display shows as about 25 levels at mid grey), splits down to
+    /// 0.5 % of the diagonal, probes on edges over 2 %, 6 passes, at most 3× the vertices.
+    fn default() -> Self {
+        Refine { threshold: 0.1, min_edge: 0.005, probe_edge: 0.02, passes: 6, max_growth: 3.0 }
+    }
+}
+
+/// What refinement did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RefineStats {
+    /// Vertices before.
+    pub vertices_before: usize,
+    /// Vertices after.
+    pub vertices_after: usize,
+    /// Passes that added vertices.
+    pub passes: u32,
+    /// Vertices baked by the passes (not read from the cache), probes that were not kept included.
+    pub baked: usize,
+}
+
+/// An edge of a primitive (its two vertex indices within the instance, the smaller first) chosen
+/// in a pass: `true` when it is split for sure, `false` when it is a probe.
+type Candidates = Vec<Vec<((u32, u32), bool)>>;
+
+/// An edge by the exact positions of its ends (ordered): the edges of two faces that meet at a
+/// hard edge or a seam (each with its own vertices), or of two primitives that touch, have the same
+/// key, so they are split together and no T-junction opens a crack between them.
+type PositionKey = [u32; 6];
+
+fn position_key(scene: &Scene, a: usize, b: usize) -> PositionKey {
+    let (pa, pb) = (scene.positions[a].to_array().map(f32::to_bits), scene.positions[b].to_array().map(f32::to_bits));
+    let (lo, hi) = if pa <= pb { (pa, pb) } else { (pb, pa) };
+    [lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]]
+}
+
+/// Every instance's edges once each, in a deterministic order: `(local pair, position key)`.
+fn edges(scene: &Scene) -> Vec<Vec<((u32, u32), PositionKey)>> {
+    scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let (v0, t0) = (inst.first_vertex, inst.first_triangle as usize);
+            let mut seen = std::collections::HashSet::new();
+            let mut out = Vec::new();
+            for t in &scene.triangles[t0..t0 + inst.triangle_count as usize] {
+                for e in 0..3 {
+                    let (a, b) = (t[e] - v0, t[(e + 1) % 3] - v0);
+                    let key = (a.min(b), a.max(b));
+                    if seen.insert(key) {
+                        out.push((key, position_key(scene, (v0 + key.0) as usize, (v0 + key.1) as usize)));
+                    }
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// The variance of a visibility estimated from `k` rays: `V(1 − V)/k` (an upper bound for the
+/// bake's lattice, whose error is lower than independent sampling's).
+fn variance(v: f32, k: u32) -> f32 {
+    v * (1.0 - v) / k.max(1) as f32
+}
+
+/// Whether `d` (a difference of estimates with variance `var`) is a real step: beyond the threshold
+/// and beyond three standard deviations of the estimates' noise, so that few rays do not make noise
+/// look like occlusion.
+fn significant(d: f32, var: f32, threshold: f32) -> bool {
+    d.abs() > threshold.max(3.0 * var.sqrt())
+}
+
+/// Whether the ends `a`, `b` of an edge differ (`V_c` or `V_u`), with `(kc, ku)` rays each.
+fn ends_differ(a: &BakedVertex, b: &BakedVertex, (kc, ku): (u32, u32), t: f32) -> bool {
+    significant(a.v_c - b.v_c, variance(a.v_c, kc) + variance(b.v_c, kc), t)
+        || significant(a.v_u - b.v_u, variance(a.v_u, ku) + variance(b.v_u, ku), t)
+}
+
+/// Whether a midpoint `m` differs from the mean of the ends `a`, `b`.
+fn midpoint_differs(m: &BakedVertex, a: &BakedVertex, b: &BakedVertex, (kc, ku): (u32, u32), t: f32) -> bool {
+    let var = |m: f32, a: f32, b: f32, k: u32| variance(m, k) + 0.25 * (variance(a, k) + variance(b, k));
+    significant(m.v_c - 0.5 * (a.v_c + b.v_c), var(m.v_c, a.v_c, b.v_c, kc), t)
+        || significant(m.v_u - 0.5 * (a.v_u + b.v_u), var(m.v_u, a.v_u, b.v_u, ku), t)
+}
+
+/// The edges a pass looks at, per instance, in a deterministic order; at most `budget` positions.
+fn candidates(scene: &Scene, bake: &[BakedVertex], r: &Refine, rays: (u32, u32), mut budget: usize) -> Candidates {
+    // The robust extent: a stray vertex far away must not make every edge too short to split, and
+    // the edges that reach it are not refined (their midpoints would be strays too).
+    let extent = crate::robust::Extent::of(&scene.positions);
+    let diagonal = extent.as_ref().map_or(0.0, |e| e.core.diagonal());
+    let mut stray = vec![false; scene.vertex_count()];
+    for &i in extent.as_ref().map_or(&[][..], |e| &e.outliers[..]) {
+        stray[i as usize] = true;
+    }
+    let (split2, probe2) = ((r.min_edge * diagonal).powi(2), (r.probe_edge * diagonal).powi(2));
+    let all = edges(scene);
+    // The decision per position: sure if any copy of the edge is sure.
+    let mut chosen: HashMap<PositionKey, bool> = HashMap::new();
+    for (inst, es) in scene.instances.iter().zip(&all) {
+        let v0 = inst.first_vertex as usize;
+        for &((a, b), pk) in es {
+            if stray[v0 + a as usize] || stray[v0 + b as usize] {
+                continue;
+            }
+            let (va, vb) = (bake[v0 + a as usize], bake[v0 + b as usize]);
+            let len2 = scene.positions[v0 + a as usize].distance_squared(scene.positions[v0 + b as usize]);
+            let differs = ends_differ(&va, &vb, rays, r.threshold);
+            if !((differs && len2 > split2) || len2 > probe2) {
+                continue;
+            }
+            match chosen.get_mut(&pk) {
+                Some(sure) => *sure |= differs,
+                None if budget > 0 => {
+                    chosen.insert(pk, differs);
+                    budget -= 1;
+                }
+                None => {}
+            }
+        }
+    }
+    all.iter().map(|es| es.iter().filter_map(|&(e, pk)| chosen.get(&pk).map(|&sure| (e, sure))).collect()).collect()
+}
+
+/// `scene` with the midpoints of `edges` (per instance) added, and per vertex the bake it keeps
+/// (`None` for the new ones, in order).
+fn split_edges(scene: &Scene, bake: &[BakedVertex], edges: &[Vec<(u32, u32)>]) -> (Scene, Vec<Option<BakedVertex>>) {
+    let mut out = Scene {
+        source: scene.source.clone(),
+        warnings: scene.warnings.clone(),
+        materials: scene.materials.clone(),
+        images: scene.images.clone(),
+        stored_bake: None,
+        ..Scene::default()
+    };
+    let mut carried = Vec::with_capacity(scene.vertex_count());
+    for (inst, order) in scene.instances.iter().zip(edges) {
+        let v0 = inst.first_vertex as usize;
+        let range = v0..v0 + inst.vertex_count as usize;
+        let mut pos = scene.positions[range.clone()].to_vec();
+        let mut nrm = scene.normals[range.clone()].to_vec();
+        let mut col = scene.colors[range.clone()].to_vec();
+        let mut uvs = scene.uvs[range.clone()].to_vec();
+        carried.extend(bake[range].iter().map(|b| Some(*b)));
+        let mut mids: HashMap<(u32, u32), u32> = HashMap::new();
+        for &(a, b) in order {
+            mids.insert((a, b), pos.len() as u32);
+            let (a, b) = (a as usize, b as usize);
+            pos.push(0.5 * (pos[a] + pos[b]));
+            nrm.push((nrm[a] + nrm[b]).try_normalize().unwrap_or(nrm[a]));
+            let (ca, cb) = (col[a], col[b]);
+            col.push(std::array::from_fn(|k| 0.5 * (ca[k] + cb[k])));
+            let (ua, ub) = (uvs[a], uvs[b]);
+            uvs.push(std::array::from_fn(|k| 0.5 * (ua[k] + ub[k])));
+            carried.push(None);
+        }
+        let mid = |a: u32, b: u32| mids.get(&(a.min(b), a.max(b))).copied();
+        let t0 = inst.first_triangle as usize;
+        let mut next = Vec::with_capacity(inst.triangle_count as usize + 2 * order.len());
+        for t in &scene.triangles[t0..t0 + inst.triangle_count as usize] {
+            let t = t.map(|i| i - inst.first_vertex);
+            crate::subdivide::split(t, |e| mid(t[e], t[(e + 1) % 3]), &mut next);
+        }
+        let ids = (inst.node, inst.mesh, inst.primitive);
+        out.push_instance_uv(ids, pos, Some(nrm), Some(col), Some(uvs), next, inst.base_color);
+        if let Some(last) = out.instances.last_mut() {
+            last.source_vertex_count = inst.source_vertex_count;
+            last.world = inst.world;
+            last.material = inst.material;
+        }
+    }
+    (out, carried)
+}
+
+/// One pass given the bake of every candidate midpoint (`probed`: the bake of `split_edges` of all
+/// candidates): the refined scene keeps the sure splits and the probes whose value differs from
+/// the mean of their ends by more than the threshold, and its bake. `None` when nothing is kept.
+fn keep(
+    scene: &Scene,
+    bake: &[BakedVertex],
+    cands: &Candidates,
+    probed: &[BakedVertex],
+    r: &Refine,
+    rays: (u32, u32),
+) -> Option<(Scene, Vec<BakedVertex>)> {
+    // Whether each position is kept: if any copy of the edge qualifies.
+    let mut kept_at: HashMap<PositionKey, bool> = HashMap::new();
+    let mut next_new = 0usize;
+    let mut located = Vec::with_capacity(cands.len());
+    for (inst, es) in scene.instances.iter().zip(cands) {
+        let v0 = inst.first_vertex as usize;
+        // In the candidate scene, instance i's new vertices follow its old ones.
+        let base = next_new + v0 + inst.vertex_count as usize;
+        let mut here = Vec::with_capacity(es.len());
+        for (j, &((a, b), sure)) in es.iter().enumerate() {
+            let m = probed[base + j];
+            let (va, vb) = (bake[v0 + a as usize], bake[v0 + b as usize]);
+            let pk = position_key(scene, v0 + a as usize, v0 + b as usize);
+            *kept_at.entry(pk).or_default() |= sure || midpoint_differs(&m, &va, &vb, rays, r.threshold);
+            here.push(((a, b), pk, m));
+        }
+        next_new += es.len();
+        located.push(here);
+    }
+    let mut kept: Vec<Vec<(u32, u32)>> = Vec::with_capacity(cands.len());
+    let mut values = Vec::new();
+    for here in located {
+        let mut k = Vec::new();
+        for (e, pk, m) in here {
+            if kept_at[&pk] {
+                k.push(e);
+                values.push(m);
+            }
+        }
+        kept.push(k);
+    }
+    if values.is_empty() {
+        return None;
+    }
+    let (next, carried) = split_edges(scene, bake, &kept);
+    let mut fresh = values.into_iter();
+    let v = carried.into_iter().map(|c| c.or_else(|| fresh.next()).unwrap_or_default()).collect();
+    Some((next, v))
+}
+
+/// The cache key of a refinement pass's scene: its own key, marked as refined (its vertices were
+/// baked pass by pass, not all at once).
+fn pass_key(scene: &Scene, settings: &ValidSettings, r: &Refine) -> u128 {
+    let mut bytes = cache::key(scene, settings).to_le_bytes().to_vec();
+    bytes.extend(b"refined");
+    for v in [r.threshold, r.min_edge, r.max_growth] {
+        bytes.extend(v.to_le_bytes());
+    }
+    bytes.extend(r.passes.to_le_bytes());
+    xxhash_rust::xxh3::xxh3_128(&bytes)
+}
+
+/// [`cache::bake_cached`], then refinement passes, each cached under the key of its candidate scene
+/// (every candidate midpoint added), from which the kept ones follow deterministically. Returns the refined scene (`scene`
+/// itself where no edge qualifies) and its bake, the first bake's cache outcome and what refinement did.
+pub fn bake_refined(
+    scene: Scene,
+    settings: &ValidSettings,
+    r: &Refine,
+    dir: Option<&std::path::Path>,
+    reuse: bool,
+    progress: &(dyn Fn(usize, usize) -> bool + Sync),
+) -> Result<(Scene, Bake, CacheOutcome, RefineStats), BakeError> {
+    let (mut bake, outcome) = cache::bake_cached(&scene, settings, dir, reuse, progress)?;
+    let n0 = scene.vertex_count();
+    let mut stats = RefineStats { vertices_before: n0, vertices_after: n0, ..Default::default() };
+    let max_vertices = ((n0 as f64) * f64::from(r.max_growth)) as usize;
+    let mut current: Option<Scene> = None;
+    {
+        let mut occluders: Option<Occluders<'_>> = None;
+        for _ in 0..r.passes {
+            let cur = current.as_ref().unwrap_or(&scene);
+            let cands =
+                candidates(cur, &bake.vertices, r, settings.split(), max_vertices.saturating_sub(cur.vertex_count()));
+            if cands.iter().all(Vec::is_empty) {
+                break;
+            }
+            let all: Vec<Vec<(u32, u32)>> = cands.iter().map(|e| e.iter().map(|x| x.0).collect()).collect();
+            let (probe_scene, carried) = split_edges(cur, &bake.vertices, &all);
+            let k = pass_key(&probe_scene, settings, r);
+            let path = dir.map(|d| cache::cache_path(d, k));
+            let cached =
+                path.as_ref().filter(|_| reuse).and_then(|p| cache::read(p, k, probe_scene.vertex_count()).ok());
+            let probed = match cached {
+                Some(v) => v,
+                None => {
+                    let new: Vec<u32> = (0..carried.len() as u32).filter(|&i| carried[i as usize].is_none()).collect();
+                    let occ = occluders.get_or_insert_with(|| Occluders::new(&scene, settings));
+                    let fresh = bake_vertices(&probe_scene, settings, occ, &new, progress)?;
+                    stats.baked += fresh.len();
+                    let mut fresh = fresh.into_iter();
+                    let v: Vec<BakedVertex> =
+                        carried.into_iter().map(|c| c.or_else(|| fresh.next()).unwrap_or_default()).collect();
+                    if let Some(p) = &path
+                        && let Err(e) = cache::write(p, k, settings.rays, &v)
+                    {
+                        log::warn!("could not cache the refined bake: {e}");
+                    }
+                    v
+                }
+            };
+            let Some((next, values)) = keep(cur, &bake.vertices, &cands, &probed, r, settings.split()) else { break };
+            stats.passes += 1;
+            current = Some(next);
+            bake.vertices = values;
+        }
+    }
+    let out = current.unwrap_or(scene);
+    // `bake.stats` stays that of the first pass (its rays and time); `stats` tells the rest.
+    stats.vertices_after = out.vertex_count();
+    Ok((out, bake, outcome, stats))
+}
