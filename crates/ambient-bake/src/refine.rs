@@ -19,7 +19,7 @@
 //! vertices interpolate every attribute (normal, colour, texture coordinates). Each pass's result is
 //! cached under its own key, so a second run reads every pass back.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 use crate::bake::{Bake, BakeError, BakedVertex, Occluders, ValidSettings, bake_vertices};
 use crate::cache::{self, CacheOutcome};
@@ -40,15 +40,19 @@ pub struct Refine {
     pub probe_edge: f32,
     /// At most this many passes.
     pub passes: u32,
-    /// Stop adding vertices once the scene has this many times its original count.
+    /// Stop adding vertices once the scene has this many times its original count…
     pub max_growth: f32,
+    /// …or this many more, whichever is larger (a coarse CAD model of a few hundred vertices may
+    /// need a hundred times as many where its faces meet).
+    pub min_budget: usize,
 }
 
 impl Default for Refine {
     /// 0.1 in `V_c` or `V_u` (a step a display shows as about 25 levels at mid grey), splits down to
-    /// 0.5 % of the diagonal, probes on edges over 2 %, 6 passes, at most 3× the vertices.
+    /// 0.5 % of the diagonal, probes on edges over 2 %, 10 passes (an edge can be halved ten times:
+    /// from the whole diagonal to 0.1 % of it), at most 3× the vertices or 100 000 more.
     fn default() -> Self {
-        Refine { threshold: 0.1, min_edge: 0.005, probe_edge: 0.02, passes: 6, max_growth: 3.0 }
+        Refine { threshold: 0.1, min_edge: 0.005, probe_edge: 0.02, passes: 10, max_growth: 3.0, min_budget: 100_000 }
     }
 }
 
@@ -130,7 +134,14 @@ fn midpoint_differs(m: &BakedVertex, a: &BakedVertex, b: &BakedVertex, (kc, ku):
 }
 
 /// The edges a pass looks at, per instance, in a deterministic order; at most `budget` positions.
-fn candidates(scene: &Scene, bake: &[BakedVertex], r: &Refine, rays: (u32, u32), mut budget: usize) -> Candidates {
+fn candidates(
+    scene: &Scene,
+    bake: &[BakedVertex],
+    r: &Refine,
+    rays: (u32, u32),
+    probed_before: &HashSet<PositionKey>,
+    mut budget: usize,
+) -> Candidates {
     // The robust extent: a stray vertex far away must not make every edge too short to split, and
     // the edges that reach it are not refined (their midpoints would be strays too).
     let extent = crate::robust::Extent::of(&scene.positions);
@@ -152,7 +163,9 @@ fn candidates(scene: &Scene, bake: &[BakedVertex], r: &Refine, rays: (u32, u32),
             let (va, vb) = (bake[v0 + a as usize], bake[v0 + b as usize]);
             let len2 = scene.positions[v0 + a as usize].distance_squared(scene.positions[v0 + b as usize]);
             let differs = ends_differ(&va, &vb, rays, r.threshold);
-            if !((differs && len2 > split2) || len2 > probe2) {
+            // An edge probed in an earlier pass and not split is not probed again.
+            let probe = len2 > probe2 && !probed_before.contains(&pk);
+            if !((differs && len2 > split2) || probe) {
                 continue;
             }
             match chosen.get_mut(&pk) {
@@ -228,6 +241,7 @@ fn keep(
     probed: &[BakedVertex],
     r: &Refine,
     rays: (u32, u32),
+    probed_before: &mut HashSet<PositionKey>,
 ) -> Option<(Scene, Vec<BakedVertex>)> {
     // Whether each position is kept: if any copy of the edge qualifies.
     let mut kept_at: HashMap<PositionKey, bool> = HashMap::new();
@@ -248,6 +262,7 @@ fn keep(
         next_new += es.len();
         located.push(here);
     }
+    probed_before.extend(kept_at.iter().filter(|(_, kept)| !**kept).map(|(pk, _)| *pk));
     let mut kept: Vec<Vec<(u32, u32)>> = Vec::with_capacity(cands.len());
     let mut values = Vec::new();
     for here in located {
@@ -274,10 +289,11 @@ fn keep(
 fn pass_key(scene: &Scene, settings: &ValidSettings, r: &Refine) -> u128 {
     let mut bytes = cache::key(scene, settings).to_le_bytes().to_vec();
     bytes.extend(b"refined");
-    for v in [r.threshold, r.min_edge, r.max_growth] {
+    for v in [r.threshold, r.min_edge, r.probe_edge, r.max_growth] {
         bytes.extend(v.to_le_bytes());
     }
     bytes.extend(r.passes.to_le_bytes());
+    bytes.extend((r.min_budget as u64).to_le_bytes());
     xxhash_rust::xxh3::xxh3_128(&bytes)
 }
 
@@ -295,14 +311,15 @@ pub fn bake_refined(
     let (mut bake, outcome) = cache::bake_cached(&scene, settings, dir, reuse, progress)?;
     let n0 = scene.vertex_count();
     let mut stats = RefineStats { vertices_before: n0, vertices_after: n0, ..Default::default() };
-    let max_vertices = ((n0 as f64) * f64::from(r.max_growth)) as usize;
+    let max_vertices = (((n0 as f64) * f64::from(r.max_growth)) as usize).max(n0 + r.min_budget);
     let mut current: Option<Scene> = None;
     {
         let mut occluders: Option<Occluders<'_>> = None;
+        let mut probed_before = HashSet::new();
         for _ in 0..r.passes {
             let cur = current.as_ref().unwrap_or(&scene);
-            let cands =
-                candidates(cur, &bake.vertices, r, settings.split(), max_vertices.saturating_sub(cur.vertex_count()));
+            let budget = max_vertices.saturating_sub(cur.vertex_count());
+            let cands = candidates(cur, &bake.vertices, r, settings.split(), &probed_before, budget);
             if cands.iter().all(Vec::is_empty) {
                 break;
             }
@@ -330,7 +347,11 @@ pub fn bake_refined(
                     v
                 }
             };
-            let Some((next, values)) = keep(cur, &bake.vertices, &cands, &probed, r, settings.split()) else { break };
+            let Some((next, values)) =
+                keep(cur, &bake.vertices, &cands, &probed, r, settings.split(), &mut probed_before)
+            else {
+                break;
+            };
             stats.passes += 1;
             current = Some(next);
             bake.vertices = values;

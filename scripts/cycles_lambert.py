@@ -1,0 +1,93 @@
+"""Renders a glTF file in Blender Cycles as the independent check of `ambient render --model lambert
+--ia 1 --kd 0.3183099 --ka 0 --ks 0`: every material becomes a Diffuse BSDF of the file's base
+colour (factor × texture, as Blender's glTF importer wires it), the world a uniform white sky of
+radiance 1, no bounces, so each pixel is albedo · V_c. Linear EXR out, box filter of one pixel.
+
+    blender -b -P scripts/cycles_lambert.py -- IN.gltf OUT.exr W H SPP EYE_X,Y,Z TARGET_X,Y,Z FOV_DEG
+
+EYE and TARGET are in glTF coordinates (Y up); FOV is vertical. Debian's Blender 3.4 needs
+`numpy.bool = bool` before its glTF importer runs.
+"""
+import sys
+
+import numpy
+
+numpy.bool = bool  # Blender 3.4's glTF importer uses the alias NumPy removed.
+
+import bpy  # noqa: E402
+from mathutils import Vector  # noqa: E402
+
+argv = sys.argv[sys.argv.index("--") + 1:]
+src, out, w, h, spp = argv[0], argv[1], int(argv[2]), int(argv[3]), int(argv[4])
+eye = [float(v) for v in argv[5].split(",")]
+target = [float(v) for v in argv[6].split(",")]
+fov = float(argv[7])
+
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.gltf(filepath=src)
+
+
+def to_blender(p):
+    # The importer's axis change: glTF (x, y, z) with Y up is Blender (x, -z, y) with Z up.
+    return Vector((p[0], -p[2], p[1]))
+
+
+for mat in bpy.data.materials:
+    if not mat.use_nodes:
+        continue
+    nodes, links = mat.node_tree.nodes, mat.node_tree.links
+    principled = next((n for n in nodes if n.type == "BSDF_PRINCIPLED"), None)
+    output = next((n for n in nodes if n.type == "OUTPUT_MATERIAL"), None)
+    if principled is None or output is None:
+        continue
+    diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+    base = principled.inputs["Base Color"]
+    diffuse.inputs["Color"].default_value = base.default_value
+    for link in list(base.links):
+        links.new(link.from_socket, diffuse.inputs["Color"])
+    for link in list(output.inputs["Surface"].links):
+        links.remove(link)
+    links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
+    # Single-sided or not, Cycles shades both sides; the renderer culls back faces, which a
+    # closed asset never shows.
+
+scene = bpy.context.scene
+scene.render.engine = "CYCLES"
+scene.cycles.device = "CPU"
+scene.cycles.samples = spp
+scene.cycles.use_denoising = False
+scene.cycles.max_bounces = 0
+scene.cycles.diffuse_bounces = 0
+scene.cycles.glossy_bounces = 0
+scene.cycles.transmission_bounces = 0
+scene.cycles.transparent_max_bounces = 0
+scene.cycles.filter_type = "BOX"
+scene.cycles.filter_width = 1.0
+scene.render.resolution_x, scene.render.resolution_y = w, h
+scene.render.resolution_percentage = 100
+# Missed rays are transparent black, as in the renderer (the sky still lights the surfaces).
+scene.render.film_transparent = True
+scene.view_settings.view_transform = "Standard"
+scene.render.image_settings.file_format = "OPEN_EXR"
+scene.render.image_settings.color_depth = "32"
+
+world = bpy.data.worlds.new("sky")
+world.use_nodes = True
+bg = world.node_tree.nodes["Background"]
+bg.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+bg.inputs["Strength"].default_value = 1.0
+scene.world = world
+
+cam_data = bpy.data.cameras.new("camera")
+cam_data.sensor_fit = "VERTICAL"
+cam_data.angle_y = fov * 3.141592653589793 / 180.0
+cam_data.clip_start = 0.001
+cam_data.clip_end = 1000.0
+cam = bpy.data.objects.new("camera", cam_data)
+scene.collection.objects.link(cam)
+cam.location = to_blender(eye)
+direction = to_blender(target) - cam.location
+cam.rotation_euler = direction.to_track_quat("-Z", "Y").to_euler()
+scene.camera = cam
+scene.render.filepath = out
+bpy.ops.render.render(write_still=True)
