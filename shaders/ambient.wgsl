@@ -17,6 +17,14 @@ override LINEAR_OUTPUT: bool = false;
 override ALPHA_MASK: bool = false;
 // The surface is blended (glTF BLEND): the output's alpha is the surface's.
 override ALPHA_BLEND: bool = false;
+// The mesh has vertex colours (COLOR_0 not all white): the albedo reads them.
+override VERTEX_COLOR: bool = true;
+// The surface has a base-colour texture (without, the pipeline has no sampling code).
+override TEXTURED: bool = true;
+// Where the texture coordinate travels to the fragment stage: 0 its own location; 1, 2, 3 the xy
+// of the world, normal or bent-normal location, for a model that does not read that one — on
+// llvmpipe every location a fragment shader reads costs per-triangle setup (docs/performance.md).
+override UV_SLOT: u32 = 0u;
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -43,8 +51,11 @@ struct Globals {
 @group(0) @binding(5) var cone_lut: texture_3d<f32>;
 
 // One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour texture's
-// transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff), then (has texture, alpha mode).
+// factor, its transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff), then (has
+// texture, alpha mode).
 struct SurfaceParams {
+    // baseColorFactor (linear RGBA).
+    factor: vec4<f32>,
     row0: vec4<f32>,
     row1: vec4<f32>,
     flags: vec4<u32>,
@@ -87,8 +98,16 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.normal_vc = vec4<f32>(v.normal, v.visibility.y);
     out.color = v.color;
     out.bent_ca = vec4<f32>(v.bent, v.visibility.z);
-    let uv = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
-    out.uv = vec2<f32>(dot(surface.row0.xyz, vec3<f32>(uv, 1.0)), dot(surface.row1.xyz, vec3<f32>(uv, 1.0)));
+    let coords = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
+    let uv = vec2<f32>(dot(surface.row0.xyz, vec3<f32>(coords, 1.0)), dot(surface.row1.xyz, vec3<f32>(coords, 1.0)));
+    out.uv = uv;
+    if UV_SLOT == 1u {
+        out.world_vu = vec4<f32>(uv, 0.0, out.world_vu.w);
+    } else if UV_SLOT == 2u {
+        out.normal_vc = vec4<f32>(uv, 0.0, out.normal_vc.w);
+    } else if UV_SLOT == 3u {
+        out.bent_ca = vec4<f32>(uv, 0.0, out.bent_ca.w);
+    }
     return out;
 }
 
@@ -109,11 +128,24 @@ fn finish(value: vec3<f32>, debug: bool, alpha: f32) -> vec4<f32> {
     return vec4<f32>(clamp(value * globals.exposure, vec3<f32>(0.0), vec3<f32>(1.0)), alpha);
 }
 
-// The surface's linear RGBA albedo: vertex colour × base-colour factor (in the vertex) × texture.
+// The texture coordinate, from the location UV_SLOT put it in.
+fn texcoord(f: VertexOut) -> vec2<f32> {
+    switch UV_SLOT {
+        case 1u: { return f.world_vu.xy; }
+        case 2u: { return f.normal_vc.xy; }
+        case 3u: { return f.bent_ca.xy; }
+        default: { return f.uv; }
+    }
+}
+
+// The surface's linear RGBA albedo: base-colour factor × vertex colour × texture.
 fn base_color(f: VertexOut) -> vec4<f32> {
-    var c = f.color;
-    if surface.flags.x != 0u {
-        c = c * textureSample(base_color_texture, base_color_sampler, f.uv);
+    var c = surface.factor;
+    if VERTEX_COLOR {
+        c = c * f.color;
+    }
+    if TEXTURED {
+        c = c * textureSample(base_color_texture, base_color_sampler, texcoord(f));
     }
     return c;
 }

@@ -160,7 +160,7 @@ impl ViewArgs {
 
 /// The GPU vertices of a baked scene.
 pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
-    renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &scene.uvs, &bake.vertices)
+    renderer::interleave(&scene.positions, &scene.normals, &scene.colors, &scene.uvs, &bake.vertices)
 }
 
 /// Uploads a baked scene with its materials (textures, samplers, alpha modes, culling).
@@ -182,6 +182,7 @@ pub fn upload_scene(
     let surface_of: Vec<u32> = scene.triangle_instances().iter().map(|&i| per_instance[i as usize]).collect();
     let mut mesh = GpuMesh::with_surfaces(device, &gpu_vertices(scene, bake), &scene.triangles, &surface_of, surfaces)?;
     mesh.has_albedo = scene.has_albedo();
+    mesh.vertex_colors = scene.colors.iter().any(|c| *c != [1.0; 4]);
     Ok(mesh)
 }
 

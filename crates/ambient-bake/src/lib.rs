@@ -35,6 +35,7 @@ pub mod refine;
 pub mod robust;
 pub mod sampling;
 pub mod subdivide;
+pub mod textured;
 pub mod trace;
 
 pub use bake::{Bake, BakeError, BakeSettings, BakeStats, BakedVertex, SettingsError, ValidSettings, bake};

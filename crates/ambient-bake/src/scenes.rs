@@ -17,6 +17,8 @@ pub struct SceneSpec {
     /// One line for listings.
     pub description: &'static str,
     build: fn() -> Vec<Part>,
+    /// A scene that writes its own file (textures and materials beyond a base colour).
+    file: Option<fn() -> Vec<u8>>,
 }
 
 impl SceneSpec {
@@ -28,6 +30,9 @@ impl SceneSpec {
     /// The scene as `.glb` bytes (deterministic: same bytes on every run and machine). Each base
     /// colour becomes one material, shared by the parts that have it.
     pub fn glb(&self) -> Vec<u8> {
+        if let Some(file) = self.file {
+            return file();
+        }
         let mut b = GltfBuilder::default();
         let mut materials: Vec<([f32; 4], usize)> = Vec::new();
         for (name, mesh, color) in self.meshes() {
@@ -61,6 +66,7 @@ pub const SCENES: &[SceneSpec] = &[
         name: "airliner",
         description: "the paper's Fig. 3: a four-engine wide-body airliner (747 proportions) on a platform",
         build: crate::airliner::scene_parts,
+        file: None,
     },
     SceneSpec {
         name: "platform",
@@ -71,16 +77,19 @@ pub const SCENES: &[SceneSpec] = &[
                 ("platform", shapes::grid_box(Vec3::new(0.0, 0.25, 0.0), Vec3::new(1.0, 0.25, 1.0), 32)),
             ])
         },
+        file: None,
     },
     SceneSpec {
         name: "well",
         description: "a cylindrical well of radius 0.5 and depth 1 in the ground",
         build: || plain(vec![("well", shapes::well(0.5, 1.0, 4.0, 128, 24))]),
+        file: None,
     },
     SceneSpec {
         name: "bowl",
         description: "a concave hemispherical bowl (radius 1) resting on the floor",
         build: || plain(vec![("floor", floor()), ("bowl", shapes::bowl(1.0, 0.08, 96, 24))]),
+        file: None,
     },
     SceneSpec {
         name: "torus-knot",
@@ -90,11 +99,19 @@ pub const SCENES: &[SceneSpec] = &[
             let low = knot.positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
             plain(vec![("floor", floor()), ("torus-knot", knot.translated(Vec3::new(0.0, 0.25 - low, 0.0)))])
         },
+        file: None,
+    },
+    SceneSpec {
+        name: "textured",
+        description: "a checker floor, a textured crate, a fence cut out by its texture's alpha, a vertex-coloured sphere",
+        build: Vec::new,
+        file: Some(crate::textured::glb),
     },
     SceneSpec {
         name: "sphere",
         description: "a unit sphere alone: convex, so V_u = V_c = 1 everywhere",
         build: || plain(vec![("sphere", shapes::sphere(Vec3::ZERO, 1.0, 96, 48))]),
+        file: None,
     },
 ];
 

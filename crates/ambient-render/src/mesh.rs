@@ -16,7 +16,8 @@ pub struct GpuVertex {
     pub position: [f32; 3],
     /// World unit normal.
     pub normal: [f32; 3],
-    /// Vertex colour × base colour (linear RGBA).
+    /// Vertex colour (linear RGBA): `COLOR_0` for a scene's mesh (its materials' factors are
+    /// uniforms); the whole albedo for a mesh without materials.
     pub color: [f32; 4],
     /// Bent normal `B`.
     pub bent: [f32; 3],
@@ -80,6 +81,9 @@ pub struct GpuMesh {
     /// Whether the scene has an albedo of its own (materials, textures, vertex colours): what
     /// `--albedo` defaults to.
     pub has_albedo: bool,
+    /// Whether the vertices' colours are read (true for [`GpuMesh::new`], whose colour is the
+    /// whole albedo; the scene's upload sets it when `COLOR_0` is not all white).
+    pub vertex_colors: bool,
     /// Bounds of the positions without stray vertices ([`ambient_core::extent`]), for framing and
     /// clip planes.
     pub bounds: (Vec3, Vec3),
@@ -203,7 +207,7 @@ impl GpuMesh {
                 }
             })
             .collect();
-        Ok(GpuMesh { chunks, surfaces, has_albedo: false, bounds: (lo, hi) })
+        Ok(GpuMesh { chunks, surfaces, has_albedo: false, vertex_colors: true, bounds: (lo, hi) })
     }
 
     /// Number of triangles.

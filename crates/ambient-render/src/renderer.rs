@@ -73,6 +73,19 @@ impl Globals {
     ];
 }
 
+/// Where the texture coordinate travels for `model` (`UV_SLOT` in `shaders/ambient.wgsl`): the xy
+/// of a location the model does not read — the world position (1) for the models that need no view
+/// direction, the normal (2) for Lambert, which reads only `V_c`, the bent normal (3) for the
+/// models without the cone — else its own (0).
+pub fn uv_slot(model: Model) -> u32 {
+    match model {
+        Model::Traditional | Model::LambertCone => 1,
+        Model::Lambert => 2,
+        Model::Phong | Model::PhongLagarde => 3,
+        _ => 0,
+    }
+}
+
 /// The depth test every scene pass uses: [`DEPTH_FORMAT`], nearer wins, depth written.
 pub fn depth_state() -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
@@ -127,7 +140,7 @@ pub enum Shading {
 pub struct Renderer {
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces), wgpu::RenderPipeline>>,
+    pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces, bool), wgpu::RenderPipeline>>,
     /// The surface of meshes uploaded without materials.
     plain: GpuSurfaces,
     bind_group: wgpu::BindGroup,
@@ -240,10 +253,18 @@ impl Renderer {
         })
     }
 
-    /// The pipeline for `shading` of surfaces drawn as `faces`, compiled now if it is not yet.
-    pub fn pipeline(&self, device: &wgpu::Device, shading: Shading, faces: Faces) -> wgpu::RenderPipeline {
+    /// The pipeline for `shading` of surfaces drawn as `faces` (with or without vertex colours),
+    /// compiled now if it is not yet.
+    pub fn pipeline(
+        &self,
+        device: &wgpu::Device,
+        shading: Shading,
+        faces: Faces,
+        vertex_colors: bool,
+    ) -> wgpu::RenderPipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        cache.entry((shading, faces)).or_insert_with(|| self.build(device, shading, faces)).clone()
+        let key = (shading, faces, vertex_colors);
+        cache.entry(key).or_insert_with(|| self.build(device, shading, faces, vertex_colors)).clone()
     }
 
     /// Whether blended surfaces can be blended into this renderer's target (an `Rgba32Float`
@@ -252,7 +273,13 @@ impl Renderer {
         self.format != wgpu::TextureFormat::Rgba32Float || device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
     }
 
-    fn build(&self, device: &wgpu::Device, shading: Shading, faces: Faces) -> wgpu::RenderPipeline {
+    fn build(
+        &self,
+        device: &wgpu::Device,
+        shading: Shading,
+        faces: Faces,
+        vertex_colors: bool,
+    ) -> wgpu::RenderPipeline {
         let linear = f64::from(u8::from(!self.format.is_srgb()));
         let blend = faces.blend && self.can_blend(device);
         let (entry, constants) = match shading {
@@ -264,10 +291,15 @@ impl Renderer {
                     ("LINEAR_OUTPUT", linear),
                     ("ALPHA_MASK", f64::from(u8::from(faces.mask))),
                     ("ALPHA_BLEND", f64::from(u8::from(blend))),
+                    ("VERTEX_COLOR", f64::from(u8::from(vertex_colors))),
+                    ("TEXTURED", f64::from(u8::from(faces.textured))),
+                    ("UV_SLOT", f64::from(uv_slot(model))),
                 ],
             ),
             Shading::Flat => ("fs_flat", vec![]),
         };
+        // Only the constants the vertex stage uses (a stage is given no others).
+        let vs_constants: Vec<(&str, f64)> = constants.iter().filter(|(k, _)| *k == "UV_SLOT").copied().collect();
         let mut depth = depth_state();
         if blend {
             // Blended surfaces are tested against the opaque depth but do not hide each other.
@@ -279,7 +311,11 @@ impl Renderer {
             vertex: wgpu::VertexState {
                 module: &self.module,
                 entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
+                // The vertex stage reads UV_SLOT too: both stages must agree where the coordinate is.
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &vs_constants,
+                    ..Default::default()
+                },
                 buffers: &[Some(GpuVertex::layout())],
             },
             // Back faces are culled where the material is single-sided (glTF `doubleSided`
@@ -430,7 +466,7 @@ impl Renderer {
                         continue;
                     }
                     if current != Some(surface.faces) {
-                        pass.set_pipeline(&self.pipeline(device, shading, surface.faces));
+                        pass.set_pipeline(&self.pipeline(device, shading, surface.faces, mesh.vertex_colors));
                         current = Some(surface.faces);
                     }
                     pass.set_bind_group(1, &surface.bind_group, &[]);

@@ -16,6 +16,8 @@ use wgpu::util::DeviceExt;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct SurfaceParams {
+    /// `baseColorFactor` (linear RGBA).
+    pub factor: [f32; 4],
     /// First row of the texture transform `(a, b, c)`, then which `TEXCOORD_n` (0 or 1).
     pub row0: [f32; 4],
     /// Second row of the texture transform `(d, e, f)`, then the alpha cutoff.
@@ -26,8 +28,12 @@ pub struct SurfaceParams {
 
 impl SurfaceParams {
     /// Field names and byte offsets, compared with the WGSL struct in a test.
-    pub const FIELD_OFFSETS: [(&'static str, usize); 3] =
-        [("row0", offset_of!(Self, row0)), ("row1", offset_of!(Self, row1)), ("flags", offset_of!(Self, flags))];
+    pub const FIELD_OFFSETS: [(&'static str, usize); 4] = [
+        ("factor", offset_of!(Self, factor)),
+        ("row0", offset_of!(Self, row0)),
+        ("row1", offset_of!(Self, row1)),
+        ("flags", offset_of!(Self, flags)),
+    ];
 }
 
 /// How a material is drawn besides its bind group: what specialises its pipeline.
@@ -39,6 +45,8 @@ pub struct Faces {
     pub blend: bool,
     /// Texels under the cutoff discarded (`MASK`).
     pub mask: bool,
+    /// A base-colour texture is sampled (the pipeline without one has no sampling code at all).
+    pub textured: bool,
 }
 
 /// One material on the GPU.
@@ -221,6 +229,7 @@ impl GpuSurfaces {
                 });
                 let t = tex.map_or(ambient_core::surface::IDENTITY_TRANSFORM, |t| t.transform);
                 let params = SurfaceParams {
+                    factor: m.base_color,
                     row0: [t[0], t[1], t[2], tex.map_or(0.0, |t| t.tex_coord as f32)],
                     row1: [t[3], t[4], t[5], m.alpha_cutoff],
                     flags: [u32::from(tex.is_some()), m.alpha_mode as u32, 0, 0],
@@ -243,6 +252,7 @@ impl GpuSurfaces {
                     cull: !m.double_sided,
                     blend: m.alpha_mode == AlphaMode::Blend,
                     mask: m.alpha_mode == AlphaMode::Mask,
+                    textured: tex.is_some(),
                 };
                 GpuSurface { bind_group, faces }
             })
