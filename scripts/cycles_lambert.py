@@ -1,7 +1,8 @@
 """Renders a glTF file in Blender Cycles as the independent check of `ambient render --model lambert
 --ia 1 --kd 0.3183099 --ka 0 --ks 0`: every material becomes a Diffuse BSDF of the file's base
-colour (factor × texture, as Blender's glTF importer wires it), the world a uniform white sky of
-radiance 1, no bounces, so each pixel is albedo · V_c. Linear EXR out, box filter of one pixel.
+colour (factor × texture, as Blender's glTF importer wires it; a MASK material's cut-away texels
+become holes), the world a uniform white sky of radiance 1, no bounces (but through holes), so each
+pixel is albedo · V_c. Linear EXR out, box filter of one pixel.
 
     blender -b -P scripts/cycles_lambert.py -- IN.gltf OUT.exr W H SPP EYE_X,Y,Z TARGET_X,Y,Z FOV_DEG
 
@@ -47,7 +48,21 @@ for mat in bpy.data.materials:
         links.new(link.from_socket, diffuse.inputs["Color"])
     for link in list(output.inputs["Surface"].links):
         links.remove(link)
-    links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
+    surface = diffuse.outputs["BSDF"]
+    alpha = principled.inputs["Alpha"]
+    if alpha.links and mat.blend_method == "CLIP":
+        # glTF MASK: the texels under the cutoff are holes (a transparent BSDF), the rest diffuse.
+        cut = nodes.new("ShaderNodeMath")
+        cut.operation = "GREATER_THAN"
+        cut.inputs[1].default_value = mat.alpha_threshold
+        links.new(alpha.links[0].from_socket, cut.inputs[0])
+        mix = nodes.new("ShaderNodeMixShader")
+        hole = nodes.new("ShaderNodeBsdfTransparent")
+        links.new(cut.outputs[0], mix.inputs["Fac"])
+        links.new(hole.outputs["BSDF"], mix.inputs[1])
+        links.new(diffuse.outputs["BSDF"], mix.inputs[2])
+        surface = mix.outputs["Shader"]
+    links.new(surface, output.inputs["Surface"])
     # Single-sided or not, Cycles shades both sides; the renderer culls back faces, which a
     # closed asset never shows.
 
@@ -56,11 +71,13 @@ scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"
 scene.cycles.samples = spp
 scene.cycles.use_denoising = False
-scene.cycles.max_bounces = 0
+# No bounces but through the holes of alpha-tested surfaces.
+scene.cycles.max_bounces = 16
 scene.cycles.diffuse_bounces = 0
 scene.cycles.glossy_bounces = 0
 scene.cycles.transmission_bounces = 0
-scene.cycles.transparent_max_bounces = 0
+scene.cycles.volume_bounces = 0
+scene.cycles.transparent_max_bounces = 16
 scene.cycles.filter_type = "BOX"
 scene.cycles.filter_width = 1.0
 scene.render.resolution_x, scene.render.resolution_y = w, h
