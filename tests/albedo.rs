@@ -364,3 +364,93 @@ fn gpu_albedo_agrees_with_the_cpu_reference_on_a_textured_asset() {
     eprintln!("textured asset: GPU vs CPU reference {psnr:.1} dB");
     assert!(psnr >= 30.0, "GPU vs CPU reference on the textured asset: {psnr:.1} dB");
 }
+
+/// Decoded images count against the memory budget: past it an image is a warning naming it (and the
+/// budget), its material keeps its factor, and the bake goes on.
+#[test]
+fn an_image_over_the_memory_budget_is_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let big: Vec<u8> = (0..1024 * 1024).flat_map(|i| [(i % 251) as u8, 9, 9, 255]).collect();
+    write_png(dir.path(), "big.png", 1024, 1024, &big);
+    let extra = json!({
+        "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+        "textures": [{"source": 0}],
+        "images": [{"uri": "big.png"}],
+    });
+    let path = write_gltf(dir.path(), "big", &[quad([[0.0; 2]; 4], None, Some(0))], extra);
+    let cache = dir.path().join("cache");
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["--memory-limit", "2M", "bake", path.to_str().unwrap(), "--rays", "8"])
+        .env("AMBIENT_CACHE_DIR", &cache)
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{log}");
+    assert!(log.contains("big.png") && log.contains("memory"), "the warning names the image and the budget: {log}");
+}
+
+/// `BLEND`: a half-transparent red pane in front of a checker-free white wall is blended over it on
+/// the GPU as the CPU reference composites it (front to back by alpha), and `MASK` cuts the same
+/// holes in both: `compare` finds them equal to its noise (PSNR ≥ 30 dB; the pane's own occlusion of
+/// the wall is per vertex on the GPU, exact in the reference).
+#[test]
+fn blended_and_masked_surfaces_agree_with_the_reference() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // 2×2 texture: alpha 255 | 0 on top, 0 | 255 below (for the MASK pane).
+    write_png(dir.path(), "holes.png", 2, 2, &[255, 255, 255, 255, 0, 0, 0, 0, 0, 0, 0, 0, 255, 255, 255, 255]);
+    let wall = quad([[0.0; 2]; 4], None, Some(0));
+    let mut pane = quad([[0.0; 2]; 4], None, Some(1));
+    let mut masked = quad([[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]], None, Some(2));
+    for (p, x, z) in [(&mut pane, -0.5f32, 0.6f32), (&mut masked, 0.5, 0.3)] {
+        for v in &mut p.positions {
+            *v = [x + 0.4 * v[0], 0.4 * v[1], z];
+        }
+    }
+    let extra = json!({
+        "materials": [
+            {"pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.9, 0.9, 1.0]}},
+            {"pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.1, 0.1, 0.5]}, "alphaMode": "BLEND", "doubleSided": true},
+            {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "alphaMode": "MASK", "doubleSided": true},
+        ],
+        "textures": [{"source": 0, "sampler": 0}],
+        "samplers": [{"magFilter": 9728, "minFilter": 9728}],
+        "images": [{"uri": "holes.png"}],
+    });
+    let path = write_gltf(dir.path(), "blend", &[wall, pane, masked], extra);
+    let json_out = dir.path().join("c.json");
+    let cache = tempfile::tempdir().unwrap();
+    ambient(
+        &[
+            "compare",
+            path.to_str().unwrap(),
+            "--models",
+            "lambert",
+            "--ia",
+            "1",
+            "--kd",
+            "0.3183099",
+            "--ka",
+            "0",
+            "--ks",
+            "0",
+            "--eye",
+            "0,0,3",
+            "--target",
+            "0,0,0",
+            "--size",
+            "96x96",
+            "--max-edge",
+            "0.05",
+            "--json",
+            json_out.to_str().unwrap(),
+        ],
+        cache.path(),
+    );
+    let v: Value = serde_json::from_slice(&std::fs::read(&json_out).unwrap()).unwrap();
+    let psnr = v["models"]["lambert"]["psnr"].as_f64().unwrap();
+    eprintln!("BLEND and MASK: GPU vs CPU reference {psnr:.1} dB");
+    assert!(psnr >= 30.0, "GPU vs CPU reference with BLEND and MASK surfaces: {psnr:.1} dB");
+}

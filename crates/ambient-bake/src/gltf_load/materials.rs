@@ -160,6 +160,15 @@ impl Loader<'_> {
                 _ => return Err(ImageProblem::Format(name)),
             },
         };
+        // Every decoded image is kept (RGBA8, plus a third for the GPU's mipmaps): all of them together
+        // must fit the memory budget, so a file cannot make the loader allocate without bound.
+        let (w, h) = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format)
+            .into_dimensions()
+            .map_err(|e| ImageProblem::Decode(name.clone(), e))?;
+        let kept: u64 = self.scene.images.iter().map(|i| i.rgba.len() as u64).sum();
+        let what = format!("decoding {name} ({w}×{h}) after {} images", self.scene.images.len());
+        ambient_core::budget::check(&what, (kept + u64::from(w) * u64::from(h) * 4) * 4 / 3)
+            .map_err(ImageProblem::Budget)?;
         let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format);
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(MAX_IMAGE_SIDE);
@@ -194,6 +203,9 @@ enum ImageProblem {
     /// No texels.
     #[error("{0}: the image is empty")]
     Empty(String),
+    /// It would pass the memory budget.
+    #[error(transparent)]
+    Budget(ambient_core::budget::BudgetError),
 }
 
 /// A glTF sampler as [`Sampler`]; filters the file leaves out are linear (trilinear minification).
