@@ -163,3 +163,21 @@ fn quantized_texture_coordinates_and_the_second_set() {
     std::fs::write(dir.path().join("q.gltf"), b.to_gltf_embedded()).unwrap();
     assert_eq!(load(&dir.path().join("q.gltf")).unwrap().uvs, s.uvs);
 }
+
+/// `KHR_materials_pbrSpecularGlossiness` (older assets): the diffuse factor and texture are the
+/// albedo, in place of the metallic-roughness base colour; a malformed extension is a warning.
+#[test]
+fn specular_glossiness_diffuse_is_the_base_colour() {
+    let img = json!([{"uri": data_uri("image/png", &png(&[10, 20, 30, 255], 1, 1))}]);
+    let mut b = textured(json!({"index": 0}), img.clone(), json!([{}]), json!({}));
+    b.json["materials"][0]["extensions"] = json!({"KHR_materials_pbrSpecularGlossiness": {
+        "diffuseFactor": [0.25, 0.5, 0.75, 1.0], "diffuseTexture": {"index": 0, "texCoord": 0}}});
+    b.json["extensionsUsed"] = json!(["KHR_materials_pbrSpecularGlossiness"]);
+    let s = load_bytes(&b.to_gltf_embedded(), None);
+    assert_eq!(s.materials[0].base_color, [0.25, 0.5, 0.75, 1.0]);
+    assert!(s.materials[0].texture.is_some());
+    b.json["materials"][0]["extensions"]["KHR_materials_pbrSpecularGlossiness"]["diffuseFactor"] = json!("red");
+    let s = load_bytes(&b.to_gltf_embedded(), None);
+    assert_eq!(s.materials[0].base_color, [0.5, 0.5, 0.5, 1.0], "the metallic-roughness colour stays");
+    assert!(s.warnings.iter().any(|w| w.contains("KHR_materials_pbrSpecularGlossiness")), "{:?}", s.warnings);
+}

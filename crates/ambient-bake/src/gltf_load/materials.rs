@@ -30,7 +30,7 @@ impl Loader<'_> {
         for (i, mat) in self.root.materials.iter().enumerate() {
             let name = format!("material {i}{}", mat.name.as_ref().map_or(String::new(), |n| format!(" ({n:?})")));
             let pbr = &mat.pbr_metallic_roughness;
-            let base_color = pbr.base_color_factor.0;
+            let base_color: [f32; 4] = pbr.base_color_factor.0;
             if !base_color.iter().all(|c| c.is_finite()) {
                 return Err(malformed!("{name}: baseColorFactor is not finite"));
             }
@@ -47,7 +47,19 @@ impl Loader<'_> {
             if !alpha_cutoff.is_finite() {
                 return Err(malformed!("{name}: alphaCutoff is not finite"));
             }
-            let texture = match &pbr.base_color_texture {
+            let mut base_color = base_color;
+            let mut info = pbr.base_color_texture.clone();
+            // KHR_materials_pbrSpecularGlossiness (older assets): its diffuse colour is the albedo.
+            if let Some(sg) = self.spec_gloss(i) {
+                match sg {
+                    Ok((factor, texture)) => {
+                        base_color = factor;
+                        info = texture;
+                    }
+                    Err(e) => self.scene.warn(format!("{name}: {} is malformed ({e}); ignored", super::SPEC_GLOSS)),
+                }
+            }
+            let texture = match &info {
                 None => None,
                 Some(info) => self.texture_ref(&name, info, &mut decoded)?,
             };
@@ -61,6 +73,33 @@ impl Loader<'_> {
             });
         }
         Ok(())
+    }
+
+    /// Material `i`'s specular-glossiness diffuse factor and texture, when it has the extension.
+    #[allow(clippy::type_complexity)]
+    fn spec_gloss(&self, i: usize) -> Option<Result<([f32; 4], Option<json::texture::Info>), serde_json::Error>> {
+        let ext = self.raw_materials.as_ref()?.get(i)?.get("extensions")?.get(super::SPEC_GLOSS)?;
+        #[derive(serde::Deserialize)]
+        #[serde(rename_all = "camelCase")]
+        struct SpecGloss {
+            #[serde(default = "white")]
+            diffuse_factor: [f32; 4],
+            diffuse_texture: Option<json::texture::Info>,
+        }
+        fn white() -> [f32; 4] {
+            [1.0; 4]
+        }
+        Some(
+            serde_json::from_value::<SpecGloss>(ext.clone())
+                .and_then(|sg| {
+                    if sg.diffuse_factor.iter().all(|c| c.is_finite()) {
+                        Ok(sg)
+                    } else {
+                        Err(serde::de::Error::custom("diffuseFactor is not finite"))
+                    }
+                })
+                .map(|sg| (sg.diffuse_factor, sg.diffuse_texture)),
+        )
     }
 
     /// The texture reference of `info`, `None` (with a warning) when its image cannot be used.

@@ -98,8 +98,16 @@ pub fn load_slice_with(
         (bytes.to_vec(), None)
     };
     let root: json::Root = serde_json::from_slice(&json_bytes).map_err(|e| err(LoadProblem::Json(e)))?;
+    // Extensions the typed root drops that the materials read (KHR_materials_pbrSpecularGlossiness):
+    // only parsed again when the file mentions one.
+    let raw_materials = if json_bytes.windows(SPEC_GLOSS.len()).any(|w| w == SPEC_GLOSS.as_bytes()) {
+        serde_json::from_slice::<serde_json::Value>(&json_bytes).ok().and_then(|v| v.get("materials").cloned())
+    } else {
+        None
+    };
     let mut loader = Loader {
         root: &root,
+        raw_materials,
         base_dir,
         options,
         bin,
@@ -140,8 +148,13 @@ fn attr_custom(prim: &json::mesh::Primitive) -> HashMap<String, usize> {
         .collect()
 }
 
+/// The specular-glossiness extension's name: its diffuse colour is the base colour.
+const SPEC_GLOSS: &str = "KHR_materials_pbrSpecularGlossiness";
+
 struct Loader<'a> {
     root: &'a json::Root,
+    /// The materials as untyped JSON, where an extension the typed root drops is present.
+    raw_materials: Option<serde_json::Value>,
     base_dir: Option<&'a Path>,
     options: LoadOptions,
     /// Per instance, the bake the file stores (`ambient bake --gltf-out`), if any.
