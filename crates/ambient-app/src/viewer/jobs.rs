@@ -192,7 +192,9 @@ impl App {
                         self.scene_path = loaded.path;
                         self.status = format!(
                             "{} vertices, {} triangles, {} rays per vertex",
-                            loaded.bake.stats.vertices, loaded.bake.stats.triangles, self.settings.rays
+                            loaded.scene.vertex_count(),
+                            loaded.scene.triangles.len(),
+                            self.settings.rays
                         );
                         self.error = None;
                     }
