@@ -185,6 +185,17 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
 }
 
+// The benchmark's honest baseline: what a lit renderer pays for anyway — the interpolated world
+// position and normal, normalised per pixel, N·V — and a constant ambient term k_a · 2π i_a.
+@fragment
+fn fs_lit(f: VertexOut) -> @location(0) vec4<f32> {
+    let normal = normalize(f.normal_vc.xyz);
+    let view = normalize(globals.eye - f.world_vu.xyz);
+    let n_dot_v = clamp(dot(normal, view), 0.0, 1.0);
+    let ambient = globals.k_a * 2.0 * PI * globals.i_a;
+    return finish(vec3<f32>(ambient * (0.5 + 0.5 * n_dot_v)), false, 1.0);
+}
+
 // The benchmark's baseline: the same vertex stage and attributes, one flat colour.
 @fragment
 fn fs_flat(f: VertexOut) -> @location(0) vec4<f32> {

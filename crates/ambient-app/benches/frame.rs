@@ -1,6 +1,8 @@
 //! Frame time of the renderer on this machine's GPU (lavapipe here and in CI), in one run: every
 //! model and debug view against the flat-colour shader (same vertex stage, same attributes, same
-//! target), on a ~100k-triangle torus knot at 1280×720, plus the cold start of one headless
+//! target) and against the lit baseline (the interpolated position and normal, per-pixel
+//! normalisation and `N·V`, a constant ambient term: what a lit renderer pays before its ambient
+//! model), on a ~100k-triangle torus knot at 1280×720, plus the cold start of one headless
 //! screenshot (`ambient render`, a fresh process each time).
 //!
 //! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames,
@@ -77,10 +79,12 @@ fn main() {
         rounds * per_round
     );
     println!();
-    println!("| shader | frame time (ms) | FPS | ratio to flat |");
-    println!("|---|---|---|---|");
-    let mut shaders: Vec<(String, Frame, Shading)> =
-        vec![("flat colour".into(), frame_of(Model::Phong), Shading::Flat)];
+    println!("| shader | frame time (ms) | FPS | ratio to flat | ratio to lit |");
+    println!("|---|---|---|---|---|");
+    let mut shaders: Vec<(String, Frame, Shading)> = vec![
+        ("flat colour".into(), frame_of(Model::Phong), Shading::Flat),
+        ("lit baseline (position, normal, N·V, constant ambient)".into(), frame_of(Model::Phong), Shading::Lit),
+    ];
     // AMBIENT_BENCH_MODELS=phong,lambert limits the table to those models (the flat shader always runs).
     let only: Option<Vec<String>> =
         std::env::var("AMBIENT_BENCH_MODELS").ok().map(|v| v.split(',').map(str::to_owned).collect());
@@ -109,10 +113,11 @@ fn main() {
         t[t.len() / 2]
     };
     let medians: Vec<Duration> = times.iter_mut().map(median).collect();
-    let flat = medians[0];
+    let (flat, lit) = (medians[0], medians[1]);
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     for ((name, _, _), t) in shaders.iter().zip(&medians) {
-        println!("| {name} | {:.2} | {:.1} | {:.2} |", ms(*t), 1e3 / ms(*t), t.as_secs_f64() / flat.as_secs_f64());
+        let (f, l) = (t.as_secs_f64() / flat.as_secs_f64(), t.as_secs_f64() / lit.as_secs_f64());
+        println!("| {name} | {:.2} | {:.1} | {f:.2} | {l:.2} |", ms(*t), 1e3 / ms(*t));
     }
 
     if std::env::args().any(|a| a == "--no-cold-start") {

@@ -134,6 +134,10 @@ pub enum Shading {
     },
     /// `fs_flat`: one flat colour (the benchmark's baseline).
     Flat,
+    /// `fs_lit`: what any lit renderer pays for before its ambient model — the interpolated world
+    /// position and normal, normalised per pixel, `N·V` — with a constant ambient term (the
+    /// benchmark's honest baseline).
+    Lit,
 }
 
 /// The pipelines for one target format, the LUT and the uniform buffer.
@@ -297,6 +301,7 @@ impl Renderer {
                 ],
             ),
             Shading::Flat => ("fs_flat", vec![]),
+            Shading::Lit => ("fs_lit", vec![("LINEAR_OUTPUT", linear)]),
         };
         // Only the constants the vertex stage uses (a stage is given no others).
         let vs_constants: Vec<(&str, f64)> = constants.iter().filter(|(k, _)| *k == "UV_SLOT").copied().collect();
