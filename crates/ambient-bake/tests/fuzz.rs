@@ -55,6 +55,41 @@ fn seeds() -> Vec<GltfBuilder> {
     let n = b.node(json!({"mesh": m}));
     b.root(n);
     out.push(b);
+    // Materials: a PNG in a buffer view, a sampler, TEXCOORD_0 and _1 (normalized u16), COLOR_0,
+    // KHR_texture_transform, MASK, and a specular-glossiness material.
+    let mut b = GltfBuilder::default();
+    let p = b.vec3(&quad);
+    let uv: Vec<u8> = [0u16, 0, 65535, 0, 65535, 65535, 0, 65535].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let uv = b.view(&uv, None);
+    let uv = b.accessor(Some(uv), component::U16, 4, "VEC2", json!({"normalized": true}));
+    let uvf: Vec<u8> = [0.0f32, 0.0, 2.0, 0.0, 2.0, 2.0, 0.0, 2.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    let uvf = b.view(&uvf, None);
+    let uvf = b.accessor(Some(uvf), component::F32, 4, "VEC2", json!({}));
+    let mut png = std::io::Cursor::new(Vec::new());
+    image::RgbaImage::from_raw(2, 2, vec![255, 0, 0, 255, 0, 255, 0, 0, 0, 0, 255, 128, 255, 255, 255, 255])
+        .unwrap()
+        .write_to(&mut png, image::ImageFormat::Png)
+        .unwrap();
+    let img = b.view(png.get_ref(), None);
+    let i = b.indices(&[0, 1, 2, 0, 2, 3], component::U32);
+    b.json["images"] = json!([{"bufferView": img, "mimeType": "image/png"}]);
+    b.json["samplers"] = json!([{"wrapS": 33648, "wrapT": 33071, "magFilter": 9728, "minFilter": 9986}]);
+    b.json["textures"] = json!([{"source": 0, "sampler": 0}]);
+    b.json["extensionsUsed"] = json!(["KHR_texture_transform", "KHR_materials_pbrSpecularGlossiness"]);
+    b.json["materials"] = json!([
+        {"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1,
+            "extensions": {"KHR_texture_transform": {"offset": [0.5, 0.0], "rotation": 0.3, "scale": [2.0, 1.0], "texCoord": 0}}}},
+         "alphaMode": "MASK", "alphaCutoff": 0.4, "doubleSided": true},
+        {"extensions": {"KHR_materials_pbrSpecularGlossiness": {"diffuseFactor": [0.5, 0.5, 0.5, 1.0], "diffuseTexture": {"index": 0}}},
+         "alphaMode": "BLEND"},
+    ]);
+    let m = b.mesh(vec![
+        json!({"attributes": {"POSITION": p, "TEXCOORD_0": uv, "TEXCOORD_1": uvf}, "indices": i, "material": 0}),
+        json!({"attributes": {"POSITION": p, "TEXCOORD_0": uvf}, "indices": i, "material": 1}),
+    ]);
+    let n = b.node(json!({"mesh": m}));
+    b.root(n);
+    out.push(b);
     out
 }
 
