@@ -167,10 +167,16 @@ impl std::fmt::Debug for Image {
     }
 }
 
-/// The inverse of the sRGB transfer function (IEC 61966-2-1) of an 8-bit value.
+/// The inverse of the sRGB transfer function (IEC 61966-2-1) of an 8-bit value (from a table of
+/// the 256 values, computed once: mipmap generation and the CPU sampler decode millions of texels).
 pub fn srgb_to_linear(v: u8) -> f32 {
-    let c = f32::from(v) / 255.0;
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    static TABLE: std::sync::LazyLock<[f32; 256]> = std::sync::LazyLock::new(|| {
+        std::array::from_fn(|i| {
+            let c = i as f32 / 255.0;
+            if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+        })
+    });
+    TABLE[usize::from(v)]
 }
 
 /// The sRGB transfer function of a linear value in `[0, 1]` (clamped).

@@ -93,34 +93,43 @@ pub fn layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     })
 }
 
-/// The mip chain of `image` (level 0 first), down to 1×1.
-pub fn mip_chain(image: &Image) -> Vec<(u32, u32, Vec<u8>)> {
-    let mut levels = vec![(image.width, image.height, image.rgba.clone())];
-    while let Some((w, h, data)) = levels.last().filter(|(w, h, _)| *w > 1 || *h > 1) {
-        let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
-        let (w, h) = (*w as usize, *h as usize);
-        let mut out = vec![0u8; nw as usize * nh as usize * 4];
+/// The mip chain of `image` (level 0 first), down to 1×1: `(width, height, byte offset)` of each
+/// level in one buffer, which holds them all in order (the upload's layout), built level by level
+/// from the one before without copying any.
+pub fn mip_chain(image: &Image) -> (Vec<(u32, u32, usize)>, Vec<u8>) {
+    let (mut w, mut h) = (image.width, image.height);
+    let mut levels = vec![(w, h, 0usize)];
+    let mut total = image.rgba.len();
+    while w > 1 || h > 1 {
+        (w, h) = ((w / 2).max(1), (h / 2).max(1));
+        levels.push((w, h, total));
+        total += w as usize * h as usize * 4;
+    }
+    let mut data = Vec::with_capacity(total);
+    data.extend_from_slice(&image.rgba);
+    for k in 1..levels.len() {
+        let (pw, ph, po) = levels[k - 1];
+        let (nw, nh, _) = levels[k];
+        let (pw, ph) = (pw as usize, ph as usize);
         for y in 0..nh as usize {
             for x in 0..nw as usize {
                 let mut sum = [0.0f32; 4];
                 for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let (sx, sy) = ((2 * x + dx).min(w - 1), (2 * y + dy).min(h - 1));
-                    let t = &data[4 * (sy * w + sx)..4 * (sy * w + sx) + 4];
-                    for k in 0..3 {
-                        sum[k] += srgb_to_linear(t[k]);
+                    let (sx, sy) = ((2 * x + dx).min(pw - 1), (2 * y + dy).min(ph - 1));
+                    let i = po + 4 * (sy * pw + sx);
+                    for c in 0..3 {
+                        sum[c] += srgb_to_linear(data[i + c]);
                     }
-                    sum[3] += f32::from(t[3]) / 255.0;
+                    sum[3] += f32::from(data[i + 3]) / 255.0;
                 }
-                let o = &mut out[4 * (y * nw as usize + x)..4 * (y * nw as usize + x) + 4];
-                for k in 0..3 {
-                    o[k] = (linear_to_srgb(sum[k] / 4.0) * 255.0).round() as u8;
+                for v in &sum[..3] {
+                    data.push((linear_to_srgb(v / 4.0) * 255.0).round() as u8);
                 }
-                o[3] = (sum[3] / 4.0 * 255.0).round() as u8;
+                data.push((sum[3] / 4.0 * 255.0).round() as u8);
             }
         }
-        levels.push((nw, nh, out));
     }
-    levels
+    (levels, data)
 }
 
 fn address(w: Wrap) -> wgpu::AddressMode {
@@ -149,7 +158,7 @@ fn mip_filter(f: Filter) -> wgpu::MipmapFilterMode {
 /// within the device's limit.
 fn upload(device: &wgpu::Device, queue: &wgpu::Queue, image: &Image, mipmaps: bool) -> wgpu::TextureView {
     let max = device.limits().max_texture_dimension_2d;
-    let mut levels = mip_chain(image);
+    let (mut levels, mut data) = mip_chain(image);
     let skip = levels.iter().position(|(w, h, _)| *w <= max && *h <= max).unwrap_or(levels.len() - 1);
     if skip > 0 {
         log::warn!(
@@ -158,13 +167,18 @@ fn upload(device: &wgpu::Device, queue: &wgpu::Queue, image: &Image, mipmaps: bo
             image.width,
             image.height
         );
+        let start = levels[skip].2;
+        data.drain(..start);
+        levels.drain(..skip);
+        for l in &mut levels {
+            l.2 -= start;
+        }
     }
-    levels.drain(..skip);
     if !mipmaps {
         levels.truncate(1);
+        data.truncate(levels[0].0 as usize * levels[0].1 as usize * 4);
     }
     let (w, h, _) = levels[0];
-    let data: Vec<u8> = levels.iter().flat_map(|(_, _, d)| d.iter().copied()).collect();
     let texture = device.create_texture_with_data(
         queue,
         &wgpu::TextureDescriptor {
@@ -180,6 +194,7 @@ fn upload(device: &wgpu::Device, queue: &wgpu::Queue, image: &Image, mipmaps: bo
         wgpu::util::TextureDataOrder::LayerMajor,
         &data,
     );
+    drop(data);
     texture.create_view(&Default::default())
 }
 
@@ -278,10 +293,11 @@ mod tests {
     fn mip_levels_average_in_linear_light() {
         let px = |v: u8| [v, v, v, 255];
         let rgba: Vec<u8> = [0u8, 255, 9, 255, 0, 9].iter().flat_map(|&v| px(v)).collect();
-        let levels = mip_chain(&Image { name: "t".into(), width: 3, height: 2, rgba });
-        assert_eq!(levels.iter().map(|l| (l.0, l.1)).collect::<Vec<_>>(), [(3, 2), (1, 1)]);
+        let (levels, data) = mip_chain(&Image { name: "t".into(), width: 3, height: 2, rgba });
+        assert_eq!(levels, [(3, 2, 0), (1, 1, 24)]);
+        assert_eq!(data.len(), 28);
         // Texels (0,0) (1,0) (0,1) (1,1) = 0, 255, 255, 0: mean linear 0.5, sRGB 0.7354 → 188.
-        assert_eq!(levels[1].2[0], 188);
-        assert_eq!(levels[1].2[3], 255);
+        assert_eq!(data[24], 188);
+        assert_eq!(data[27], 255);
     }
 }

@@ -215,7 +215,7 @@ impl Loader<'_> {
         limits.max_alloc = Some(MAX_IMAGE_BYTES * 2);
         reader.limits(limits);
         let decoded = reader.decode().map_err(|e| ImageProblem::Decode(name.clone(), e))?;
-        let rgba = decoded.to_rgba8();
+        let rgba = decoded.into_rgba8();
         let (width, height) = rgba.dimensions();
         if width == 0 || height == 0 {
             return Err(ImageProblem::Empty(name));
