@@ -70,7 +70,7 @@ impl Ground {
         seed: u64,
     ) -> anyhow::Result<ReferenceImage> {
         let bounds = self.scene.bounds().ok_or_else(|| anyhow!("{}: the scene is empty", self.scene.source))?;
-        let camera = view.camera((bounds.min, bounds.max), size)?;
+        let camera = view.camera((bounds.min, bounds.max), self.scene.view, size)?;
         let start = Instant::now();
         let image = reference::render(
             &self.scene,

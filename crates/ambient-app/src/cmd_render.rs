@@ -44,7 +44,8 @@ pub struct ViewArgs {
     /// Image size. Default: 1280x720 (render, figure3: each panel 640x480; reference and compare: 480x270).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// Camera position. Default: framing the scene's bounds from 35° above, 30° around.
+    /// Camera position. Default: the scene's own view where it has one (the embedded airliner
+    /// does), else framing the scene's bounds from 35° above, 30° around.
     #[arg(long, value_name = "x,y,z", value_parser = parse_vec3, allow_hyphen_values = true)]
     pub eye: Option<Vec3>,
     /// The point at the image centre. Default: the centre of the scene's bounds.
@@ -127,8 +128,14 @@ impl ViewArgs {
         Ok(m)
     }
 
-    /// The camera: as given, or framing `bounds`.
-    pub fn camera(&self, bounds: (Vec3, Vec3), (w, h): (u32, u32)) -> anyhow::Result<Camera> {
+    /// The camera: as given; else the scene's own view (`view`, with this field of view); else
+    /// framing `bounds`.
+    pub fn camera(&self, bounds: (Vec3, Vec3), view: Option<Camera>, (w, h): (u32, u32)) -> anyhow::Result<Camera> {
+        if let (None, None, Some(v)) = (self.eye, self.target, view) {
+            let cam = Camera { fov_y_deg: self.fov, ..v };
+            cam.validate().context("the scene's view with --fov")?;
+            return Ok(cam);
+        }
         let framed = Camera::frame(bounds.0, bounds.1, camera::default_view_direction(), self.fov, w as f32 / h as f32);
         let target = self.target.unwrap_or(framed.target);
         let eye = match self.eye {
@@ -146,7 +153,7 @@ impl ViewArgs {
         if !(self.exposure.is_finite() && self.exposure >= 0.0) {
             bail!("--exposure {}: must be finite and >= 0", self.exposure);
         }
-        let camera = self.camera(mesh.bounds, size)?;
+        let camera = self.camera(mesh.bounds, mesh.default_view, size)?;
         Ok(Frame {
             camera,
             clip: camera.clip_planes(mesh.bounds.0, mesh.bounds.1),
@@ -182,6 +189,7 @@ pub fn upload_scene(
     let surface_of: Vec<u32> = scene.triangle_instances().iter().map(|&i| per_instance[i as usize]).collect();
     let mut mesh = GpuMesh::with_surfaces(device, &gpu_vertices(scene, bake), &scene.triangles, &surface_of, surfaces)?;
     mesh.has_albedo = scene.has_albedo();
+    mesh.default_view = scene.view;
     mesh.vertex_colors = scene.colors.iter().any(|c| *c != [1.0; 4]);
     Ok(mesh)
 }

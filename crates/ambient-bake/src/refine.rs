@@ -189,6 +189,7 @@ fn split_edges(scene: &Scene, bake: &[BakedVertex], edges: &[Vec<(u32, u32)>]) -
         warnings: scene.warnings.clone(),
         materials: scene.materials.clone(),
         images: scene.images.clone(),
+        view: scene.view,
         stored_bake: None,
         ..Scene::default()
     };

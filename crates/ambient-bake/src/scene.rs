@@ -59,6 +59,9 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// The bake the file itself carries (written by `ambient bake --gltf-out`), one per vertex.
     pub stored_bake: Option<StoredBake>,
+    /// The view the file asks to be shown from (`asset.extras.ambient_view`: `eye`, `target`, `up`),
+    /// the default camera where no `--eye` / `--target` is given; the field of view stays `--fov`'s.
+    pub view: Option<ambient_core::camera::Camera>,
 }
 
 /// A bake read back from a file's `_AMBIENT_*` attributes.

@@ -19,6 +19,9 @@ pub struct SceneSpec {
     build: fn() -> Vec<Part>,
     /// A scene that writes its own file (textures and materials beyond a base colour).
     file: Option<fn() -> Vec<u8>>,
+    /// The view it is shown from by default, `(eye, target)`, written as `asset.extras.ambient_view`
+    /// (`None`: the standard framing of its bounds).
+    view: Option<([f32; 3], [f32; 3])>,
 }
 
 impl SceneSpec {
@@ -46,6 +49,9 @@ impl SceneSpec {
             });
             b.add_mesh(&mesh, name, material);
         }
+        if let Some((eye, target)) = self.view {
+            b.json["asset"]["extras"] = serde_json::json!({"ambient_view": {"eye": eye, "target": target}});
+        }
         b.to_glb()
     }
 }
@@ -67,6 +73,9 @@ pub const SCENES: &[SceneSpec] = &[
         description: "the paper's Fig. 3: a four-engine wide-body airliner (747 proportions) on a platform",
         build: crate::airliner::scene_parts,
         file: None,
+        // Low, from ahead of the right wing: the upper deck, the nacelles and the gear, and the
+        // platform darkening under wings and fuselage — what the figure is for.
+        view: Some(([3.9, 1.25, 4.4], [-0.05, 0.3, 0.0])),
     },
     SceneSpec {
         name: "platform",
@@ -78,18 +87,21 @@ pub const SCENES: &[SceneSpec] = &[
             ])
         },
         file: None,
+        view: None,
     },
     SceneSpec {
         name: "well",
         description: "a cylindrical well of radius 0.5 and depth 1 in the ground",
         build: || plain(vec![("well", shapes::well(0.5, 1.0, 4.0, 128, 24))]),
         file: None,
+        view: None,
     },
     SceneSpec {
         name: "bowl",
         description: "a concave hemispherical bowl (radius 1) resting on the floor",
         build: || plain(vec![("floor", floor()), ("bowl", shapes::bowl(1.0, 0.08, 96, 24))]),
         file: None,
+        view: None,
     },
     SceneSpec {
         name: "torus-knot",
@@ -100,18 +112,21 @@ pub const SCENES: &[SceneSpec] = &[
             plain(vec![("floor", floor()), ("torus-knot", knot.translated(Vec3::new(0.0, 0.25 - low, 0.0)))])
         },
         file: None,
+        view: None,
     },
     SceneSpec {
         name: "textured",
         description: "a checker floor, a textured crate, a fence cut out by its texture's alpha, a vertex-coloured sphere",
         build: Vec::new,
         file: Some(crate::textured::glb),
+        view: None,
     },
     SceneSpec {
         name: "sphere",
         description: "a unit sphere alone: convex, so V_u = V_c = 1 everywhere",
         build: || plain(vec![("sphere", shapes::sphere(Vec3::ZERO, 1.0, 96, 48))]),
         file: None,
+        view: None,
     },
 ];
 

@@ -64,6 +64,7 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
         warnings: scene.warnings.clone(),
         materials: scene.materials.clone(),
         images: scene.images.clone(),
+        view: scene.view,
         ..Scene::default()
     };
     for inst in &scene.instances {

@@ -81,6 +81,8 @@ pub struct GpuMesh {
     /// Whether the scene has an albedo of its own (materials, textures, vertex colours): what
     /// `--albedo` defaults to.
     pub has_albedo: bool,
+    /// The view the scene asks to be shown from (`ambient_bake::Scene::view`), if any.
+    pub default_view: Option<ambient_core::camera::Camera>,
     /// Whether the vertices' colours are read (true for [`GpuMesh::new`], whose colour is the
     /// whole albedo; the scene's upload sets it when `COLOR_0` is not all white).
     pub vertex_colors: bool,
@@ -207,7 +209,7 @@ impl GpuMesh {
                 }
             })
             .collect();
-        Ok(GpuMesh { chunks, surfaces, has_albedo: false, vertex_colors: true, bounds: (lo, hi) })
+        Ok(GpuMesh { chunks, surfaces, has_albedo: false, default_view: None, vertex_colors: true, bounds: (lo, hi) })
     }
 
     /// Number of triangles.

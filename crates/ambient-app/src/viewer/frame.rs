@@ -116,9 +116,9 @@ impl App {
             self.start(Some(p.clone()), false);
         }
         if actions.reset_camera
-            && let Some((_, b)) = &self.mesh
+            && let Some((m, b)) = &self.mesh
         {
-            self.orbit = Some(Orbit::frame(*b, self.region[2] / self.region[3]));
+            self.orbit = Some(Orbit::start(m.default_view, *b, self.region[2] / self.region[3]));
         }
     }
 

@@ -182,11 +182,11 @@ impl App {
                 let Some(gfx) = &self.gfx else { return };
                 match upload_scene(&gfx.gpu.device, &gfx.gpu.queue, &loaded.scene, &loaded.bake) {
                     Ok(mesh) => {
-                        let bounds = mesh.bounds;
+                        let (bounds, view) = (mesh.bounds, mesh.default_view);
                         let new_scene = loaded.path != self.scene_path || self.mesh.is_none();
                         self.mesh = Some((mesh, bounds));
                         if new_scene || self.orbit.is_none() {
-                            self.orbit = Some(Orbit::frame(bounds, self.region[2] / self.region[3].max(1.0)));
+                            self.orbit = Some(Orbit::start(view, bounds, self.region[2] / self.region[3].max(1.0)));
                         }
                         self.scene_label = loaded.scene.source.clone();
                         self.scene_path = loaded.path;

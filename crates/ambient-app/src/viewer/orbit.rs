@@ -27,6 +27,23 @@ impl Orbit {
         }
     }
 
+    /// The orbit that starts at `cam` (the scene's own view), around its target.
+    pub(super) fn from_camera(cam: Camera, bounds: (Vec3, Vec3)) -> Orbit {
+        let dir = (cam.eye - cam.target).normalize_or(Vec3::Z);
+        Orbit {
+            target: cam.target,
+            yaw: dir.x.atan2(dir.z),
+            pitch: dir.y.clamp(-1.0, 1.0).asin(),
+            distance: (cam.eye - cam.target).length(),
+            scale: (bounds.1 - bounds.0).length().max(1e-6),
+        }
+    }
+
+    /// The scene's view where it has one, else the default framing of `bounds`.
+    pub(super) fn start(view: Option<Camera>, bounds: (Vec3, Vec3), aspect: f32) -> Orbit {
+        view.map_or_else(|| Orbit::frame(bounds, aspect), |v| Orbit::from_camera(v, bounds))
+    }
+
     pub(super) fn camera(&self) -> Camera {
         let (sp, cp) = self.pitch.sin_cos();
         let (sy, cy) = self.yaw.sin_cos();

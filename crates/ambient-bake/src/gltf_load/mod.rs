@@ -133,8 +133,41 @@ pub fn load_slice_with(
     } else if stored.iter().any(Option::is_some) {
         scene.warn("only some primitives carry a stored bake; it is ignored".into());
     }
+    scene.view = read_view(&root, &mut scene);
     crate::robust::warn_about_strays(&mut scene);
     Ok(scene)
+}
+
+/// `asset.extras.ambient_view` (`{"eye": [x, y, z], "target": [x, y, z], "up": [x, y, z]}`, `up`
+/// optional): the view a file written by `cargo xtask scenes` asks to be shown from. A malformed one
+/// is a warning.
+fn read_view(root: &json::Root, scene: &mut Scene) -> Option<ambient_core::camera::Camera> {
+    let extras: serde_json::Value = serde_json::from_str(root.asset.extras.as_ref()?.get()).ok()?;
+    let view = extras.get("ambient_view")?;
+    let vec3 = |k: &str| -> Option<glam::Vec3> {
+        let a = view.get(k)?.as_array()?;
+        let v: Vec<f32> = a.iter().filter_map(|x| x.as_f64().map(|x| x as f32)).collect();
+        (v.len() == 3).then(|| glam::Vec3::new(v[0], v[1], v[2]))
+    };
+    let camera = match (vec3("eye"), vec3("target")) {
+        (Some(eye), Some(target)) => ambient_core::camera::Camera {
+            eye,
+            target,
+            up: vec3("up").unwrap_or(glam::Vec3::Y),
+            fov_y_deg: ambient_core::camera::DEFAULT_FOV_DEG,
+        },
+        _ => {
+            scene.warn("asset.extras.ambient_view needs \"eye\" and \"target\" as three numbers each; ignored".into());
+            return None;
+        }
+    };
+    match camera.validate() {
+        Ok(()) => Some(camera),
+        Err(e) => {
+            scene.warn(format!("asset.extras.ambient_view: {e}; ignored"));
+            None
+        }
+    }
 }
 
 /// A primitive's custom attributes (`_NAME`) by name without the underscore.
