@@ -301,3 +301,22 @@ fn broken_files_give_clear_errors() {
     let e = load(&dir.path().join("q.gltf")).unwrap_err().to_string();
     assert!(e.contains("q.gltf") && e.contains("gone.bin"), "{e}");
 }
+
+/// `asset.extras.ambient_view` gives the scene's own view; a malformed or degenerate one is a warning.
+#[test]
+fn a_files_own_view_is_read_and_a_bad_one_warned_about() {
+    let mut b = quad_builder(component::U16);
+    b.json["asset"]["extras"] = json!({"ambient_view": {"eye": [1.0, 2.0, 3.0], "target": [0.0, 0.5, 0.0]}});
+    let s = load_bytes(&b.to_gltf_embedded()).unwrap();
+    let v = s.view.expect("the view");
+    assert_eq!((v.eye, v.target, v.up), (Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.0, 0.5, 0.0), Vec3::Y));
+    for bad in [
+        json!({"eye": [1.0, 2.0], "target": [0.0, 0.0, 0.0]}),
+        json!({"eye": [1.0, 1.0, 1.0], "target": [1.0, 1.0, 1.0]}),
+    ] {
+        b.json["asset"]["extras"] = json!({ "ambient_view": bad });
+        let s = load_bytes(&b.to_gltf_embedded()).unwrap();
+        assert!(s.view.is_none());
+        assert!(s.warnings.iter().any(|w| w.contains("ambient_view")), "{:?}", s.warnings);
+    }
+}
