@@ -46,23 +46,11 @@ impl<'a> AlphaTest<'a> {
         if !self.is_masked(tri) {
             return true;
         }
-        let (w1, w2) = self.barycentric(tri, p);
+        let [ta, tb, tc] = self.scene.triangles[tri as usize].map(|i| self.scene.positions[i as usize].as_dvec3());
+        let (_, w1, w2) = crate::scene::barycentric(p, ta, tb, tc);
         let inst = &self.scene.instances[self.instance_of[tri as usize] as usize];
         let alpha = self.scene.albedo_at(inst, tri as usize, w1 as f32, w2 as f32)[3];
         alpha >= self.scene.material_of(inst).alpha_cutoff
-    }
-
-    fn barycentric(&self, tri: u32, p: DVec3) -> (f64, f64) {
-        let [a, b, c] = self.scene.triangles[tri as usize].map(|i| self.scene.positions[i as usize].as_dvec3());
-        let (e0, e1, e2) = (b - a, c - a, p - a);
-        let (d00, d01, d11, d20, d21) = (e0.dot(e0), e0.dot(e1), e1.dot(e1), e2.dot(e0), e2.dot(e1));
-        let denom = d00 * d11 - d01 * d01;
-        if denom.abs() < f64::MIN_POSITIVE {
-            return (1.0 / 3.0, 1.0 / 3.0);
-        }
-        let v = ((d11 * d20 - d01 * d21) / denom).clamp(0.0, 1.0);
-        let w = ((d00 * d21 - d01 * d20) / denom).clamp(0.0, 1.0 - v);
-        (v, w)
     }
 }
 

@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use crate::alpha::AlphaTest;
 use crate::bake::ValidSettings;
 use crate::sampling::{basis, cosine_dir, lobe_dir, uniform_dir};
-use crate::scene::Scene;
+use crate::scene::{Scene, barycentric};
 use crate::trace::Tracer;
 
 /// Settings of a reference render.
@@ -136,7 +136,6 @@ pub fn render(
         tmax: bake.max_distance.map_or(f32::INFINITY, |d| d * tracer.scale()),
         settings,
         instance_of: scene.triangle_instances(),
-        materials: scene.instances.iter().map(|i| scene.material_of(i)).collect(),
         alpha: AlphaTest::new(scene),
     };
     let rows: Vec<(Vec<[f32; 4]>, Vec<f32>, u64)> = (0..height).into_par_iter().map(|i| ctx.row(i)).collect();
@@ -167,7 +166,6 @@ struct Context<'a> {
     tmax: f32,
     settings: &'a ReferenceSettings,
     instance_of: Vec<u32>,
-    materials: Vec<ambient_core::surface::SurfaceMaterial>,
     alpha: Option<AlphaTest<'a>>,
 }
 
@@ -227,14 +225,14 @@ impl Context<'_> {
             after = t + t.abs().max(1e-30) * 1e-5;
             let [a, b, c] = self.scene.triangles[tri as usize].map(|v| v as usize);
             let pos = |k: usize| self.scene.positions[k].as_dvec3();
-            let material = &self.materials[self.instance_of[tri as usize] as usize];
+            let inst = &self.scene.instances[self.instance_of[tri as usize] as usize];
+            let material = self.scene.material_of(inst);
             let facing = (pos(b) - pos(a)).cross(pos(c) - pos(a)).dot(dir.as_dvec3());
             if !material.double_sided && facing > 0.0 {
                 continue;
             }
             let position = origin.as_dvec3() + dir.as_dvec3() * f64::from(t);
             let (w0, w1, w2) = barycentric(position, pos(a), pos(b), pos(c));
-            let inst = &self.scene.instances[self.instance_of[tri as usize] as usize];
             let rgba = self.scene.albedo_at(inst, tri as usize, w1 as f32, w2 as f32);
             if material.alpha_mode == AlphaMode::Mask && rgba[3] < material.alpha_cutoff {
                 continue;
@@ -309,37 +307,10 @@ impl Context<'_> {
     }
 }
 
-/// Barycentric weights of `p` (assumed in the plane of the triangle) by sub-triangle areas.
-fn barycentric(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
-    let (e0, e1, e2) = (b - a, c - a, p - a);
-    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
-    let (d20, d21) = (e2.dot(e0), e2.dot(e1));
-    let denom = d00 * d11 - d01 * d01;
-    if denom.abs() < f64::MIN_POSITIVE {
-        return (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
-    }
-    let v = ((d11 * d20 - d01 * d21) / denom).clamp(0.0, 1.0);
-    let w = ((d00 * d21 - d01 * d20) / denom).clamp(0.0, 1.0 - v);
-    (1.0 - v - w, v, w)
-}
-
 /// The splitmix64 finaliser.
 fn splitmix(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn barycentric_recovers_weights() {
-        let (a, b, c) = (DVec3::new(0.0, 0.0, 0.0), DVec3::new(2.0, 0.0, 1.0), DVec3::new(0.5, 3.0, 0.0));
-        let p = a * 0.2 + b * 0.5 + c * 0.3;
-        let (w0, w1, w2) = barycentric(p, a, b, c);
-        assert!((w0 - 0.2).abs() < 1e-12 && (w1 - 0.5).abs() < 1e-12 && (w2 - 0.3).abs() < 1e-12);
-    }
 }

@@ -5,7 +5,7 @@
 //! pre-bake subdivision added. Triangles index the scene-wide vertex arrays.
 
 use ambient_core::surface::{AlphaMode, Image, SurfaceMaterial};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 /// One mesh primitive placed in the world by one node.
 #[derive(Clone, Debug, PartialEq)]
@@ -173,9 +173,11 @@ impl Scene {
         out
     }
 
-    /// The material of `instance` (the glTF default material where it has none).
-    pub fn material_of(&self, instance: &PrimitiveInstance) -> SurfaceMaterial {
-        instance.material.and_then(|m| self.materials.get(m as usize)).cloned().unwrap_or_default()
+    /// The material of `instance` (the glTF default material where it has none). Borrowed: the alpha
+    /// test and the ground truth look it up for every hit.
+    pub fn material_of(&self, instance: &PrimitiveInstance) -> &SurfaceMaterial {
+        static DEFAULT: std::sync::LazyLock<SurfaceMaterial> = std::sync::LazyLock::new(SurfaceMaterial::default);
+        instance.material.and_then(|m| self.materials.get(m as usize)).unwrap_or(&DEFAULT)
     }
 
     /// Whether the scene has anything that colours it: a material, a texture or a vertex colour not
@@ -358,6 +360,20 @@ impl Scene {
     }
 }
 
+/// Barycentric weights of `p` (assumed in the plane of the triangle) by sub-triangle areas.
+pub(crate) fn barycentric(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
+    let (e0, e1, e2) = (b - a, c - a, p - a);
+    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+    let (d20, d21) = (e2.dot(e0), e2.dot(e1));
+    let denom = d00 * d11 - d01 * d01;
+    if denom.abs() < f64::MIN_POSITIVE {
+        return (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
+    }
+    let v = ((d11 * d20 - d01 * d21) / denom).clamp(0.0, 1.0);
+    let w = ((d00 * d21 - d01 * d20) / denom).clamp(0.0, 1.0 - v);
+    (1.0 - v - w, v, w)
+}
+
 /// Area-weighted vertex normals of an indexed triangle list; a vertex that no triangle with area uses gets +Y.
 ///
 /// For a non-indexed primitive (every triangle has its own vertices) this is exactly the flat normal the
@@ -414,6 +430,14 @@ mod tests {
                 assert!((*a - b).length() < 1e-5, "scale {scale}: {a} vs {b}");
             }
         }
+    }
+
+    #[test]
+    fn barycentric_recovers_weights() {
+        let (a, b, c) = (DVec3::new(0.0, 0.0, 0.0), DVec3::new(2.0, 0.0, 1.0), DVec3::new(0.5, 3.0, 0.0));
+        let p = a * 0.2 + b * 0.5 + c * 0.3;
+        let (w0, w1, w2) = barycentric(p, a, b, c);
+        assert!((w0 - 0.2).abs() < 1e-12 && (w1 - 0.5).abs() < 1e-12 && (w2 - 0.3).abs() < 1e-12);
     }
 
     #[test]
