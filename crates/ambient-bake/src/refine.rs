@@ -184,50 +184,15 @@ fn candidates(
 /// `scene` with the midpoints of `edges` (per instance) added, and per vertex the bake it keeps
 /// (`None` for the new ones, in order).
 fn split_edges(scene: &Scene, bake: &[BakedVertex], edges: &[Vec<(u32, u32)>]) -> (Scene, Vec<Option<BakedVertex>>) {
-    let mut out = Scene {
-        source: scene.source.clone(),
-        warnings: scene.warnings.clone(),
-        materials: scene.materials.clone(),
-        images: scene.images.clone(),
-        view: scene.view,
-        stored_bake: None,
-        ..Scene::default()
-    };
+    let mut out = scene.without_geometry();
     let mut carried = Vec::with_capacity(scene.vertex_count());
     for (inst, order) in scene.instances.iter().zip(edges) {
         let v0 = inst.first_vertex as usize;
-        let range = v0..v0 + inst.vertex_count as usize;
-        let mut pos = scene.positions[range.clone()].to_vec();
-        let mut nrm = scene.normals[range.clone()].to_vec();
-        let mut col = scene.colors[range.clone()].to_vec();
-        let mut uvs = scene.uvs[range.clone()].to_vec();
-        carried.extend(bake[range].iter().map(|b| Some(*b)));
-        let mut mids: HashMap<(u32, u32), u32> = HashMap::new();
-        for &(a, b) in order {
-            mids.insert((a, b), pos.len() as u32);
-            let (a, b) = (a as usize, b as usize);
-            pos.push(0.5 * (pos[a] + pos[b]));
-            nrm.push((nrm[a] + nrm[b]).try_normalize().unwrap_or(nrm[a]));
-            let (ca, cb) = (col[a], col[b]);
-            col.push(std::array::from_fn(|k| 0.5 * (ca[k] + cb[k])));
-            let (ua, ub) = (uvs[a], uvs[b]);
-            uvs.push(std::array::from_fn(|k| 0.5 * (ua[k] + ub[k])));
-            carried.push(None);
-        }
-        let mid = |a: u32, b: u32| mids.get(&(a.min(b), a.max(b))).copied();
-        let t0 = inst.first_triangle as usize;
-        let mut next = Vec::with_capacity(inst.triangle_count as usize + 2 * order.len());
-        for t in &scene.triangles[t0..t0 + inst.triangle_count as usize] {
-            let t = t.map(|i| i - inst.first_vertex);
-            crate::subdivide::split(t, |e| mid(t[e], t[(e + 1) % 3]), &mut next);
-        }
-        let ids = (inst.node, inst.mesh, inst.primitive);
-        out.push_instance_uv(ids, pos, Some(nrm), Some(col), Some(uvs), next, inst.base_color);
-        if let Some(last) = out.instances.last_mut() {
-            last.source_vertex_count = inst.source_vertex_count;
-            last.world = inst.world;
-            last.material = inst.material;
-        }
+        carried.extend(bake[v0..v0 + inst.vertex_count as usize].iter().map(|b| Some(*b)));
+        carried.extend(order.iter().map(|_| None));
+        let mut m = crate::subdivide::InstanceMesh::take(scene, inst);
+        m.split_edges(order);
+        m.put(&mut out, inst);
     }
     (out, carried)
 }

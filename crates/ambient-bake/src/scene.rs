@@ -228,6 +228,19 @@ impl Scene {
         out
     }
 
+    /// This scene's source, warnings, materials, images and view, without geometry: what
+    /// subdivision and refinement fill with the scene's instances, split.
+    pub fn without_geometry(&self) -> Scene {
+        Scene {
+            source: self.source.clone(),
+            warnings: self.warnings.clone(),
+            materials: self.materials.clone(),
+            images: self.images.clone(),
+            view: self.view,
+            ..Scene::default()
+        }
+    }
+
     /// Number of vertices.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()

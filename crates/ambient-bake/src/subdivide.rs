@@ -11,7 +11,7 @@ use std::collections::HashMap;
 
 use glam::Vec3;
 
-use crate::scene::Scene;
+use crate::scene::{PrimitiveInstance, Scene};
 
 /// Most vertices a subdivided scene may have.
 pub const MAX_VERTICES: usize = 1 << 25;
@@ -59,37 +59,19 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
     let vertices = estimate * 2.5;
     let what = format!("subdividing to edges of {max_edge} (about {} vertices)", vertices as u64);
     ambient_core::budget::check(&what, (vertices * 700.0) as u64)?;
-    let mut out = Scene {
-        source: scene.source.clone(),
-        warnings: scene.warnings.clone(),
-        materials: scene.materials.clone(),
-        images: scene.images.clone(),
-        view: scene.view,
-        ..Scene::default()
-    };
+    let mut out = scene.without_geometry();
     for inst in &scene.instances {
-        let v0 = inst.first_vertex as usize;
-        let range = v0..v0 + inst.vertex_count as usize;
-        let mut pos = scene.positions[range.clone()].to_vec();
-        let mut nrm = scene.normals[range.clone()].to_vec();
-        let mut col = scene.colors[range.clone()].to_vec();
-        let mut uvs = scene.uvs[range].to_vec();
-        let t0 = inst.first_triangle as usize;
-        let mut tris: Vec<[u32; 3]> = scene.triangles[t0..t0 + inst.triangle_count as usize]
-            .iter()
-            .map(|t| t.map(|i| i - inst.first_vertex))
-            .collect();
+        let mut m = InstanceMesh::take(scene, inst);
         let limit2 = max_edge * max_edge;
         for _pass in 0..64 {
             // The long edges, in the order the triangles name them (deterministic numbering).
-            let mut mids: HashMap<(u32, u32), u32> = HashMap::new();
+            let mut seen = std::collections::HashSet::new();
             let mut order = Vec::new();
-            for t in &tris {
+            for t in &m.triangles {
                 for e in 0..3 {
                     let (a, b) = (t[e], t[(e + 1) % 3]);
                     let key = (a.min(b), a.max(b));
-                    if pos[a as usize].distance_squared(pos[b as usize]) > limit2 && !mids.contains_key(&key) {
-                        mids.insert(key, (pos.len() + order.len()) as u32);
+                    if m.positions[a as usize].distance_squared(m.positions[b as usize]) > limit2 && seen.insert(key) {
                         order.push(key);
                     }
                 }
@@ -97,37 +79,92 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
             if order.is_empty() {
                 break;
             }
-            if out.positions.len() + pos.len() + order.len() > MAX_VERTICES {
+            if out.positions.len() + m.positions.len() + order.len() > MAX_VERTICES {
                 return Err(SubdivideError::TooManyVertices(max_edge));
             }
-            for (a, b) in order {
-                let (a, b) = (a as usize, b as usize);
-                pos.push(0.5 * (pos[a] + pos[b]));
-                nrm.push((nrm[a] + nrm[b]).try_normalize().unwrap_or(nrm[a]));
-                let (ca, cb) = (col[a], col[b]);
-                col.push(std::array::from_fn(|k| 0.5 * (ca[k] + cb[k])));
-                let (ua, ub) = (uvs[a], uvs[b]);
-                uvs.push(std::array::from_fn(|k| 0.5 * (ua[k] + ub[k])));
-            }
-            let mid = |a: u32, b: u32| mids.get(&(a.min(b), a.max(b))).copied();
-            let mut next = Vec::with_capacity(tris.len() * 2);
-            for &t in &tris {
-                split(t, |e| mid(t[e], t[(e + 1) % 3]), &mut next);
-            }
-            tris = next;
+            m.split_edges(&order);
         }
-        if let Some(t) = tris.iter().find(|t| edge_max2(&pos, t) > limit2 * 1.0001) {
+        if let Some(t) = m.triangles.iter().find(|t| edge_max2(&m.positions, t) > limit2 * 1.0001) {
             return Err(SubdivideError::NoConvergence(*t));
         }
+        m.put(&mut out, inst);
+    }
+    Ok(out)
+}
+
+/// One primitive instance's vertices and triangles (indices local to it), taken out of a scene to be
+/// refined and put back: what subdivision and [`crate::refine`] share.
+pub(crate) struct InstanceMesh {
+    /// Positions.
+    pub positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    colors: Vec<[f32; 4]>,
+    uvs: Vec<[f32; 4]>,
+    /// Triangles, local indices.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl InstanceMesh {
+    /// A copy of `inst`'s part of `scene`.
+    pub(crate) fn take(scene: &Scene, inst: &PrimitiveInstance) -> Self {
+        let v0 = inst.first_vertex as usize;
+        let range = v0..v0 + inst.vertex_count as usize;
+        let t0 = inst.first_triangle as usize;
+        InstanceMesh {
+            positions: scene.positions[range.clone()].to_vec(),
+            normals: scene.normals[range.clone()].to_vec(),
+            colors: scene.colors[range.clone()].to_vec(),
+            uvs: scene.uvs[range].to_vec(),
+            triangles: scene.triangles[t0..t0 + inst.triangle_count as usize]
+                .iter()
+                .map(|t| t.map(|i| i - inst.first_vertex))
+                .collect(),
+        }
+    }
+
+    /// Adds the midpoint of each edge `(a, b)` of `edges` (smaller index first, each once) —
+    /// numbered in that order after the existing vertices, every attribute interpolated — and
+    /// re-cuts the triangles around them, keeping the winding: no T-junction is left.
+    pub(crate) fn split_edges(&mut self, edges: &[(u32, u32)]) {
+        let mut mids: HashMap<(u32, u32), u32> = HashMap::with_capacity(edges.len());
+        for &(a, b) in edges {
+            mids.insert((a, b), self.positions.len() as u32);
+            let (a, b) = (a as usize, b as usize);
+            self.positions.push(0.5 * (self.positions[a] + self.positions[b]));
+            let n = (self.normals[a] + self.normals[b]).try_normalize().unwrap_or(self.normals[a]);
+            self.normals.push(n);
+            let (ca, cb) = (self.colors[a], self.colors[b]);
+            self.colors.push(std::array::from_fn(|k| 0.5 * (ca[k] + cb[k])));
+            let (ua, ub) = (self.uvs[a], self.uvs[b]);
+            self.uvs.push(std::array::from_fn(|k| 0.5 * (ua[k] + ub[k])));
+        }
+        let mid = |a: u32, b: u32| mids.get(&(a.min(b), a.max(b))).copied();
+        let mut next = Vec::with_capacity(self.triangles.len() + 3 * edges.len());
+        for &t in &self.triangles {
+            split(t, |e| mid(t[e], t[(e + 1) % 3]), &mut next);
+        }
+        self.triangles = next;
+    }
+
+    /// Appends this mesh to `out` as `inst` (its ids, transform, material and source vertex count).
+    pub(crate) fn put(self, out: &mut Scene, inst: &PrimitiveInstance) {
         let ids = (inst.node, inst.mesh, inst.primitive);
-        out.push_instance_uv(ids, pos, Some(nrm), Some(col), Some(uvs), tris, inst.base_color);
+        let m = self;
+        out.push_instance_uv(
+            ids,
+            m.positions,
+            Some(m.normals),
+            Some(m.colors),
+            Some(m.uvs),
+            m.triangles,
+            inst.base_color,
+        );
         if let Some(last) = out.instances.last_mut() {
             last.source_vertex_count = inst.source_vertex_count;
             last.world = inst.world;
             last.material = inst.material;
         }
     }
-    Ok(out)
 }
 
 fn edge_max2(pos: &[Vec3], t: &[u32; 3]) -> f32 {
