@@ -216,22 +216,7 @@ impl Tracer {
     /// Distances below 2·10⁻⁴ for `tmax` are traversed as 2·10⁻⁴ (obvhs's node clamp) and the hit
     /// distance checked against `tmax` exactly.
     pub fn occluded(&self, origin: Vec3A, dir: Vec3A, tmax: f32, near: f32) -> bool {
-        let ray = Ray::new(origin, dir, -FP_BAND, tmax.max(BOX_PADDING));
-        if self.far_blocks(&ray, tmax, near) {
-            return true;
-        }
-        let mut state = self.bvh.new_traversal(ray.direction);
-        let mut node;
-        let mut blocked = false;
-        'outer: {
-            traverse!(self.bvh, node, state, node.intersect_ray(&ray, state.oct_inv4), {
-                if blocks(&self.ordered[state.primitive_id as usize], &ray, tmax, near) {
-                    blocked = true;
-                    break 'outer;
-                }
-            });
-        }
-        blocked
+        self.occluded_where(origin, dir, tmax, near, |_, _| true)
     }
 }
 
@@ -250,7 +235,7 @@ impl Tracer {
         let ray = Ray::new(origin, dir, -FP_BAND, tmax.max(BOX_PADDING));
         let id_of = |i: u32| self.core_ids.as_ref().map_or(i, |ids| ids[i as usize]);
         for (i, _, t) in &self.far {
-            if blocks(t, &ray, tmax, near) && accept(*i, t.intersect(&ray)) {
+            if blocking_hit(t, &ray, tmax, near).is_some_and(|h| accept(*i, h)) {
                 return true;
             }
         }
@@ -259,9 +244,9 @@ impl Tracer {
         let mut blocked = false;
         'outer: {
             traverse!(self.bvh, node, state, node.intersect_ray(&ray, state.oct_inv4), {
-                let tri = &self.ordered[state.primitive_id as usize];
-                if blocks(tri, &ray, tmax, near)
-                    && accept(id_of(self.bvh.primitive_indices[state.primitive_id as usize]), tri.intersect(&ray))
+                let id = state.primitive_id as usize;
+                if blocking_hit(&self.ordered[id], &ray, tmax, near)
+                    .is_some_and(|h| accept(id_of(self.bvh.primitive_indices[id]), h))
                 {
                     blocked = true;
                     break 'outer;
@@ -309,8 +294,14 @@ const STACK: usize = 256;
 /// (`ray.tmax` may exceed `tmax`: obvhs's node clamp needs at least 2·10⁻⁴).
 #[inline(always)]
 fn blocks(tri: &RtTriangle, ray: &Ray, tmax: f32, near: f32) -> bool {
+    blocking_hit(tri, ray, tmax, near).is_some()
+}
+
+/// [`blocks`], with the hit's distance.
+#[inline(always)]
+fn blocking_hit(tri: &RtTriangle, ray: &Ray, tmax: f32, near: f32) -> Option<f32> {
     let t = tri.intersect(ray);
     // `intersect` returns infinity for a miss; `ng` is −(counter-clockwise normal): `ng · d > 0`
     // means the ray meets the front face.
-    t < f32::INFINITY && t <= tmax && (t >= near || tri.ng.dot(ray.direction) > 0.0)
+    (t < f32::INFINITY && t <= tmax && (t >= near || tri.ng.dot(ray.direction) > 0.0)).then_some(t)
 }
