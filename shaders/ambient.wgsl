@@ -50,15 +50,14 @@ struct Globals {
 @group(0) @binding(4) var<uniform> cone_params: ConeLutParams;
 @group(0) @binding(5) var cone_lut: texture_3d<f32>;
 
-// One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour texture's
-// factor, its transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff), then (has
-// texture, alpha mode).
+// One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour factor, the
+// texture's transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff). Whether it has a
+// texture and how it uses alpha are pipeline constants (TEXTURED, ALPHA_MASK, ALPHA_BLEND).
 struct SurfaceParams {
     // baseColorFactor (linear RGBA).
     factor: vec4<f32>,
     row0: vec4<f32>,
     row1: vec4<f32>,
-    flags: vec4<u32>,
 };
 
 @group(1) @binding(0) var<uniform> surface: SurfaceParams;

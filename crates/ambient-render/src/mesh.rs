@@ -140,13 +140,15 @@ impl GpuMesh {
         surface_of: &[u32],
         surfaces: GpuSurfaces,
     ) -> Result<Self, MeshError> {
-        let n = surfaces.surfaces.len() as u32;
-        let key = |s: u32| (surfaces.surfaces.get(s as usize).is_some_and(|g| g.faces.blend), s);
-        let mut order: Vec<u32> = (0..triangles.len() as u32).collect();
-        order.sort_by_key(|&i| key(surface_of.get(i as usize).copied().unwrap_or(n - 1).min(n - 1)));
-        let sorted: Vec<[u32; 3]> = order.iter().map(|&i| triangles[i as usize]).collect();
-        let ids: Vec<u32> =
-            order.iter().map(|&i| surface_of.get(i as usize).copied().unwrap_or(n - 1).min(n - 1)).collect();
+        // A triangle without a (valid) surface gets the last one, the default material.
+        let last = surfaces.surfaces.len().saturating_sub(1) as u32;
+        let surface = |i: usize| surface_of.get(i).copied().unwrap_or(last).min(last);
+        let blended = |s: u32| surfaces.surfaces.get(s as usize).is_some_and(|g| g.faces.blend);
+        let mut order: Vec<(bool, u32, u32)> =
+            (0..triangles.len()).map(|i| (blended(surface(i)), surface(i), i as u32)).collect();
+        order.sort_unstable();
+        let sorted: Vec<[u32; 3]> = order.iter().map(|&(_, _, i)| triangles[i as usize]).collect();
+        let ids: Vec<u32> = order.iter().map(|&(_, s, _)| s).collect();
         Self::build(device, vertices, &sorted, &ids, Some(surfaces))
     }
 

@@ -22,18 +22,12 @@ pub struct SurfaceParams {
     pub row0: [f32; 4],
     /// Second row of the texture transform `(d, e, f)`, then the alpha cutoff.
     pub row1: [f32; 4],
-    /// `(has texture, alpha mode: 0 opaque / 1 mask / 2 blend, 0, 0)`.
-    pub flags: [u32; 4],
 }
 
 impl SurfaceParams {
     /// Field names and byte offsets, compared with the WGSL struct in a test.
-    pub const FIELD_OFFSETS: [(&'static str, usize); 4] = [
-        ("factor", offset_of!(Self, factor)),
-        ("row0", offset_of!(Self, row0)),
-        ("row1", offset_of!(Self, row1)),
-        ("flags", offset_of!(Self, flags)),
-    ];
+    pub const FIELD_OFFSETS: [(&'static str, usize); 3] =
+        [("factor", offset_of!(Self, factor)), ("row0", offset_of!(Self, row0)), ("row1", offset_of!(Self, row1))];
 }
 
 /// How a material is drawn besides its bind group: what specialises its pipeline.
@@ -247,7 +241,6 @@ impl GpuSurfaces {
                     factor: m.base_color,
                     row0: [t[0], t[1], t[2], tex.map_or(0.0, |t| t.tex_coord as f32)],
                     row1: [t[3], t[4], t[5], m.alpha_cutoff],
-                    flags: [u32::from(tex.is_some()), m.alpha_mode as u32, 0, 0],
                 };
                 let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("surface params"),
