@@ -64,9 +64,9 @@ pub struct Cutouts<'a> {
 
 impl<'a> Cutouts<'a> {
     /// Splits `scene`'s triangles: the opaque ones (for the main BVH) and, when some are
-    /// alpha-tested, their own BVH.
-    pub fn split(scene: &'a Scene) -> (Vec<[u32; 3]>, Option<Cutouts<'a>>) {
-        let Some(test) = AlphaTest::new(scene) else { return (scene.triangles.clone(), None) };
+    /// alpha-tested, their own BVH. Without alpha tests the scene's triangles are borrowed as they are.
+    pub fn split(scene: &'a Scene) -> (std::borrow::Cow<'a, [[u32; 3]]>, Option<Cutouts<'a>>) {
+        let Some(test) = AlphaTest::new(scene) else { return (scene.triangles.as_slice().into(), None) };
         let (mut opaque, mut masked, mut ids) = (Vec::new(), Vec::new(), Vec::new());
         for (i, t) in scene.triangles.iter().enumerate() {
             if test.is_masked(i as u32) {
@@ -77,7 +77,7 @@ impl<'a> Cutouts<'a> {
             }
         }
         let tracer = Tracer::new(&scene.positions, &masked, BuildQuality::High);
-        (opaque, Some(Cutouts { test, tracer, ids }))
+        (opaque.into(), Some(Cutouts { test, tracer, ids }))
     }
 
     /// Whether an alpha-tested surface blocks the world-space ray from `origin` along the unit
