@@ -123,6 +123,18 @@ fn ambient(args: &[&str], cache: &Path) -> std::process::Output {
     o
 }
 
+/// `ambient compare --models lambert` with `k_d = 1/π`, `i_a = 1` (the GPU image is `albedo · V_c`)
+/// on `path` with `extra` options: the PSNR against the CPU reference.
+fn lambert_psnr(path: &Path, extra: &[&str], cache: &Path) -> f64 {
+    let json_out = path.with_extension("compare.json");
+    let mut args = vec!["compare", path.to_str().unwrap(), "--models", "lambert", "--ia", "1", "--kd", "0.3183099"];
+    args.extend(["--ka", "0", "--ks", "0", "--json", json_out.to_str().unwrap()]);
+    args.extend(extra);
+    ambient(&args, cache);
+    let v: Value = serde_json::from_slice(&std::fs::read(&json_out).unwrap()).unwrap();
+    v["models"]["lambert"]["psnr"].as_f64().unwrap()
+}
+
 fn srgb_decode(v: u8) -> f32 {
     let c = f32::from(v) / 255.0;
     if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
@@ -335,32 +347,7 @@ fn gpu_albedo_agrees_with_the_cpu_reference_on_a_textured_asset() {
         "images": [{"uri": "checker.png"}],
     });
     let path = write_gltf(dir.path(), "asset", &[floor, wall], extra);
-    let json_out = dir.path().join("c.json");
-    ambient(
-        &[
-            "compare",
-            path.to_str().unwrap(),
-            "--models",
-            "lambert",
-            "--ia",
-            "1",
-            "--kd",
-            "0.3183099",
-            "--ka",
-            "0",
-            "--ks",
-            "0",
-            "--size",
-            "160x90",
-            "--max-edge",
-            "0.1",
-            "--json",
-            json_out.to_str().unwrap(),
-        ],
-        cache.path(),
-    );
-    let v: Value = serde_json::from_slice(&std::fs::read(&json_out).unwrap()).unwrap();
-    let psnr = v["models"]["lambert"]["psnr"].as_f64().unwrap();
+    let psnr = lambert_psnr(&path, &["--size", "160x90", "--max-edge", "0.1"], cache.path());
     eprintln!("textured asset: GPU vs CPU reference {psnr:.1} dB");
     assert!(psnr >= 30.0, "GPU vs CPU reference on the textured asset: {psnr:.1} dB");
 }
@@ -420,37 +407,9 @@ fn blended_and_masked_surfaces_agree_with_the_reference() {
         "images": [{"uri": "holes.png"}],
     });
     let path = write_gltf(dir.path(), "blend", &[wall, pane, masked], extra);
-    let json_out = dir.path().join("c.json");
     let cache = tempfile::tempdir().unwrap();
-    ambient(
-        &[
-            "compare",
-            path.to_str().unwrap(),
-            "--models",
-            "lambert",
-            "--ia",
-            "1",
-            "--kd",
-            "0.3183099",
-            "--ka",
-            "0",
-            "--ks",
-            "0",
-            "--eye",
-            "0,0,3",
-            "--target",
-            "0,0,0",
-            "--size",
-            "96x96",
-            "--max-edge",
-            "0.05",
-            "--json",
-            json_out.to_str().unwrap(),
-        ],
-        cache.path(),
-    );
-    let v: Value = serde_json::from_slice(&std::fs::read(&json_out).unwrap()).unwrap();
-    let psnr = v["models"]["lambert"]["psnr"].as_f64().unwrap();
+    let view = ["--eye", "0,0,3", "--target", "0,0,0", "--size", "96x96", "--max-edge", "0.05"];
+    let psnr = lambert_psnr(&path, &view, cache.path());
     eprintln!("BLEND and MASK: GPU vs CPU reference {psnr:.1} dB");
     assert!(psnr >= 30.0, "GPU vs CPU reference with BLEND and MASK surfaces: {psnr:.1} dB");
 }
