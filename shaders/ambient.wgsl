@@ -41,6 +41,9 @@ struct Globals {
     cone_w: f32,
     _pad2: u32,
     flat_color: vec4<f32>,
+    // (n+1)η of the current n against N·V (ambient_core::caps::HorizonTable): 65 values four to a
+    // vec4, then 1/X in horizon[16].y.
+    horizon: array<vec4<f32>, 17>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -69,10 +72,13 @@ struct VertexIn {
     @location(1) normal: vec3<f32>,
     @location(2) color: vec4<f32>,
     @location(3) bent: vec3<f32>,
-    // (V_u, V_c, cos α)
-    @location(4) visibility: vec3<f32>,
+    // (V_u, V_c, cos α, s): s the two-cap model's mix
+    @location(4) visibility: vec4<f32>,
     // (TEXCOORD_0, TEXCOORD_1)
     @location(5) uv: vec4<f32>,
+    // The two-cap model's caps: (axis, cos aperture) each.
+    @location(6) cap1: vec4<f32>,
+    @location(7) cap2: vec4<f32>,
 };
 
 // The varyings packed four to a location (world + V_u, normal + V_c, bent + cos α): on llvmpipe the
@@ -87,6 +93,8 @@ struct VertexOut {
     @location(3) bent_ca: vec4<f32>,
     // The base-colour texture's coordinate, transformed (affine, so exact per vertex).
     @location(4) uv: vec2<f32>,
+    // The second cap (axis, aperture α₂) for phong-caps, the mix s in .w for the caps-mix view.
+    @location(5) cap2: vec4<f32>,
 };
 
 @vertex
@@ -100,6 +108,19 @@ fn vs_main(v: VertexIn) -> VertexOut {
     let coords = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
     let uv = vec2<f32>(dot(surface.row0.xyz, vec3<f32>(coords, 1.0)), dot(surface.row1.xyz, vec3<f32>(coords, 1.0)));
     out.uv = uv;
+    out.cap2 = vec4<f32>(v.cap2.xyz, v.visibility.w);
+    if MODEL == MODEL_PHONG_CAPS {
+        // phong-caps reads neither V_u nor the bent normal: their locations carry the mix s and
+        // cap 1 (axis, aperture as an angle, computed per vertex rather than per fragment), and
+        // cap 2 rides in the colour's location where the mesh has no vertex colours (each location
+        // a fragment reads costs setup on llvmpipe).
+        out.world_vu.w = v.visibility.w;
+        out.bent_ca = vec4<f32>(v.cap1.xyz, acos(clamp(v.cap1.w, 0.0, 1.0)));
+        out.cap2 = vec4<f32>(v.cap2.xyz, acos(clamp(v.cap2.w, 0.0, 1.0)));
+        if !VERTEX_COLOR {
+            out.color = out.cap2;
+        }
+    }
     if UV_SLOT == 1u {
         out.world_vu = vec4<f32>(uv, 0.0, out.world_vu.w);
     } else if UV_SLOT == 2u {
@@ -181,7 +202,45 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
         let alpha = acos(clamp(s.cos_alpha, 0.0, 1.0));
         cone_s = cone_lut_g_w(cone_lut, lut_sampler, delta, alpha, globals.cone_w, cone_params) / (globals.n + 1.0);
     }
+    if MODEL == MODEL_PHONG_CAPS {
+        cone_s = two_caps(f, s, view, normal);
+    }
+    if MODEL == MODEL_CAPS_MIX {
+        s.v_u = f.cap2.w;
+    }
     return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
+}
+
+// (n+1)η(θ, n) from the horizon table (ambient_core::caps::HorizonTable::sample, same arithmetic).
+fn horizon_g(n_dot_v: f32) -> f32 {
+    let q = 1.0 - sqrt(max(1.0 - clamp(n_dot_v, 0.0, 1.0) * globals.horizon[16].y, 0.0));
+    let p = q * 64.0;
+    let i = min(u32(p), 63u);
+    let t = p - f32(i);
+    let j = i + 1u;
+    return mix(globals.horizon[i / 4u][i % 4u], globals.horizon[j / 4u][j % 4u], t);
+}
+
+// The two-cap specular term S (ambient_core::caps): with the weights of the mix s,
+// clamp(w₁ g₁ + w₂ g₂ + w_h (n+1)η, 0, (n+1)η) / (n + 1), g_k the lobe over cap k mirrored about N.
+// The apertures arrive as angles (vs_main), (n+1)η from the per-frame horizon table.
+fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32 {
+    var cap2 = f.cap2;
+    if !VERTEX_COLOR {
+        cap2 = f.color;
+    }
+    let mix_s = clamp(f.world_vu.w, 0.0, 2.0);
+    let w1 = min(mix_s, 1.0);
+    let axis1 = normalize(f.bent_ca.xyz);
+    let axis2 = normalize(cap2.xyz);
+    let mirrored1 = 2.0 * dot(normal, axis1) * normal - axis1;
+    let mirrored2 = 2.0 * dot(normal, axis2) * normal - axis2;
+    let delta1 = acos(clamp(dot(view, mirrored1), -1.0, 1.0));
+    let delta2 = acos(clamp(dot(view, mirrored2), -1.0, 1.0));
+    let g1 = cone_lut_g_w(cone_lut, lut_sampler, delta1, f.bent_ca.w, globals.cone_w, cone_params);
+    let g2 = cone_lut_g_w(cone_lut, lut_sampler, delta2, cap2.w, globals.cone_w, cone_params);
+    let gh = horizon_g(s.n_dot_v);
+    return clamp(w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh, 0.0, gh) / (globals.n + 1.0);
 }
 
 // The benchmark's honest baseline: what a lit renderer pays for anyway — the interpolated world

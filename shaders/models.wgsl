@@ -93,7 +93,8 @@ fn view_angle(n_dot_v: f32) -> f32 {
     return acos(clamp(n_dot_v, 0.0, 1.0));
 }
 
-// Every model and debug view; `eta` is η(θ, n) and `cone_s` is S(δ, α, n) for this fragment.
+// Every model and debug view; `eta` is η(θ, n) and `cone_s` is the specular term over the cone
+// (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this fragment.
 fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32> {
     switch model {
         case MODEL_TRADITIONAL: { return model_traditional(s, m); }
@@ -102,6 +103,7 @@ fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32
         case MODEL_PHONG_CONE: { return model_phong_cone(s, m, cone_s); }
         case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m); }
         case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta); }
+        case MODEL_PHONG_CAPS: { return model_phong_cone(s, m, cone_s); }
         case MODEL_V_U: { return vec3<f32>(s.v_u); }
         case MODEL_V_C: { return vec3<f32>(s.v_c); }
         case MODEL_BENT_NORMAL: { return 0.5 * (s.bent + 1.0); }
@@ -109,6 +111,8 @@ fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32
         case MODEL_ETA: { return vec3<f32>(eta * (m.n + 1.0)); }
         case MODEL_N_DOT_V: { return vec3<f32>(clamp(s.n_dot_v, 0.0, 1.0)); }
         case MODEL_ALBEDO: { return s.albedo; }
+        // The mix s arrives in v_u (ambient.wgsl puts it there for this view), shown as s / 2.
+        case MODEL_CAPS_MIX: { return vec3<f32>(0.5 * s.v_u); }
         default: { return vec3<f32>(1.0, 0.0, 1.0); }
     }
 }

@@ -10,7 +10,8 @@ use ambient_bake::gltf_write::GltfBuilder;
 use ambient_bake::shapes;
 use glam::{DVec3, Vec3};
 
-const HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha";
+const HEADER: &str =
+    "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix";
 
 fn ambient(cache: &Path, args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_ambient"))
@@ -48,6 +49,8 @@ struct Row {
     v_c: f64,
     b: DVec3,
     cos_alpha: f64,
+    caps: [(DVec3, f64); 2],
+    mix: f64,
 }
 
 fn parse_csv(path: &Path) -> Vec<Row> {
@@ -57,7 +60,7 @@ fn parse_csv(path: &Path) -> Vec<Row> {
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 16, "{l}");
+            assert_eq!(f.len(), 25, "{l}");
             let x = |i: usize| f[i].parse::<f64>().unwrap();
             Row {
                 node: f[0].parse().unwrap(),
@@ -67,6 +70,8 @@ fn parse_csv(path: &Path) -> Vec<Row> {
                 v_c: x(11),
                 b: DVec3::new(x(12), x(13), x(14)),
                 cos_alpha: x(15),
+                caps: [0, 4].map(|k| (DVec3::new(x(16 + k), x(17 + k), x(18 + k)), x(19 + k))),
+                mix: x(24),
             }
         })
         .collect()
@@ -154,6 +159,18 @@ fn csv_agrees_with_an_independent_monte_carlo_reference_without_bias() {
         assert!((r.v_c - vc).abs() <= tol(se_c, se_bc), "V_c at {}: bake {} vs reference {vc} ± {se_c}", r.p, r.v_c);
         assert!((r.cos_alpha - (1.0 - r.v_u)).abs() < 1e-6);
         assert!((r.b.length() - 1.0).abs() < 1e-5 && r.b.dot(r.n) > 0.0, "bent normal {} at {}", r.b, r.p);
+        // The caps: unit axes in the hemisphere (means of unblocked or blocked directions), cos
+        // apertures and the mix in range; the first family's cap 1 is the cone, its cap 2 has
+        // the blocked set's solid angle (cos α_o = V_u).
+        for (axis, cos_a) in r.caps {
+            assert!((axis.length() - 1.0).abs() < 1e-5 && axis.dot(r.n) >= -1e-5, "cap axis {axis} at {}", r.p);
+            assert!((0.0..=1.0).contains(&cos_a), "cap aperture {cos_a} at {}", r.p);
+        }
+        assert!((0.0..=2.0).contains(&r.mix), "mix {} at {}", r.mix, r.p);
+        if r.mix < 1.0 {
+            assert!((r.caps[0].0 - r.b).length() < 1e-5 && (r.caps[0].1 - r.cos_alpha).abs() < 1e-6);
+            assert!((r.caps[1].1 - r.v_u).abs() < 1e-6, "occluder aperture at {}", r.p);
+        }
         du.push(r.v_u - vu);
         dc.push(r.v_c - vc);
         occluded += (vu < 0.95) as usize;
@@ -344,17 +361,19 @@ fn npz_is_read_by_numpy_and_equals_the_csv() {
 import sys, csv, numpy as np
 z = np.load(sys.argv[1])
 want = {"position": ("<f4", 2), "normal": ("<f4", 2), "bent": ("<f4", 2), "v_u": ("<f4", 1), "v_c": ("<f4", 1),
-        "cos_alpha": ("<f4", 1), "node": ("<u4", 1), "mesh": ("<u4", 1), "primitive": ("<u4", 1), "vertex": ("<u4", 1)}
+        "cos_alpha": ("<f4", 1), "cap1": ("<f4", 2), "cap2": ("<f4", 2), "mix": ("<f4", 1), "node": ("<u4", 1), "mesh": ("<u4", 1), "primitive": ("<u4", 1), "vertex": ("<u4", 1)}
 assert sorted(z.files) == sorted(want), z.files
 rows = list(csv.DictReader(open(sys.argv[2])))
 for k, (dtype, dims) in want.items():
     assert z[k].dtype.str == dtype and z[k].ndim == dims and z[k].shape[0] == len(rows), (k, z[k].dtype, z[k].shape)
-cols = {"position": ("px", "py", "pz"), "normal": ("nx", "ny", "nz"), "bent": ("bx", "by", "bz")}
+cols = {"position": ("px", "py", "pz"), "normal": ("nx", "ny", "nz"), "bent": ("bx", "by", "bz"),
+        "cap1": ("c1x", "c1y", "c1z", "c1_cos"), "cap2": ("c2x", "c2y", "c2z", "c2_cos")}
 for i, r in enumerate(rows):
     for k, names in cols.items():
         assert all(np.float32(r[c]) == z[k][i][j] for j, c in enumerate(names)), (i, k)
     for k in ("v_u", "v_c", "cos_alpha"):
         assert np.float32(r[k]) == z[k][i], (i, k)
+    assert np.float32(r["mix"]) == z["mix"][i], (i, "mix")
     for k in ("node", "mesh", "primitive", "vertex"):
         assert int(r[k]) == int(z[k][i]), (i, k)
 print(len(rows), "rows equal")

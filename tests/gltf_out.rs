@@ -160,7 +160,12 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
         let (node, vertex) = (f[col("node")].parse::<usize>().unwrap(), f[col("vertex")].parse::<usize>().unwrap());
         let mesh = doc["nodes"][node]["mesh"].as_u64().unwrap() as usize;
         let attrs = &doc["meshes"][mesh]["primitives"][0]["attributes"];
-        for (attr, name) in [("_AMBIENT_VU", "v_u"), ("_AMBIENT_VC", "v_c"), ("_AMBIENT_COS_ALPHA", "cos_alpha")] {
+        for (attr, name) in [
+            ("_AMBIENT_VU", "v_u"),
+            ("_AMBIENT_VC", "v_c"),
+            ("_AMBIENT_COS_ALPHA", "cos_alpha"),
+            ("_AMBIENT_CAPS_MIX", "mix"),
+        ] {
             let v = floats(&doc, &bin, attrs[attr].as_u64().unwrap())[vertex];
             assert_eq!(v, f[col(name)].parse::<f32>().unwrap(), "node {node} vertex {vertex} {attr}");
         }

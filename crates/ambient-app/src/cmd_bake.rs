@@ -102,14 +102,15 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     /// Write the input scene with the bake as vertex attributes (_AMBIENT_VU, _AMBIENT_VC,
-    /// _AMBIENT_BENT, _AMBIENT_COS_ALPHA) and a grey colour, as OUT.glb or OUT.gltf (+ OUT.bin).
+    /// _AMBIENT_BENT, _AMBIENT_COS_ALPHA, _AMBIENT_CAP1, _AMBIENT_CAP2, _AMBIENT_CAPS_MIX) and a
+    /// grey colour, as OUT.glb or OUT.gltf (+ OUT.bin).
     #[arg(long, value_name = "OUT")]
     gltf_out: Option<PathBuf>,
     /// The colour written with --gltf-out: COLOR_0 (or the next free COLOR_n) as V_c or V_u grey.
     #[arg(long, value_enum, default_value_t = GltfColor::VC)]
     gltf_color: GltfColor,
     /// Write the bake as a NumPy archive (numpy.load): position, normal, v_u, v_c, bent,
-    /// cos_alpha, node, mesh, primitive, vertex, in the CSV's row order.
+    /// cos_alpha, cap1, cap2, mix, node, mesh, primitive, vertex, in the CSV's row order.
     #[arg(long, value_name = "FILE")]
     npz: Option<PathBuf>,
     /// Print counts, timings, ray throughput and the distributions of V_u and V_c.
@@ -271,7 +272,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 }
 
 /// The CSV header (the column order is part of the interface).
-pub const CSV_HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha";
+pub const CSV_HEADER: &str =
+    "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix";
 
 fn write_csv(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
     Ok(ambient_core::atomic::write_with(path, |w| write_rows(w, scene, bake))?)
@@ -288,7 +290,7 @@ fn write_rows(w: &mut dyn std::io::Write, scene: &Scene, bake: &Bake) -> std::io
             // `{}` on f32 prints the shortest text that reads back to the same value.
             let _ = write!(
                 line,
-                "{},{},{},{k},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{k},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
                 inst.node,
                 inst.mesh,
                 inst.primitive,
@@ -303,7 +305,16 @@ fn write_rows(w: &mut dyn std::io::Write, scene: &Scene, bake: &Bake) -> std::io
                 b.bent[0],
                 b.bent[1],
                 b.bent[2],
-                b.cos_alpha
+                b.cos_alpha,
+                b.caps[0][0],
+                b.caps[0][1],
+                b.caps[0][2],
+                b.caps[0][3],
+                b.caps[1][0],
+                b.caps[1][1],
+                b.caps[1][2],
+                b.caps[1][3],
+                b.mix
             );
             writeln!(w, "{line}")?;
         }

@@ -117,7 +117,7 @@ fn write(path: &Path, kind: images::Kind, image: &ReferenceImage, exposure: f32,
 }
 
 /// Render each model on the GPU and the ground truth on the CPU; report RMSE and PSNR per model.
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub struct CompareArgs {
     /// The scene: a .gltf or .glb file. Default: the embedded scene.
     scene: Option<PathBuf>,
@@ -150,10 +150,25 @@ pub struct CompareArgs {
     /// exponent, side by side and labelled (the heat map of --images: black 0, white ≥ 0.1).
     #[arg(long, value_name = "FILE")]
     error_figure: Option<PathBuf>,
+    /// Which terms are scored: `all` (the material as given), `specular` (--ka 0 --kd 0: the
+    /// specular term alone, and only the models that have one), `diffuse` (--ks 0).
+    #[arg(long, value_enum, default_value_t = Terms::All)]
+    terms: Terms,
     #[command(flatten)]
     view: ViewArgs,
     #[command(flatten)]
     bake: BakeArgs,
+}
+
+/// The terms `compare` scores.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Terms {
+    /// Every term of the material.
+    All,
+    /// The specular term alone (`k_a = k_d = 0`), for the models that have one.
+    Specular,
+    /// The diffuse and ambient terms alone (`k_s = 0`).
+    Diffuse,
 }
 
 /// Whether a model's image depends on the Phong exponent.
@@ -165,6 +180,23 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     if let Some(m) = args.models.iter().find(|m| !reference::supports(**m)) {
         bail!("--models: {m} has no reference (use the reflection models, v-u or v-c)");
     }
+    let mut base_view = args.view.clone();
+    let mut models = args.models.clone();
+    match args.terms {
+        Terms::All => {}
+        Terms::Specular => {
+            (base_view.ka, base_view.kd) = (0.0, 0.0);
+            models.retain(|m| Model::SPECULAR.contains(m));
+            if models.is_empty() {
+                bail!(
+                    "--terms specular: none of --models has a specular term ({})",
+                    Model::SPECULAR.map(Model::name).join(", ")
+                );
+            }
+        }
+        Terms::Diffuse => base_view.ks = 0.0,
+    }
+    let args = &CompareArgs { models, view: base_view, ..args.clone() };
     let exponents = if args.exponents.is_empty() { vec![args.view.n] } else { args.exponents.clone() };
     if let Some(n) = exponents.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         bail!("--exponents: {n} must be finite and >= 0");

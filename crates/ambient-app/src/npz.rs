@@ -1,7 +1,8 @@
 //! `ambient bake --npz FILE`: the bake as a NumPy archive, for Python users (`numpy.load(FILE)`).
 //!
-//! One `.npy` array per quantity — `position`, `normal`, `bent` (N × 3 float32), `v_u`, `v_c`,
-//! `cos_alpha` (N float32), `node`, `mesh`, `primitive`, `vertex` (N uint32) — in the CSV's row
+//! One `.npy` array per quantity — `position`, `normal`, `bent` (N × 3 float32), `cap1`, `cap2`
+//! (N × 4 float32: axis, cos aperture), `v_u`, `v_c`, `cos_alpha`, `mix` (N float32), `node`,
+//! `mesh`, `primitive`, `vertex` (N uint32) — in the CSV's row
 //! order: the vertices of each primitive instance in accessor order. The `.npy` encoding is the
 //! `npyz` crate's; the archive is a stored (uncompressed) zip, as `numpy.savez` writes, built by the
 //! `zip` crate in memory and written atomically.
@@ -27,13 +28,17 @@ pub fn write(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
     let vec3 = |f: &dyn Fn(usize) -> [f32; 3]| rows.iter().flat_map(|(i, _)| f(*i)).collect::<Vec<f32>>();
     let scalar = |f: &dyn Fn(usize) -> f32| rows.iter().map(|(i, _)| f(*i)).collect::<Vec<f32>>();
     let id = |k: usize| rows.iter().map(|(_, ids)| ids[k]).collect::<Vec<u32>>();
-    let floats: [(&str, Vec<f32>, &[u64]); 6] = [
+    let vec4 = |f: &dyn Fn(usize) -> [f32; 4]| rows.iter().flat_map(|(i, _)| f(*i)).collect::<Vec<f32>>();
+    let floats: [(&str, Vec<f32>, &[u64]); 9] = [
         ("position", vec3(&|i| scene.positions[i].to_array()), &[n, 3]),
         ("normal", vec3(&|i| scene.normals[i].to_array()), &[n, 3]),
         ("v_u", scalar(&|i| bake.vertices[i].v_u), &[n]),
         ("v_c", scalar(&|i| bake.vertices[i].v_c), &[n]),
         ("bent", vec3(&|i| bake.vertices[i].bent), &[n, 3]),
         ("cos_alpha", scalar(&|i| bake.vertices[i].cos_alpha), &[n]),
+        ("cap1", vec4(&|i| bake.vertices[i].caps[0]), &[n, 4]),
+        ("cap2", vec4(&|i| bake.vertices[i].caps[1]), &[n, 4]),
+        ("mix", scalar(&|i| bake.vertices[i].mix), &[n]),
     ];
     let mut zip = zip::ZipWriter::new(Cursor::new(Vec::new()));
     let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);

@@ -9,6 +9,8 @@
 //!   `1 / (K_c p_c + K_u p_u)` (the balance heuristic over the two densities, bounded weights);
 //! * `cos α = 1 − V_u`, so that the cap `C(B, α)` has the solid angle of `Π`. (Other tools use
 //!   `√(1 − V_c)`; this one does not.)
+//! * the two-cap specular model's caps and mix are fitted to the same unblocked directions
+//!   ([`crate::specular_fit`]).
 //!
 //! A vertex whose directions are all blocked has no mean unblocked direction; its `B` is `N`.
 //!
@@ -204,7 +206,8 @@ pub fn bake(
     let occluders = Occluders::new(scene, settings);
     let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
     let start = Instant::now();
-    let vertices = bake_vertices(scene, settings, &occluders, &all, progress)?;
+    let mut vertices = bake_vertices(scene, settings, &occluders, &all, progress)?;
+    crate::specular_fit::settle(&scene.triangles, &mut vertices);
     Ok(Bake { vertices, stats: stats(scene, settings, &occluders.tracer, start) })
 }
 
@@ -268,9 +271,11 @@ fn trace_vertices(
         if cancelled.load(Ordering::Relaxed) {
             return;
         }
+        // The unblocked directions of one vertex, for the two-cap fit (reused across the chunk).
+        let mut free = Vec::with_capacity((kc + ku) as usize);
         for (v, &i) in out.iter_mut().zip(ids) {
             let at = (scene.positions[i as usize], scene.normals[i as usize]);
-            *v = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, kc, ku);
+            *v = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, (kc, ku), &mut free);
         }
         let d = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
         if !progress(d, n) {
@@ -291,8 +296,8 @@ fn bake_vertex(
     index: u64,
     offset: f32,
     tmax: f32,
-    kc: u32,
-    ku: u32,
+    (kc, ku): (u32, u32),
+    free: &mut Vec<(Vec3, f32)>,
 ) -> BakedVertex {
     let (t, b) = basis(n);
     let to_world = |d: DVec3| (t.as_dvec3() * d.x + b.as_dvec3() * d.y + n.as_dvec3() * d.z).normalize();
@@ -301,13 +306,14 @@ fn bake_vertex(
     // Back-face hits this close are the ray leaving a surface through the origin (see `Tracer::occluded`).
     let near = 2.0 * offset;
     let mut bundle = Bundle::hemisphere(origin, normal);
-    let mut batch = [(DVec3::ZERO, 0.0f64); BUNDLE];
+    let mut batch = [(DVec3::ZERO, DVec3::ZERO); BUNDLE];
     let mut bent = DVec3::ZERO;
+    free.clear();
     // Balance-heuristic weight of an unblocked direction at cos θ = z for the bent-normal sum.
     let weight = |z: f64| 1.0 / (f64::from(kc) * z / PI + f64::from(ku) / (2.0 * PI));
-    let mut estimate = |k: u32, salt: u64, dir: fn((f64, f64)) -> DVec3, bent: &mut DVec3| {
+    let mut estimate = |k: u32, salt: u64, dir: fn((f64, f64)) -> DVec3, bent: &mut DVec3, free: &mut Vec<_>| {
         let s = shift(mix(index.wrapping_mul(2).wrapping_add(salt)));
-        let mut free = 0u32;
+        let mut count = 0u32;
         let mut j = 0;
         while j < k {
             // Up to 64 rays at a time share one traversal of the BVH.
@@ -316,28 +322,43 @@ fn bake_vertex(
             for (i, slot) in batch.iter_mut().take(m).enumerate() {
                 let local = dir(lattice(j + i as u32, k, s));
                 let d = to_world(local);
-                *slot = (d, local.z);
+                *slot = (d, local);
                 bundle.push(Vec3A::from(d.as_vec3()));
             }
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
-            for (i, (d, z)) in batch.iter().take(m).enumerate() {
+            for (i, (d, local)) in batch.iter().take(m).enumerate() {
                 let cut = |c: &crate::alpha::Cutouts<'_>| {
                     let s = tracer.scale();
                     c.blocks(p + n * (offset / s), d.as_vec3(), tmax / s, near / s)
                 };
                 if blocked >> i & 1 == 0 && !cutouts.is_some_and(cut) {
-                    free += 1;
-                    *bent += *d * weight(*z);
+                    count += 1;
+                    let c = weight(local.z);
+                    *bent += *d * c;
+                    free.push((local.as_vec3(), c as f32));
                 }
             }
             j += m as u32;
         }
-        f64::from(free) / f64::from(k)
+        f64::from(count) / f64::from(k)
     };
-    let v_c = estimate(kc, 0, cosine_dir, &mut bent);
-    let v_u = estimate(ku, 1, uniform_dir, &mut bent);
+    let v_c = estimate(kc, 0, cosine_dir, &mut bent, free);
+    let v_u = estimate(ku, 1, uniform_dir, &mut bent, free);
     let bent = bent.try_normalize().map_or(n, |b| b.as_vec3());
-    BakedVertex { v_u: v_u as f32, v_c: v_c as f32, bent: bent.to_array(), cos_alpha: (1.0 - v_u) as f32 }
+    let local_bent = Vec3::new(bent.dot(t), bent.dot(b), bent.dot(n));
+    let fitted = crate::specular_fit::fit(free, local_bent, v_u as f32);
+    let caps = fitted.caps.map(|(a, cos_a)| {
+        let axis = (t * a.x + b * a.y + n * a.z).normalize_or(n);
+        [axis.x, axis.y, axis.z, cos_a]
+    });
+    BakedVertex {
+        v_u: v_u as f32,
+        v_c: v_c as f32,
+        bent: bent.to_array(),
+        cos_alpha: (1.0 - v_u) as f32,
+        caps,
+        mix: fitted.mix,
+    }
 }
 
 /// Counts of `values` in `bins` equal bins over `[0, 1]` (1 falls in the last bin).

@@ -9,7 +9,7 @@
 //! | 16 | key: XXH3-128 of the scene geometry and the resolved bake settings ([`key`]) |
 //! | 4 | rays per vertex |
 //! | 8 | vertex count `n` |
-//! | 24 n | `n` × [`BakedVertex`] (`v_u, v_c, bx, by, bz, cos α` as f32) |
+//! | 60 n | `n` × [`BakedVertex`] (`v_u, v_c, bx, by, bz, cos α`, then per cap `ax, ay, az, cos α_k`, then `s`, as f32) |
 //! | 8 | XXH3-64 of everything before |
 //!
 //! A file that is short, long, fails its checksum, or whose key or vertex count do not match the scene
@@ -23,7 +23,7 @@ use crate::bake::{BakedVertex, ValidSettings};
 use crate::scene::Scene;
 
 /// Bumped whenever the file layout or the bake's algorithm changes what a key maps to.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"AMBBAKE\0";
 const HEADER: usize = 8 + 4 + 16 + 4 + 8;
 const RECORD: usize = std::mem::size_of::<BakedVertex>();
@@ -98,10 +98,9 @@ pub fn encode(key: u128, rays: u32, vertices: &[BakedVertex]) -> Vec<u8> {
     out.extend_from_slice(&key.to_le_bytes());
     out.extend_from_slice(&rays.to_le_bytes());
     out.extend_from_slice(&(vertices.len() as u64).to_le_bytes());
-    for v in vertices {
-        for x in [v.v_u, v.v_c, v.bent[0], v.bent[1], v.bent[2], v.cos_alpha] {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
+    // The record's floats in field order (`BakedVertex` is `repr(C)`, all `f32`), little-endian.
+    for x in bytemuck::cast_slice::<BakedVertex, f32>(vertices) {
+        out.extend_from_slice(&x.to_le_bytes());
     }
     let sum = xxh3_64(&out);
     out.extend_from_slice(&sum.to_le_bytes());
@@ -144,12 +143,21 @@ pub fn decode(path: &Path, bytes: &[u8], key: u128, vertices: usize) -> Result<V
     let out: Vec<BakedVertex> = (0..vertices)
         .map(|i| {
             let o = HEADER + i * RECORD;
-            BakedVertex { v_u: f(o), v_c: f(o + 4), bent: [f(o + 8), f(o + 12), f(o + 16)], cos_alpha: f(o + 20) }
+            BakedVertex {
+                v_u: f(o),
+                v_c: f(o + 4),
+                bent: [f(o + 8), f(o + 12), f(o + 16)],
+                cos_alpha: f(o + 20),
+                caps: [0, 1].map(|k| std::array::from_fn(|j| f(o + 24 + 16 * k + 4 * j))),
+                mix: f(o + 56),
+            }
         })
         .collect();
     if let Some(i) = out.iter().position(|v| {
-        let vals = [v.v_u, v.v_c, v.cos_alpha];
-        !vals.iter().all(|x| (0.0..=1.0).contains(x)) || !v.bent.iter().all(|x| x.is_finite())
+        let vals = [v.v_u, v.v_c, v.cos_alpha, v.caps[0][3], v.caps[1][3]];
+        !vals.iter().all(|x| (0.0..=1.0).contains(x))
+            || !(0.0..=2.0).contains(&v.mix)
+            || !v.bent.iter().chain(&v.caps[0][..3]).chain(&v.caps[1][..3]).all(|x| x.is_finite())
     }) {
         return Err(corrupt(format!("vertex {i} holds values out of range")));
     }
@@ -284,7 +292,14 @@ mod tests {
         (0..10)
             .map(|i| {
                 let x = i as f32 / 10.0;
-                BakedVertex { v_u: x, v_c: x * x, bent: [0.0, 1.0, 0.0], cos_alpha: 1.0 - x }
+                BakedVertex {
+                    v_u: x,
+                    v_c: x * x,
+                    bent: [0.0, 1.0, 0.0],
+                    cos_alpha: 1.0 - x,
+                    caps: [[0.0, 1.0, 0.0, 1.0 - x], [0.0, 0.0, 1.0, x]],
+                    mix: 2.0 * x,
+                }
             })
             .collect()
     }

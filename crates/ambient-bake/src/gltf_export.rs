@@ -5,8 +5,9 @@
 //! scenes, the node hierarchy — passes through untouched. What changes:
 //!
 //! * every triangle primitive that was baked gets the vertex attributes `_AMBIENT_VU`,
-//!   `_AMBIENT_VC`, `_AMBIENT_COS_ALPHA` (SCALAR float) and `_AMBIENT_BENT` (VEC3 float, unit, in the
-//!   mesh's own space), the values of the CSV in accessor order, and a colour engines show without
+//!   `_AMBIENT_VC`, `_AMBIENT_COS_ALPHA`, `_AMBIENT_CAPS_MIX` (SCALAR float), `_AMBIENT_BENT` (VEC3
+//!   float, unit, in the mesh's own space), `_AMBIENT_CAP1` and `_AMBIENT_CAP2` (VEC4 float: unit
+//!   axis in the mesh's own space, cos aperture), the values of the CSV in accessor order, and a colour engines show without
 //!   custom code: `COLOR_0` (or the next free `COLOR_n`) = the grey `V_c` (or `V_u`);
 //! * a mesh that several nodes use is copied, so that each instance carries its own bake;
 //! * all buffers become one (the `.glb`'s BIN chunk, or a sibling `.bin`), and images referenced by
@@ -82,7 +83,11 @@ fn push(doc: &mut Value, key: &str, item: Value) -> usize {
 fn push_attribute(doc: &mut Value, bin: &mut Vec<u8>, values: &[f32], dims: usize) -> usize {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     let view = push_view(doc, bin, &bytes, Some(34962));
-    let ty = if dims == 3 { "VEC3" } else { "SCALAR" };
+    let ty = match dims {
+        3 => "VEC3",
+        4 => "VEC4",
+        _ => "SCALAR",
+    };
     push(doc, "accessors", json!({"bufferView": view, "componentType": 5126, "count": values.len() / dims, "type": ty}))
 }
 
@@ -241,17 +246,27 @@ pub fn export_bytes(
         let vu: Vec<f32> = vs.iter().map(|v| v.v_u).collect();
         let vc: Vec<f32> = vs.iter().map(|v| v.v_c).collect();
         let ca: Vec<f32> = vs.iter().map(|v| v.cos_alpha).collect();
-        let bent: Vec<f32> = vs
-            .iter()
-            .flat_map(|v| {
-                let b = Vec3::from(v.bent);
-                (back * b).try_normalize().unwrap_or(b).to_array()
-            })
-            .collect();
+        let mix: Vec<f32> = vs.iter().map(|v| v.mix).collect();
+        let to_mesh = |d: [f32; 3]| {
+            let b = Vec3::from(d);
+            (back * b).try_normalize().unwrap_or(b).to_array()
+        };
+        let bent: Vec<f32> = vs.iter().flat_map(|v| to_mesh(v.bent)).collect();
+        let cap = |k: usize| -> Vec<f32> {
+            vs.iter()
+                .flat_map(|v| {
+                    let [x, y, z] = to_mesh([v.caps[k][0], v.caps[k][1], v.caps[k][2]]);
+                    [x, y, z, v.caps[k][3]]
+                })
+                .collect()
+        };
         let a_vu = push_attribute(&mut doc, &mut bin, &vu, 1);
         let a_vc = push_attribute(&mut doc, &mut bin, &vc, 1);
         let a_ca = push_attribute(&mut doc, &mut bin, &ca, 1);
+        let a_mix = push_attribute(&mut doc, &mut bin, &mix, 1);
         let a_b = push_attribute(&mut doc, &mut bin, &bent, 3);
+        let a_c1 = push_attribute(&mut doc, &mut bin, &cap(0), 4);
+        let a_c2 = push_attribute(&mut doc, &mut bin, &cap(1), 4);
         let grey = match color {
             ColorMode::VC => Some(&vc),
             ColorMode::VU => Some(&vu),
@@ -266,6 +281,9 @@ pub fn export_bytes(
         attrs["_AMBIENT_VC"] = json!(a_vc);
         attrs["_AMBIENT_COS_ALPHA"] = json!(a_ca);
         attrs["_AMBIENT_BENT"] = json!(a_b);
+        attrs["_AMBIENT_CAPS_MIX"] = json!(a_mix);
+        attrs["_AMBIENT_CAP1"] = json!(a_c1);
+        attrs["_AMBIENT_CAP2"] = json!(a_c2);
         if let Some(a) = a_col {
             let k = (0..).find(|k| attrs.get(format!("COLOR_{k}")).is_none()).unwrap_or(0);
             attrs[format!("COLOR_{k}")] = json!(a);

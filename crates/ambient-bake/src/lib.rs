@@ -23,6 +23,7 @@ pub mod asset_files;
 pub mod gltf_export;
 pub mod gltf_load;
 pub mod gltf_write;
+pub mod occlusion_scenes;
 pub mod scene;
 pub mod scenes;
 
@@ -34,6 +35,7 @@ pub mod reference;
 pub mod refine;
 pub mod robust;
 pub mod sampling;
+pub mod specular_fit;
 pub mod subdivide;
 pub mod textured;
 pub mod trace;

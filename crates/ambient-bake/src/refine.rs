@@ -324,6 +324,7 @@ pub fn bake_refined(
         }
     }
     let out = current.unwrap_or(scene);
+    crate::specular_fit::settle(&out.triangles, &mut bake.vertices);
     // `bake.stats` stays that of the first pass (its rays and time); `stats` tells the rest.
     stats.vertices_after = out.vertex_count();
     Ok((out, bake, outcome, stats))

@@ -3,8 +3,8 @@
 //! field by field — so a change of the layout is a compile error on both sides, not a silent
 //! reinterpretation of positional floats.
 
-/// The baked data of one vertex (docs/design.md §1). `#[repr(C)]` and plain `f32`s: six floats,
-/// the cache file's record.
+/// The baked data of one vertex (docs/design.md §1, §5). `#[repr(C)]` and plain `f32`s: fifteen
+/// floats, the cache file's record.
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct BakedVertex {
@@ -16,25 +16,33 @@ pub struct BakedVertex {
     pub bent: [f32; 3],
     /// Aperture of the unblocked cone, `cos α = 1 − V_u`.
     pub cos_alpha: f32,
+    /// The two-cap specular model's caps (`ambient_core::caps`), each `(axis (unit, world space),
+    /// cos aperture)`, fitted at bake time.
+    pub caps: [[f32; 4]; 2],
+    /// The two-cap model's mix `s ∈ [0, 2]`, which sets the caps' weights
+    /// ([`crate::caps::weights`]).
+    pub mix: f32,
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Six tightly packed floats in the order the cache file documents.
+    /// Fifteen tightly packed floats in the order the cache file documents.
     #[test]
-    fn layout_is_six_floats_in_order() {
+    fn layout_is_fifteen_floats_in_order() {
         use std::mem::offset_of;
-        assert_eq!(std::mem::size_of::<BakedVertex>(), 24);
+        assert_eq!(std::mem::size_of::<BakedVertex>(), 60);
         assert_eq!(
             [
                 offset_of!(BakedVertex, v_u),
                 offset_of!(BakedVertex, v_c),
                 offset_of!(BakedVertex, bent),
-                offset_of!(BakedVertex, cos_alpha)
+                offset_of!(BakedVertex, cos_alpha),
+                offset_of!(BakedVertex, caps),
+                offset_of!(BakedVertex, mix)
             ],
-            [0, 4, 8, 20]
+            [0, 4, 8, 20, 24, 56]
         );
     }
 }

@@ -62,6 +62,7 @@ pub mod atomic;
 pub mod baked;
 pub mod budget;
 pub mod camera;
+pub mod caps;
 pub mod cone;
 pub mod cone_lut;
 pub mod eta;

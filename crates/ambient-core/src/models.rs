@@ -53,6 +53,11 @@ pub enum Model {
     /// The industry heuristic: [`Model::Phong`] with η scaled by Lagarde's specular occlusion of
     /// `V_c` ([`crate::cone::lagarde_specular_occlusion`]).
     PhongLagarde = 5,
+    /// Beyond the paper (docs/design.md §5): diffuse as [`Model::Phong`]; specular over a per-vertex
+    /// combination of two caps — the unblocked cone and the hemisphere minus an occluder cap, or
+    /// two unblocked caps — chosen and weighted at bake time ([`crate::caps`]). The recommended
+    /// specular model.
+    PhongCaps = 6,
     /// Debug: `V_u` as grey.
     VU = 16,
     /// Debug: `V_c` as grey.
@@ -67,17 +72,21 @@ pub enum Model {
     NDotV = 21,
     /// Debug: the surface's albedo (base colour × texture × vertex colour), as is.
     Albedo = 22,
+    /// Debug: the two-cap model's mix `s / 2` as grey (0: hemisphere minus the occluder cap, ½: the
+    /// cone, 1: two unblocked caps).
+    CapsMix = 23,
 }
 
 impl Model {
     /// Every model and debug view, in the order the CLI and the viewer list them.
-    pub const ALL: [Model; 13] = [
+    pub const ALL: [Model; 15] = [
         Model::Traditional,
         Model::Lambert,
         Model::LambertCone,
         Model::Phong,
         Model::PhongLagarde,
         Model::PhongCone,
+        Model::PhongCaps,
         Model::VU,
         Model::VC,
         Model::BentNormal,
@@ -85,11 +94,22 @@ impl Model {
         Model::Eta,
         Model::NDotV,
         Model::Albedo,
+        Model::CapsMix,
     ];
 
     /// The reflection models (not the debug views): the paper's three and the cone models.
-    pub const REFLECTION: [Model; 6] =
-        [Model::Traditional, Model::Lambert, Model::LambertCone, Model::Phong, Model::PhongLagarde, Model::PhongCone];
+    pub const REFLECTION: [Model; 7] = [
+        Model::Traditional,
+        Model::Lambert,
+        Model::LambertCone,
+        Model::Phong,
+        Model::PhongLagarde,
+        Model::PhongCone,
+        Model::PhongCaps,
+    ];
+
+    /// The models with a specular term (what `compare --terms specular` scores).
+    pub const SPECULAR: [Model; 4] = [Model::Phong, Model::PhongLagarde, Model::PhongCone, Model::PhongCaps];
 
     /// The paper's three models.
     pub const PAPER: [Model; 3] = [Model::Traditional, Model::Lambert, Model::Phong];
@@ -99,7 +119,7 @@ impl Model {
     pub fn ground_truth(self) -> Model {
         match self {
             Model::LambertCone => Model::Lambert,
-            Model::PhongCone | Model::PhongLagarde => Model::Phong,
+            Model::PhongCone | Model::PhongLagarde | Model::PhongCaps => Model::Phong,
             m => m,
         }
     }
@@ -118,6 +138,7 @@ impl Model {
             Model::PhongCone => "phong-cone",
             Model::LambertCone => "lambert-cone",
             Model::PhongLagarde => "phong-lagarde",
+            Model::PhongCaps => "phong-caps",
             Model::VU => "v-u",
             Model::VC => "v-c",
             Model::BentNormal => "bent-normal",
@@ -125,6 +146,7 @@ impl Model {
             Model::Eta => "eta",
             Model::NDotV => "n-dot-v",
             Model::Albedo => "albedo",
+            Model::CapsMix => "caps-mix",
         }
     }
 
@@ -137,6 +159,7 @@ impl Model {
             Model::PhongCone => "Phong, specular over the cone",
             Model::LambertCone => "Lambert from the cone",
             Model::PhongLagarde => "Phong × Lagarde occlusion",
+            Model::PhongCaps => "Phong, specular over two caps",
             Model::VU => "V_u (unoccluded fraction)",
             Model::VC => "V_c (cosine-weighted visibility)",
             Model::BentNormal => "Bent normal",
@@ -144,17 +167,19 @@ impl Model {
             Model::Eta => "(n+1)·η(θ, n)",
             Model::NDotV => "N·V",
             Model::Albedo => "Albedo (base colour)",
+            Model::CapsMix => "Two-cap mix s / 2",
         }
     }
 
     /// Every [`Model::name`], in the order of [`Model::ALL`] (a test keeps them in step).
-    pub const NAMES: [&'static str; 13] = [
+    pub const NAMES: [&'static str; 15] = [
         "traditional",
         "lambert",
         "lambert-cone",
         "phong",
         "phong-lagarde",
         "phong-cone",
+        "phong-caps",
         "v-u",
         "v-c",
         "bent-normal",
@@ -162,6 +187,7 @@ impl Model {
         "eta",
         "n-dot-v",
         "albedo",
+        "caps-mix",
     ];
 
     /// Looks a model up by [`Model::name`].

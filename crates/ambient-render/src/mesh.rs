@@ -21,17 +21,20 @@ pub struct GpuVertex {
     pub color: [f32; 4],
     /// Bent normal `B`.
     pub bent: [f32; 3],
-    /// `(V_u, V_c, cos α)`.
-    pub visibility: [f32; 3],
+    /// `(V_u, V_c, cos α, s)`: `s` the two-cap model's mix.
+    pub visibility: [f32; 4],
     /// `(TEXCOORD_0, TEXCOORD_1)`.
     pub uv: [f32; 4],
+    /// The two-cap model's caps: axis and cos aperture each.
+    pub caps: [[f32; 4]; 2],
 }
 
 impl GpuVertex {
     /// The vertex attributes: tightly packed in field order (a test checks the offsets against the
     /// struct's, and the WGSL locations and types against `VertexIn`).
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
-        0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3, 4 => Float32x3, 5 => Float32x4
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 8] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3, 4 => Float32x4, 5 => Float32x4,
+        6 => Float32x4, 7 => Float32x4
     ];
 
     /// The vertex buffer layout.
@@ -64,14 +67,15 @@ pub fn interleave(
             normal: n.to_array(),
             color: *c,
             bent: b.bent,
-            visibility: [b.v_u, b.v_c, b.cos_alpha],
+            visibility: [b.v_u, b.v_c, b.cos_alpha, b.mix],
             uv: uvs.get(i).copied().unwrap_or_default(),
+            caps: b.caps,
         })
         .collect()
 }
 
 /// A mesh on the GPU, in one or more chunks: a device limits each buffer's size
-/// (`max_buffer_size`, 256 MiB by default; 44 bytes a vertex), so a mesh above that is split into
+/// (`max_buffer_size`, 256 MiB by default; 116 bytes a vertex), so a mesh above that is split into
 /// chunks of consecutive triangles, each with its own vertex and index buffer, drawn one after the
 /// other. Vertices shared across a chunk boundary are copied into both.
 pub struct GpuMesh {
@@ -319,11 +323,13 @@ mod tests {
             offset_of!(GpuVertex, bent),
             offset_of!(GpuVertex, visibility),
             offset_of!(GpuVertex, uv),
+            offset_of!(GpuVertex, caps),
+            offset_of!(GpuVertex, caps) + 16,
         ];
         for (a, o) in GpuVertex::ATTRIBUTES.iter().zip(offsets) {
             assert_eq!(a.offset as usize, o, "location {}", a.shader_location);
         }
-        let last = GpuVertex::ATTRIBUTES[5];
+        let last = GpuVertex::ATTRIBUTES[7];
         assert_eq!(last.offset + last.format.size(), std::mem::size_of::<GpuVertex>() as u64);
     }
 }

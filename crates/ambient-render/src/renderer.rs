@@ -53,11 +53,14 @@ pub struct Globals {
     pub _pad2: u32,
     /// Colour of the flat pipeline.
     pub flat_color: [f32; 4],
+    /// `(n+1)·η` of the current `n` against `N·V`, for `phong-caps`
+    /// ([`ambient_core::caps::HorizonTable::packed`]).
+    pub horizon: [[f32; 4]; ambient_core::caps::HORIZON_VEC4S],
 }
 
 impl Globals {
     /// Field names and byte offsets, compared with the WGSL struct in a test.
-    pub const FIELD_OFFSETS: [(&'static str, usize); 12] = [
+    pub const FIELD_OFFSETS: [(&'static str, usize); 13] = [
         ("view_proj", offset_of!(Self, view_proj)),
         ("eye", offset_of!(Self, eye)),
         ("exposure", offset_of!(Self, exposure)),
@@ -70,6 +73,7 @@ impl Globals {
         ("cone_w", offset_of!(Self, cone_w)),
         ("_pad2", offset_of!(Self, _pad2)),
         ("flat_color", offset_of!(Self, flat_color)),
+        ("horizon", offset_of!(Self, horizon)),
     ];
 }
 
@@ -157,6 +161,8 @@ pub struct Renderer {
     cone_spec: ambient_core::cone_lut::ConeLutSpec,
     /// The colour target format the pipelines were built for.
     pub format: wgpu::TextureFormat,
+    /// The horizon table of the last exponent drawn (bits of `n`, packed table).
+    horizon: std::sync::Mutex<Option<(u32, [[f32; 4]; ambient_core::caps::HORIZON_VEC4S])>>,
 }
 
 impl Renderer {
@@ -254,6 +260,7 @@ impl Renderer {
             cone_lut,
             cone_spec: luts.cone.spec,
             format,
+            horizon: Default::default(),
         })
     }
 
@@ -304,7 +311,8 @@ impl Renderer {
             Shading::Lit => ("fs_lit", vec![("LINEAR_OUTPUT", linear)]),
         };
         // Only the constants the vertex stage uses (a stage is given no others).
-        let vs_constants: Vec<(&str, f64)> = constants.iter().filter(|(k, _)| *k == "UV_SLOT").copied().collect();
+        let vs_constants: Vec<(&str, f64)> =
+            constants.iter().filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR"].contains(k)).copied().collect();
         let mut depth = depth_state();
         if blend {
             // Blended surfaces are tested against the opaque depth but do not hide each other.
@@ -316,7 +324,8 @@ impl Renderer {
             vertex: wgpu::VertexState {
                 module: &self.module,
                 entry_point: Some("vs_main"),
-                // The vertex stage reads UV_SLOT too: both stages must agree where the coordinate is.
+                // The vertex stage reads UV_SLOT, MODEL and VERTEX_COLOR too: both stages must agree
+                // where the texture coordinate and the two-cap data travel.
                 compilation_options: wgpu::PipelineCompilationOptions {
                     constants: &vs_constants,
                     ..Default::default()
@@ -379,6 +388,20 @@ impl Renderer {
             cone_w: ((z + 0.5) / f64::from(self.cone_spec.depth)) as f32,
             _pad2: 0,
             flat_color: [0.5, 0.5, 0.5, 1.0],
+            horizon: self.horizon(m.n),
+        }
+    }
+
+    /// The packed horizon table of `n`, rebuilt only when `n` changes (65 evaluations of η).
+    fn horizon(&self, n: f32) -> [[f32; 4]; ambient_core::caps::HORIZON_VEC4S] {
+        let mut cache = self.horizon.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        match *cache {
+            Some((k, table)) if k == n.to_bits() => table,
+            _ => {
+                let table = ambient_core::caps::HorizonTable::new(f64::from(n)).packed();
+                *cache = Some((n.to_bits(), table));
+                table
+            }
         }
     }
 

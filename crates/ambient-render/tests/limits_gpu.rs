@@ -25,8 +25,9 @@ fn mesh() -> (Vec<GpuVertex>, Vec<[u32; 3]>) {
                 normal: [0.0, 1.0, 0.0],
                 color: [1.0; 4],
                 bent: [0.0, 1.0, 0.0],
-                visibility: [vis, vis * vis, 1.0 - vis],
+                visibility: [vis, vis * vis, 1.0 - vis, 2.0 * vis],
                 uv: [0.0; 4],
+                caps: [[0.0, 1.0, 0.0, 1.0 - vis], [0.0, 1.0, 0.0, vis]],
             });
         }
     }

@@ -1,0 +1,290 @@
+//! The bake's fit of the two-cap specular model (`ambient_core::caps`, docs/design.md §5).
+//!
+//! From the rays a vertex already traced, the bake knows its unblocked directions `ω_i` with their
+//! solid-angle weights `c_i` (the balance-heuristic weights of the bent-normal sum, so that
+//! `Σ c_i f(ω_i)` estimates `∫_Π f dω`). The targets are the vertex's own lobe integrals
+//! `T_j = (n+1)/(2π) Σ_i c_i max(ω_i·R_j, 0)^n` at a fixed set of mirrored view directions `R_j` (a
+//! uniform lattice over the hemisphere: surfaces are seen from every side) and the exponents
+//! [`FIT_EXPONENTS`], in `g` units so that each exponent counts alike. Two candidates are fitted:
+//!
+//! * **unblocked cap and occluder cap** (`s ∈ [0, 1]`): cap 1 the cone `(B, 1 − V_u)`, cap 2 the
+//!   occluder cap around `O = normalize(πN − Σ c_i ω_i)` with `cos α_o = V_u`; the model
+//!   `s U_j + (1 − s)(H_j − C_j)` is linear in `s`, so the least-squares `s` is closed-form, with a
+//!   small ridge `λ` towards `s = 1` (the cone) where the two predict nearly the same and the data
+//!   cannot tell them apart: `s = (Σ (T−D)(U−D) + λ) / (Σ (U−D)² + λ)`, `D = H − C`;
+//! * **two unblocked caps** (`s ∈ [1, 2]`): the unblocked directions split in two by a weighted
+//!   2-means on the sphere (seeded with the direction farthest from `B` and the one farthest from
+//!   that; a fixed number of iterations), each cluster a cap of its solid angle `Σ c_i` around its
+//!   mean direction; `g_1 + g_2` (`s = 2`). The two caps enter alike, so their order is free: cap 2
+//!   is the one farther from the bent normal, on every vertex, so that neighbouring vertices, whose
+//!   clusters are the same openings, interpolate cap with cap.
+//!
+//! Each candidate's residual is taken with the shader's clamp to `[0, H]`; the two-cap candidate is
+//! kept only where it fits clearly better (residual under [`PREFER`] of the other's), so that noise
+//! does not flip neighbouring vertices between families, and [`settle`] turns what is left of such
+//! flips into the cone, which interpolates with either family. The minimiser of a quadratic in one
+//! variable clamped to an interval stays the minimiser over it. Everything reads only the vertex's
+//! own rays and fixed tables in a fixed order, so the fit is as deterministic as the rest of the bake.
+
+use std::sync::OnceLock;
+
+use ambient_core::caps::{FixedExponent, cap_cos_alpha, combine};
+use glam::Vec3;
+
+/// The exponents the weights are fitted at (the two the specular-occlusion goal is measured at;
+/// one fit serves every exponent, measured in docs/verification.md).
+pub const FIT_EXPONENTS: [u32; 2] = [8, 32];
+
+/// The ridge of the first family, in `g²` summed over the fit's 64 terms: caps whose predictions
+/// differ by less than about `√(0.05/64) ≈ 0.03` RMS (3 % of the lobe) keep `s` near 1.
+const RIDGE: f64 = 0.05;
+
+/// The two-unblocked-caps family is kept where its residual is below this fraction of the other's.
+pub const PREFER: f64 = 0.7;
+
+/// Mirrored view directions per fit.
+const DIRECTIONS: u32 = 32;
+
+/// Iterations of the 2-means.
+const ITERATIONS: usize = 6;
+
+fn tables() -> &'static [FixedExponent; 2] {
+    static T: OnceLock<[FixedExponent; 2]> = OnceLock::new();
+    T.get_or_init(|| FIT_EXPONENTS.map(|n| FixedExponent::new(f64::from(n))))
+}
+
+fn directions() -> &'static [Vec3] {
+    static D: OnceLock<Vec<Vec3>> = OnceLock::new();
+    D.get_or_init(|| {
+        (0..DIRECTIONS)
+            .map(|j| crate::sampling::uniform_dir(crate::sampling::lattice(j, DIRECTIONS, (0.0, 0.0))).as_vec3())
+            .collect()
+    })
+}
+
+/// The fitted two-cap parameters of one vertex, in the vertex's local frame (`z` along `N`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoCaps {
+    /// The caps: unit axis and `cos α`.
+    pub caps: [(Vec3, f32); 2],
+    /// The mix `s ∈ [0, 2]` (`ambient_core::caps::weights`).
+    pub mix: f32,
+}
+
+/// The vertex's lobe integrals at every fit direction and exponent, with the hemisphere's.
+struct Targets {
+    /// `(T, H)` per (direction, exponent), direction-major.
+    values: Vec<(f64, f64)>,
+}
+
+fn targets(free: &[(Vec3, f32)]) -> Targets {
+    let tables = tables();
+    // Structure of arrays, so that the loops over the rays vectorise.
+    let xs: Vec<f32> = free.iter().map(|f| f.0.x).collect();
+    let ys: Vec<f32> = free.iter().map(|f| f.0.y).collect();
+    let zs: Vec<f32> = free.iter().map(|f| f.0.z).collect();
+    let cs: Vec<f32> = free.iter().map(|f| f.1).collect();
+    let mut powers = vec![0.0f32; free.len()];
+    let mut values = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
+    for &r in directions() {
+        for (((p, x), y), z) in powers.iter_mut().zip(&xs).zip(&ys).zip(&zs) {
+            *p = (x * r.x + y * r.y + z * r.z).max(0.0);
+        }
+        let mut exponent = 1;
+        for (t, &n) in tables.iter().zip(&FIT_EXPONENTS) {
+            // Raise the stored powers to the next fitted exponent by repeated squaring.
+            while exponent < n {
+                for p in powers.iter_mut() {
+                    *p *= *p;
+                }
+                exponent *= 2;
+            }
+            let lobe: f32 = powers.iter().zip(&cs).map(|(p, c)| p * c).sum();
+            let target = f64::from(lobe) * f64::from(n + 1) / (2.0 * std::f64::consts::PI);
+            values.push((target, f64::from(t.eta_g(r.z))));
+        }
+    }
+    Targets { values }
+}
+
+/// The two caps' lobe fractions at every fit direction and exponent, in the order of [`Targets`].
+fn predictions(caps: [(Vec3, f32); 2]) -> Vec<(f64, f64)> {
+    let tables = tables();
+    let mut out = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
+    for &r in directions() {
+        for t in tables {
+            let g = |(axis, cos_a): (Vec3, f32)| f64::from(t.cone(r.dot(axis), cos_a));
+            out.push((g(caps[0]), g(caps[1])));
+        }
+    }
+    out
+}
+
+/// `Σ (model − T)²` of the mix `s`, with the shader's clamp.
+fn residual(s: f64, targets: &Targets, caps: &[(f64, f64)]) -> f64 {
+    targets.values.iter().zip(caps).map(|(&(t, h), &(g1, g2))| (combine(s, g1, g2, h) - t).powi(2)).sum()
+}
+
+/// Fits the two-cap model to one vertex's unblocked rays: `free` holds `(ω_i, c_i)` in the local
+/// frame, `bent` the unit bent normal in the same frame, `v_u` the unoccluded fraction.
+pub fn fit(free: &[(Vec3, f32)], bent: Vec3, v_u: f32) -> TwoCaps {
+    let cone = (bent, 1.0 - v_u);
+    if v_u >= 1.0 || free.is_empty() {
+        // Nothing blocked (the cone is the hemisphere, exact) or nothing unblocked (every model 0).
+        return TwoCaps { caps: [cone, (Vec3::Z, 1.0)], mix: 1.0 };
+    }
+    let targets = targets(free);
+
+    // Family 1: the cone and the occluder cap.
+    let integral: Vec3 = free.iter().map(|&(d, c)| d * c).sum();
+    let occluder = (Vec3::Z * std::f32::consts::PI - integral).try_normalize().unwrap_or(Vec3::Z);
+    let caps1 = [cone, (occluder, v_u.clamp(0.0, 1.0))];
+    let g1 = predictions(caps1);
+    let (mut num, mut den) = (RIDGE, RIDGE);
+    for (&(t, h), &(u, c)) in targets.values.iter().zip(&g1) {
+        let d = h - c;
+        num += (t - d) * (u - d);
+        den += (u - d) * (u - d);
+    }
+    let s1 = (num / den).clamp(0.0, 1.0);
+    let r1 = residual(s1, &targets, &g1);
+
+    // Family 2: two unblocked caps.
+    let Some(mut caps2) = two_clusters(free, bent) else {
+        return TwoCaps { caps: caps1, mix: s1 as f32 };
+    };
+    // Cap 2 is the cluster farther from the bent normal (the smaller opening, or the one the cone
+    // covers less): the same rule on every vertex, and the one a cone vertex keeps below.
+    if caps2[0].0.dot(bent) < caps2[1].0.dot(bent) {
+        caps2.swap(0, 1);
+    }
+    let g2 = predictions(caps2);
+    let r2 = residual(2.0, &targets, &g2);
+    if r2 < PREFER * r1 {
+        return TwoCaps { caps: caps2, mix: 2.0 };
+    }
+    if s1 >= 1.0 {
+        // The cone alone (cap 2 has weight 0): cap 2 is then free, and the second cluster's cap is
+        // what a neighbour of the two-cap family has there, so that a triangle between the two
+        // families fades that cap in instead of sweeping an axis from the occluder to the sky.
+        return TwoCaps { caps: [cone, caps2[1]], mix: 1.0 };
+    }
+    TwoCaps { caps: caps1, mix: s1 as f32 }
+}
+
+/// Where a vertex of the two-unblocked-caps family (`s = 2`) shares an edge with one of the occluder
+/// family (`s < 1`), it becomes the cone (`s = 1`, cap 1 the cone, cap 2 kept): interpolated across
+/// such an edge, cap 2's axis would sweep from a sky cluster to the occluder axis with a weight that
+/// changes sign, lighting the triangle from nowhere. The cone is compatible with both families (cap
+/// 2 has weight 0 there), so after this pass no triangle mixes them. Deterministic: one pass over
+/// the triangles, decisions from the values before the pass.
+pub fn settle(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::BakedVertex]) {
+    let family = |v: &ambient_core::baked::BakedVertex| if v.mix >= 1.5 { 2u8 } else { u8::from(v.mix >= 1.0) };
+    let mut demote = vec![false; vertices.len()];
+    for t in triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (a, b) = (a as usize, b as usize);
+            let (Some(va), Some(vb)) = (vertices.get(a), vertices.get(b)) else { continue };
+            match (family(va), family(vb)) {
+                (2, 0) => demote[a] = true,
+                (0, 2) => demote[b] = true,
+                _ => {}
+            }
+        }
+    }
+    for (v, _) in vertices.iter_mut().zip(&demote).filter(|(_, d)| **d) {
+        v.caps[0] = [v.bent[0], v.bent[1], v.bent[2], v.cos_alpha];
+        v.mix = 1.0;
+    }
+    align_pairs(triangles, vertices);
+}
+
+/// The two caps of the two-unblocked-caps family enter alike, and the per-vertex rule that orders
+/// them (cap 2 the farther from the bent normal) is ambiguous where the openings are alike (a floor
+/// midway between two equal skylights): neighbours there can list them in opposite orders, and
+/// each interpolated axis would then point between the openings. This pass walks every connected
+/// region of such vertices breadth-first, in index order, and swaps a vertex's caps where that
+/// pairs them better with the neighbour it was reached from (`a₁·b₁ + a₂·b₂` against
+/// `a₁·b₂ + a₂·b₁`).
+fn align_pairs(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::BakedVertex]) {
+    let pair = |v: &ambient_core::baked::BakedVertex| v.mix >= 2.0;
+    let mut neighbours: std::collections::HashMap<u32, Vec<u32>> = std::collections::HashMap::new();
+    for t in triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let ok = |i: u32| vertices.get(i as usize).is_some_and(pair);
+            if ok(a) && ok(b) {
+                neighbours.entry(a).or_default().push(b);
+                neighbours.entry(b).or_default().push(a);
+            }
+        }
+    }
+    let axis = |c: &[f32; 4]| Vec3::new(c[0], c[1], c[2]);
+    let mut roots: Vec<u32> = neighbours.keys().copied().collect();
+    roots.sort_unstable();
+    let mut seen = std::collections::HashSet::new();
+    let mut queue = std::collections::VecDeque::new();
+    for root in roots {
+        if !seen.insert(root) {
+            continue;
+        }
+        queue.push_back(root);
+        while let Some(i) = queue.pop_front() {
+            let mut next = neighbours.get(&i).cloned().unwrap_or_default();
+            next.sort_unstable();
+            for j in next {
+                if !seen.insert(j) {
+                    continue;
+                }
+                let (a, b) = (vertices[i as usize].caps, vertices[j as usize].caps);
+                let straight = axis(&a[0]).dot(axis(&b[0])) + axis(&a[1]).dot(axis(&b[1]));
+                let crossed = axis(&a[0]).dot(axis(&b[1])) + axis(&a[1]).dot(axis(&b[0]));
+                if crossed > straight {
+                    vertices[j as usize].caps.swap(0, 1);
+                }
+                queue.push_back(j);
+            }
+        }
+    }
+}
+
+/// The unblocked directions in two clusters (weighted 2-means), each as a cap of its solid angle;
+/// `None` where one cluster ends up empty.
+fn two_clusters(free: &[(Vec3, f32)], bent: Vec3) -> Option<[(Vec3, f32); 2]> {
+    let farthest =
+        |from: Vec3| free.iter().map(|f| f.0).min_by(|a, b| a.dot(from).total_cmp(&b.dot(from))).unwrap_or(from);
+    let mut centres = [farthest(bent), Vec3::ZERO];
+    centres[1] = farthest(centres[0]);
+    let mut sums = [(Vec3::ZERO, 0.0f32); 2];
+    for _ in 0..ITERATIONS {
+        sums = [(Vec3::ZERO, 0.0); 2];
+        for &(d, c) in free {
+            let k = usize::from(d.dot(centres[1]) > d.dot(centres[0]));
+            sums[k].0 += d * c;
+            sums[k].1 += c;
+        }
+        for (centre, (sum, _)) in centres.iter_mut().zip(&sums) {
+            *centre = sum.try_normalize().unwrap_or(*centre);
+        }
+    }
+    if sums.iter().any(|&(_, w)| w <= 0.0) {
+        return None;
+    }
+    Some([0, 1].map(|k| (centres[k], cap_cos_alpha(f64::from(sums[k].1)) as f32)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fitted exponents are powers of two apart from the first, as the squaring loop assumes.
+    #[test]
+    fn exponents_are_reached_by_squaring() {
+        let mut e = 1;
+        for n in FIT_EXPONENTS {
+            while e < n {
+                e *= 2;
+            }
+            assert_eq!(e, n);
+        }
+    }
+}

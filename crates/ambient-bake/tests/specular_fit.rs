@@ -1,0 +1,155 @@
+//! The bake's two-cap fit (`ambient_bake::specular_fit`) on configurations with a known answer,
+//! against the exact lobe integrals (computed here on a grid over the hemisphere, independently of
+//! the bake's rays): under a hovering square it takes the occluder cap (whose axis is the normal by
+//! symmetry), under two skylights two unblocked caps, each far closer than the single cone; at the
+//! bottom of a well, whose sky is one cap around the normal, it keeps the cone.
+
+#![allow(clippy::unwrap_used)]
+
+use ambient_bake::bake::{BakedVertex, Occluders, bake_vertices};
+use ambient_bake::{BakeSettings, Scene, shapes};
+use ambient_core::caps::caps_g;
+use ambient_core::cone::cone_g;
+use glam::{DVec3, Vec3};
+use std::f64::consts::PI;
+
+/// Vertex 0 of `scene` baked with 4096 rays.
+fn bake_first(scene: &Scene) -> BakedVertex {
+    let settings = BakeSettings { rays: 4096, ..Default::default() }.validate().unwrap();
+    let occluders = Occluders::new(scene, &settings);
+    bake_vertices(scene, &settings, &occluders, &[0], &|_, _| true).unwrap()[0]
+}
+
+/// A floor fan around the probe vertex 0 at the origin.
+fn floor_fan() -> Scene {
+    let mut s = Scene::default();
+    let r = 4.0;
+    let floor = vec![
+        Vec3::ZERO,
+        Vec3::new(r, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, -r),
+        Vec3::new(-r, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, r),
+    ];
+    s.push_instance((0, 0, 0), floor, None, None, vec![[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]], [1.0; 4]);
+    s
+}
+
+/// Adds the horizontal rectangle `[x0, x1] × [z0, z1]` at height `h`, facing down.
+fn ceiling(s: &mut Scene, (x0, x1, z0, z1): (f32, f32, f32, f32), h: f32) {
+    let k = s.instances.len();
+    let quad = vec![Vec3::new(x0, h, z0), Vec3::new(x1, h, z0), Vec3::new(x1, h, z1), Vec3::new(x0, h, z1)];
+    s.push_instance((k, k, 0), quad, None, None, vec![[0, 2, 1], [0, 3, 2]], [1.0; 4]);
+}
+
+/// The floor fan under the square `[−a, a]²` at height `h`.
+fn hovering_square(a: f32, h: f32) -> Scene {
+    let mut s = floor_fan();
+    ceiling(&mut s, (-a, a, -a, a), h);
+    s
+}
+
+/// `(n+1)/(2π) ∫ max(R·ω, 0)^n dω` over the directions of the hemisphere about +Y that `free`
+/// accepts, on an equal-area grid (cos θ uniform, midpoints): edges resolved to O(1/steps).
+fn truth(r: DVec3, n: i32, free: &dyn Fn(DVec3) -> bool) -> f64 {
+    let steps = 600;
+    let mut sum = 0.0;
+    for i in 0..steps {
+        let y = (f64::from(i) + 0.5) / f64::from(steps);
+        let s = (1.0 - y * y).sqrt();
+        for j in 0..steps {
+            let phi = 2.0 * PI * (f64::from(j) + 0.5) / f64::from(steps);
+            let w = DVec3::new(s * phi.cos(), y, s * phi.sin());
+            if free(w) {
+                sum += w.dot(r).max(0.0).powi(n);
+            }
+        }
+    }
+    f64::from(n + 1) * sum * (2.0 * PI / f64::from(steps * steps)) / (2.0 * PI)
+}
+
+/// RMS error in `g` at n = 8 over mirrored views in the x-y plane (0° to 80° from N) of the
+/// baked two-cap model and of the single cone, against [`truth`].
+fn errors(v: &BakedVertex, free: &dyn Fn(DVec3) -> bool) -> (f64, f64) {
+    let n = 8;
+    let cap = |k: usize, r: DVec3| {
+        let a = Vec3::new(v.caps[k][0], v.caps[k][1], v.caps[k][2]).as_dvec3();
+        (r.dot(a).clamp(-1.0, 1.0).acos(), f64::from(v.caps[k][3]).clamp(0.0, 1.0).acos())
+    };
+    let b = Vec3::from(v.bent).as_dvec3();
+    let alpha_u = f64::from(v.cos_alpha).acos();
+    let (mut e_caps, mut e_cone) = (0.0, 0.0);
+    for k in 0..9 {
+        let theta = f64::from(k) * 10f64.to_radians();
+        let r = DVec3::new(theta.sin(), theta.cos(), 0.0);
+        let t = truth(r, n, free);
+        let model = caps_g(f64::from(v.mix), theta, cap(0, r), cap(1, r), f64::from(n));
+        let cone =
+            cone_g(r.dot(b).clamp(-1.0, 1.0).acos(), alpha_u, f64::from(n)).min(ambient_core::eta::g(theta, 8.0));
+        e_caps += (model - t).powi(2);
+        e_cone += (cone - t).powi(2);
+    }
+    ((e_caps / 9.0).sqrt(), (e_cone / 9.0).sqrt())
+}
+
+#[test]
+fn under_a_hovering_square_the_fit_takes_the_occluder_cap() {
+    let (a, h) = (0.6f32, 0.5f32);
+    let v = bake_first(&hovering_square(a, h));
+    // By symmetry the occluder axis O is the normal; the estimate's spread with 4096 rays is well
+    // under a degree.
+    let o = Vec3::new(v.caps[1][0], v.caps[1][1], v.caps[1][2]);
+    let off_axis = o.dot(Vec3::Y).clamp(-1.0, 1.0).acos().to_degrees();
+    assert!(v.mix < 0.3, "mix {} under a hovering square (the occluder family, mostly the occluder)", v.mix);
+    assert!(off_axis < 2.0, "occluder axis {off_axis:.2}° off the normal");
+    // Exact V_u of the square: 4 × the corner rectangle's solid angle, / 2π.
+    let corner = ((0.6 * 0.6) / (0.5 * (0.25f64 + 0.36 + 0.36).sqrt())).atan();
+    let v_u = 1.0 - 4.0 * corner / (2.0 * PI);
+    assert!((f64::from(v.v_u) - v_u).abs() < 0.03, "V_u {} vs exact {v_u}", v.v_u);
+    assert!((f64::from(v.caps[1][3]) - f64::from(v.v_u)).abs() < 1e-6, "cos α_o = V_u");
+    let (a, h) = (f64::from(a), f64::from(h));
+    let (e_caps, e_cone) = errors(&v, &|w| {
+        let t = h / w.y;
+        (w.x * t).abs() > a || (w.z * t).abs() > a
+    });
+    eprintln!("hovering square: mix {}, RMS error in g: caps {e_caps:.4}, cone {e_cone:.4}", v.mix);
+    assert!(e_caps < 0.2 * e_cone, "caps {e_caps} vs cone {e_cone}");
+}
+
+/// A floor fan around vertex 0 under a ceiling at height `h` (extent ±40: the sky past its edge is
+/// under a degree high) with two square holes of half-size `r` centred at `x = ±d`.
+fn skylights(h: f32, d: f32, r: f32) -> Scene {
+    let mut s = floor_fan();
+    let e = 40.0;
+    for rect in [(-e, e, -e, -r), (-e, e, r, e), (-e, -d - r, -r, r), (-d + r, d - r, -r, r), (d + r, e, -r, r)] {
+        ceiling(&mut s, rect, h);
+    }
+    s
+}
+
+#[test]
+fn under_two_skylights_the_fit_takes_two_unblocked_caps() {
+    let (h, d, r) = (0.5f32, 0.45f32, 0.15f32);
+    let v = bake_first(&skylights(h, d, r));
+    let (h, d, r) = (f64::from(h), f64::from(d), f64::from(r));
+    let (e_caps, e_cone) = errors(&v, &|w| {
+        let t = h / w.y;
+        let (x, z) = (w.x * t, w.z * t);
+        x.abs() > 40.0 || z.abs() > 40.0 || (z.abs() < r && ((x - d).abs() < r || (x + d).abs() < r))
+    });
+    eprintln!("two skylights: V_u {}, mix {}, RMS error in g: caps {e_caps:.4}, cone {e_cone:.4}", v.v_u, v.mix);
+    assert!(v.mix > 1.5, "mix {} under two skylights (the two-cap family)", v.mix);
+    // The two axes point at the two skylights, one either side.
+    let ax = [0, 1].map(|k| v.caps[k][0] * v.caps[k][1].signum());
+    assert!(ax[0] * ax[1] < 0.0, "caps {:?}", v.caps);
+    assert!(e_caps < 0.5 * e_cone, "caps {e_caps} vs cone {e_cone}");
+}
+
+#[test]
+fn at_the_bottom_of_a_well_the_fit_keeps_the_unblocked_cap() {
+    let mut scene = Scene::default();
+    shapes::well(0.5, 1.0, 4.0, 128, 24).add_to(&mut scene, (0, 0, 0));
+    let v = bake_first(&scene);
+    eprintln!("well bottom: V_u {}, mix {}", v.v_u, v.mix);
+    assert!((0.9..=1.1).contains(&v.mix), "mix {} where the sky is one cap (the cone)", v.mix);
+}

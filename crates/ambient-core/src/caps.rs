@@ -1,0 +1,303 @@
+//! The two-cap specular model beyond the paper (docs/design.md §5): the Phong lobe integrated over a
+//! per-vertex combination of two spherical caps, chosen and weighted at bake time, instead of the
+//! single unblocked cone of [`crate::cone`]. With `g = (n+1)·S` as in the cone table, `R` the view
+//! mirrored about `N` (the shader equivalently mirrors the caps' axes), `θ = angle(N, V)`,
+//! `g_k = g_c(angle(R, A_k), α_k, n)` the lobe over cap `k` and `g_h = (n+1)·η(θ, n)` the lobe over
+//! the hemisphere:
+//!
+//! ```text
+//! g = clamp(w_1 g_1 + w_2 g_2 + w_h g_h, 0, g_h),   (w_1, w_2, w_h) = weights(s)
+//! ```
+//!
+//! One number `s ∈ [0, 2]` per vertex sets the weights, and two families of configurations are
+//! represented by it:
+//!
+//! * `s ∈ [0, 1]`, **unblocked cap and occluder cap**: cap 1 is the cone `C(B, α_u)`,
+//!   `cos α_u = 1 − V_u`; cap 2 the *occluder cap* `C(O, α_o)` around the mean blocked direction
+//!   `O = normalize(πN − ∫_Π ω dω)` (`∫_{H(N)} ω dω = πN`) with `cos α_o = V_u`, the blocked set's
+//!   solid angle; `g = s·g_1 + (1 − s)(g_h − g_2)`. At `s = 1` the cone model (exact in a well), at
+//!   `s = 0` the hemisphere minus the occluder (exact under one compact hovering object).
+//! * `s ∈ [1, 2]`, **two unblocked caps**: the unblocked directions in two clusters, each a cap of
+//!   its cluster's solid angle around its mean direction; `g = g_1 + (s − 1)·g_2` (exact for two
+//!   openings, skylights, a gap on each side).
+//!
+//! `weights(s) = (min(s, 1), s − 1, 1 − min(s, 1))` covers both, and is continuous at `s = 1`
+//! (where `w_2 = 0`): interpolated across a triangle whose vertices chose different families, the
+//! weights pass through the single cone. The bake (`ambient_bake::specular_fit`) fits `s` in each
+//! family by least squares against the lobe integrals of the vertex's own rays and keeps the family
+//! that fits better. The outer clamp keeps the result a lobe fraction of the hemisphere; the caps
+//! are not clipped to the hemisphere (the table has three parameters).
+//!
+//! [`FixedExponent`] tabulates `g_c` and `(n+1)·η` at one exponent for the bake's fit (thousands of
+//! evaluations per vertex); [`HorizonTable`] gives the shader `g_h` without a texture fetch. Both
+//! are measured against the exact functions by tests.
+
+use std::f64::consts::{FRAC_PI_2, PI};
+
+use crate::cone::cone_g;
+
+/// The caps' weights `(w_1, w_2, w_h)` of the mix `s` (clamped to `[0, 2]`).
+pub fn weights(s: f64) -> (f64, f64, f64) {
+    let s = s.clamp(0.0, 2.0);
+    let w1 = s.min(1.0);
+    (w1, s - 1.0, 1.0 - w1)
+}
+
+/// The model in `g` units from the two caps' lobe fractions and the hemisphere's:
+/// `clamp(w_1 g_1 + w_2 g_2 + w_h g_h, 0, g_h)`.
+pub fn combine(s: f64, g1: f64, g2: f64, gh: f64) -> f64 {
+    let (w1, w2, wh) = weights(s);
+    (w1 * g1 + w2 * g2 + wh * gh).clamp(0.0, gh.max(0.0))
+}
+
+/// The two-cap model in `g` units, exactly: each cap `(δ_k, α_k)` is its axis's angle from `R`
+/// and its aperture (radians), `θ` the view angle.
+pub fn caps_g(s: f64, theta: f64, cap1: (f64, f64), cap2: (f64, f64), n: f64) -> f64 {
+    combine(s, cone_g(cap1.0, cap1.1, n), cone_g(cap2.0, cap2.1, n), crate::eta::g(theta, n))
+}
+
+/// The two-cap specular term `S = g / (n + 1)`.
+pub fn caps_specular(s: f64, theta: f64, cap1: (f64, f64), cap2: (f64, f64), n: f64) -> f64 {
+    caps_g(s, theta, cap1, cap2, n) / (n + 1.0)
+}
+
+/// The aperture of the occluder cap from `V_u`: `cos α_o = V_u` (its solid angle is `2π(1 − V_u)`).
+pub fn occluder_cos_alpha(v_u: f64) -> f64 {
+    v_u.clamp(0.0, 1.0)
+}
+
+/// The cosine of the aperture of a cap of solid angle `omega`: `1 − Ω/2π`.
+pub fn cap_cos_alpha(omega: f64) -> f64 {
+    (1.0 - omega / (2.0 * PI)).clamp(0.0, 1.0)
+}
+
+/// Entries of [`HorizonTable`].
+pub const HORIZON_ENTRIES: usize = 65;
+
+/// `(n+1)·η(θ, n)` — the part of the lobe about `R` above the horizon — as a function of
+/// `x = N·V = cos θ` at one exponent, tabulated for the shader (a uniform array, rebuilt when `n`
+/// changes: a table lookup without a texture fetch, which on llvmpipe costs more than the arithmetic).
+///
+/// The table covers `x ∈ [0, X]`, `X = min(1, 4/√(n+1))`: beyond, less than 10⁻⁴ of the lobe is
+/// below the horizon (the lobe is close to a Gaussian of width `1/√n` in angle, and 4 widths leave
+/// `Φ(−4) ≈ 3·10⁻⁵`). Entries are uniform in `q = 1 − √(1 − x/X)`, which removes the square-root
+/// behaviour at `x = 1` of small exponents (for `n = 0`, `g = 1 − θ/π` and `θ ≈ √(2(1 − x))`), and
+/// interpolated linearly. The error is measured against the exact function by a test.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HorizonTable {
+    /// `g` at `q_i = i / (HORIZON_ENTRIES − 1)`.
+    pub values: [f32; HORIZON_ENTRIES],
+    /// `1 / X`.
+    pub inv_x: f32,
+}
+
+impl HorizonTable {
+    /// The table of exponent `n` (finite, ≥ 0).
+    pub fn new(n: f64) -> Self {
+        let x_max = (4.0 / (n + 1.0).sqrt()).min(1.0);
+        let last = (HORIZON_ENTRIES - 1) as f64;
+        let values = std::array::from_fn(|i| {
+            let q = i as f64 / last;
+            let x = x_max * (1.0 - (1.0 - q) * (1.0 - q));
+            crate::eta::g(x.clamp(0.0, 1.0).acos(), n) as f32
+        });
+        HorizonTable { values, inv_x: (1.0 / x_max) as f32 }
+    }
+
+    /// The lookup the shader does (`horizon_g` in `shaders/ambient.wgsl`), in the same arithmetic.
+    pub fn sample(&self, n_dot_v: f32) -> f32 {
+        let last = (HORIZON_ENTRIES - 1) as f32;
+        let q = 1.0 - (1.0 - n_dot_v.clamp(0.0, 1.0) * self.inv_x).max(0.0).sqrt();
+        let p = q * last;
+        let i = (p as usize).min(HORIZON_ENTRIES - 2);
+        let t = p - i as f32;
+        self.values[i] + (self.values[i + 1] - self.values[i]) * t
+    }
+
+    /// The table as the uniform block lays it out: `values` four to a `vec4`, then `inv_x`.
+    pub fn packed(&self) -> [[f32; 4]; HORIZON_VEC4S] {
+        let mut out = [[0.0; 4]; HORIZON_VEC4S];
+        for (i, v) in self.values.iter().chain(std::iter::once(&self.inv_x)).enumerate() {
+            out[i / 4][i % 4] = *v;
+        }
+        out
+    }
+}
+
+/// `vec4`s of the packed [`HorizonTable`] (`HORIZON_ENTRIES + 1` floats).
+pub const HORIZON_VEC4S: usize = (HORIZON_ENTRIES + 1).div_ceil(4);
+
+/// `g_c(δ, α, n)` and `(n+1)·η(θ, n)` at one exponent, tabulated for fast bilinear lookups.
+#[derive(Clone, Debug)]
+pub struct FixedExponent {
+    /// The exponent.
+    pub n: f64,
+    /// `g_c` on `DELTA_STEPS + 1` × `ALPHA_STEPS + 1` points, `δ` fastest.
+    cone: Vec<f32>,
+    /// `(n+1)·η` on `THETA_STEPS + 1` points over `[0, π/2]`.
+    eta: Vec<f32>,
+}
+
+const DELTA_STEPS: usize = 256;
+const ALPHA_STEPS: usize = 128;
+const THETA_STEPS: usize = 512;
+
+impl FixedExponent {
+    /// Tabulates both functions at `n` (about 33 000 evaluations of [`cone_g`]: tens of
+    /// milliseconds).
+    pub fn new(n: f64) -> Self {
+        use rayon::prelude::*;
+        let cone = (0..(DELTA_STEPS + 1) * (ALPHA_STEPS + 1))
+            .into_par_iter()
+            .map(|k| {
+                let (i, j) = (k % (DELTA_STEPS + 1), k / (DELTA_STEPS + 1));
+                let delta = PI * i as f64 / DELTA_STEPS as f64;
+                let alpha = FRAC_PI_2 * j as f64 / ALPHA_STEPS as f64;
+                cone_g(delta, alpha, n) as f32
+            })
+            .collect();
+        let eta =
+            (0..=THETA_STEPS).map(|i| crate::eta::g(FRAC_PI_2 * i as f64 / THETA_STEPS as f64, n) as f32).collect();
+        FixedExponent { n, cone, eta }
+    }
+
+    /// `g_c(δ, α, n)` by bilinear interpolation, from `cos δ` and `cos α` (clamped to their domains).
+    pub fn cone(&self, cos_delta: f32, cos_alpha: f32) -> f32 {
+        let x = cos_delta.clamp(-1.0, 1.0).acos() * (DELTA_STEPS as f32 / std::f32::consts::PI);
+        let y = cos_alpha.clamp(0.0, 1.0).acos() * (ALPHA_STEPS as f32 / std::f32::consts::FRAC_PI_2);
+        let (i, fx) = split(x, DELTA_STEPS);
+        let (j, fy) = split(y, ALPHA_STEPS);
+        let at = |i: usize, j: usize| self.cone[j * (DELTA_STEPS + 1) + i];
+        let lo = at(i, j) + (at(i + 1, j) - at(i, j)) * fx;
+        let hi = at(i, j + 1) + (at(i + 1, j + 1) - at(i, j + 1)) * fx;
+        lo + (hi - lo) * fy
+    }
+
+    /// `(n+1)·η(θ, n)` by linear interpolation, from `cos θ` (clamped to `[0, 1]`).
+    pub fn eta_g(&self, cos_theta: f32) -> f32 {
+        let x = cos_theta.clamp(0.0, 1.0).acos() * (THETA_STEPS as f32 / std::f32::consts::FRAC_PI_2);
+        let (i, f) = split(x, THETA_STEPS);
+        self.eta[i] + (self.eta[i + 1] - self.eta[i]) * f
+    }
+}
+
+/// Cell index and fraction of `x ∈ [0, steps]`.
+fn split(x: f32, steps: usize) -> (usize, f32) {
+    let i = (x.max(0.0) as usize).min(steps - 1);
+    (i, (x - i as f32).clamp(0.0, 1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tables against the exact functions at points off the grid. The bilinear error of a
+    /// function with bounded second derivatives is `h²/8 · |f''|`; `g_c` has kinks where the cap
+    /// meets the lobe's edge, so the bound is taken from the measurement (4.2·10⁻⁴ at n = 32, where
+    /// the features are sharpest among the fitted exponents) with a margin: 2·10⁻³ in `g`.
+    #[test]
+    fn tables_match_the_exact_functions() {
+        for n in [4.0, 32.0] {
+            let t = FixedExponent::new(n);
+            let mut worst = (0.0f64, 0.0f64);
+            for i in 0..97 {
+                for j in 0..41 {
+                    let delta = PI * (f64::from(i) + 0.37) / 97.0;
+                    let alpha = FRAC_PI_2 * (f64::from(j) + 0.61) / 41.0;
+                    let exact = cone_g(delta, alpha, n);
+                    let got = f64::from(t.cone(delta.cos() as f32, alpha.cos() as f32));
+                    worst.0 = worst.0.max((got - exact).abs());
+                }
+                let theta = FRAC_PI_2 * (f64::from(i) + 0.37) / 97.0;
+                worst.1 = worst.1.max((f64::from(t.eta_g(theta.cos() as f32)) - crate::eta::g(theta, n)).abs());
+            }
+            eprintln!("n={n}: worst table error g_c {:.2e}, (n+1)η {:.2e}", worst.0, worst.1);
+            assert!(worst.0 < 2e-3 && worst.1 < 1e-4, "n={n}: {worst:?}");
+        }
+    }
+
+    /// The horizon table against the exact `(n+1)η` at points between its entries, over the
+    /// exponents the renderer accepts: linear interpolation of a smooth function in `q`, error
+    /// `h²/8 · |g''|` with `h = 1/64`. Measured 4.3·10⁻⁴; the tolerance 10⁻³ (0.1 % of the range,
+    /// below the cone table's own error) leaves a factor of two.
+    #[test]
+    fn horizon_table_matches_eta() {
+        let mut worst = 0.0f64;
+        for n in [0.0, 0.3, 1.0, 2.5, 8.0, 32.0, 100.0, 1000.0, 10_000.0] {
+            let t = HorizonTable::new(n);
+            for k in 0..=2000 {
+                let x = f64::from(k) / 2000.0;
+                let exact = crate::eta::g(x.acos(), n);
+                worst = worst.max((f64::from(t.sample(x as f32)) - exact).abs());
+            }
+            let packed = t.packed();
+            assert_eq!(packed[HORIZON_ENTRIES / 4][HORIZON_ENTRIES % 4], t.inv_x);
+        }
+        eprintln!("worst horizon table error {worst:.2e}");
+        assert!(worst < 1e-3, "{worst}");
+    }
+
+    /// Limits: `s = 1` is the cone model; `s = 0` with nothing blocked (`V_u = 1`: the occluder
+    /// cap is a point) is the hemisphere, `(n+1)η`; with everything blocked (`α_o = 90°` around
+    /// `O = N`) it is 0; `s = 2` adds the caps; the weights are continuous at `s = 1`.
+    #[test]
+    fn limits() {
+        for n in [1.0, 8.0, 32.0] {
+            for theta in [0.0, 0.4, 1.2] {
+                let u = (0.3, 1.0);
+                let gh = crate::eta::g(theta, n);
+                assert_eq!(caps_g(1.0, theta, u, (0.2, 0.5), n), cone_g(0.3, 1.0, n).min(gh));
+                let open = caps_g(0.0, theta, u, (0.9, occluder_cos_alpha(1.0).acos()), n);
+                assert!((open - gh).abs() < 1e-12);
+                let closed = caps_g(0.0, theta, u, (theta, occluder_cos_alpha(0.0).acos()), n);
+                assert!(closed < 1e-9, "{closed}");
+                let two = caps_g(2.0, theta, (0.3, 0.2), (1.1, 0.3), n);
+                assert!((two - (cone_g(0.3, 0.2, n) + cone_g(1.1, 0.3, n)).min(gh)).abs() < 1e-12);
+            }
+        }
+        let (a, b) = (weights(1.0 - 1e-9), weights(1.0 + 1e-9));
+        assert!((a.0 - b.0).abs() + (a.1 - b.1).abs() + (a.2 - b.2).abs() < 1e-8);
+        assert!((cap_cos_alpha(2.0 * PI) - 0.0).abs() < 1e-15 && cap_cos_alpha(0.0) == 1.0);
+    }
+
+    /// Both families are exact where they should be, against the lobe integral over the true
+    /// unblocked set by a stratified grid over the sphere with exact membership:
+    /// * under a hovering disc (`s = 0`): the hemisphere minus the disc's cap;
+    /// * under two skylights (`s = 2`): the union of two disjoint caps above the horizon.
+    #[test]
+    fn both_families_are_exact_on_their_configurations() {
+        let n = 8.0;
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let dir = |t: f64, p: f64| [t.sin() * p.cos(), t.sin() * p.sin(), t.cos()];
+        let r = dir(0.5, 0.0); // the mirrored view, 0.5 rad from N = z
+        // Stratified uniform directions over the upper hemisphere (equal-area z-φ grid, midpoints).
+        let integral = |inside: &dyn Fn([f64; 3]) -> bool| {
+            let (nz, nphi) = (1500, 3000);
+            let mut sum = 0.0;
+            for i in 0..nz {
+                let z = (f64::from(i) + 0.5) / f64::from(nz);
+                let s = (1.0 - z * z).sqrt();
+                for j in 0..nphi {
+                    let phi = 2.0 * PI * (f64::from(j) + 0.5) / f64::from(nphi);
+                    let w = [s * phi.cos(), s * phi.sin(), z];
+                    if inside(w) {
+                        sum += dot(w, r).max(0.0).powf(n);
+                    }
+                }
+            }
+            (n + 1.0) * sum * (2.0 * PI / f64::from(nz * nphi)) / (2.0 * PI)
+        };
+        // The disc: cos α_o = 0.8 around O tilted 0.3 rad, wholly above the horizon.
+        let o = dir(0.3, 0.0);
+        let truth = integral(&|w| dot(w, o) < 0.8);
+        let model = caps_g(0.0, 0.5, (0.0, 0.0), (dot(o, r).acos(), 0.8f64.acos()), n);
+        // The midpoint grid's error at the cap's and the horizon's edges: O(1/1500) of their length.
+        assert!((truth - model).abs() < 2e-3, "disc: truth {truth} model {model}");
+        // Two skylights: caps of 0.25 rad around axes 0.6 rad either side of N.
+        let (a1, a2) = (dir(0.6, 0.0), dir(0.6, PI));
+        let ca = 0.25f64.cos();
+        let truth = integral(&|w| dot(w, a1) > ca || dot(w, a2) > ca);
+        let model = caps_g(2.0, 0.5, (dot(a1, r).acos(), 0.25), (dot(a2, r).acos(), 0.25), n);
+        assert!((truth - model).abs() < 2e-3, "skylights: truth {truth} model {model}");
+    }
+}
