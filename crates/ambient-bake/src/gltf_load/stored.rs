@@ -1,0 +1,100 @@
+//! The bake a file written by `ambient bake --gltf-out` carries, read back as vertex attributes
+//! (`_AMBIENT_*`): the cone's four and the two-cap model's three, each checked against the
+//! primitive's vertex count and its range.
+
+use std::collections::HashMap;
+
+use glam::{Mat3, Vec3};
+
+use super::{Loader, Malformed, Res};
+
+impl Loader<'_> {
+    /// The bake a file written by `ambient bake --gltf-out` carries: the four `_AMBIENT_*`
+    /// attributes of the cone (all of them, or `None`, with a warning when only some are there),
+    /// and the two-cap model's `_AMBIENT_CAP1`, `_AMBIENT_CAP2` and `_AMBIENT_CAPS_MIX` where all
+    /// three are present (a file without them gets the cone itself: cap 1 the cone, mix 1).
+    /// Directions go from mesh to world space like a normal.
+    pub(super) fn read_stored_bake(
+        &mut self,
+        custom: &HashMap<String, usize>,
+        count: usize,
+        normal_matrix: Mat3,
+    ) -> Res<Option<Vec<ambient_core::baked::BakedVertex>>> {
+        let names = ["AMBIENT_VU", "AMBIENT_VC", "AMBIENT_BENT", "AMBIENT_COS_ALPHA"];
+        let found: Vec<usize> = names.iter().filter_map(|n| custom.get(*n).copied()).collect();
+        if found.is_empty() {
+            return Ok(None);
+        }
+        if found.len() < names.len() {
+            self.scene.warn("some but not all _AMBIENT_* attributes are present; the stored bake is ignored".into());
+            return Ok(None);
+        }
+        let in_unit = |v: &[f32]| v.iter().all(|x| (0.0..=1.0).contains(x));
+        let values = |i: usize, dims: usize, what: &str| -> Res<Vec<f32>> {
+            let (v, _) = self.read_accessor(i, &[dims]).map_err(|m| malformed!("_{what}: {m}"))?;
+            if v.len() != count * dims || v.iter().any(|x| !x.is_finite()) {
+                return Err(malformed!(
+                    "_{what}: {} finite values needed (POSITION has {count}), not {}",
+                    count * dims,
+                    v.len()
+                ));
+            }
+            Ok(v)
+        };
+        let scalar = |i: usize, what: &str, max: f32| -> Res<Vec<f32>> {
+            let v = values(i, 1, what)?;
+            if v.iter().any(|x| !(0.0..=max).contains(x)) {
+                return Err(malformed!("_{what}: each value must lie in [0, {max}]"));
+            }
+            Ok(v)
+        };
+        let (vu, vc) = (scalar(found[0], names[0], 1.0)?, scalar(found[1], names[1], 1.0)?);
+        let ca = scalar(found[3], names[3], 1.0)?;
+        let bent = values(found[2], 3, "AMBIENT_BENT")?;
+        let caps_names = ["AMBIENT_CAP1", "AMBIENT_CAP2", "AMBIENT_CAPS_MIX"];
+        let caps_found: Vec<usize> = caps_names.iter().filter_map(|n| custom.get(*n).copied()).collect();
+        let caps = if caps_found.len() == caps_names.len() {
+            let (c1, c2) = (values(caps_found[0], 4, caps_names[0])?, values(caps_found[1], 4, caps_names[1])?);
+            let mix = scalar(caps_found[2], caps_names[2], 2.0)?;
+            if !in_unit(&c1.iter().skip(3).step_by(4).chain(c2.iter().skip(3).step_by(4)).copied().collect::<Vec<_>>())
+            {
+                return Err(malformed!("_AMBIENT_CAP1/2: each cap's cos aperture (w) must lie in [0, 1]"));
+            }
+            Some((c1, c2, mix))
+        } else {
+            if !caps_found.is_empty() {
+                self.scene.warn("some but not all _AMBIENT_CAP* attributes are present; they are ignored".into());
+            }
+            None
+        };
+        let world = |d: &[f32], fallback: Vec3| {
+            (normal_matrix * Vec3::new(d[0], d[1], d[2])).try_normalize().unwrap_or(fallback)
+        };
+        Ok(Some(
+            (0..count)
+                .map(|i| {
+                    let b = world(&bent[3 * i..3 * i + 3], Vec3::Y);
+                    let cone = [b.x, b.y, b.z, ca[i]];
+                    let (caps, mix) = match &caps {
+                        Some((c1, c2, mix)) => {
+                            let cap = |c: &[f32]| {
+                                let a = world(&c[4 * i..4 * i + 3], b);
+                                [a.x, a.y, a.z, c[4 * i + 3]]
+                            };
+                            ([cap(c1), cap(c2)], mix[i])
+                        }
+                        None => ([cone, [b.x, b.y, b.z, 1.0]], 1.0),
+                    };
+                    ambient_core::baked::BakedVertex {
+                        v_u: vu[i],
+                        v_c: vc[i],
+                        bent: b.to_array(),
+                        cos_alpha: ca[i],
+                        caps,
+                        mix,
+                    }
+                })
+                .collect(),
+        ))
+    }
+}
