@@ -3,8 +3,9 @@
 //! From the rays a vertex already traced, the bake knows its unblocked directions `ω_i` with their
 //! solid-angle weights `c_i` (the balance-heuristic weights of the bent-normal sum, so that
 //! `Σ c_i f(ω_i)` estimates `∫_Π f dω`). The targets are the vertex's own lobe integrals
-//! `T_j = (n+1)/(2π) Σ_i c_i max(ω_i·R_j, 0)^n` at a fixed set of mirrored view directions `R_j` (a
-//! uniform lattice over the hemisphere: surfaces are seen from every side) and the exponents
+//! `T_j = (n+1)/(2π) Σ_i c_i max(ω_i·R_j, 0)^n` (from at most 128 of the rays, evenly strided) at 16
+//! mirrored view directions `R_j` (a uniform lattice over the hemisphere: surfaces are seen from
+//! every side) and the exponents
 //! [`FIT_EXPONENTS`], in `g` units so that each exponent counts alike. Two candidates are fitted:
 //!
 //! * **unblocked cap and occluder cap** (`s ∈ [0, 1]`): cap 1 the cone `(B, 1 − V_u)`, cap 2 the
@@ -35,15 +36,18 @@ use glam::Vec3;
 /// one fit serves every exponent, measured in docs/verification.md).
 pub const FIT_EXPONENTS: [u32; 2] = [8, 32];
 
-/// The ridge of the first family, in `g²` summed over the fit's 64 terms: caps whose predictions
-/// differ by less than about `√(0.05/64) ≈ 0.03` RMS (3 % of the lobe) keep `s` near 1.
+/// The ridge of the first family, in `g²` summed over the fit's 32 terms: caps whose predictions
+/// differ by less than about `√(0.05/32) ≈ 0.04` RMS (4 % of the lobe) keep `s` near 1.
 const RIDGE: f64 = 0.05;
 
 /// The two-unblocked-caps family is kept where its residual is below this fraction of the other's.
 pub const PREFER: f64 = 0.7;
 
 /// Mirrored view directions per fit.
-const DIRECTIONS: u32 = 32;
+const DIRECTIONS: u32 = 16;
+
+/// Most rays the lobe-integral targets are computed from.
+const TARGET_RAYS: usize = 128;
 
 /// Iterations of the 2-means.
 const ITERATIONS: usize = 6;
@@ -79,6 +83,12 @@ struct Targets {
 
 fn targets(free: &[(Vec3, f32)]) -> Targets {
     let tables = tables();
+    // At most TARGET_RAYS of the rays, evenly strided (each standing for `stride` of them): the
+    // targets of a 1-parameter fit need no more, and the cost is rays × directions.
+    let stride = free.len().div_ceil(TARGET_RAYS).max(1);
+    let scale = stride as f32;
+    let free: Vec<(Vec3, f32)> = free.iter().step_by(stride).map(|&(d, c)| (d, c * scale)).collect();
+    let free = &free[..];
     // Structure of arrays, so that the loops over the rays vectorise.
     let xs: Vec<f32> = free.iter().map(|f| f.0.x).collect();
     let ys: Vec<f32> = free.iter().map(|f| f.0.y).collect();
@@ -99,12 +109,26 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
                 }
                 exponent *= 2;
             }
-            let lobe: f32 = powers.iter().zip(&cs).map(|(p, c)| p * c).sum();
+            let lobe = weighted_sum(&powers, &cs);
             let target = f64::from(lobe) * f64::from(n + 1) / (2.0 * std::f64::consts::PI);
             values.push((target, f64::from(t.eta_g(r.z))));
         }
     }
     Targets { values }
+}
+
+/// `Σ a_i b_i` in eight interleaved partial sums (a fixed order, so the result is deterministic;
+/// independent sums, so the loop vectorises where one running sum would wait on each addition).
+fn weighted_sum(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let tail: f32 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    acc.iter().sum::<f32>() + tail
 }
 
 /// The two caps' lobe fractions at every fit direction and exponent, in the order of [`Targets`].

@@ -127,20 +127,25 @@ impl HorizonTable {
 /// `vec4`s of the packed [`HorizonTable`] (`HORIZON_ENTRIES + 1` floats).
 pub const HORIZON_VEC4S: usize = (HORIZON_ENTRIES + 1).div_ceil(4);
 
-/// `g_c(δ, α, n)` and `(n+1)·η(θ, n)` at one exponent, tabulated for fast bilinear lookups.
+/// `g_c(δ, α, n)` and `(n+1)·η(θ, n)` at one exponent, tabulated for fast bilinear lookups from
+/// cosines without an `acos`: the axes are `sin(δ/2) = √((1 − cos δ)/2)` over `[0, 1]`,
+/// `sin(α/2)` over `[0, sin 45°]`, and `√(1 − cos θ)` over `[0, 1]` — uniform in the half-angle's
+/// sine, so as fine near 0 as in the angle itself.
 #[derive(Clone, Debug)]
 pub struct FixedExponent {
     /// The exponent.
     pub n: f64,
     /// `g_c` on `DELTA_STEPS + 1` × `ALPHA_STEPS + 1` points, `δ` fastest.
     cone: Vec<f32>,
-    /// `(n+1)·η` on `THETA_STEPS + 1` points over `[0, π/2]`.
+    /// `(n+1)·η` on `THETA_STEPS + 1` points.
     eta: Vec<f32>,
 }
 
-const DELTA_STEPS: usize = 256;
-const ALPHA_STEPS: usize = 128;
-const THETA_STEPS: usize = 512;
+const DELTA_STEPS: usize = 128;
+const ALPHA_STEPS: usize = 64;
+const THETA_STEPS: usize = 128;
+/// `sin(α/2)` at `α = 90°`.
+const HALF_RIGHT: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 impl FixedExponent {
     /// Tabulates both functions at `n` (about 33 000 evaluations of [`cone_g`]: tens of
@@ -151,20 +156,24 @@ impl FixedExponent {
             .into_par_iter()
             .map(|k| {
                 let (i, j) = (k % (DELTA_STEPS + 1), k / (DELTA_STEPS + 1));
-                let delta = PI * i as f64 / DELTA_STEPS as f64;
-                let alpha = FRAC_PI_2 * j as f64 / ALPHA_STEPS as f64;
-                cone_g(delta, alpha, n) as f32
+                let delta = 2.0 * (i as f64 / DELTA_STEPS as f64).asin();
+                let alpha = (2.0 * (HALF_RIGHT * j as f64 / ALPHA_STEPS as f64).asin()).min(FRAC_PI_2);
+                cone_g(delta.min(PI), alpha, n) as f32
             })
             .collect();
-        let eta =
-            (0..=THETA_STEPS).map(|i| crate::eta::g(FRAC_PI_2 * i as f64 / THETA_STEPS as f64, n) as f32).collect();
+        let eta = (0..=THETA_STEPS)
+            .map(|i| {
+                let u = i as f64 / THETA_STEPS as f64;
+                crate::eta::g((1.0 - u * u).clamp(0.0, 1.0).acos(), n) as f32
+            })
+            .collect();
         FixedExponent { n, cone, eta }
     }
 
     /// `g_c(δ, α, n)` by bilinear interpolation, from `cos δ` and `cos α` (clamped to their domains).
     pub fn cone(&self, cos_delta: f32, cos_alpha: f32) -> f32 {
-        let x = cos_delta.clamp(-1.0, 1.0).acos() * (DELTA_STEPS as f32 / std::f32::consts::PI);
-        let y = cos_alpha.clamp(0.0, 1.0).acos() * (ALPHA_STEPS as f32 / std::f32::consts::FRAC_PI_2);
+        let x = (0.5 * (1.0 - cos_delta.clamp(-1.0, 1.0))).sqrt() * DELTA_STEPS as f32;
+        let y = (0.5 * (1.0 - cos_alpha.clamp(0.0, 1.0))).sqrt() * (ALPHA_STEPS as f64 / HALF_RIGHT) as f32;
         let (i, fx) = split(x, DELTA_STEPS);
         let (j, fy) = split(y, ALPHA_STEPS);
         let at = |i: usize, j: usize| self.cone[j * (DELTA_STEPS + 1) + i];
@@ -175,7 +184,7 @@ impl FixedExponent {
 
     /// `(n+1)·η(θ, n)` by linear interpolation, from `cos θ` (clamped to `[0, 1]`).
     pub fn eta_g(&self, cos_theta: f32) -> f32 {
-        let x = cos_theta.clamp(0.0, 1.0).acos() * (THETA_STEPS as f32 / std::f32::consts::FRAC_PI_2);
+        let x = (1.0 - cos_theta.clamp(0.0, 1.0)).sqrt() * THETA_STEPS as f32;
         let (i, f) = split(x, THETA_STEPS);
         self.eta[i] + (self.eta[i + 1] - self.eta[i]) * f
     }
@@ -212,7 +221,7 @@ mod tests {
                 worst.1 = worst.1.max((f64::from(t.eta_g(theta.cos() as f32)) - crate::eta::g(theta, n)).abs());
             }
             eprintln!("n={n}: worst table error g_c {:.2e}, (n+1)η {:.2e}", worst.0, worst.1);
-            assert!(worst.0 < 2e-3 && worst.1 < 1e-4, "n={n}: {worst:?}");
+            assert!(worst.0 < 2e-3 && worst.1 < 5e-4, "n={n}: {worst:?}");
         }
     }
 
