@@ -73,9 +73,9 @@ fn phong_caps_is_exact_on_a_convex_sphere() {
 }
 
 /// The goal of the model, at a small size: specular-only RMSE (noise removed) at most half of
-/// `phong-lagarde`'s. Measured at 256² with 1024 rays (docs/verification.md): 0.13–0.24× on the
-/// canopy, 0.18–0.27× in the slot; here 128², 512 rays, 64 spp, where the margins still dwarf the
-/// estimate's noise.
+/// `phong-lagarde`'s. Measured at 256² with 1024 rays (docs/verification.md): 0.18–0.29× on the
+/// canopy, 0.25–0.33× in the slot; here 128², 512 rays, 64 spp (0.20–0.29× and 0.25–0.33×), where
+/// the margins still dwarf the estimate's noise.
 #[test]
 fn phong_caps_halves_lagardes_error_where_the_sky_is_not_one_cap() {
     if !common::gpu_available() {

@@ -148,8 +148,8 @@ const THETA_STEPS: usize = 128;
 const HALF_RIGHT: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 impl FixedExponent {
-    /// Tabulates both functions at `n` (about 33 000 evaluations of [`cone_g`]: tens of
-    /// milliseconds).
+    /// Tabulates both functions at `n` (8 385 evaluations of [`cone_g`], in parallel: about a
+    /// tenth of a second).
     pub fn new(n: f64) -> Self {
         use rayon::prelude::*;
         let cone = (0..(DELTA_STEPS + 1) * (ALPHA_STEPS + 1))
@@ -202,8 +202,9 @@ mod tests {
 
     /// The tables against the exact functions at points off the grid. The bilinear error of a
     /// function with bounded second derivatives is `h²/8 · |f''|`; `g_c` has kinks where the cap
-    /// meets the lobe's edge, so the bound is taken from the measurement (4.2·10⁻⁴ at n = 32, where
-    /// the features are sharpest among the fitted exponents) with a margin: 2·10⁻³ in `g`.
+    /// meets the lobe's edge, so the bound is taken from the measurement (1.5·10⁻³ and 2.2·10⁻⁴ at
+    /// n = 32, where the features are sharpest among the fitted exponents) with a margin: 2·10⁻³
+    /// and 5·10⁻⁴ in `g`, well below the model's own error.
     #[test]
     fn tables_match_the_exact_functions() {
         for n in [4.0, 32.0] {
