@@ -19,17 +19,7 @@ use ambient_bake::gltf_write::GltfBuilder;
 use ambient_bake::shapes;
 use glam::{DVec3, Vec3};
 
-fn ambient(cache: &Path, args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
-        .args(args)
-        .env("AMBIENT_CACHE_DIR", cache)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("run ambient");
-    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    assert!(o.status.success(), "ambient {args:?} failed:\n{text}");
-    text
-}
+use common::ambient;
 
 // ---------------------------------------------------------------------------------------------
 // An independent renderer: brute force over a triangle list, in f64.

@@ -11,19 +11,8 @@ mod common;
 
 use std::f64::consts::PI;
 use std::path::Path;
-use std::process::Command;
 
-fn ambient(cache: &Path, args: &[&str]) -> String {
-    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
-        .args(args)
-        .env("AMBIENT_CACHE_DIR", cache)
-        .env("RUST_LOG", "warn")
-        .output()
-        .expect("run ambient");
-    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    assert!(o.status.success(), "ambient {args:?} failed:\n{text}");
-    text
-}
+use common::ambient;
 
 /// Nothing on the sphere is blocked (V_u = 1), so the bake's weight is 1 and the model is the
 /// unblocked cap, the hemisphere: `phong-caps` = `phong`. Per-pixel tolerance as for `phong-cone`

@@ -36,3 +36,17 @@ pub fn read_exr(path: &Path) -> (usize, usize, Vec<[f32; 4]>) {
     let size = image.layer_data.size;
     (size.width(), size.height(), image.layer_data.channel_data.pixels.1)
 }
+
+/// Runs the `ambient` binary with `args`, its cache in `cache` and warnings only; panics with the
+/// output when it fails, else returns stdout and stderr together.
+pub fn ambient(cache: &Path, args: &[&str]) -> String {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(args)
+        .env("AMBIENT_CACHE_DIR", cache)
+        .env("RUST_LOG", "warn")
+        .output()
+        .expect("run ambient");
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(o.status.success(), "ambient {args:?} failed:\n{text}");
+    text
+}
