@@ -98,13 +98,7 @@ fn main() {
             }
         }
     }
-    let medians: Vec<f64> = times
-        .iter_mut()
-        .map(|t| {
-            t.sort();
-            t[t.len() / 2].as_secs_f64() * 1e3
-        })
-        .collect();
+    let medians: Vec<f64> = times.iter_mut().map(|t| common::median_ms(t)).collect();
     println!("adapter: {}", ctx.adapter_name());
     println!(
         "scene: {} ({} triangles) with a 512² texture, {}x{}, median of {} frames per row, interleaved",

@@ -108,16 +108,10 @@ fn main() {
             }
         }
     }
-    let median = |t: &mut Vec<Duration>| {
-        t.sort();
-        t[t.len() / 2]
-    };
-    let medians: Vec<Duration> = times.iter_mut().map(median).collect();
+    let medians: Vec<f64> = times.iter_mut().map(|t| common::median_ms(t)).collect();
     let (flat, lit) = (medians[0], medians[1]);
-    let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    for ((name, _, _), t) in shaders.iter().zip(&medians) {
-        let (f, l) = (t.as_secs_f64() / flat.as_secs_f64(), t.as_secs_f64() / lit.as_secs_f64());
-        println!("| {name} | {:.2} | {:.1} | {f:.2} | {l:.2} |", ms(*t), 1e3 / ms(*t));
+    for ((name, _, _), &t) in shaders.iter().zip(&medians) {
+        println!("| {name} | {t:.2} | {:.1} | {:.2} | {:.2} |", 1e3 / t, t / flat, t / lit);
     }
 
     if std::env::args().any(|a| a == "--no-cold-start") {

@@ -285,13 +285,7 @@ fn main() {
             t.extend((0..5).map(|_| draw(row)));
         }
     }
-    let medians: Vec<f64> = times
-        .iter_mut()
-        .map(|t| {
-            t.sort();
-            t[t.len() / 2].as_secs_f64() * 1e3
-        })
-        .collect();
+    let medians: Vec<f64> = times.iter_mut().map(|t| common::median_ms(t)).collect();
     println!("adapter: {}, {} triangles, {w}x{h}", adapter.get_info().name, mesh.triangle_count());
     println!();
     println!("| pipeline | frame time (ms) | ratio to flat |");

@@ -171,11 +171,6 @@ pub enum Terms {
     Diffuse,
 }
 
-/// Whether a model's image depends on the Phong exponent.
-fn uses_exponent(model: Model) -> bool {
-    model.ground_truth() == Model::Phong
-}
-
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     if let Some(m) = args.models.iter().find(|m| !reference::supports(**m)) {
         bail!("--models: {m} has no reference (use the reflection models, v-u or v-c)");
@@ -186,12 +181,11 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         Terms::All => {}
         Terms::Specular => {
             (base_view.ka, base_view.kd) = (0.0, 0.0);
-            models.retain(|m| Model::SPECULAR.contains(m));
+            models.retain(|m| m.has_specular());
             if models.is_empty() {
-                bail!(
-                    "--terms specular: none of --models has a specular term ({})",
-                    Model::SPECULAR.map(Model::name).join(", ")
-                );
+                let specular: Vec<&str> =
+                    Model::REFLECTION.into_iter().filter(|m| m.has_specular()).map(Model::name).collect();
+                bail!("--terms specular: none of --models has a specular term ({})", specular.join(", "));
             }
         }
         Terms::Diffuse => base_view.ks = 0.0,
@@ -240,13 +234,13 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         let view = ViewArgs { n, ..args.view.clone() };
         let mut table = BTreeMap::new();
         for &model in &args.models {
-            let e = if let (false, Some(e)) = (uses_exponent(model), fixed.get(model.name())) {
+            let e = if let (false, Some(e)) = (model.has_specular(), fixed.get(model.name())) {
                 *e
             } else {
                 let frame = view.frame(model, &gpu.mesh, size)?;
                 let image = gpu.render_supersampled(&renderer, &frame, size, args.gpu_supersampling)?;
                 let truth_model = model.ground_truth();
-                let key = (truth_model.name().to_owned(), if uses_exponent(model) { n.to_bits() } else { 0 });
+                let key = (truth_model.name().to_owned(), if model.has_specular() { n.to_bits() } else { 0 });
                 if !truths.contains_key(&key) {
                     truths.insert(key.clone(), ground.render(&view, truth_model, size, args.spp, args.seed)?);
                 }
@@ -258,17 +252,17 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
                 }
                 if let Some(dir) = &args.images {
                     let name =
-                        if uses_exponent(model) { format!("{}-n{n}", model.name()) } else { model.name().to_owned() };
+                        if model.has_specular() { format!("{}-n{n}", model.name()) } else { model.name().to_owned() };
                     images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
                     images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
                     write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
                 }
-                if !uses_exponent(model) {
+                if !model.has_specular() {
                     fixed.insert(model.name().to_owned(), e);
                 }
                 e
             };
-            if index > 0 && !uses_exponent(model) {
+            if index > 0 && !model.has_specular() {
                 // Reported once, at the first exponent (the JSON repeats it at every one).
                 table.insert(model.name().to_owned(), e);
                 continue;
@@ -276,7 +270,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
             println!(
                 "{:<14} {:>7} {:>10.5} {:>9.2} {:>+11.5} {:>10.5} {:>10.5}",
                 model.name(),
-                if uses_exponent(model) { n.to_string() } else { "-".to_owned() },
+                if model.has_specular() { n.to_string() } else { "-".to_owned() },
                 e.rmse,
                 e.psnr,
                 e.mean_difference,

@@ -233,7 +233,8 @@ pub fn bake_with(
     let start = Instant::now();
     let offset = settings.resolved_offset(scene);
     let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
-    let vertices = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
+    let mut vertices = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
+    crate::specular_fit::settle(&scene.triangles, &mut vertices);
     Ok(Bake { vertices, stats: stats(scene, settings, tracer, start) })
 }
 
@@ -344,9 +345,11 @@ fn bake_vertex(
     };
     let v_c = estimate(kc, 0, cosine_dir, &mut bent, free);
     let v_u = estimate(ku, 1, uniform_dir, &mut bent, free);
+    // `bent` is the estimate of ∫_Π ω dω; the fit wants it in the vertex's frame, unnormalised.
+    let (td, bd, nd) = (t.as_dvec3(), b.as_dvec3(), n.as_dvec3());
+    let integral = DVec3::new(bent.dot(td), bent.dot(bd), bent.dot(nd)).as_vec3();
+    let fitted = crate::specular_fit::fit(free, integral, v_u as f32);
     let bent = bent.try_normalize().map_or(n, |b| b.as_vec3());
-    let local_bent = Vec3::new(bent.dot(t), bent.dot(b), bent.dot(n));
-    let fitted = crate::specular_fit::fit(free, local_bent, v_u as f32);
     let caps = fitted.caps.map(|(a, cos_a)| {
         let axis = (t * a.x + b * a.y + n * a.z).normalize_or(n);
         [axis.x, axis.y, axis.z, cos_a]

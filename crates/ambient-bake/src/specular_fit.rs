@@ -29,7 +29,7 @@
 
 use std::sync::OnceLock;
 
-use ambient_core::caps::{FixedExponent, cap_cos_alpha, combine};
+use ambient_core::caps::{FixedExponent, cap_cos_alpha, combine, occluder_cos_alpha};
 use glam::Vec3;
 
 /// The exponents the weights are fitted at (the two the specular-occlusion goal is measured at;
@@ -150,8 +150,10 @@ fn residual(s: f64, targets: &Targets, caps: &[(f64, f64)]) -> f64 {
 }
 
 /// Fits the two-cap model to one vertex's unblocked rays: `free` holds `(ω_i, c_i)` in the local
-/// frame, `bent` the unit bent normal in the same frame, `v_u` the unoccluded fraction.
-pub fn fit(free: &[(Vec3, f32)], bent: Vec3, v_u: f32) -> TwoCaps {
+/// frame, `integral` their estimate of `∫_Π ω dω` in the same frame (`Σ c_i ω_i`, the bent normal
+/// before normalisation), `v_u` the unoccluded fraction.
+pub fn fit(free: &[(Vec3, f32)], integral: Vec3, v_u: f32) -> TwoCaps {
+    let bent = integral.try_normalize().unwrap_or(Vec3::Z);
     let cone = (bent, 1.0 - v_u);
     if v_u >= 1.0 || free.is_empty() {
         // Nothing blocked (the cone is the hemisphere, exact) or nothing unblocked (every model 0).
@@ -160,9 +162,8 @@ pub fn fit(free: &[(Vec3, f32)], bent: Vec3, v_u: f32) -> TwoCaps {
     let targets = targets(free);
 
     // Family 1: the cone and the occluder cap.
-    let integral: Vec3 = free.iter().map(|&(d, c)| d * c).sum();
     let occluder = (Vec3::Z * std::f32::consts::PI - integral).try_normalize().unwrap_or(Vec3::Z);
-    let caps1 = [cone, (occluder, v_u.clamp(0.0, 1.0))];
+    let caps1 = [cone, (occluder, occluder_cos_alpha(f64::from(v_u)) as f32)];
     let g1 = predictions(caps1);
     let (mut num, mut den) = (RIDGE, RIDGE);
     for (&(t, h), &(u, c)) in targets.values.iter().zip(&g1) {

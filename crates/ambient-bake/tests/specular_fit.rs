@@ -10,6 +10,7 @@ use ambient_bake::bake::{BakedVertex, Occluders, bake_vertices};
 use ambient_bake::{BakeSettings, Scene, shapes};
 use ambient_core::caps::caps_g;
 use ambient_core::cone::cone_g;
+use ambient_core::reference::lobe_fraction_where;
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 
@@ -50,22 +51,11 @@ fn hovering_square(a: f32, h: f32) -> Scene {
 }
 
 /// `(n+1)/(2π) ∫ max(R·ω, 0)^n dω` over the directions of the hemisphere about +Y that `free`
-/// accepts, on an equal-area grid (cos θ uniform, midpoints): edges resolved to O(1/steps).
+/// accepts, on a 600 × 600 equal-area grid (`ambient_core::reference::lobe_fraction_where`, whose
+/// hemisphere is about +Z: y and z swap on the way in and out, which keeps every dot product).
 fn truth(r: DVec3, n: i32, free: &dyn Fn(DVec3) -> bool) -> f64 {
-    let steps = 600;
-    let mut sum = 0.0;
-    for i in 0..steps {
-        let y = (f64::from(i) + 0.5) / f64::from(steps);
-        let s = (1.0 - y * y).sqrt();
-        for j in 0..steps {
-            let phi = 2.0 * PI * (f64::from(j) + 0.5) / f64::from(steps);
-            let w = DVec3::new(s * phi.cos(), y, s * phi.sin());
-            if free(w) {
-                sum += w.dot(r).max(0.0).powi(n);
-            }
-        }
-    }
-    f64::from(n + 1) * sum * (2.0 * PI / f64::from(steps * steps)) / (2.0 * PI)
+    let swap = |v: DVec3| DVec3::new(v.x, v.z, v.y);
+    lobe_fraction_where(swap(r), f64::from(n), (600, 600), |w| free(swap(w)))
 }
 
 /// RMS error in `g` at n = 8 over mirrored views in the x-y plane (0° to 80° from N) of the
@@ -139,9 +129,8 @@ fn under_two_skylights_the_fit_takes_two_unblocked_caps() {
     });
     eprintln!("two skylights: V_u {}, mix {}, RMS error in g: caps {e_caps:.4}, cone {e_cone:.4}", v.v_u, v.mix);
     assert!(v.mix > 1.5, "mix {} under two skylights (the two-cap family)", v.mix);
-    // The two axes point at the two skylights, one either side.
-    let ax = [0, 1].map(|k| v.caps[k][0] * v.caps[k][1].signum());
-    assert!(ax[0] * ax[1] < 0.0, "caps {:?}", v.caps);
+    // The two axes point at the two skylights, at x = −d and x = +d.
+    assert!(v.caps[0][0] * v.caps[1][0] < 0.0, "caps {:?}", v.caps);
     assert!(e_caps < 0.5 * e_cone, "caps {e_caps} vs cone {e_cone}");
 }
 

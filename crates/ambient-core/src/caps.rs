@@ -56,11 +56,6 @@ pub fn caps_g(s: f64, theta: f64, cap1: (f64, f64), cap2: (f64, f64), n: f64) ->
     combine(s, cone_g(cap1.0, cap1.1, n), cone_g(cap2.0, cap2.1, n), crate::eta::g(theta, n))
 }
 
-/// The two-cap specular term `S = g / (n + 1)`.
-pub fn caps_specular(s: f64, theta: f64, cap1: (f64, f64), cap2: (f64, f64), n: f64) -> f64 {
-    caps_g(s, theta, cap1, cap2, n) / (n + 1.0)
-}
-
 /// The aperture of the occluder cap from `V_u`: `cos α_o = V_u` (its solid angle is `2π(1 − V_u)`).
 pub fn occluder_cos_alpha(v_u: f64) -> f64 {
     v_u.clamp(0.0, 1.0)
@@ -277,37 +272,21 @@ mod tests {
     #[test]
     fn both_families_are_exact_on_their_configurations() {
         let n = 8.0;
-        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let dir = |t: f64, p: f64| [t.sin() * p.cos(), t.sin() * p.sin(), t.cos()];
+        let dir = |t: f64, p: f64| glam::DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
         let r = dir(0.5, 0.0); // the mirrored view, 0.5 rad from N = z
-        // Stratified uniform directions over the upper hemisphere (equal-area z-φ grid, midpoints).
-        let integral = |inside: &dyn Fn([f64; 3]) -> bool| {
-            let (nz, nphi) = (1500, 3000);
-            let mut sum = 0.0;
-            for i in 0..nz {
-                let z = (f64::from(i) + 0.5) / f64::from(nz);
-                let s = (1.0 - z * z).sqrt();
-                for j in 0..nphi {
-                    let phi = 2.0 * PI * (f64::from(j) + 0.5) / f64::from(nphi);
-                    let w = [s * phi.cos(), s * phi.sin(), z];
-                    if inside(w) {
-                        sum += dot(w, r).max(0.0).powf(n);
-                    }
-                }
-            }
-            (n + 1.0) * sum * (2.0 * PI / f64::from(nz * nphi)) / (2.0 * PI)
-        };
+        let integral =
+            |inside: &dyn Fn(glam::DVec3) -> bool| crate::reference::lobe_fraction_where(r, n, (1500, 3000), inside);
         // The disc: cos α_o = 0.8 around O tilted 0.3 rad, wholly above the horizon.
         let o = dir(0.3, 0.0);
-        let truth = integral(&|w| dot(w, o) < 0.8);
-        let model = caps_g(0.0, 0.5, (0.0, 0.0), (dot(o, r).acos(), 0.8f64.acos()), n);
+        let truth = integral(&|w| w.dot(o) < 0.8);
+        let model = caps_g(0.0, 0.5, (0.0, 0.0), (o.dot(r).acos(), 0.8f64.acos()), n);
         // The midpoint grid's error at the cap's and the horizon's edges: O(1/1500) of their length.
         assert!((truth - model).abs() < 2e-3, "disc: truth {truth} model {model}");
         // Two skylights: caps of 0.25 rad around axes 0.6 rad either side of N.
         let (a1, a2) = (dir(0.6, 0.0), dir(0.6, PI));
         let ca = 0.25f64.cos();
-        let truth = integral(&|w| dot(w, a1) > ca || dot(w, a2) > ca);
-        let model = caps_g(2.0, 0.5, (dot(a1, r).acos(), 0.25), (dot(a2, r).acos(), 0.25), n);
+        let truth = integral(&|w| w.dot(a1) > ca || w.dot(a2) > ca);
+        let model = caps_g(2.0, 0.5, (a1.dot(r).acos(), 0.25), (a2.dot(r).acos(), 0.25), n);
         assert!((truth - model).abs() < 2e-3, "skylights: truth {truth} model {model}");
     }
 }

@@ -108,9 +108,6 @@ impl Model {
         Model::PhongCaps,
     ];
 
-    /// The models with a specular term (what `compare --terms specular` scores).
-    pub const SPECULAR: [Model; 4] = [Model::Phong, Model::PhongLagarde, Model::PhongCone, Model::PhongCaps];
-
     /// The paper's three models.
     pub const PAPER: [Model; 3] = [Model::Traditional, Model::Lambert, Model::Phong];
 
@@ -122,6 +119,12 @@ impl Model {
             Model::PhongCone | Model::PhongLagarde | Model::PhongCaps => Model::Phong,
             m => m,
         }
+    }
+
+    /// Whether the model has a specular term (its image depends on the Phong exponent): the
+    /// Phong model and the approximations of its integral.
+    pub fn has_specular(self) -> bool {
+        self.ground_truth() == Model::Phong
     }
 
     /// The id the shaders switch on.

@@ -95,6 +95,28 @@ pub fn cone_specular_2d(delta: f64, alpha: f64, n: f64) -> f64 {
     total / (2.0 * PI)
 }
 
+/// `(n+1)/(2π) ∫ max(ω·R, 0)^n dω` over the directions `ω` of the hemisphere `z > 0` that `inside`
+/// accepts — the lobe fraction `g` of an arbitrary unblocked set — by the midpoint rule on a
+/// `steps.0 × steps.1` equal-area grid (`z = cos θ` and `φ` uniform). Membership is exact, so the
+/// error is at the set's edges, `O(1/steps)` of their length.
+pub fn lobe_fraction_where(r: glam::DVec3, n: f64, steps: (u32, u32), inside: impl Fn(glam::DVec3) -> bool) -> f64 {
+    let (nz, nphi) = steps;
+    let mut sum = 0.0;
+    for i in 0..nz {
+        let z = (f64::from(i) + 0.5) / f64::from(nz);
+        let s = (1.0 - z * z).sqrt();
+        for j in 0..nphi {
+            let phi = 2.0 * PI * (f64::from(j) + 0.5) / f64::from(nphi);
+            let w = glam::DVec3::new(s * phi.cos(), s * phi.sin(), z);
+            if inside(w) {
+                sum += w.dot(r).max(0.0).powf(n);
+            }
+        }
+    }
+    // Each cell has solid angle 2π / (nz · nphi); g = (n+1)/(2π) · the integral.
+    (n + 1.0) * sum / f64::from(nz * nphi)
+}
+
 /// Point `k` of the R2 low-discrepancy sequence in `[0, 1)²` (Roberts 2018: additive recurrence
 /// with the inverse powers of the plastic number), for test points aligned with no grid.
 pub fn r2(k: u32) -> (f64, f64) {

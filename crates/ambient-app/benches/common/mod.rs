@@ -32,3 +32,9 @@ pub fn frame(bounds: (Vec3, Vec3), size: (u32, u32), model: Model) -> Frame {
         use_color: false,
     }
 }
+
+/// The median of `times` (sorted in place), in milliseconds: what every frame benchmark reports.
+pub fn median_ms(times: &mut [std::time::Duration]) -> f64 {
+    times.sort();
+    times[times.len() / 2].as_secs_f64() * 1e3
+}

@@ -29,7 +29,6 @@ impl Loader<'_> {
             self.scene.warn("some but not all _AMBIENT_* attributes are present; the stored bake is ignored".into());
             return Ok(None);
         }
-        let in_unit = |v: &[f32]| v.iter().all(|x| (0.0..=1.0).contains(x));
         let values = |i: usize, dims: usize, what: &str| -> Res<Vec<f32>> {
             let (v, _) = self.read_accessor(i, &[dims]).map_err(|m| malformed!("_{what}: {m}"))?;
             if v.len() != count * dims || v.iter().any(|x| !x.is_finite()) {
@@ -56,8 +55,8 @@ impl Loader<'_> {
         let caps = if caps_found.len() == caps_names.len() {
             let (c1, c2) = (values(caps_found[0], 4, caps_names[0])?, values(caps_found[1], 4, caps_names[1])?);
             let mix = scalar(caps_found[2], caps_names[2], 2.0)?;
-            if !in_unit(&c1.iter().skip(3).step_by(4).chain(c2.iter().skip(3).step_by(4)).copied().collect::<Vec<_>>())
-            {
+            // Every fourth value, from the fourth on, of both (each a whole number of VEC4s).
+            if !c1.iter().chain(&c2).skip(3).step_by(4).all(|x| (0.0..=1.0).contains(x)) {
                 return Err(malformed!("_AMBIENT_CAP1/2: each cap's cos aperture (w) must lie in [0, 1]"));
             }
             Some((c1, c2, mix))
