@@ -71,7 +71,7 @@ fn main() {
         let globals = r.globals(frame, size.0, size.1);
         let start = Instant::now();
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        r.draw(&ctx.device, &ctx.queue, &mut encoder, target.target(), mesh, &globals, frame.shading());
+        r.draw(&ctx.device, &ctx.queue, &mut encoder, target.target(), mesh, &globals, frame.shading(), None);
         ctx.queue.submit([encoder.finish()]);
         ctx.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
         start.elapsed()

@@ -197,7 +197,9 @@ fn main() {
         let start = Instant::now();
         let mut encoder = device.create_command_encoder(&Default::default());
         match row {
-            Row::Forward(shading) => r.draw(&device, &queue, &mut encoder, (color, depth), &mesh, &globals, shading),
+            Row::Forward(shading) => {
+                r.draw(&device, &queue, &mut encoder, (color, depth), &mesh, &globals, shading, None)
+            }
             Row::Visibility | Row::Resolve(_) => {
                 let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                     label: Some("visibility"),

@@ -207,7 +207,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     // The GPU draws the refined mesh; the reference traces the surfaces as loaded (the same ones).
     let (refined, bake) = cmd_bake::bake_scene(ground.scene.clone(), &args.bake)?;
-    let gpu = Gpu::with_context(ctx, &refined, &bake)?;
+    let gpu = Gpu::with_context(ctx, &refined, &bake, args.view.lod)?;
     let renderer = gpu.renderer(renderer::LINEAR_FORMAT, &args.view)?;
     println!(
         "{:<14} {:>7} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",

@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use ambient_bake::{Bake, Scene};
 use ambient_core::camera::{self, Camera};
+use ambient_core::lod::LodMesh;
 use ambient_core::models::{Material, Model};
 use ambient_render::gpu::GpuContext;
 use ambient_render::readback::{self, Image};
@@ -90,6 +91,28 @@ pub struct ViewArgs {
     /// Render with the cone table generated into DIR by `ambient lut --kind cone --out DIR`.
     #[arg(long, value_name = "DIR")]
     pub cone_lut: Option<PathBuf>,
+    /// Levels of detail: `auto` draws each cluster of triangles at the coarsest level whose error
+    /// projects to at most a pixel and skips clusters outside the view or (single-sided) facing
+    /// away; `off` draws every triangle. The CPU reference always uses the full mesh.
+    #[arg(long, value_name = "MODE", default_value = "auto")]
+    pub lod: LodMode,
+}
+
+/// Levels of detail (`--lod`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum LodMode {
+    /// Clusters at the coarsest level within a pixel of error, culled to the view.
+    #[default]
+    Auto,
+    /// Every triangle, every frame.
+    Off,
+}
+
+impl LodMode {
+    /// The projected error a frame allows (`None`: no levels).
+    pub fn threshold(self) -> Option<f32> {
+        (self == LodMode::Auto).then_some(ambient_core::lod::DEFAULT_THRESHOLD_PX)
+    }
 }
 
 /// Where the albedo comes from (`--albedo`).
@@ -161,6 +184,7 @@ impl ViewArgs {
             material: self.material()?,
             exposure: self.exposure,
             use_color: self.use_albedo(mesh.has_albedo),
+            lod: self.lod.threshold(),
         })
     }
 }
@@ -170,24 +194,71 @@ pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
     renderer::interleave(&scene.positions, &scene.normals, &scene.colors, &scene.uvs, &bake.vertices)
 }
 
-/// Uploads a baked scene with its materials (textures, samplers, alpha modes, culling).
+/// The triangles' surfaces (materials; the default material after the scene's own).
+fn surfaces_of(scene: &Scene) -> Vec<u32> {
+    let default = scene.materials.len() as u32;
+    let per_instance: Vec<u32> = scene.instances.iter().map(|i| i.material.unwrap_or(default)).collect();
+    scene.triangle_instances().iter().map(|&i| per_instance[i as usize]).collect()
+}
+
+/// The levels of detail of a baked scene: built once and cached beside the bakes
+/// (`ambient_bake::lod`).
+pub fn build_lod(scene: &Scene, bake: &Bake) -> LodMesh {
+    let surface_of = surfaces_of(scene);
+    let input = ambient_bake::lod::LodInput {
+        positions: &scene.positions,
+        normals: &scene.normals,
+        uvs: &scene.uvs,
+        baked: &bake.vertices,
+        triangles: &scene.triangles,
+        surface_of: &surface_of,
+    };
+    let started = std::time::Instant::now();
+    let levels = ambient_bake::lod::build_cached(&input, ambient_bake::cache::cache_dir().as_deref());
+    log::info!(
+        "levels of detail: {} clusters, {} indices in all levels ({:.2} s)",
+        levels.clusters.len(),
+        levels.indices.len(),
+        started.elapsed().as_secs_f32()
+    );
+    levels
+}
+
+/// Uploads a baked scene with its materials (textures, samplers, alpha modes, culling) and, given
+/// `lod` ([`build_lod`]), its levels of detail.
 pub fn upload_scene(
     device: &wgpu::Device,
     queue: &wgpu::Queue,
     scene: &Scene,
     bake: &Bake,
+    lod: Option<LodMesh>,
 ) -> Result<GpuMesh, renderer::MeshError> {
-    let surfaces = ambient_render::surfaces::GpuSurfaces::new(
-        device,
-        queue,
-        &scene.materials,
-        &scene.images,
-        &ambient_core::surface::SurfaceMaterial::default(),
-    );
-    let default = scene.materials.len() as u32;
-    let per_instance: Vec<u32> = scene.instances.iter().map(|i| i.material.unwrap_or(default)).collect();
-    let surface_of: Vec<u32> = scene.triangle_instances().iter().map(|&i| per_instance[i as usize]).collect();
-    let mut mesh = GpuMesh::with_surfaces(device, &gpu_vertices(scene, bake), &scene.triangles, &surface_of, surfaces)?;
+    let surfaces = || {
+        ambient_render::surfaces::GpuSurfaces::new(
+            device,
+            queue,
+            &scene.materials,
+            &scene.images,
+            &ambient_core::surface::SurfaceMaterial::default(),
+        )
+    };
+    let surface_of = surfaces_of(scene);
+    let vertices = gpu_vertices(scene, bake);
+    let plain = || GpuMesh::with_surfaces(device, &vertices, &scene.triangles, &surface_of, surfaces());
+    let mut mesh = match lod {
+        Some(levels) => match GpuMesh::with_lod(device, &vertices, levels, surfaces()) {
+            Err(renderer::MeshError::TooLargeForLod(v, i)) => {
+                log::warn!(
+                    "{}: {v} vertices, {i} indices pass the device's buffer limit for levels of detail; \
+                     drawing every triangle",
+                    scene.source
+                );
+                plain()?
+            }
+            other => other?,
+        },
+        None => plain()?,
+    };
     mesh.has_albedo = scene.has_albedo();
     mesh.default_view = scene.view;
     mesh.vertex_colors = scene.colors.iter().any(|c| *c != [1.0; 4]);
@@ -204,13 +275,15 @@ pub struct Gpu {
 
 impl Gpu {
     /// Opens the device and uploads the baked scene.
-    pub fn new(scene: &Scene, bake: &Bake) -> anyhow::Result<Gpu> {
-        Self::with_context(GpuContext::headless()?, scene, bake)
+    pub fn new(scene: &Scene, bake: &Bake, lod: LodMode) -> anyhow::Result<Gpu> {
+        Self::with_context(GpuContext::headless()?, scene, bake, lod)
     }
 
     /// Uploads the baked scene to an open device.
-    pub fn with_context(ctx: GpuContext, scene: &Scene, bake: &Bake) -> anyhow::Result<Gpu> {
-        let mesh = upload_scene(&ctx.device, &ctx.queue, scene, bake).map_err(|e| anyhow!("{}: {e}", scene.source))?;
+    pub fn with_context(ctx: GpuContext, scene: &Scene, bake: &Bake, lod: LodMode) -> anyhow::Result<Gpu> {
+        let levels = (lod == LodMode::Auto).then(|| build_lod(scene, bake));
+        let mesh =
+            upload_scene(&ctx.device, &ctx.queue, scene, bake, levels).map_err(|e| anyhow!("{}: {e}", scene.source))?;
         Ok(Gpu { ctx, mesh })
     }
 
@@ -253,6 +326,16 @@ impl Gpu {
     pub fn render(&self, renderer: &Renderer, frame: &Frame, size: (u32, u32)) -> anyhow::Result<Image> {
         let bytes = u64::from(size.0) * u64::from(size.1) * 16;
         ambient_core::budget::check(&format!("a {}x{} image", size.0, size.1), bytes)?;
+        if self.mesh.has_lod() {
+            let globals = renderer.globals(frame, size.0, size.1);
+            if let Some(view) = frame.lod_view(&globals, size.1) {
+                log::info!(
+                    "levels of detail: drawing {} of {} triangles",
+                    self.mesh.triangles_drawn(&view),
+                    self.mesh.triangle_count()
+                );
+            }
+        }
         Ok(readback::render_image(&self.ctx.device, &self.ctx.queue, renderer, &self.mesh, frame, size, None)?)
     }
 }
@@ -286,7 +369,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = Gpu::with_context(ctx, &scene, &bake)?;
+    let gpu = Gpu::with_context(ctx, &scene, &bake, args.view.lod)?;
     let size = args.view.size.unwrap_or((1280, 720));
     let frame = args.view.frame(args.model, &gpu.mesh, size)?;
     let format = match kind {
@@ -327,7 +410,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = Gpu::with_context(ctx, &scene, &bake)?;
+    let gpu = Gpu::with_context(ctx, &scene, &bake, args.view.lod)?;
     let renderer = gpu.renderer(renderer::DISPLAY_FORMAT, &args.view)?;
     let (w, h) = args.view.size.unwrap_or((640, 480));
     let m = args.view.material()?;

@@ -31,6 +31,7 @@ pub use gltf_load::{LoadOptions, SceneError, load, load_slice, load_with};
 pub use scene::{Bounds, PrimitiveInstance, Scene};
 pub mod bake;
 pub mod cache;
+pub mod lod;
 pub mod reference;
 pub mod refine;
 pub mod robust;

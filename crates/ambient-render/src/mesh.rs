@@ -3,6 +3,7 @@
 //! buffer-size limit).
 
 use ambient_core::baked::BakedVertex;
+use ambient_core::lod::LodMesh;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
@@ -93,7 +94,22 @@ pub struct GpuMesh {
     /// Bounds of the positions without stray vertices ([`ambient_core::extent`]), for framing and
     /// clip planes.
     pub bounds: (Vec3, Vec3),
+    /// The cluster hierarchy ([`GpuMesh::with_lod`]) and the buffer the chosen clusters' indices
+    /// are gathered into.
+    lod: Option<Lod>,
 }
+
+/// A mesh's levels of detail on the GPU side: the hierarchy (with its indices, which the chosen
+/// clusters' are copied from), the buffer they are gathered into, and what it holds now.
+struct Lod {
+    mesh: LodMesh,
+    gathered: wgpu::Buffer,
+    /// The runs of the last selection and the per-surface runs of the gathered buffer.
+    last: std::sync::Mutex<Selection>,
+}
+
+/// A selection's runs (into the hierarchy's indices) and the gathered buffer's runs per surface.
+type Selection = (Vec<ambient_core::lod::Run>, Vec<(u32, u32, u32)>);
 
 struct Chunk {
     vertices: wgpu::Buffer,
@@ -110,12 +126,22 @@ pub(crate) struct Draw<'a> {
     pub groups: &'a [(u32, u32, u32)],
 }
 
+/// The gathered draw of a mesh with levels of detail ([`GpuMesh::gather`]).
+pub(crate) struct Gathered<'a> {
+    pub vertices: &'a wgpu::Buffer,
+    pub indices: &'a wgpu::Buffer,
+    pub groups: Vec<(u32, u32, u32)>,
+}
+
 /// Why a mesh cannot be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
     /// Nothing to draw.
     #[error("the mesh has no triangles")]
     Empty,
+    /// The levels of detail need the mesh in one buffer, and it passes the device's limit.
+    #[error("{0} vertices or {1} indices pass the device's buffer-size limit for levels of detail")]
+    TooLargeForLod(usize, usize),
     /// An index points past the vertices.
     #[error("index {index} is out of range for {count} vertices")]
     Index {
@@ -163,20 +189,7 @@ impl GpuMesh {
         ids: &[u32],
         surfaces: Option<GpuSurfaces>,
     ) -> Result<Self, MeshError> {
-        if triangles.is_empty() || vertices.is_empty() {
-            return Err(MeshError::Empty);
-        }
-        if let Some(&index) = triangles.iter().flatten().find(|&&i| i as usize >= vertices.len()) {
-            return Err(MeshError::Index { index, count: vertices.len() });
-        }
-        if let Some(i) = vertices.iter().position(|v| !Vec3::from(v.position).is_finite()) {
-            return Err(MeshError::NotFinite(i));
-        }
-        // The robust extent: stray vertices far outside the rest would make the default framing a
-        // dot and the clip range useless (the box of every vertex where there are none).
-        let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from(v.position)).collect();
-        let (lo, hi) =
-            ambient_core::extent::Extent::of(&positions).map_or((Vec3::ZERO, Vec3::ZERO), |e| (e.min, e.max));
+        let (lo, hi) = check(vertices, triangles.as_flattened())?;
         let limit = device.limits().max_buffer_size;
         let max_vertices = (limit / std::mem::size_of::<GpuVertex>() as u64).min(u64::from(u32::MAX)) as usize;
         let max_triangles = (limit / 12).min(u64::from(u32::MAX / 3)) as usize;
@@ -190,20 +203,7 @@ impl GpuMesh {
             }
             out
         };
-        let upload = |v: &[GpuVertex], t: &[[u32; 3]], ids: &[u32]| Chunk {
-            groups: runs(ids),
-            vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("vertices"),
-                contents: bytemuck::cast_slice(v),
-                usage: wgpu::BufferUsages::VERTEX,
-            }),
-            indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("indices"),
-                contents: bytemuck::cast_slice(t),
-                usage: wgpu::BufferUsages::INDEX,
-            }),
-            index_count: (t.len() * 3) as u32,
-        };
+        let upload = |v: &[GpuVertex], t: &[[u32; 3]], ids: &[u32]| upload(device, v, t.as_flattened(), runs(ids));
         let mut first = 0usize;
         let chunks = split_into_chunks(vertices, triangles, max_vertices, max_triangles)
             .iter()
@@ -215,12 +215,113 @@ impl GpuMesh {
                 }
             })
             .collect();
-        Ok(GpuMesh { chunks, surfaces, has_albedo: false, default_view: None, vertex_colors: true, bounds: (lo, hi) })
+        Ok(GpuMesh {
+            chunks,
+            surfaces,
+            has_albedo: false,
+            default_view: None,
+            vertex_colors: true,
+            bounds: (lo, hi),
+            lod: None,
+        })
+    }
+
+    /// Uploads a mesh with levels of detail (`ambient_bake::lod`): the index buffer holds every level
+    /// of every cluster; a frame with a [`ambient_core::lod::LodView`] draws what
+    /// [`LodMesh::select`] picks, one without draws every cluster's level 0 (the original
+    /// triangles). The mesh must fit one buffer ([`MeshError::TooLargeForLod`] otherwise: the caller
+    /// uploads it without levels).
+    pub fn with_lod(
+        device: &wgpu::Device,
+        vertices: &[GpuVertex],
+        mut lod: LodMesh,
+        surfaces: GpuSurfaces,
+    ) -> Result<Self, MeshError> {
+        let (lo, hi) = check(vertices, &lod.indices)?;
+        let limit = device.limits().max_buffer_size;
+        if std::mem::size_of_val(vertices) as u64 > limit
+            || lod.indices.len() as u64 * 4 > limit
+            || lod.indices.len() > u32::MAX as usize
+        {
+            return Err(MeshError::TooLargeForLod(vertices.len(), lod.indices.len()));
+        }
+        let last = surfaces.surfaces.len().saturating_sub(1) as u32;
+        for c in &mut lod.clusters {
+            c.surface = c.surface.min(last);
+        }
+        let chunk = upload(device, vertices, &lod.indices, lod.full_runs());
+        let gathered = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("chosen clusters"),
+            size: (lod.indices.len() as u64 * 4).max(4),
+            usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let last = std::sync::Mutex::new((Vec::new(), Vec::new()));
+        Ok(GpuMesh {
+            chunks: vec![chunk],
+            surfaces: Some(surfaces),
+            has_albedo: false,
+            default_view: None,
+            vertex_colors: true,
+            bounds: (lo, hi),
+            lod: Some(Lod { mesh: lod, gathered, last }),
+        })
+    }
+
+    /// Whether the mesh has levels of detail.
+    pub fn has_lod(&self) -> bool {
+        self.lod.is_some()
     }
 
     /// Number of triangles.
     pub fn triangle_count(&self) -> u32 {
-        self.chunks.iter().map(|c| c.index_count / 3).sum()
+        match &self.lod {
+            Some(lod) => lod.mesh.full_triangles() as u32,
+            None => self.chunks.iter().map(|c| c.index_count / 3).sum(),
+        }
+    }
+
+    /// The runs a frame seen as `view` draws (`None`: the mesh has no levels of detail).
+    fn select(&self, view: &ambient_core::lod::LodView) -> Option<Vec<ambient_core::lod::Run>> {
+        let lod = self.lod.as_ref()?;
+        let culled =
+            |s: u32| self.surfaces.as_ref().and_then(|g| g.surfaces.get(s as usize)).is_some_and(|g| g.faces.cull);
+        Some(lod.mesh.select(view, culled))
+    }
+
+    /// What a frame seen as `view` draws, with the levels of detail: the chosen clusters' indices
+    /// gathered (copied on the CPU, written to the GPU only when the choice changed) into one run per
+    /// surface. `None`: the mesh has no levels (draw [`GpuMesh::draws`]).
+    pub(crate) fn gather(&self, queue: &wgpu::Queue, view: &ambient_core::lod::LodView) -> Option<Gathered<'_>> {
+        let lod = self.lod.as_ref()?;
+        let mut runs = self.select(view)?;
+        let mut last = lod.last.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if last.0 != runs || last.1.is_empty() {
+            let key = runs.clone();
+            runs.sort_by_key(|r| (r.0, r.1));
+            let mut indices: Vec<u32> = Vec::with_capacity(LodMesh::triangles_in(&runs) * 3);
+            let mut groups: Vec<(u32, u32, u32)> = Vec::new();
+            for &(s, first, count) in &runs {
+                let start = indices.len() as u32;
+                indices.extend_from_slice(&lod.mesh.indices[first as usize..(first + count) as usize]);
+                match groups.last_mut() {
+                    Some(g) if g.0 == s => g.2 += count,
+                    _ => groups.push((s, start, count)),
+                }
+            }
+            if !indices.is_empty() {
+                queue.write_buffer(&lod.gathered, 0, bytemuck::cast_slice(&indices));
+            }
+            // An empty selection draws nothing; keep one (empty) entry so the check above holds.
+            *last = (key, if groups.is_empty() { vec![(0, 0, 0)] } else { groups });
+        }
+        let vertices = &self.chunks.first()?.vertices;
+        Some(Gathered { vertices, indices: &lod.gathered, groups: last.1.clone() })
+    }
+
+    /// Triangles drawn for `view`: the levels chosen, clusters culled (all of them without levels).
+    pub fn triangles_drawn(&self, view: &ambient_core::lod::LodView) -> usize {
+        self.select(view).map_or(self.triangle_count() as usize, |runs| LodMesh::triangles_in(&runs))
     }
 
     /// Each chunk's buffers and runs of one surface, in drawing order.
@@ -231,6 +332,39 @@ impl GpuMesh {
     /// Number of chunks (separate draws).
     pub fn chunk_count(&self) -> usize {
         self.chunks.len()
+    }
+}
+
+/// Checks indices and positions; the robust bounds of the positions (stray vertices far outside the
+/// rest would make the default framing a dot and the clip range useless).
+fn check(vertices: &[GpuVertex], indices: &[u32]) -> Result<(Vec3, Vec3), MeshError> {
+    if indices.is_empty() || vertices.is_empty() {
+        return Err(MeshError::Empty);
+    }
+    if let Some(&index) = indices.iter().find(|&&i| i as usize >= vertices.len()) {
+        return Err(MeshError::Index { index, count: vertices.len() });
+    }
+    if let Some(i) = vertices.iter().position(|v| !Vec3::from(v.position).is_finite()) {
+        return Err(MeshError::NotFinite(i));
+    }
+    let positions: Vec<Vec3> = vertices.iter().map(|v| Vec3::from(v.position)).collect();
+    Ok(ambient_core::extent::Extent::of(&positions).map_or((Vec3::ZERO, Vec3::ZERO), |e| (e.min, e.max)))
+}
+
+fn upload(device: &wgpu::Device, v: &[GpuVertex], indices: &[u32], groups: Vec<(u32, u32, u32)>) -> Chunk {
+    Chunk {
+        groups,
+        vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vertices"),
+            contents: bytemuck::cast_slice(v),
+            usage: wgpu::BufferUsages::VERTEX,
+        }),
+        indices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(indices),
+            usage: wgpu::BufferUsages::INDEX,
+        }),
+        index_count: indices.len() as u32,
     }
 }
 

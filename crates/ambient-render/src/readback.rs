@@ -124,7 +124,8 @@ pub fn render_image(
             };
             let globals = renderer.globals_tile(frame, (width, height), [x0, y0, w, h]);
             let mut encoder = device.create_command_encoder(&Default::default());
-            renderer.draw(device, queue, &mut encoder, target.target(), mesh, &globals, frame.shading());
+            let lod = frame.lod_view(&globals, height);
+            renderer.draw(device, queue, &mut encoder, target.target(), mesh, &globals, frame.shading(), lod.as_ref());
             let tile = target.read(device, queue, encoder)?;
             for (r, row) in tile.pixels.chunks_exact(w as usize).enumerate() {
                 let start = (y0 as usize + r) * width as usize + x0 as usize;
@@ -222,7 +223,8 @@ impl Offscreen {
     ) -> Result<Image, ReadbackError> {
         let mut encoder = device.create_command_encoder(&Default::default());
         let globals = renderer.globals(frame, self.width, self.height);
-        renderer.draw(device, queue, &mut encoder, self.target(), mesh, &globals, frame.shading());
+        let lod = frame.lod_view(&globals, self.height);
+        renderer.draw(device, queue, &mut encoder, self.target(), mesh, &globals, frame.shading(), lod.as_ref());
         self.read(device, queue, encoder)
     }
 

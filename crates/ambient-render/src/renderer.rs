@@ -9,6 +9,7 @@
 use std::mem::offset_of;
 
 use ambient_core::camera::Camera;
+pub use ambient_core::lod::LodView;
 use ambient_core::models::{Material, Model};
 
 pub use crate::mesh::{GpuMesh, GpuVertex, MeshError, interleave};
@@ -116,9 +117,20 @@ pub struct Frame {
     pub exposure: f32,
     /// Multiply the ambient and diffuse coefficients by the vertex colour.
     pub use_color: bool,
+    /// Levels of detail: the projected error allowed in pixels (`None`: every triangle, unculled).
+    pub lod: Option<f32>,
 }
 
 impl Frame {
+    /// The view the levels of detail are chosen for, drawn with `globals` (whose projection may be
+    /// a tile's: the frustum is the tile's, the pixel scale that of the full image, `full_height`
+    /// pixels tall, so every tile chooses the same levels). `None` when the frame has no LOD.
+    pub fn lod_view(&self, globals: &Globals, full_height: u32) -> Option<LodView> {
+        let threshold = self.lod?;
+        let view_proj = glam::Mat4::from_cols_array_2d(&globals.view_proj);
+        Some(LodView::new(self.camera.eye, view_proj, self.camera.fov_y_deg, full_height, threshold))
+    }
+
     /// The pipeline this frame is drawn with.
     pub fn shading(&self) -> Shading {
         Shading::Model { model: self.model, use_color: self.use_color }
@@ -434,8 +446,9 @@ impl Renderer {
         mesh: &GpuMesh,
         globals: &Globals,
         shading: Shading,
+        lod: Option<&LodView>,
     ) {
-        self.draw_in(device, queue, encoder, target, None, mesh, globals, shading);
+        self.draw_in(device, queue, encoder, target, None, mesh, globals, shading, lod);
     }
 
     /// [`Renderer::draw`] into the viewport `(x, y, width, height)` (pixels) of the target: the
@@ -451,6 +464,7 @@ impl Renderer {
         mesh: &GpuMesh,
         globals: &Globals,
         shading: Shading,
+        lod: Option<&LodView>,
     ) {
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
         let (color, depth) = target;
@@ -479,11 +493,17 @@ impl Renderer {
         }
         pass.set_bind_group(0, &self.bind_group, &[]);
         let surfaces = mesh.surfaces.as_ref().unwrap_or(&self.plain);
+        // With levels of detail: the chosen clusters, gathered into one run per surface.
+        let gathered = lod.and_then(|view| mesh.gather(queue, view));
+        let draws: Vec<crate::mesh::Draw<'_>> = match &gathered {
+            Some(g) => vec![crate::mesh::Draw { vertices: g.vertices, indices: g.indices, groups: &g.groups }],
+            None => mesh.draws().collect(),
+        };
         // The opaque and masked surfaces first, then the blended ones over them (unsorted: where
         // blended surfaces overlap, the order of their triangles decides).
         for blended in [false, true] {
             let mut current: Option<Faces> = None;
-            for draw in mesh.draws() {
+            for draw in &draws {
                 pass.set_vertex_buffer(0, draw.vertices.slice(..));
                 pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
                 for &(s, first, count) in draw.groups {

@@ -56,6 +56,7 @@ fn render(device: &wgpu::Device, queue: &wgpu::Queue, model: Model) -> (Vec<[f32
         material: Material::default(),
         exposure: 1.0,
         use_color: false,
+        lod: None,
     };
     let image = readback::render_image(device, queue, &r, &mesh, &frame, size, None).expect("render");
     (image.pixels, mesh.chunk_count())

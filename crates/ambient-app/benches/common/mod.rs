@@ -30,6 +30,7 @@ pub fn frame(bounds: (Vec3, Vec3), size: (u32, u32), model: Model) -> Frame {
         material: Material::default(),
         exposure: 1.0,
         use_color: false,
+        lod: None,
     }
 }
 

@@ -135,8 +135,10 @@ impl App {
                     material: self.material(),
                     exposure: self.settings.exposure,
                     use_color: mesh.has_albedo && !self.settings.white_albedo,
+                    lod: (!self.settings.lod_off).then_some(ambient_core::lod::DEFAULT_THRESHOLD_PX),
                 };
                 let globals = gfx.renderer.globals(&f, self.region[2] as u32, self.region[3] as u32);
+                let lod = f.lod_view(&globals, self.region[3] as u32);
                 gfx.renderer.draw_in(
                     device,
                     queue,
@@ -146,6 +148,7 @@ impl App {
                     mesh,
                     &globals,
                     f.shading(),
+                    lod.as_ref(),
                 );
             }
             _ => {

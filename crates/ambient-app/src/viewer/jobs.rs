@@ -39,6 +39,8 @@ pub(super) struct Loaded {
     pub(super) scene: Scene,
     pub(super) bake: Bake,
     pub(super) path: Option<PathBuf>,
+    /// The levels of detail, built in the worker (always: the panel switches them on and off).
+    pub(super) lod: ambient_core::lod::LodMesh,
 }
 
 /// Wakes the event loop from the worker.
@@ -86,7 +88,8 @@ pub(super) fn start_job(
                     ..Default::default()
                 };
                 let bake = Bake { vertices: stored.vertices.clone(), stats };
-                return Ok(Loaded { scene, bake, path });
+                let lod = pool.install(|| crate::cmd_render::build_lod(&scene, &bake));
+                return Ok(Loaded { scene, bake, path, lod });
             }
             let dir = ambient_bake::cache::cache_dir();
             let (scene, bake) = pool.install(|| match refine {
@@ -97,7 +100,8 @@ pub(super) fn start_job(
                 None => ambient_bake::cache::bake_cached(&scene, &settings, dir.as_deref(), !no_cache, &progress)
                     .map(|(b, _)| (scene, b)),
             })?;
-            Ok(Loaded { scene, bake, path })
+            let lod = pool.install(|| crate::cmd_render::build_lod(&scene, &bake));
+            Ok(Loaded { scene, bake, path, lod })
         };
         let outcome = match work() {
             Ok(loaded) => Outcome::Loaded(Box::new(loaded)),
@@ -180,7 +184,8 @@ impl App {
         match result {
             Outcome::Loaded(loaded) => {
                 let Some(gfx) = &self.gfx else { return };
-                match upload_scene(&gfx.gpu.device, &gfx.gpu.queue, &loaded.scene, &loaded.bake) {
+                let loaded = *loaded;
+                match upload_scene(&gfx.gpu.device, &gfx.gpu.queue, &loaded.scene, &loaded.bake, Some(loaded.lod)) {
                     Ok(mesh) => {
                         let (bounds, view) = (mesh.bounds, mesh.default_view);
                         let new_scene = loaded.path != self.scene_path || self.mesh.is_none();

@@ -78,6 +78,9 @@ pub struct Args {
     /// Render with the cone table generated into DIR (`ambient lut --kind cone --out DIR`).
     #[arg(long, value_name = "DIR")]
     pub cone_lut: Option<PathBuf>,
+    /// Levels of detail at the start (the panel switches them): `auto` or `off` (every triangle).
+    #[arg(long, value_name = "MODE", default_value = "auto")]
+    pub lod: crate::cmd_render::LodMode,
     /// Window size in logical pixels.
     #[arg(long, value_name = "WxH", value_parser = crate::cmd_render::parse_size, default_value = "1280x720")]
     pub window: (u32, u32),
@@ -148,6 +151,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !persist || args.bake.max_edge.is_some() {
         settings.max_edge = args.bake.max_edge;
     }
+    if !persist || args.lod != crate::cmd_render::LodMode::Auto {
+        settings.lod_off = args.lod == crate::cmd_render::LodMode::Off;
+    }
     let model = args.model.or_else(|| Model::from_name(&settings.model)).unwrap_or(Model::Phong);
     let egui = egui::Context::default();
     install_fonts(&egui);
@@ -189,11 +195,12 @@ fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
     eprintln!("no display server is reachable ({why}); rendering the view to a PNG instead");
     let out = args.screenshot.clone().unwrap_or_else(|| PathBuf::from("ambient-view.png"));
     let (scene, bake) = crate::cmd_render::prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = crate::cmd_render::Gpu::new(&scene, &bake)?;
+    let gpu = crate::cmd_render::Gpu::new(&scene, &bake, args.lod)?;
     let size = args.window;
     let model = args.model.unwrap_or(Model::Phong);
     let view = crate::cmd_render::ViewArgs::defaults();
-    let view = crate::cmd_render::ViewArgs { lut: args.lut.clone(), cone_lut: args.cone_lut.clone(), ..view };
+    let view =
+        crate::cmd_render::ViewArgs { lut: args.lut.clone(), cone_lut: args.cone_lut.clone(), lod: args.lod, ..view };
     let image =
         gpu.render(&gpu.renderer(renderer::DISPLAY_FORMAT, &view)?, &view.frame(model, &gpu.mesh, size)?, size)?;
     crate::images::write_png(&out, size.0, size.1, &image.pixels)?;

@@ -51,6 +51,7 @@ impl App {
         ui.add(egui::Slider::new(&mut s.n, 0.0..=1024.0).logarithmic(true).text("n (Phong)"));
         ui.add(egui::Slider::new(&mut s.exposure, 0.05..=20.0).logarithmic(true).text("exposure"));
         ui.checkbox(&mut s.white_albedo, "white albedo (ignore the materials)");
+        ui.checkbox(&mut s.lod_off, "every triangle (levels of detail off)");
         ui.separator();
         ui.label("Bake");
         ui.add(egui::Slider::new(&mut s.rays, 2..=4096).logarithmic(true).text("rays"));

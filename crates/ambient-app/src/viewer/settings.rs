@@ -17,6 +17,8 @@ pub(super) struct Settings {
     pub(super) exposure: f32,
     /// Draw with white instead of the scene's material albedo.
     pub(super) white_albedo: bool,
+    /// Draw every triangle instead of the levels of detail.
+    pub(super) lod_off: bool,
     pub(super) rays: u32,
     pub(super) max_distance: Option<f32>,
     pub(super) max_edge: Option<f32>,
@@ -34,6 +36,7 @@ impl Default for Settings {
             n: m.n,
             exposure: 1.0,
             white_albedo: false,
+            lod_off: false,
             rays: BakeSettings::default().rays,
             max_distance: None,
             max_edge: None,
