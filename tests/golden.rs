@@ -1,5 +1,6 @@
 //! Golden images: every model and debug view of the embedded default scene, rendered headless by
-//! `ambient render` on the GPU (lavapipe in CI), against the references in `tests/golden/`.
+//! `ambient render` on the GPU (lavapipe in CI) with levels of detail (the default), and `phong`
+//! without them (`phong-lod-off`), against the references in `tests/golden/`.
 //!
 //! Tolerance: a channel may differ from the reference by at most 2 levels of 255, and at most
 //! 0.2% of the pixels may exceed that. The references were rendered on lavapipe (Mesa 22.3.6,
@@ -78,10 +79,13 @@ fn every_model_and_debug_view_matches_its_reference() {
     let golden = common::root().join("tests/golden");
     let failed_dir = common::root().join("target/golden");
     let mut failures = Vec::new();
-    for model in Model::ALL {
-        let name = model.name();
+    // Every model and view with levels of detail (the default), and one without them.
+    let mut cases: Vec<(String, Vec<&str>)> =
+        Model::ALL.iter().map(|m| (m.name().to_owned(), vec!["--model", m.name()])).collect();
+    cases.push(("phong-lod-off".into(), vec!["--model", "phong", "--lod", "off"]));
+    for (name, args) in &cases {
         let out = work.path().join(format!("{name}.png"));
-        render(cache.path(), &out, &["--model", name]);
+        render(cache.path(), &out, args);
         let reference_path = golden.join(format!("{name}.png"));
         if update {
             std::fs::create_dir_all(&golden).unwrap();

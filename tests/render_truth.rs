@@ -293,8 +293,10 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
         v
     };
     let run = |a: Vec<String>| ambient(dir.path(), &a.iter().map(String::as_str).collect::<Vec<_>>());
-    run(args(&["render", sphere, "--model", "phong", "--out", &gpu]));
-    run(args(&["render", sphere, "--model", "n-dot-v", "--out", &ndv]));
+    // Every triangle: this checks the shader, the table and the constants pixel by pixel (the
+    // levels of detail are checked against the reference below, as a whole).
+    run(args(&["render", sphere, "--model", "phong", "--lod", "off", "--out", &gpu]));
+    run(args(&["render", sphere, "--model", "n-dot-v", "--lod", "off", "--out", &ndv]));
     run(args(&["reference", sphere, "--model", "phong", "--spp", "512", "--out", &cpu]));
     let (_, _, gpu) = common::read_exr(Path::new(&gpu));
     let (_, _, ndv) = common::read_exr(Path::new(&ndv));
@@ -324,6 +326,23 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
         sum_d += d;
     }
     assert!(interior > 1000, "only {interior} interior pixels");
+    // With levels of detail (a sphere 70 pixels across is drawn simplified) the image stays within
+    // 35 dB of the reference over the pixels both cover in full, the bound on convex objects.
+    let lod = path("lod.exr");
+    run(args(&["render", sphere, "--model", "phong", "--out", &lod]));
+    let (_, _, lod) = common::read_exr(Path::new(&lod));
+    let (mut se_lod, mut n_lod, mut peak) = (0.0f64, 0usize, 0.0f64);
+    for k in 0..lod.len() {
+        if lod[k][3] < 1.0 || cpu[k][3] < 1.0 {
+            continue;
+        }
+        se_lod += (f64::from(lod[k][0]) - f64::from(cpu[k][0])).powi(2);
+        peak = peak.max(f64::from(cpu[k][0]));
+        n_lod += 1;
+    }
+    let psnr_lod = 10.0 * (peak * peak / (se_lod / n_lod.max(1) as f64)).log10();
+    eprintln!("sphere with levels of detail: {psnr_lod:.1} dB against the reference over {n_lod} pixels");
+    assert!(psnr_lod >= 35.0, "levels of detail: {psnr_lod:.1} dB against the reference");
     let bias = sum_d / interior as f64;
     eprintln!(
         "sphere: {interior} pixels, worst |GPU − closed form| {worst_exact:.2e}, mean reference − GPU {bias:+.2e}"
