@@ -14,8 +14,10 @@
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
 
+mod xvfb;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 const SCANS: [&str; 3] = ["scan-70k", "dragon-200k", "scan-1.1m"];
 
@@ -27,15 +29,7 @@ fn main() {
         let ok = Command::new(root.join("scripts/scan_inputs.sh")).arg(&dir).status().unwrap().success();
         assert!(ok, "scripts/scan_inputs.sh failed");
     }
-    let mut xvfb = Command::new("Xvfb")
-        .args(["-displayfd", "1", "-screen", "0", "1920x1080x24", "-nolisten", "tcp"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("Xvfb (apt-get install xvfb)");
-    let mut line = String::new();
-    std::io::BufRead::read_line(&mut std::io::BufReader::new(xvfb.stdout.take().unwrap()), &mut line).unwrap();
-    let display: u32 = line.trim().parse().unwrap();
+    let (mut xvfb, display) = xvfb::start();
     let cache = tempfile::tempdir().unwrap();
     let config = tempfile::tempdir().unwrap();
     let has_time = Path::new("/usr/bin/time").is_file();
@@ -61,10 +55,7 @@ fn main() {
         let rss = err.lines().find_map(|l| l.strip_prefix("peak-rss-kib ")).and_then(|v| v.trim().parse::<f64>().ok());
         (out, rss.map(|k| k / 1024.0))
     };
-    let field = |line: &str, after: &str| -> f64 {
-        let rest = &line[line.find(after).unwrap() + after.len()..];
-        rest.split_whitespace().next().unwrap().trim_end_matches([',', ')']).parse().unwrap()
-    };
+    let field = xvfb::field;
     let path = |s: &str| dir.join(format!("{s}.glb")).display().to_string();
     // Bake (and build the levels of) every scan once, so no measured run bakes.
     let mut bake_rss = Vec::new();

@@ -10,21 +10,14 @@
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
 
-use std::process::{Command, Stdio};
+mod xvfb;
+
+use std::process::Command;
 
 use ambient_core::models::Model;
 
 fn main() {
-    // Xvfb picks a free display and reports it on stdout (`-displayfd 1`).
-    let mut xvfb = Command::new("Xvfb")
-        .args(["-displayfd", "1", "-screen", "0", "1920x1080x24", "-nolisten", "tcp"])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("Xvfb (apt-get install xvfb)");
-    let mut line = String::new();
-    std::io::BufRead::read_line(&mut std::io::BufReader::new(xvfb.stdout.take().unwrap()), &mut line).unwrap();
-    let n: u32 = line.trim().parse().unwrap();
+    let (mut xvfb, n) = xvfb::start();
     let cache = tempfile::tempdir().unwrap();
     let config = tempfile::tempdir().unwrap();
     let view_env = |extra: &[&str], env: &[(&str, &str)]| -> String {
@@ -43,10 +36,7 @@ fn main() {
         text
     };
     let view = |extra: &[&str]| view_env(extra, &[]);
-    let field = |line: &str, after: &str| -> f64 {
-        let rest = &line[line.find(after).unwrap() + after.len()..];
-        rest.split_whitespace().next().unwrap().trim_end_matches([',', ')']).parse().unwrap()
-    };
+    let field = xvfb::field;
     view(&["--frames", "2"]); // fills the bake cache
     println!("viewer, default scene, 1280x720 window with the panel, Xvfb + lavapipe, 90 frames per model");
     println!();

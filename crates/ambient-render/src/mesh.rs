@@ -105,7 +105,7 @@ struct Lod {
     mesh: LodMesh,
     gathered: wgpu::Buffer,
     /// The runs of the last selection and the per-surface runs of the gathered buffer.
-    last: std::sync::Mutex<Selection>,
+    last: std::sync::Mutex<Option<Selection>>,
 }
 
 /// A selection's runs (into the hierarchy's indices) and the gathered buffer's runs per surface.
@@ -256,7 +256,7 @@ impl GpuMesh {
             usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let last = std::sync::Mutex::new((Vec::new(), Vec::new()));
+        let last = std::sync::Mutex::new(None);
         Ok(GpuMesh {
             chunks: vec![chunk],
             surfaces: Some(surfaces),
@@ -296,7 +296,7 @@ impl GpuMesh {
         let lod = self.lod.as_ref()?;
         let mut runs = self.select(view)?;
         let mut last = lod.last.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if last.0 != runs || last.1.is_empty() {
+        if last.as_ref().is_none_or(|(chosen, _)| *chosen != runs) {
             let key = runs.clone();
             runs.sort_by_key(|r| (r.0, r.1));
             let mut indices: Vec<u32> = Vec::with_capacity(LodMesh::triangles_in(&runs) * 3);
@@ -312,11 +312,11 @@ impl GpuMesh {
             if !indices.is_empty() {
                 queue.write_buffer(&lod.gathered, 0, bytemuck::cast_slice(&indices));
             }
-            // An empty selection draws nothing; keep one (empty) entry so the check above holds.
-            *last = (key, if groups.is_empty() { vec![(0, 0, 0)] } else { groups });
+            *last = Some((key, groups));
         }
         let vertices = &self.chunks.first()?.vertices;
-        Some(Gathered { vertices, indices: &lod.gathered, groups: last.1.clone() })
+        let groups = last.as_ref().map(|(_, g)| g.clone()).unwrap_or_default();
+        Some(Gathered { vertices, indices: &lod.gathered, groups })
     }
 
     /// Triangles drawn for `view`: the levels chosen, clusters culled (all of them without levels).
