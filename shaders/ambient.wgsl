@@ -26,6 +26,32 @@ override TEXTURED: bool = true;
 // llvmpipe every location a fragment shader reads costs per-triangle setup (docs/performance.md).
 override UV_SLOT: u32 = 0u;
 
+// The tables' shapes (EtaLutSpec, ConeLutSpec), fixed for the renderer's life and set as pipeline
+// constants: on llvmpipe every uniform a fragment reads is a load per fragment, at a measurable
+// cost (docs/performance.md), and constants also fold the mapping switches away.
+override ETA_LUT_WIDTH: f32 = 2.0;
+override ETA_LUT_HEIGHT: f32 = 2.0;
+override ETA_LUT_N_MIN: f32 = 0.0;
+override ETA_LUT_N_MAX: f32 = 1.0;
+override ETA_LUT_THETA_MAPPING: u32 = 0u;
+override ETA_LUT_N_MAPPING: u32 = 0u;
+override CONE_LUT_WIDTH: f32 = 2.0;
+override CONE_LUT_HEIGHT: f32 = 2.0;
+override CONE_LUT_DEPTH: f32 = 2.0;
+override CONE_LUT_N_MIN: f32 = 0.0;
+override CONE_LUT_N_MAX: f32 = 1.0;
+override CONE_LUT_DELTA_MAPPING: u32 = 0u;
+override CONE_LUT_ALPHA_MAPPING: u32 = 0u;
+override CONE_LUT_N_MAPPING: u32 = 0u;
+
+fn lut_params() -> EtaLutParams {
+    return EtaLutParams(vec2<f32>(ETA_LUT_WIDTH, ETA_LUT_HEIGHT), ETA_LUT_N_MIN, ETA_LUT_N_MAX, ETA_LUT_THETA_MAPPING, ETA_LUT_N_MAPPING, vec2<u32>(0u));
+}
+
+fn cone_params() -> ConeLutParams {
+    return ConeLutParams(vec3<f32>(CONE_LUT_WIDTH, CONE_LUT_HEIGHT, CONE_LUT_DEPTH), CONE_LUT_N_MIN, CONE_LUT_N_MAX, CONE_LUT_DELTA_MAPPING, CONE_LUT_ALPHA_MAPPING, CONE_LUT_N_MAPPING);
+}
+
 struct Globals {
     view_proj: mat4x4<f32>,
     eye: vec3<f32>,
@@ -37,21 +63,18 @@ struct Globals {
     n: f32,
     // The η LUT's v coordinate of n (set by the renderer each frame).
     eta_v: f32,
-    // The cone LUT's z coordinate of n (set by the renderer each frame).
-    cone_w: f32,
-    _pad2: u32,
+    _pad2: vec2<u32>,
     flat_color: vec4<f32>,
-    // (n+1)η of the current n against N·V (ambient_core::caps::HorizonTable): 65 values four to a
-    // vec4, then 1/X in horizon[16].y.
-    horizon: array<vec4<f32>, 17>,
+    // (n+1)η of the current n against N·V (ambient_core::caps::HorizonFit): the coefficients of
+    // t⁰ … t¹¹ four to a vec4, then 1/X in horizon[3].x.
+    horizon: array<vec4<f32>, 4>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
-@group(0) @binding(1) var<uniform> lut_params: EtaLutParams;
 @group(0) @binding(2) var lut: texture_2d<f32>;
 @group(0) @binding(3) var lut_sampler: sampler;
-@group(0) @binding(4) var<uniform> cone_params: ConeLutParams;
-@group(0) @binding(5) var cone_lut: texture_3d<f32>;
+// The cone LUT at this frame's exponent (the renderer's ConeSlice).
+@group(0) @binding(5) var cone_slice: texture_2d<f32>;
 
 // One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour factor, the
 // texture's transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff). Whether it has a
@@ -192,7 +215,7 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     let m = Material(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
     var eta = 0.0;
     if MODEL == MODEL_PHONG || MODEL == MODEL_ETA || MODEL == MODEL_PHONG_LAGARDE {
-        eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params);
+        eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params());
     }
     var cone_s = 0.0;
     if MODEL == MODEL_PHONG_CONE {
@@ -200,7 +223,7 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
         let mirrored = 2.0 * s.n_dot_b * normal - s.bent;
         let delta = acos(clamp(dot(view, mirrored), -1.0, 1.0));
         let alpha = acos(clamp(s.cos_alpha, 0.0, 1.0));
-        cone_s = cone_lut_g_w(cone_lut, lut_sampler, delta, alpha, globals.cone_w, cone_params) / (globals.n + 1.0);
+        cone_s = cone_lut_g_slice(cone_slice, lut_sampler, delta, alpha, cone_params()) / (globals.n + 1.0);
     }
     if MODEL == MODEL_PHONG_CAPS {
         cone_s = two_caps(f, s, view, normal);
@@ -211,19 +234,23 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
 }
 
-// (n+1)η(θ, n) from the horizon table (ambient_core::caps::HorizonTable::sample, same arithmetic).
+// (n+1)η(θ, n) from the horizon fit (ambient_core::caps::HorizonFit::sample, same arithmetic).
 fn horizon_g(n_dot_v: f32) -> f32 {
-    let q = 1.0 - sqrt(max(1.0 - clamp(n_dot_v, 0.0, 1.0) * globals.horizon[16].y, 0.0));
-    let p = q * 64.0;
-    let i = min(u32(p), 63u);
-    let t = p - f32(i);
-    let j = i + 1u;
-    return mix(globals.horizon[i / 4u][i % 4u], globals.horizon[j / 4u][j % 4u], t);
+    let q = 1.0 - sqrt(max(1.0 - clamp(n_dot_v, 0.0, 1.0) * globals.horizon[3].x, 0.0));
+    let t = 2.0 * q - 1.0;
+    // Each coefficient read from the uniform block by a constant index (a copy of the array into
+    // a local would be made per fragment).
+    let c0 = globals.horizon[0];
+    let c1 = globals.horizon[1];
+    let c2 = globals.horizon[2];
+    let hi = ((c2.w * t + c2.z) * t + c2.y) * t + c2.x;
+    let mid = ((hi * t + c1.w) * t + c1.z) * t + c1.y;
+    return ((((mid * t + c1.x) * t + c0.w) * t + c0.z) * t + c0.y) * t + c0.x;
 }
 
 // The two-cap specular term S (ambient_core::caps): with the weights of the mix s,
 // clamp(w₁ g₁ + w₂ g₂ + w_h (n+1)η, 0, (n+1)η) / (n + 1), g_k the lobe over cap k mirrored about N.
-// The apertures arrive as angles (vs_main), (n+1)η from the per-frame horizon table.
+// The apertures arrive as angles (vs_main), (n+1)η from the per-frame horizon fit.
 fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32 {
     var cap2 = f.cap2;
     if !VERTEX_COLOR {
@@ -237,8 +264,8 @@ fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32
     let mirrored2 = 2.0 * dot(normal, axis2) * normal - axis2;
     let delta1 = acos(clamp(dot(view, mirrored1), -1.0, 1.0));
     let delta2 = acos(clamp(dot(view, mirrored2), -1.0, 1.0));
-    let g1 = cone_lut_g_w(cone_lut, lut_sampler, delta1, f.bent_ca.w, globals.cone_w, cone_params);
-    let g2 = cone_lut_g_w(cone_lut, lut_sampler, delta2, cap2.w, globals.cone_w, cone_params);
+    let g1 = cone_lut_g_slice(cone_slice, lut_sampler, delta1, f.bent_ca.w, cone_params());
+    let g2 = cone_lut_g_slice(cone_slice, lut_sampler, delta2, cap2.w, cone_params());
     let gh = horizon_g(s.n_dot_v);
     return clamp(w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh, 0.0, gh) / (globals.n + 1.0);
 }

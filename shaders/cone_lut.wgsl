@@ -45,9 +45,19 @@ fn cone_lut_w(n: f32, params: ConeLutParams) -> f32 {
     return (p * (params.size.z - 1.0) + 0.5) / params.size.z;
 }
 
+// The (x, y) texture coordinates of (δ, α), radians.
+fn cone_lut_uv(delta: f32, alpha: f32, params: ConeLutParams) -> vec2<f32> {
+    let p = vec2<f32>(cone_lut_d_param(delta - alpha, params.delta_mapping), cone_lut_alpha_param(alpha, params.alpha_mapping));
+    return (p * (params.size.xy - 1.0) + 0.5) / params.size.xy;
+}
+
 // g_c(δ, α, n) with n's z coordinate `w` given; δ and α in radians.
 fn cone_lut_g_w(lut: texture_3d<f32>, lut_sampler: sampler, delta: f32, alpha: f32, w: f32, params: ConeLutParams) -> f32 {
-    let p = vec2<f32>(cone_lut_d_param(delta - alpha, params.delta_mapping), cone_lut_alpha_param(alpha, params.alpha_mapping));
-    let uv = (p * (params.size.xy - 1.0) + 0.5) / params.size.xy;
-    return textureSampleLevel(lut, lut_sampler, vec3<f32>(uv, w), 0.0).r;
+    return textureSampleLevel(lut, lut_sampler, vec3<f32>(cone_lut_uv(delta, alpha, params), w), 0.0).r;
+}
+
+// g_c(δ, α, n) from the table's slice at one n (the renderer's ConeSlice: the layers around n
+// mixed on the CPU, so a bilinear fetch here equals the trilinear one of cone_lut_g_w).
+fn cone_lut_g_slice(slice: texture_2d<f32>, lut_sampler: sampler, delta: f32, alpha: f32, params: ConeLutParams) -> f32 {
+    return textureSampleLevel(slice, lut_sampler, cone_lut_uv(delta, alpha, params), 0.0).r;
 }

@@ -6,7 +6,8 @@
 //! screenshot (`ambient render`, a fresh process each time).
 //!
 //! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames,
-//! `-- --no-cold-start` skips the screenshot timing, `AMBIENT_BENCH_MODELS=a,b` limits the models,
+//! `-- --no-cold-start` skips the screenshot timing, `-- --alternate N` times N rounds of one frame per
+//! shader (the finest interleaving, for comparing close variants), `AMBIENT_BENCH_MODELS=a,b` limits the models,
 //! `AMBIENT_BENCH_SIZE=WxH` changes the target size (to tell per-pixel from per-triangle costs).
 //! A frame is: record the pass, submit, wait for the GPU (so lavapipe's work is inside the time).
 
@@ -58,7 +59,13 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     // Rounds of a few frames of every shader in turn, so that drift of the machine's speed over
     // the run hits every shader alike; the median over all frames of a shader is reported.
-    let (rounds, per_round) = if quick { (4, 3) } else { (12, 5) };
+    // `-- --alternate N`: N rounds of one frame per shader, for A/B runs of close variants.
+    let alternate = std::env::args().skip_while(|a| a != "--alternate").nth(1).and_then(|n| n.parse().ok());
+    let (rounds, per_round) = match alternate {
+        Some(n) => (n, 1),
+        None if quick => (4, 3),
+        None => (12, 5),
+    };
     let size = size();
     let ctx = GpuContext::headless().unwrap();
     let (scene, vertices) = common::knot();

@@ -29,7 +29,7 @@
 //! are not clipped to the hemisphere (the table has three parameters).
 //!
 //! [`FixedExponent`] tabulates `g_c` and `(n+1)·η` at one exponent for the bake's fit (thousands of
-//! evaluations per vertex); [`HorizonTable`] gives the shader `g_h` without a texture fetch. Both
+//! evaluations per vertex); [`HorizonFit`] gives the shader `g_h` without a texture fetch. Both
 //! are measured against the exact functions by tests.
 
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -66,61 +66,96 @@ pub fn cap_cos_alpha(omega: f64) -> f64 {
     (1.0 - omega / (2.0 * PI)).clamp(0.0, 1.0)
 }
 
-/// Entries of [`HorizonTable`].
-pub const HORIZON_ENTRIES: usize = 65;
+/// Coefficients of [`HorizonFit`]: a polynomial of degree 11.
+pub const HORIZON_TERMS: usize = 12;
+
+/// Chebyshev nodes the fit interpolates `g` at before it is truncated to [`HORIZON_TERMS`] terms.
+const HORIZON_NODES: usize = 32;
 
 /// `(n+1)·η(θ, n)` — the part of the lobe about `R` above the horizon — as a function of
-/// `x = N·V = cos θ` at one exponent, tabulated for the shader (a uniform array, rebuilt when `n`
-/// changes: a table lookup without a texture fetch, which on llvmpipe costs more than the arithmetic).
+/// `x = N·V = cos θ` at one exponent, as a polynomial for the shader (rebuilt when `n` changes:
+/// eleven multiply-adds and no lookup at all, where on llvmpipe a texture fetch, or a uniform
+/// array indexed per pixel, costs several times that; docs/performance.md).
 ///
-/// The table covers `x ∈ [0, X]`, `X = min(1, 4/√(n+1))`: beyond, less than 10⁻⁴ of the lobe is
+/// The fit covers `x ∈ [0, X]`, `X = min(1, 4/√(n+1))`: beyond, less than 10⁻⁴ of the lobe is
 /// below the horizon (the lobe is close to a Gaussian of width `1/√n` in angle, and 4 widths leave
-/// `Φ(−4) ≈ 3·10⁻⁵`). Entries are uniform in `q = 1 − √(1 − x/X)`, which removes the square-root
-/// behaviour at `x = 1` of small exponents (for `n = 0`, `g = 1 − θ/π` and `θ ≈ √(2(1 − x))`), and
-/// interpolated linearly. The error is measured against the exact function by a test.
+/// `Φ(−4) ≈ 3·10⁻⁵`). Its variable is `q = 1 − √(1 − x/X)`, which removes the square-root
+/// behaviour at `x = 1` of small exponents (for `n = 0`, `g = 1 − θ/π` and `θ ≈ √(2(1 − x))`), so
+/// that `g(q)` is smooth, and of nearly one shape for every large `n` (a clipped Gaussian spread
+/// over `[0, X]`). `g` is interpolated at 32 Chebyshev nodes of `q`, the series truncated to
+/// degree 11 (near-best in the maximum norm, as the coefficients fall off), and rewritten in
+/// powers of `t = 2q − 1` for Horner's rule in `f32`. The error is measured against the exact
+/// function by a test.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct HorizonTable {
-    /// `g` at `q_i = i / (HORIZON_ENTRIES − 1)`.
-    pub values: [f32; HORIZON_ENTRIES],
+pub struct HorizonFit {
+    /// Coefficients of `t⁰ … t¹¹`.
+    pub coeffs: [f32; HORIZON_TERMS],
     /// `1 / X`.
     pub inv_x: f32,
 }
 
-impl HorizonTable {
-    /// The table of exponent `n` (finite, ≥ 0).
+impl HorizonFit {
+    /// The fit of exponent `n` (finite, ≥ 0).
     pub fn new(n: f64) -> Self {
         let x_max = (4.0 / (n + 1.0).sqrt()).min(1.0);
-        let last = (HORIZON_ENTRIES - 1) as f64;
-        let values = std::array::from_fn(|i| {
-            let q = i as f64 / last;
+        let g_of_t = |t: f64| {
+            let q = 0.5 * (t + 1.0);
             let x = x_max * (1.0 - (1.0 - q) * (1.0 - q));
-            crate::eta::g(x.clamp(0.0, 1.0).acos(), n) as f32
-        });
-        HorizonTable { values, inv_x: (1.0 / x_max) as f32 }
+            crate::eta::g(x.clamp(0.0, 1.0).acos(), n)
+        };
+        // Chebyshev interpolation: c_k = (2/N) Σ_j g(t_j) T_k(t_j), t_j = cos(π(j + ½)/N).
+        let nodes: Vec<(f64, f64)> = (0..HORIZON_NODES)
+            .map(|j| {
+                let a = PI * (j as f64 + 0.5) / HORIZON_NODES as f64;
+                (a, g_of_t(a.cos()))
+            })
+            .collect();
+        let cheb: Vec<f64> = (0..HORIZON_TERMS)
+            .map(|k| {
+                let sum: f64 = nodes.iter().map(|&(a, g)| g * (k as f64 * a).cos()).sum();
+                sum * 2.0 / HORIZON_NODES as f64 * if k == 0 { 0.5 } else { 1.0 }
+            })
+            .collect();
+        // Σ c_k T_k(t) in powers of t, with T_{k+1} = 2t T_k − T_{k−1}.
+        let mut power = [0.0f64; HORIZON_TERMS];
+        let (mut prev, mut cur) = ([0.0f64; HORIZON_TERMS], [0.0f64; HORIZON_TERMS]);
+        prev[0] = 1.0; // T_0
+        cur[1] = 1.0; // T_1
+        for (k, &c) in cheb.iter().enumerate() {
+            let t_k = if k == 0 { prev } else { cur };
+            for (p, t) in power.iter_mut().zip(t_k) {
+                *p += c * t;
+            }
+            if k >= 1 {
+                let mut next = [0.0f64; HORIZON_TERMS];
+                for i in 0..HORIZON_TERMS {
+                    next[i] = -prev[i] + if i > 0 { 2.0 * cur[i - 1] } else { 0.0 };
+                }
+                (prev, cur) = (cur, next);
+            }
+        }
+        HorizonFit { coeffs: power.map(|c| c as f32), inv_x: (1.0 / x_max) as f32 }
     }
 
-    /// The lookup the shader does (`horizon_g` in `shaders/ambient.wgsl`), in the same arithmetic.
+    /// The evaluation the shader does (`horizon_g` in `shaders/ambient.wgsl`), in the same arithmetic.
     pub fn sample(&self, n_dot_v: f32) -> f32 {
-        let last = (HORIZON_ENTRIES - 1) as f32;
         let q = 1.0 - (1.0 - n_dot_v.clamp(0.0, 1.0) * self.inv_x).max(0.0).sqrt();
-        let p = q * last;
-        let i = (p as usize).min(HORIZON_ENTRIES - 2);
-        let t = p - i as f32;
-        self.values[i] + (self.values[i + 1] - self.values[i]) * t
+        let t = 2.0 * q - 1.0;
+        self.coeffs.iter().rev().fold(0.0, |acc, &c| acc * t + c)
     }
 
-    /// The table as the uniform block lays it out: `values` four to a `vec4`, then `inv_x`.
+    /// The fit as the uniform block lays it out: the coefficients four to a `vec4`, then `inv_x`.
     pub fn packed(&self) -> [[f32; 4]; HORIZON_VEC4S] {
         let mut out = [[0.0; 4]; HORIZON_VEC4S];
-        for (i, v) in self.values.iter().chain(std::iter::once(&self.inv_x)).enumerate() {
+        for (i, v) in self.coeffs.iter().chain(std::iter::once(&self.inv_x)).enumerate() {
             out[i / 4][i % 4] = *v;
         }
         out
     }
 }
 
-/// `vec4`s of the packed [`HorizonTable`] (`HORIZON_ENTRIES + 1` floats).
-pub const HORIZON_VEC4S: usize = (HORIZON_ENTRIES + 1).div_ceil(4);
+/// `vec4`s of the packed [`HorizonFit`] (`HORIZON_TERMS + 1` floats).
+pub const HORIZON_VEC4S: usize = (HORIZON_TERMS + 1).div_ceil(4);
 
 /// `g_c(δ, α, n)` and `(n+1)·η(θ, n)` at one exponent, tabulated for fast bilinear lookups from
 /// cosines without an `acos`: the axes are `sin(δ/2) = √((1 − cos δ)/2)` over `[0, 1]`,
@@ -221,24 +256,26 @@ mod tests {
         }
     }
 
-    /// The horizon table against the exact `(n+1)η` at points between its entries, over the
-    /// exponents the renderer accepts: linear interpolation of a smooth function in `q`, error
-    /// `h²/8 · |g''|` with `h = 1/64`. Measured 4.3·10⁻⁴; the tolerance 10⁻³ (0.1 % of the range,
-    /// below the cone table's own error) leaves a factor of two.
+    /// The horizon fit against the exact `(n+1)η` on a fine grid of `N·V`, over the exponents the
+    /// renderer accepts (0 to 10⁴). A Chebyshev series truncated at degree 11 of a smooth function
+    /// of `q`: its error is about the first dropped coefficient; measured 9.9·10⁻⁵ at worst over
+    /// these exponents (`f32` Horner in `t` included). The tolerance 10⁻³ (0.1 % of the range, below the cone table's own error) is
+    /// the one the 65-entry table it replaces was held to.
     #[test]
-    fn horizon_table_matches_eta() {
+    fn horizon_fit_matches_eta() {
         let mut worst = 0.0f64;
-        for n in [0.0, 0.3, 1.0, 2.5, 8.0, 32.0, 100.0, 1000.0, 10_000.0] {
-            let t = HorizonTable::new(n);
+        for n in [0.0, 0.3, 1.0, 2.5, 8.0, 20.0, 32.0, 50.0, 100.0, 300.0, 1000.0, 10_000.0] {
+            let f = HorizonFit::new(n);
             for k in 0..=2000 {
                 let x = f64::from(k) / 2000.0;
                 let exact = crate::eta::g(x.acos(), n);
-                worst = worst.max((f64::from(t.sample(x as f32)) - exact).abs());
+                worst = worst.max((f64::from(f.sample(x as f32)) - exact).abs());
             }
-            let packed = t.packed();
-            assert_eq!(packed[HORIZON_ENTRIES / 4][HORIZON_ENTRIES % 4], t.inv_x);
+            let packed = f.packed();
+            assert_eq!(packed[HORIZON_TERMS / 4][HORIZON_TERMS % 4], f.inv_x);
+            assert_eq!(packed[1][2], f.coeffs[6]);
         }
-        eprintln!("worst horizon table error {worst:.2e}");
+        eprintln!("worst horizon fit error {worst:.2e}");
         assert!(worst < 1e-3, "{worst}");
     }
 

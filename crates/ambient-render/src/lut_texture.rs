@@ -1,5 +1,6 @@
 //! The η LUT (2D) and the cone LUT (3D) as GPU textures: `R16Float` (filterable everywhere), the
-//! linear clamp-to-edge sampler both are read with, and their uniform parameters.
+//! linear clamp-to-edge sampler both are read with, and their uniform parameters; and the cone
+//! table's slice at one exponent ([`ConeSlice`]), which is what the renderer samples.
 
 use std::mem::offset_of;
 
@@ -204,4 +205,83 @@ fn uniform(device: &wgpu::Device, label: &str, contents: &[u8]) -> wgpu::Buffer 
         contents,
         usage: wgpu::BufferUsages::UNIFORM,
     })
+}
+
+/// The cone table at one exponent `n`, a 2D `R16Float` texture: texel `(j, i)` is the 3D table's
+/// `(j, i)` interpolated linearly between the two layers around `n`, which is the trilinear
+/// filter's interpolation along `n` done once per exponent instead of per pixel. The renderer's
+/// exponent is one uniform per frame, and on llvmpipe a 3D trilinear fetch (eight texels) costs
+/// markedly more per pixel than a 2D bilinear one (four); docs/performance.md has the measurement.
+/// The only difference to the 3D fetch is one more rounding to f16 of the interpolated value
+/// (at most 2.5·10⁻⁴ for values in `[0, 1]`).
+pub struct ConeSlice {
+    texture: wgpu::Texture,
+    /// A view of the slice.
+    pub view: wgpu::TextureView,
+    /// The 3D table's values as the 3D texture holds them (rounded to f16).
+    values: Vec<f32>,
+    spec: ambient_core::cone_lut::ConeLutSpec,
+    /// Bits of the exponent the texture holds now.
+    current: std::sync::Mutex<Option<u32>>,
+}
+
+impl ConeSlice {
+    /// The slice texture of `lut` (an f16 table), filled at `n = 1`.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lut: &ConeLut) -> Result<Self, LutUploadError> {
+        if lut.spec.format != StorageFormat::F16 {
+            return Err(LutUploadError::Format(lut.spec.format));
+        }
+        let s = lut.spec;
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("cone-lut slice"),
+            size: wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let values = lut.values.iter().map(|&v| f16::from_f32(v).to_f32()).collect();
+        let slice = Self { texture, view, values, spec: s, current: std::sync::Mutex::new(None) };
+        slice.update(queue, 1.0);
+        Ok(slice)
+    }
+
+    /// The slice's texels at `n` (f16 bits, x fastest): layers `k` and `k + 1` around the
+    /// continuous layer coordinate of `n` (`ConeLutSpec::texel_coords`, clamped to the table's
+    /// range as the sampler clamps), mixed by its fraction.
+    pub fn texels(values: &[f32], spec: ambient_core::cone_lut::ConeLutSpec, n: f32) -> Vec<u16> {
+        let (_, _, z) = spec.texel_coords(0.0, 0.0, f64::from(n));
+        let last = spec.depth.saturating_sub(1) as usize;
+        let z = z.clamp(0.0, last as f64);
+        let k0 = (z.floor() as usize).min(last);
+        let k1 = (k0 + 1).min(last);
+        let t = (z - k0 as f64) as f32;
+        let layer = (spec.width * spec.height) as usize;
+        let (a, b) = (&values[k0 * layer..(k0 + 1) * layer], &values[k1 * layer..(k1 + 1) * layer]);
+        a.iter().zip(b).map(|(&a, &b)| f16::from_f32(a + (b - a) * t).to_bits()).collect()
+    }
+
+    /// Refills the slice for `n` when it holds another exponent. The write lands before the next
+    /// submitted command buffer, so (as the renderer's uniforms) one exponent per submit.
+    pub fn update(&self, queue: &wgpu::Queue, n: f32) {
+        let mut current = self.current.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if *current == Some(n.to_bits()) {
+            return;
+        }
+        let texels = Self::texels(&self.values, self.spec, n);
+        queue.write_texture(
+            self.texture.as_image_copy(),
+            bytemuck::cast_slice(&texels),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(2 * self.spec.width),
+                rows_per_image: Some(self.spec.height),
+            },
+            wgpu::Extent3d { width: self.spec.width, height: self.spec.height, depth_or_array_layers: 1 },
+        );
+        *current = Some(n.to_bits());
+    }
 }

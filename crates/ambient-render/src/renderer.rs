@@ -15,7 +15,7 @@ use ambient_core::models::{Material, Model};
 pub use crate::mesh::{GpuMesh, GpuVertex, MeshError, interleave};
 
 use crate::default_lut::Luts;
-use crate::lut_texture::{ConeLutTexture, EtaLutTexture, LutUploadError};
+use crate::lut_texture::{ConeLutTexture, ConeSlice, EtaLutTexture, LutUploadError};
 use crate::surfaces::{Faces, GpuSurfaces};
 
 /// Depth buffer format.
@@ -48,20 +48,18 @@ pub struct Globals {
     pub n: f32,
     /// The η LUT's v texture coordinate of `n` (computed by [`Renderer::globals`]).
     pub eta_v: f32,
-    /// The cone LUT's z texture coordinate of `n` (computed by [`Renderer::globals`]).
-    pub cone_w: f32,
     /// Padding.
-    pub _pad2: u32,
+    pub _pad2: [u32; 2],
     /// Colour of the flat pipeline.
     pub flat_color: [f32; 4],
     /// `(n+1)·η` of the current `n` against `N·V`, for `phong-caps`
-    /// ([`ambient_core::caps::HorizonTable::packed`]).
+    /// ([`ambient_core::caps::HorizonFit::packed`]).
     pub horizon: [[f32; 4]; ambient_core::caps::HORIZON_VEC4S],
 }
 
 impl Globals {
     /// Field names and byte offsets, compared with the WGSL struct in a test.
-    pub const FIELD_OFFSETS: [(&'static str, usize); 13] = [
+    pub const FIELD_OFFSETS: [(&'static str, usize); 12] = [
         ("view_proj", offset_of!(Self, view_proj)),
         ("eye", offset_of!(Self, eye)),
         ("exposure", offset_of!(Self, exposure)),
@@ -71,7 +69,6 @@ impl Globals {
         ("k_s", offset_of!(Self, k_s)),
         ("n", offset_of!(Self, n)),
         ("eta_v", offset_of!(Self, eta_v)),
-        ("cone_w", offset_of!(Self, cone_w)),
         ("_pad2", offset_of!(Self, _pad2)),
         ("flat_color", offset_of!(Self, flat_color)),
         ("horizon", offset_of!(Self, horizon)),
@@ -168,12 +165,14 @@ pub struct Renderer {
     /// The uploaded η LUT.
     pub lut: EtaLutTexture,
     lut_spec: ambient_core::lut::LutSpec,
-    /// The uploaded cone LUT.
+    /// The uploaded cone LUT (its parameters are what the shader reads).
     pub cone_lut: ConeLutTexture,
+    /// The cone LUT at the exponent drawn last: what the shader samples.
+    cone_slice: ConeSlice,
     cone_spec: ambient_core::cone_lut::ConeLutSpec,
     /// The colour target format the pipelines were built for.
     pub format: wgpu::TextureFormat,
-    /// The horizon table of the last exponent drawn (bits of `n`, packed table).
+    /// The horizon fit of the last exponent drawn (bits of `n`, packed coefficients).
     horizon: std::sync::Mutex<Option<(u32, [[f32; 4]; ambient_core::caps::HORIZON_VEC4S])>>,
 }
 
@@ -188,6 +187,7 @@ impl Renderer {
         let lut_data = &luts.eta;
         let lut = EtaLutTexture::new(device, queue, lut_data)?;
         let cone_lut = ConeLutTexture::new(device, queue, &luts.cone)?;
+        let cone_slice = ConeSlice::new(device, queue, &luts.cone)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ambient.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source().into()),
@@ -206,7 +206,6 @@ impl Renderer {
             label: Some("ambient globals"),
             entries: &[
                 uniform(0),
-                uniform(1),
                 wgpu::BindGroupLayoutEntry {
                     binding: 2,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -223,13 +222,12 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
-                uniform(4),
                 wgpu::BindGroupLayoutEntry {
                     binding: 5,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Texture {
                         sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D3,
+                        view_dimension: wgpu::TextureViewDimension::D2,
                         multisampled: false,
                     },
                     count: None,
@@ -247,11 +245,9 @@ impl Renderer {
             layout: &layout,
             entries: &[
                 wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 1, resource: lut.params.as_entire_binding() },
                 wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&lut.view) },
                 wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&lut.sampler) },
-                wgpu::BindGroupEntry { binding: 4, resource: cone_lut.params.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&cone_lut.view) },
+                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&cone_slice.view) },
             ],
         });
         let surface_layout = crate::surfaces::layout(device);
@@ -270,6 +266,7 @@ impl Renderer {
             lut,
             lut_spec: lut_data.spec,
             cone_lut,
+            cone_slice,
             cone_spec: luts.cone.spec,
             format,
             horizon: Default::default(),
@@ -305,7 +302,7 @@ impl Renderer {
     ) -> wgpu::RenderPipeline {
         let linear = f64::from(u8::from(!self.format.is_srgb()));
         let blend = faces.blend && self.can_blend(device);
-        let (entry, constants) = match shading {
+        let (entry, mut constants) = match shading {
             Shading::Model { model, use_color } => (
                 "fs_main",
                 vec![
@@ -322,6 +319,9 @@ impl Renderer {
             Shading::Flat => ("fs_flat", vec![]),
             Shading::Lit => ("fs_lit", vec![("LINEAR_OUTPUT", linear)]),
         };
+        if matches!(shading, Shading::Model { .. }) {
+            constants.extend(self.table_constants());
+        }
         // Only the constants the vertex stage uses (a stage is given no others).
         let vs_constants: Vec<(&str, f64)> =
             constants.iter().filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR"].contains(k)).copied().collect();
@@ -380,13 +380,34 @@ impl Renderer {
         })
     }
 
+    /// The tables' shapes as the fragment stage's pipeline constants (`ETA_LUT_*`, `CONE_LUT_*` in
+    /// `shaders/ambient.wgsl`): they are fixed for the renderer's life.
+    fn table_constants(&self) -> [(&'static str, f64); 14] {
+        let (e, c) = (self.lut_spec, self.cone_spec);
+        [
+            ("ETA_LUT_WIDTH", f64::from(e.width)),
+            ("ETA_LUT_HEIGHT", f64::from(e.height)),
+            ("ETA_LUT_N_MIN", e.n_min),
+            ("ETA_LUT_N_MAX", e.n_max),
+            ("ETA_LUT_THETA_MAPPING", f64::from(e.theta_mapping.shader_id())),
+            ("ETA_LUT_N_MAPPING", f64::from(e.n_mapping.shader_id())),
+            ("CONE_LUT_WIDTH", f64::from(c.width)),
+            ("CONE_LUT_HEIGHT", f64::from(c.height)),
+            ("CONE_LUT_DEPTH", f64::from(c.depth)),
+            ("CONE_LUT_N_MIN", c.n_min),
+            ("CONE_LUT_N_MAX", c.n_max),
+            ("CONE_LUT_DELTA_MAPPING", f64::from(c.delta_mapping.shader_id())),
+            ("CONE_LUT_ALPHA_MAPPING", f64::from(c.alpha_mapping.shader_id())),
+            ("CONE_LUT_N_MAPPING", f64::from(c.n_mapping.shader_id())),
+        ]
+    }
+
     /// The uniform block of `frame` for a `width × height` target: the one place a [`Globals`] is
     /// built. The tables' texture coordinates of the exponent `n` are computed here, once per frame.
     pub fn globals(&self, frame: &Frame, width: u32, height: u32) -> Globals {
         let aspect = width as f32 / height.max(1) as f32;
         let m = frame.material;
         let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(m.n));
-        let (_, _, z) = self.cone_spec.texel_coords(0.0, 0.0, f64::from(m.n));
         Globals {
             view_proj: frame.camera.view_proj(aspect, frame.clip.0, frame.clip.1).to_cols_array_2d(),
             eye: frame.camera.eye.to_array(),
@@ -397,20 +418,19 @@ impl Renderer {
             k_s: m.k_s,
             n: m.n,
             eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32,
-            cone_w: ((z + 0.5) / f64::from(self.cone_spec.depth)) as f32,
-            _pad2: 0,
+            _pad2: [0; 2],
             flat_color: [0.5, 0.5, 0.5, 1.0],
             horizon: self.horizon(m.n),
         }
     }
 
-    /// The packed horizon table of `n`, rebuilt only when `n` changes (65 evaluations of η).
+    /// The packed horizon fit of `n`, rebuilt only when `n` changes (32 evaluations of η).
     fn horizon(&self, n: f32) -> [[f32; 4]; ambient_core::caps::HORIZON_VEC4S] {
         let mut cache = self.horizon.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         match *cache {
             Some((k, table)) if k == n.to_bits() => table,
             _ => {
-                let table = ambient_core::caps::HorizonTable::new(f64::from(n)).packed();
+                let table = ambient_core::caps::HorizonFit::new(f64::from(n)).packed();
                 *cache = Some((n.to_bits(), table));
                 table
             }
@@ -467,6 +487,7 @@ impl Renderer {
         lod: Option<&LodView>,
     ) {
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
+        self.cone_slice.update(queue, globals.n);
         let (color, depth) = target;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ambient"),
