@@ -138,8 +138,12 @@ fn vs_main(v: VertexIn) -> VertexOut {
         // cap 2 rides in the colour's location where the mesh has no vertex colours (each location
         // a fragment reads costs setup on llvmpipe).
         out.world_vu.w = v.visibility.w;
-        out.bent_ca = vec4<f32>(v.cap1.xyz, acos(clamp(v.cap1.w, 0.0, 1.0)));
-        out.cap2 = vec4<f32>(v.cap2.xyz, acos(clamp(v.cap2.w, 0.0, 1.0)));
+        // The caps' axes are mirrored about the vertex normal here, not per fragment: a mirror
+        // image is linear in the axis, and the interpolated images differ from the images of the
+        // interpolated axes only where the normal turns within a triangle (second order); on a
+        // convex surface (axis = normal) both are the normal itself.
+        out.bent_ca = vec4<f32>(reflect(-v.cap1.xyz, v.normal), acos(clamp(v.cap1.w, 0.0, 1.0)));
+        out.cap2 = vec4<f32>(reflect(-v.cap2.xyz, v.normal), acos(clamp(v.cap2.w, 0.0, 1.0)));
         if !VERTEX_COLOR {
             out.color = out.cap2;
         }
@@ -258,12 +262,11 @@ fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32
     }
     let mix_s = clamp(f.world_vu.w, 0.0, 2.0);
     let w1 = min(mix_s, 1.0);
-    let axis1 = normalize(f.bent_ca.xyz);
-    let axis2 = normalize(cap2.xyz);
-    let mirrored1 = 2.0 * dot(normal, axis1) * normal - axis1;
-    let mirrored2 = 2.0 * dot(normal, axis2) * normal - axis2;
-    let delta1 = acos(clamp(dot(view, mirrored1), -1.0, 1.0));
-    let delta2 = acos(clamp(dot(view, mirrored2), -1.0, 1.0));
+    // The mirrored axes (vs_main), interpolated: cos δ = V·M/|M|.
+    let m1 = f.bent_ca.xyz;
+    let m2 = cap2.xyz;
+    let delta1 = acos(clamp(dot(view, m1) * inverseSqrt(dot(m1, m1)), -1.0, 1.0));
+    let delta2 = acos(clamp(dot(view, m2) * inverseSqrt(dot(m2, m2)), -1.0, 1.0));
     let g1 = cone_lut_g_slice(cone_slice, lut_sampler, delta1, f.bent_ca.w, cone_params());
     let g2 = cone_lut_g_slice(cone_slice, lut_sampler, delta2, cap2.w, cone_params());
     let gh = horizon_g(s.n_dot_v);
