@@ -1,6 +1,8 @@
-// cone_probe.wgsl — compute shader of the GPU cone test: for each (δ, α, n, cos β) point, the cone
-// table through cone_lut_g_w, lambert_cone and the Lagarde factor, exactly as the renderer calls
-// them. Composed after eta_lut.wgsl, cone_lut.wgsl and models.wgsl.
+// cone_probe.wgsl — compute shader of the GPU cone test: for each (δ, α, n, cos β) point, the 3D
+// cone table through cone_lut_g_w, lambert_cone and the Lagarde factor as the renderer calls them
+// (the renderer samples the table's slice at its n, cone_lut_g_slice, with the same coordinates,
+// cone_lut_uv; crates/ambient-render/tests/cone_slice.rs checks the slice against the 3D filter).
+// Composed after eta_lut.wgsl, cone_lut.wgsl and models.wgsl.
 
 @group(0) @binding(0) var lut: texture_3d<f32>;
 @group(0) @binding(1) var lut_sampler: sampler;
