@@ -116,22 +116,21 @@ impl HorizonFit {
                 sum * 2.0 / HORIZON_NODES as f64 * if k == 0 { 0.5 } else { 1.0 }
             })
             .collect();
-        // Σ c_k T_k(t) in powers of t, with T_{k+1} = 2t T_k − T_{k−1}.
+        // Σ c_k T_k(t) in powers of t, with T_0 = 1, T_1 = t and T_{k+1} = 2t T_k − T_{k−1}.
         let mut power = [0.0f64; HORIZON_TERMS];
         let (mut prev, mut cur) = ([0.0f64; HORIZON_TERMS], [0.0f64; HORIZON_TERMS]);
-        prev[0] = 1.0; // T_0
-        cur[1] = 1.0; // T_1
-        for (k, &c) in cheb.iter().enumerate() {
-            let t_k = if k == 0 { prev } else { cur };
-            for (p, t) in power.iter_mut().zip(t_k) {
-                *p += c * t;
-            }
-            if k >= 1 {
+        (prev[0], cur[1]) = (1.0, 1.0);
+        power[0] = cheb[0];
+        for (k, &c) in cheb.iter().enumerate().skip(1) {
+            if k > 1 {
                 let mut next = [0.0f64; HORIZON_TERMS];
                 for i in 0..HORIZON_TERMS {
-                    next[i] = -prev[i] + if i > 0 { 2.0 * cur[i - 1] } else { 0.0 };
+                    next[i] = if i > 0 { 2.0 * cur[i - 1] } else { 0.0 } - prev[i];
                 }
                 (prev, cur) = (cur, next);
+            }
+            for (p, t) in power.iter_mut().zip(cur) {
+                *p += c * t;
             }
         }
         HorizonFit { coeffs: power.map(|c| c as f32), inv_x: (1.0 / x_max) as f32 }
@@ -259,8 +258,8 @@ mod tests {
     /// The horizon fit against the exact `(n+1)η` on a fine grid of `N·V`, over the exponents the
     /// renderer accepts (0 to 10⁴). A Chebyshev series truncated at degree 11 of a smooth function
     /// of `q`: its error is about the first dropped coefficient; measured 9.9·10⁻⁵ at worst over
-    /// these exponents (`f32` Horner in `t` included). The tolerance 10⁻³ (0.1 % of the range, below the cone table's own error) is
-    /// the one the 65-entry table it replaces was held to.
+    /// these exponents (`f32` Horner in `t` included). The tolerance 2·10⁻⁴ leaves a factor of two;
+    /// the 65-entry table it replaces was held to 10⁻³.
     #[test]
     fn horizon_fit_matches_eta() {
         let mut worst = 0.0f64;
@@ -276,7 +275,7 @@ mod tests {
             assert_eq!(packed[1][2], f.coeffs[6]);
         }
         eprintln!("worst horizon fit error {worst:.2e}");
-        assert!(worst < 1e-3, "{worst}");
+        assert!(worst < 2e-4, "{worst}");
     }
 
     /// Limits: `s = 1` is the cone model; `s = 0` with nothing blocked (`V_u = 1`: the occluder

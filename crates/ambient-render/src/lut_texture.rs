@@ -1,6 +1,7 @@
 //! The η LUT (2D) and the cone LUT (3D) as GPU textures: `R16Float` (filterable everywhere), the
-//! linear clamp-to-edge sampler both are read with, and their uniform parameters; and the cone
-//! table's slice at one exponent ([`ConeSlice`]), which is what the renderer samples.
+//! linear clamp-to-edge sampler both are read with, and their uniform parameters (what the GPU
+//! probes read); and the cone table's slice at one exponent ([`ConeSlice`]), which is what the
+//! renderer samples instead of the 3D texture.
 
 use std::mem::offset_of;
 
@@ -209,16 +210,16 @@ fn uniform(device: &wgpu::Device, label: &str, contents: &[u8]) -> wgpu::Buffer 
 
 /// The cone table at one exponent `n`, a 2D `R16Float` texture: texel `(j, i)` is the 3D table's
 /// `(j, i)` interpolated linearly between the two layers around `n`, which is the trilinear
-/// filter's interpolation along `n` done once per exponent instead of per pixel. The renderer's
-/// exponent is one uniform per frame, and on llvmpipe a 3D trilinear fetch (eight texels) costs
-/// markedly more per pixel than a 2D bilinear one (four); docs/performance.md has the measurement.
-/// The only difference to the 3D fetch is one more rounding to f16 of the interpolated value
-/// (at most 2.5·10⁻⁴ for values in `[0, 1]`).
+/// filter's interpolation along `n` done once per exponent instead of per pixel: the renderer's
+/// exponent is one uniform per frame, and a fragment then reads four texels instead of eight
+/// (docs/performance.md measures this change with the others made with it). The only difference
+/// to the 3D fetch is one more rounding to f16 of the interpolated value (at most 2.5·10⁻⁴ for
+/// values in `[0, 1]`).
 pub struct ConeSlice {
     texture: wgpu::Texture,
     /// A view of the slice.
     pub view: wgpu::TextureView,
-    /// The 3D table's values as the 3D texture holds them (rounded to f16).
+    /// The 3D table's values (f16-representable, as the 3D texture holds them).
     values: Vec<f32>,
     spec: ambient_core::cone_lut::ConeLutSpec,
     /// Bits of the exponent the texture holds now.
@@ -226,27 +227,23 @@ pub struct ConeSlice {
 }
 
 impl ConeSlice {
-    /// The slice texture of `lut` (an f16 table), filled at `n = 1`.
+    /// The slice texture of `lut` (an f16 table), holding the first layer until the first
+    /// [`ConeSlice::update`] (every draw updates it before it samples).
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lut: &ConeLut) -> Result<Self, LutUploadError> {
-        if lut.spec.format != StorageFormat::F16 {
-            return Err(LutUploadError::Format(lut.spec.format));
-        }
         let s = lut.spec;
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("cone-lut slice"),
-            size: wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R16Float,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let values = lut.values.iter().map(|&v| f16::from_f32(v).to_f32()).collect();
-        let slice = Self { texture, view, values, spec: s, current: std::sync::Mutex::new(None) };
-        slice.update(queue, 1.0);
-        Ok(slice)
+        let size = wgpu::Extent3d { width: s.width, height: s.height, depth_or_array_layers: 1 };
+        let layer = (s.width * s.height) as usize;
+        let (texture, view) = upload_r16(
+            device,
+            queue,
+            "cone-lut slice",
+            size,
+            wgpu::TextureDimension::D2,
+            s.format,
+            &lut.values[..layer.min(lut.values.len())],
+        )?;
+        // An f16 table's values are f16 already (`ConeLut::values` is rounded to its format).
+        Ok(Self { texture, view, values: lut.values.clone(), spec: s, current: std::sync::Mutex::new(None) })
     }
 
     /// The slice's texels at `n` (f16 bits, x fastest): layers `k` and `k + 1` around the

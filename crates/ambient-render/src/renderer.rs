@@ -15,7 +15,7 @@ use ambient_core::models::{Material, Model};
 pub use crate::mesh::{GpuMesh, GpuVertex, MeshError, interleave};
 
 use crate::default_lut::Luts;
-use crate::lut_texture::{ConeLutTexture, ConeSlice, EtaLutTexture, LutUploadError};
+use crate::lut_texture::{ConeSlice, EtaLutTexture, LutUploadError};
 use crate::surfaces::{Faces, GpuSurfaces};
 
 /// Depth buffer format.
@@ -165,8 +165,6 @@ pub struct Renderer {
     /// The uploaded η LUT.
     pub lut: EtaLutTexture,
     lut_spec: ambient_core::lut::LutSpec,
-    /// The uploaded cone LUT (its parameters are what the shader reads).
-    pub cone_lut: ConeLutTexture,
     /// The cone LUT at the exponent drawn last: what the shader samples.
     cone_slice: ConeSlice,
     cone_spec: ambient_core::cone_lut::ConeLutSpec,
@@ -177,7 +175,8 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    /// Builds the pipelines for colour targets of `format` and uploads the η and cone LUTs.
+    /// Builds the pipelines for colour targets of `format` and uploads the η LUT and the cone LUT's
+    /// slice (the shapes of both become pipeline constants).
     pub fn new(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -186,7 +185,6 @@ impl Renderer {
     ) -> Result<Self, LutUploadError> {
         let lut_data = &luts.eta;
         let lut = EtaLutTexture::new(device, queue, lut_data)?;
-        let cone_lut = ConeLutTexture::new(device, queue, &luts.cone)?;
         let cone_slice = ConeSlice::new(device, queue, &luts.cone)?;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("ambient.wgsl"),
@@ -265,7 +263,6 @@ impl Renderer {
             globals,
             lut,
             lut_spec: lut_data.spec,
-            cone_lut,
             cone_slice,
             cone_spec: luts.cone.spec,
             format,

@@ -12,11 +12,10 @@ use half::f16;
 fn the_slice_is_the_trilinear_filter_along_n() {
     let lut = default_lut::load_all().expect("the embedded tables load").cone;
     let s = lut.spec;
-    let values: Vec<f32> = lut.values.iter().map(|&v| f16::from_f32(v).to_f32()).collect();
     let mut worst = 0.0f64;
     // Layer centres, between layers, the ends and beyond the table's range (clamped).
     for n in [0.0f32, 0.5, 1.0, 7.3, 8.0, 32.0, 99.0, 100.0, 512.0, 1024.0, 5000.0] {
-        let texels = ConeSlice::texels(&values, s, n);
+        let texels = ConeSlice::texels(&lut.values, s, n);
         assert_eq!(texels.len(), (s.width * s.height) as usize);
         for i in 0..s.height {
             for j in 0..s.width {
