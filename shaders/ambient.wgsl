@@ -118,6 +118,9 @@ struct VertexOut {
     @location(4) uv: vec2<f32>,
     // The second cap (axis, aperture α₂) for phong-caps, the mix s in .w for the caps-mix view.
     @location(5) cap2: vec4<f32>,
+    // phong-caps (its only reader): the horizon term g_h as the vertex's second-order expansion of
+    // the horizon fit, (a₀, a₁, a₂) in powers of the fit's variable t, and the fit's 1/X in .w.
+    @location(6) horizon: vec4<f32>,
 };
 
 @vertex
@@ -147,6 +150,11 @@ fn vs_main(v: VertexIn) -> VertexOut {
         if !VERTEX_COLOR {
             out.color = out.cap2;
         }
+        // g_h per vertex, interpolated as an expansion and evaluated per fragment at the fragment's
+        // own N·V (two_caps): read per fragment, the fit's 13 coefficients are uniform loads, and
+        // on llvmpipe those cost more than a texture fetch (docs/performance.md).
+        let inv_x = globals.horizon[3].x;
+        out.horizon = vec4<f32>(horizon_expansion(horizon_t(dot(v.normal, normalize(globals.eye - v.position)), inv_x)), inv_x);
     }
     if UV_SLOT == 1u {
         out.world_vu = vec4<f32>(uv, 0.0, out.world_vu.w);
@@ -238,23 +246,30 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
 }
 
-// (n+1)η(θ, n) from the horizon fit (ambient_core::caps::HorizonFit::sample, same arithmetic).
-fn horizon_g(n_dot_v: f32) -> f32 {
-    let q = 1.0 - sqrt(max(1.0 - clamp(n_dot_v, 0.0, 1.0) * globals.horizon[3].x, 0.0));
-    let t = 2.0 * q - 1.0;
-    // Each coefficient read from the uniform block by a constant index (a copy of the array into
-    // a local would be made per fragment).
-    let c0 = globals.horizon[0];
-    let c1 = globals.horizon[1];
-    let c2 = globals.horizon[2];
-    let hi = ((c2.w * t + c2.z) * t + c2.y) * t + c2.x;
-    let mid = ((hi * t + c1.w) * t + c1.z) * t + c1.y;
-    return ((((mid * t + c1.x) * t + c0.w) * t + c0.z) * t + c0.y) * t + c0.x;
+// The horizon fit's variable t = 2q − 1 = 1 − 2√(1 − N·V/X) (ambient_core::caps::HorizonFit::t).
+fn horizon_t(n_dot_v: f32, inv_x: f32) -> f32 {
+    return 1.0 - 2.0 * sqrt(max(1.0 - clamp(n_dot_v, 0.0, 1.0) * inv_x, 0.0));
+}
+
+// The horizon fit's polynomial g_h(t) = Σ c_k t^k expanded about t₀ to second order and written in
+// powers of t: (a₀, a₁, a₂) with g_h(t) ≈ a₀ + a₁ t + a₂ t², by Horner's rule with derivatives
+// (ambient_core::caps::HorizonFit::expansion, same arithmetic).
+fn horizon_expansion(t0: f32) -> vec3<f32> {
+    var p = 0.0;
+    var d = 0.0;
+    var dd = 0.0;
+    for (var k = 11; k >= 0; k--) {
+        dd = dd * t0 + d;
+        d = d * t0 + p;
+        p = p * t0 + globals.horizon[k / 4][k % 4];
+    }
+    // p = g(t₀), d = g'(t₀), dd = g''(t₀)/2.
+    return vec3<f32>(p - d * t0 + dd * t0 * t0, d - 2.0 * dd * t0, dd);
 }
 
 // The two-cap specular term S (ambient_core::caps): with the weights of the mix s,
 // clamp(w₁ g₁ + w₂ g₂ + w_h (n+1)η, 0, (n+1)η) / (n + 1), g_k the lobe over cap k mirrored about N.
-// The apertures arrive as angles (vs_main), (n+1)η from the per-frame horizon fit.
+// The apertures arrive as angles, (n+1)η as each vertex's expansion of the horizon fit (vs_main).
 fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32 {
     var cap2 = f.cap2;
     if !VERTEX_COLOR {
@@ -269,7 +284,8 @@ fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32
     let delta2 = acos(clamp(dot(view, m2) * inverseSqrt(dot(m2, m2)), -1.0, 1.0));
     let g1 = cone_lut_g_slice(cone_slice, lut_sampler, delta1, f.bent_ca.w, cone_params());
     let g2 = cone_lut_g_slice(cone_slice, lut_sampler, delta2, cap2.w, cone_params());
-    let gh = horizon_g(s.n_dot_v);
+    let t = horizon_t(s.n_dot_v, f.horizon.w);
+    let gh = (f.horizon.z * t + f.horizon.y) * t + f.horizon.x;
     return clamp(w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh, 0.0, gh) / (globals.n + 1.0);
 }
 

@@ -74,8 +74,9 @@ const HORIZON_NODES: usize = 32;
 
 /// `(n+1)·η(θ, n)` — the part of the lobe about `R` above the horizon — as a function of
 /// `x = N·V = cos θ` at one exponent, as a polynomial for the shader (rebuilt when `n` changes:
-/// eleven multiply-adds and no lookup at all, where on llvmpipe a texture fetch, or a uniform
-/// array indexed per pixel, costs several times that; docs/performance.md).
+/// no lookup at all). The vertex stage evaluates it with its first two derivatives and hands each
+/// fragment the quadratic [`HorizonFit::expansion`]: on llvmpipe the 13 coefficients read per
+/// fragment are uniform loads that cost more than a texture fetch (docs/performance.md).
 ///
 /// The fit covers `x ∈ [0, X]`, `X = min(1, 4/√(n+1))`: beyond, less than 10⁻⁴ of the lobe is
 /// below the horizon (the lobe is close to a Gaussian of width `1/√n` in angle, and 4 widths leave
@@ -136,11 +137,40 @@ impl HorizonFit {
         HorizonFit { coeffs: power.map(|c| c as f32), inv_x: (1.0 / x_max) as f32 }
     }
 
-    /// The evaluation the shader does (`horizon_g` in `shaders/ambient.wgsl`), in the same arithmetic.
+    /// The fit's variable `t = 2q − 1 = 1 − 2√(1 − N·V/X)` (`horizon_t` in `shaders/ambient.wgsl`).
+    pub fn t(&self, n_dot_v: f32) -> f32 {
+        1.0 - 2.0 * (1.0 - n_dot_v.clamp(0.0, 1.0) * self.inv_x).max(0.0).sqrt()
+    }
+
+    /// The polynomial at `N·V`, by Horner's rule in `f32`.
     pub fn sample(&self, n_dot_v: f32) -> f32 {
-        let q = 1.0 - (1.0 - n_dot_v.clamp(0.0, 1.0) * self.inv_x).max(0.0).sqrt();
-        let t = 2.0 * q - 1.0;
+        let t = self.t(n_dot_v);
         self.coeffs.iter().rev().fold(0.0, |acc, &c| acc * t + c)
+    }
+
+    /// The polynomial's Taylor expansion to second order about the `t` of `n_dot_v`, rewritten in
+    /// powers of `t`: `[a₀, a₁, a₂]`, `g ≈ a₀ + a₁ t + a₂ t²`. This is what the renderer does: each
+    /// vertex expands the fit at its own `N·V` (`horizon_expansion` in `shaders/ambient.wgsl`, same
+    /// arithmetic), the three coefficients are interpolated, and each fragment evaluates the
+    /// quadratic at its own `t` ([`HorizonFit::sample_expansion`]). Interpolated expansions are
+    /// again an expansion of each vertex's, so a fragment's error is the Taylor remainder
+    /// `|P'''| Δt³ / 6` at its distance `Δt` from the vertices, not the interpolation error of `g`.
+    pub fn expansion(&self, n_dot_v: f32) -> [f32; 3] {
+        let t0 = self.t(n_dot_v);
+        let (mut p, mut d, mut dd) = (0.0f32, 0.0f32, 0.0f32);
+        for &c in self.coeffs.iter().rev() {
+            dd = dd * t0 + d;
+            d = d * t0 + p;
+            p = p * t0 + c;
+        }
+        // p = P(t₀), d = P'(t₀), dd = P''(t₀)/2.
+        [p - d * t0 + dd * t0 * t0, d - 2.0 * dd * t0, dd]
+    }
+
+    /// An [`HorizonFit::expansion`] (or a blend of several) at `N·V`: what a fragment computes.
+    pub fn sample_expansion(&self, a: [f32; 3], n_dot_v: f32) -> f32 {
+        let t = self.t(n_dot_v);
+        (a[2] * t + a[1]) * t + a[0]
     }
 
     /// The fit as the uniform block lays it out: the coefficients four to a `vec4`, then `inv_x`.
@@ -276,6 +306,42 @@ mod tests {
         }
         eprintln!("worst horizon fit error {worst:.2e}");
         assert!(worst < 2e-4, "{worst}");
+    }
+
+    /// The expansion the renderer interpolates, against the exact `(n+1)η`: for every vertex `N·V`
+    /// and every fragment `N·V` whose `t` is within `Δt` of it, the error is at most the fit's
+    /// (2·10⁻⁴, above) plus the Taylor remainder `max|P'''| Δt³ / 6`, `P'''` bounded on a fine grid
+    /// of `t` from the power series' coefficients (exact, where finite differences would be noisy),
+    /// with 10⁻⁵ for `f32` rounding. `Δt = 0.25` is an eighth of the fit's range (a coarse
+    /// triangle's spread); measured 5.6·10⁻² at worst (`n` = 1000) against a bound of 8.7·10⁻².
+    #[test]
+    fn horizon_expansion_is_within_its_taylor_remainder() {
+        let dt = 0.25f64;
+        for n in [0.0, 0.3, 1.0, 2.5, 8.0, 32.0, 100.0, 1000.0] {
+            let f = HorizonFit::new(n);
+            let third = |t: f64| -> f64 {
+                let c = f.coeffs.map(f64::from);
+                (3..HORIZON_TERMS).map(|k| c[k] * (k * (k - 1) * (k - 2)) as f64 * t.powi(k as i32 - 3)).sum()
+            };
+            let p3 = (0..=400).map(|i| third(-1.0 + f64::from(i) / 200.0).abs()).fold(0.0, f64::max);
+            let bound = 2e-4 + p3 * dt.powi(3) / 6.0 + 1e-5;
+            let x_of_t = |t: f64| {
+                let q = 0.5 * (t.clamp(-1.0, 1.0) + 1.0);
+                (1.0 - (1.0 - q) * (1.0 - q)) / f64::from(f.inv_x)
+            };
+            let mut worst = 0.0f64;
+            for i in 0..=80 {
+                let t0 = -1.0 + f64::from(i) / 40.0;
+                let a = f.expansion(x_of_t(t0) as f32);
+                for j in -10..=10 {
+                    let x = x_of_t(t0 + dt * f64::from(j) / 10.0).min(1.0);
+                    let exact = crate::eta::g(x.acos(), n);
+                    worst = worst.max((f64::from(f.sample_expansion(a, x as f32)) - exact).abs());
+                }
+            }
+            eprintln!("n={n}: expansion error {worst:.2e}, bound {bound:.2e} (max |P'''| {p3:.1})");
+            assert!(worst <= bound, "n={n}: {worst} > {bound}");
+        }
     }
 
     /// Limits: `s = 1` is the cone model; `s = 0` with nothing blocked (`V_u = 1`: the occluder
