@@ -30,7 +30,7 @@ use std::time::{Duration, Instant};
 use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
-use crate::sampling::{basis, cosine_dir, lattice, mix, shift, uniform_dir};
+use crate::sampling::{Density, LatticeWalk, basis, mix, shift};
 use crate::scene::Scene;
 use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer};
 
@@ -301,50 +301,50 @@ fn bake_vertex(
     free: &mut Vec<(Vec3, f32)>,
 ) -> BakedVertex {
     let (t, b) = basis(n);
-    let to_world = |d: DVec3| (t.as_dvec3() * d.x + b.as_dvec3() * d.y + n.as_dvec3() * d.z).normalize();
     let normal = Vec3A::from(n);
+    let (tw, bw) = (Vec3A::from(t), Vec3A::from(b));
     let origin = tracer.to_local(p) + normal * offset;
     // Back-face hits this close are the ray leaving a surface through the origin (see `Tracer::occluded`).
     let near = 2.0 * offset;
     let mut bundle = Bundle::hemisphere(origin, normal);
-    let mut batch = [(DVec3::ZERO, DVec3::ZERO); BUNDLE];
+    let mut batch = [(Vec3A::ZERO, Vec3::ZERO); BUNDLE];
     let mut bent = DVec3::ZERO;
     free.clear();
     // Balance-heuristic weight of an unblocked direction at cos θ = z for the bent-normal sum.
     let weight = |z: f64| 1.0 / (f64::from(kc) * z / PI + f64::from(ku) / (2.0 * PI));
-    let mut estimate = |k: u32, salt: u64, dir: fn((f64, f64)) -> DVec3, bent: &mut DVec3, free: &mut Vec<_>| {
-        let s = shift(mix(index.wrapping_mul(2).wrapping_add(salt)));
+    let mut estimate = |k: u32, salt: u64, density: Density, bent: &mut DVec3, free: &mut Vec<_>| {
+        let mut walk = LatticeWalk::new(k, shift(mix(index.wrapping_mul(2).wrapping_add(salt))));
         let mut count = 0u32;
         let mut j = 0;
         while j < k {
             // Up to 64 rays at a time share one traversal of the BVH.
             let m = (k - j).min(BUNDLE as u32) as usize;
             bundle.reset(origin, Some(normal));
-            for (i, slot) in batch.iter_mut().take(m).enumerate() {
-                let local = dir(lattice(j + i as u32, k, s));
-                let d = to_world(local);
+            for slot in batch.iter_mut().take(m) {
+                let local = walk.next(density).as_vec3();
+                let d = (tw * local.x + bw * local.y + normal * local.z).normalize();
                 *slot = (d, local);
-                bundle.push(Vec3A::from(d.as_vec3()));
+                bundle.push(d);
             }
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
-            for (i, (d, local)) in batch.iter().take(m).enumerate() {
+            for (i, &(d, local)) in batch.iter().take(m).enumerate() {
                 let cut = |c: &crate::alpha::Cutouts<'_>| {
                     let s = tracer.scale();
-                    c.blocks(p + n * (offset / s), d.as_vec3(), tmax / s, near / s)
+                    c.blocks(p + n * (offset / s), Vec3::from(d), tmax / s, near / s)
                 };
                 if blocked >> i & 1 == 0 && !cutouts.is_some_and(cut) {
                     count += 1;
-                    let c = weight(local.z);
-                    *bent += *d * c;
-                    free.push((local.as_vec3(), c as f32));
+                    let c = weight(f64::from(local.z));
+                    *bent += Vec3::from(d).as_dvec3() * c;
+                    free.push((local, c as f32));
                 }
             }
             j += m as u32;
         }
         f64::from(count) / f64::from(k)
     };
-    let v_c = estimate(kc, 0, cosine_dir, &mut bent, free);
-    let v_u = estimate(ku, 1, uniform_dir, &mut bent, free);
+    let v_c = estimate(kc, 0, Density::Cosine, &mut bent, free);
+    let v_u = estimate(ku, 1, Density::Uniform, &mut bent, free);
     // `bent` is the estimate of ∫_Π ω dω; the fit wants it in the vertex's frame, unnormalised.
     let (td, bd, nd) = (t.as_dvec3(), b.as_dvec3(), n.as_dvec3());
     let integral = DVec3::new(bent.dot(td), bent.dot(bd), bent.dot(nd)).as_vec3();

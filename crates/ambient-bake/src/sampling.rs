@@ -36,6 +36,64 @@ pub fn lattice(j: u32, n: u32, s: (f64, f64)) -> (f64, f64) {
     (frac((f64::from(j) + 0.5) / f64::from(n) + s.0), frac(f64::from(j) * G + s.1))
 }
 
+/// The points of [`lattice`]`(j, n, s)` for `j = 0, 1, …` in order, each mapped to a direction
+/// by [`cosine_dir`] or [`uniform_dir`] — what the bake walks, 256 points per vertex. The second
+/// coordinate only ever enters as the azimuth `φ = 2π u₁`, and `u₁` advances by the golden ratio's
+/// inverse `G` from point to point, so `(cos φ, sin φ)` is turned by the fixed rotation `2πG` per
+/// step instead of evaluated (a sine and a cosine were a third of the directions' cost). The
+/// rotation's rounding adds up to about `j · 2⁻⁵²`: within 1e-10 of the mapped points for every
+/// `j` below 2^16 ([`crate::bake::MAX_RAYS`]; tested).
+#[derive(Clone, Copy, Debug)]
+pub struct LatticeWalk {
+    n: f64,
+    j: u32,
+    s0: f64,
+    cos: f64,
+    sin: f64,
+    step: (f64, f64),
+}
+
+/// Which map of [`LatticeWalk`] (the two estimators' densities).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Density {
+    /// [`cosine_dir`].
+    Cosine,
+    /// [`uniform_dir`].
+    Uniform,
+}
+
+impl LatticeWalk {
+    /// The walk over the `n`-point lattice shifted by `s`, from its point 0.
+    pub fn new(n: u32, s: (f64, f64)) -> Self {
+        /// 1/φ, as in [`lattice`].
+        const G: f64 = 0.618_033_988_749_894_8;
+        let (sin, cos) = (2.0 * PI * s.1).sin_cos();
+        let (sg, cg) = (2.0 * PI * G).sin_cos();
+        LatticeWalk { n: f64::from(n), j: 0, s0: s.0, cos, sin, step: (cg, sg) }
+    }
+
+    /// The next point's direction in the local frame (z along the normal) under `density`.
+    #[inline]
+    pub fn next(&mut self, density: Density) -> DVec3 {
+        let u = (f64::from(self.j) + 0.5) / self.n + self.s0;
+        let u = u - u.floor();
+        let (c, s) = (self.cos, self.sin);
+        let (cg, sg) = self.step;
+        (self.cos, self.sin) = (c * cg - s * sg, s * cg + c * sg);
+        self.j += 1;
+        match density {
+            Density::Cosine => {
+                let r = u.sqrt();
+                DVec3::new(r * c, r * s, (1.0 - u).max(0.0).sqrt())
+            }
+            Density::Uniform => {
+                let r = (1.0 - u * u).max(0.0).sqrt();
+                DVec3::new(r * c, r * s, u)
+            }
+        }
+    }
+}
+
 /// Cosine-distributed direction in the local frame (z along the normal), density `cos θ / π`.
 pub fn cosine_dir(u: (f64, f64)) -> DVec3 {
     let r = u.0.sqrt();
@@ -93,6 +151,22 @@ mod tests {
             for j in 0..1000 {
                 let d = f(lattice(j, 1000, (0.3, 0.7)));
                 assert!((d.length() - 1.0).abs() < 1e-12 && d.z >= 0.0);
+            }
+        }
+    }
+
+    /// The walk gives the mapped lattice points themselves: every point of a 2^16-point lattice
+    /// (the most rays a bake takes) within 1e-10 of `cosine_dir(lattice(j, n, s))` and
+    /// `uniform_dir(…)` (the rotation's rounding grows by about 2⁻⁵² per step: 1.5e-11 after 2^16
+    /// steps), and the short walks a bake takes too.
+    #[test]
+    fn lattice_walk_is_the_lattice() {
+        for (n, s) in [(1u32 << 16, (0.37, 0.81)), (128, (0.0, 0.0)), (3, (0.999_999, 0.5))] {
+            for density in [Density::Cosine, Density::Uniform] {
+                let map = if density == Density::Cosine { cosine_dir } else { uniform_dir };
+                let mut walk = LatticeWalk::new(n, s);
+                let worst = (0..n).map(|j| (walk.next(density) - map(lattice(j, n, s))).length()).fold(0.0, f64::max);
+                assert!(worst < 1e-10, "n = {n}, {density:?}: {worst}");
             }
         }
     }
