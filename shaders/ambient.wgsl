@@ -26,6 +26,11 @@ override TEXTURED: bool = true;
 // llvmpipe every location a fragment shader reads costs per-triangle setup (docs/performance.md).
 override UV_SLOT: u32 = 0u;
 
+// η of phong, phong-lagarde and the eta view from the horizon fit's per-vertex expansion (as
+// phong-caps' g_h) instead of the table: set where the η table is the embedded one, which the fit
+// matches within both their errors; a table of the user's own (--lut) is sampled as given.
+override ETA_FROM_FIT: bool = true;
+
 // The tables' shapes (EtaLutSpec, ConeLutSpec), fixed for the renderer's life and set as pipeline
 // constants: on llvmpipe every uniform a fragment reads is a load per fragment, at a measurable
 // cost (docs/performance.md), and constants also fold the mapping switches away.
@@ -150,9 +155,11 @@ fn vs_main(v: VertexIn) -> VertexOut {
         if !VERTEX_COLOR {
             out.color = out.cap2;
         }
-        // g_h per vertex, interpolated as an expansion and evaluated per fragment at the fragment's
-        // own N·V (two_caps): read per fragment, the fit's 13 coefficients are uniform loads, and
-        // on llvmpipe those cost more than a texture fetch (docs/performance.md).
+    }
+    if MODEL == MODEL_PHONG_CAPS || (ETA_FROM_FIT && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_ETA)) {
+        // (n+1)η per vertex, interpolated as an expansion and evaluated per fragment at the
+        // fragment's own N·V (horizon_eta): read per fragment, the fit's 13 coefficients are
+        // uniform loads, and on llvmpipe those cost more than a texture fetch (docs/performance.md).
         let inv_x = globals.horizon[3].x;
         out.horizon = vec4<f32>(horizon_expansion(horizon_t(dot(v.normal, normalize(globals.eye - v.position)), inv_x)), inv_x);
     }
@@ -227,7 +234,11 @@ fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
     let m = Material(globals.i_a, globals.k_a, globals.k_d, globals.k_s, globals.n);
     var eta = 0.0;
     if MODEL == MODEL_PHONG || MODEL == MODEL_ETA || MODEL == MODEL_PHONG_LAGARDE {
-        eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params());
+        if ETA_FROM_FIT {
+            eta = max(horizon_eta(f, s.n_dot_v), 0.0) / (globals.n + 1.0);
+        } else {
+            eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params());
+        }
     }
     var cone_s = 0.0;
     if MODEL == MODEL_PHONG_CONE {
@@ -267,6 +278,12 @@ fn horizon_expansion(t0: f32) -> vec3<f32> {
     return vec3<f32>(p - d * t0 + dd * t0 * t0, d - 2.0 * dd * t0, dd);
 }
 
+// (n+1)η at the fragment's N·V from the vertex's expansion of the horizon fit (vs_main).
+fn horizon_eta(f: VertexOut, n_dot_v: f32) -> f32 {
+    let t = horizon_t(n_dot_v, f.horizon.w);
+    return (f.horizon.z * t + f.horizon.y) * t + f.horizon.x;
+}
+
 // The two-cap specular term S (ambient_core::caps): with the weights of the mix s,
 // clamp(w₁ g₁ + w₂ g₂ + w_h (n+1)η, 0, (n+1)η) / (n + 1), g_k the lobe over cap k mirrored about N.
 // The apertures arrive as angles, (n+1)η as each vertex's expansion of the horizon fit (vs_main).
@@ -284,8 +301,7 @@ fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32
     let delta2 = acos(clamp(dot(view, m2) * inverseSqrt(dot(m2, m2)), -1.0, 1.0));
     let g1 = cone_lut_g_slice(cone_slice, lut_sampler, delta1, f.bent_ca.w, cone_params());
     let g2 = cone_lut_g_slice(cone_slice, lut_sampler, delta2, cap2.w, cone_params());
-    let t = horizon_t(s.n_dot_v, f.horizon.w);
-    let gh = (f.horizon.z * t + f.horizon.y) * t + f.horizon.x;
+    let gh = horizon_eta(f, s.n_dot_v);
     return clamp(w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh, 0.0, gh) / (globals.n + 1.0);
 }
 

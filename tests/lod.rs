@@ -100,7 +100,12 @@ fn the_ground_truth_agrees_with_and_without_levels() {
 
 /// Culling is exact: with a threshold no simplification meets, only original clusters are drawn,
 /// those outside the frustum or wholly facing away left out; on a single-sided knot seen from
-/// several sides that is the image of every triangle, pixel for pixel.
+/// several sides that is the image of every triangle, pixel for pixel up to one level of 255 at
+/// rare pixels: the clusters list a triangle's vertices in an order of their own, so the
+/// rasteriser's interpolation rounds differently, and a value on an 8-bit rounding boundary can
+/// move by one level (measured: 1 pixel of 76 800, with η from the horizon fit's per-vertex
+/// expansion, whose quadratic adds up larger terms). A visible triangle culled leaves a hole or
+/// shows what is behind it: far more than a level, at every pixel it covered.
 #[test]
 fn cluster_culling_changes_no_pixel() {
     if !gpu_available() {
@@ -151,10 +156,12 @@ fn cluster_culling_changes_no_pixel() {
         culled_some |= drawn < scene.triangles.len();
         assert!(drawn > 0);
         let differ = a.pixels.iter().zip(&bimg.pixels).filter(|(p, q)| p != q).count();
-        assert_eq!(
-            differ,
-            0,
-            "{differ} pixels differ seen along {dir} ({drawn} of {} triangles)",
+        let worst = a.pixels.iter().zip(&bimg.pixels).flat_map(|(p, q)| p.iter().zip(q).map(|(x, y)| (x - y).abs()));
+        let worst = worst.fold(0.0f32, f32::max);
+        assert!(
+            worst <= 1.5 / 255.0 && differ * 1000 <= a.pixels.len(),
+            "{differ} pixels differ (largest by {:.1} levels) seen along {dir} ({drawn} of {} triangles)",
+            worst * 255.0,
             scene.triangles.len()
         );
     }

@@ -267,9 +267,12 @@ fn reference_agrees_with_an_independent_renderer() {
 /// `k_d π i_a + k_s 2π i_a η(θ, n)` at each pixel's N·V (read from the GPU's `n-dot-v` view, so
 /// both sides shade the same interpolated normal) and (b) the CPU reference.
 ///
-/// (a) Tolerance: the LUT's measured error of (n+1)η is ≤ 5e-4 (4.9e-4 sampled), i.e. ≤ 5e-4 ·
-/// k_s 2π i_a/(n+1) in radiance, plus f32 rounding of N·V (θ error ≤ 1e-3 rad where the slope
-/// |dη/dθ| ≤ 1 for n = 10): 2e-3 absolute, asserted at every interior pixel.
+/// (a) Tolerance: (n+1)η comes from each vertex's second-order expansion of the horizon fit
+/// (`ambient_core::caps::HorizonFit`: the fit within 2e-4, the expansion within the fit's error plus
+/// its Taylor remainder, both tested there; the embedded table, which `--lut` would sample instead,
+/// is within 5e-4), i.e. a few 1e-4 · k_s 2π i_a/(n+1) in radiance on this mesh's small triangles,
+/// plus f32 rounding of N·V (θ error ≤ 1e-3 rad where the slope |dη/dθ| ≤ 1 for n = 10): 2e-3
+/// absolute, asserted at every interior pixel (measured worst 9.6e-5).
 /// (b) The reference is an independent Monte Carlo estimate: every interior pixel within 4.5 of its
 /// standard errors plus the 2e-3 of (a), and the mean difference within 4 standard errors of the
 /// mean plus 5e-4: the reference traces the faceted sphere, whose own facets block a sliver of

@@ -170,6 +170,10 @@ pub struct Renderer {
     cone_spec: ambient_core::cone_lut::ConeLutSpec,
     /// The colour target format the pipelines were built for.
     pub format: wgpu::TextureFormat,
+    /// η is drawn from the horizon fit, not the η table (`ETA_FROM_FIT` in `shaders/ambient.wgsl`):
+    /// where the table is the embedded one. A different table (`--lut`) is sampled, so that it
+    /// decides what is drawn.
+    eta_from_fit: bool,
     /// The horizon fit of the last exponent drawn (bits of `n`, packed coefficients).
     horizon: std::sync::Mutex<Option<(u32, [[f32; 4]; ambient_core::caps::HORIZON_VEC4S])>>,
 }
@@ -266,6 +270,9 @@ impl Renderer {
             cone_slice,
             cone_spec: luts.cone.spec,
             format,
+            // The embedded table cannot fail to load here unless the binary is broken; the table
+            // is then sampled as it is.
+            eta_from_fit: crate::default_lut::load().is_ok_and(|(embedded, _)| embedded == *lut_data),
             horizon: Default::default(),
         })
     }
@@ -311,6 +318,7 @@ impl Renderer {
                     ("VERTEX_COLOR", f64::from(u8::from(vertex_colors))),
                     ("TEXTURED", f64::from(u8::from(faces.textured))),
                     ("UV_SLOT", f64::from(uv_slot(model))),
+                    ("ETA_FROM_FIT", f64::from(u8::from(self.eta_from_fit))),
                 ],
             ),
             Shading::Flat => ("fs_flat", vec![]),
@@ -320,8 +328,11 @@ impl Renderer {
             constants.extend(self.table_constants());
         }
         // Only the constants the vertex stage uses (a stage is given no others).
-        let vs_constants: Vec<(&str, f64)> =
-            constants.iter().filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR"].contains(k)).copied().collect();
+        let vs_constants: Vec<(&str, f64)> = constants
+            .iter()
+            .filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR", "ETA_FROM_FIT"].contains(k))
+            .copied()
+            .collect();
         let mut depth = depth_state();
         if blend {
             // Blended surfaces are tested against the opaque depth but do not hide each other.
