@@ -123,8 +123,9 @@ struct VertexOut {
     @location(4) uv: vec2<f32>,
     // The second cap (axis, aperture α₂) for phong-caps, the mix s in .w for the caps-mix view.
     @location(5) cap2: vec4<f32>,
-    // phong-caps (its only reader): the horizon term g_h as the vertex's second-order expansion of
-    // the horizon fit, (a₀, a₁, a₂) in powers of the fit's variable t, and the fit's 1/X in .w.
+    // (n+1)η — phong-caps' g_h, and η of phong, phong-lagarde and the eta view under ETA_FROM_FIT —
+    // as the vertex's second-order expansion of the horizon fit, (a₀, a₁, a₂) in powers of the fit's
+    // variable t, and the fit's 1/X in .w.
     @location(6) horizon: vec4<f32>,
 };
 

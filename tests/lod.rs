@@ -101,10 +101,11 @@ fn the_ground_truth_agrees_with_and_without_levels() {
 /// Culling is exact: with a threshold no simplification meets, only original clusters are drawn,
 /// those outside the frustum or wholly facing away left out; on a single-sided knot seen from
 /// several sides that is the image of every triangle, pixel for pixel up to one level of 255 at
-/// rare pixels: the clusters list a triangle's vertices in an order of their own, so the
-/// rasteriser's interpolation rounds differently, and a value on an 8-bit rounding boundary can
-/// move by one level (measured: 1 pixel of 76 800, with η from the horizon fit's per-vertex
-/// expansion, whose quadratic adds up larger terms). A visible triangle culled leaves a hole or
+/// rare pixels: the clusters' index buffer orders the triangles (and may rotate their vertices)
+/// otherwise than the original one, so depth ties and the interpolation's rounding can come out
+/// differently, and a value on an 8-bit rounding boundary can move by one level (measured: 1
+/// pixel of 76 800, with η from the horizon fit's per-vertex expansion, whose quadratic adds up
+/// larger terms than the table's fetch; 0 with the table). A visible triangle culled leaves a hole or
 /// shows what is behind it: far more than a level, at every pixel it covered.
 #[test]
 fn cluster_culling_changes_no_pixel() {
