@@ -61,9 +61,10 @@ fn lambert_cone(cos_beta: f32, cos_alpha: f32) -> f32 {
     return clamp(((cb * acos(y) - x * z) * sa * sa + atan2(z, x)) / PI, 0.0, 1.0);
 }
 
-// Generalised Lambert from the cone alone: k_d · π i_a · lambert_cone(N·B, cos α).
-fn model_lambert_cone(s: Surface, m: Material) -> vec3<f32> {
-    return s.albedo * (m.k_d * PI * m.i_a * lambert_cone(s.n_dot_b, s.cos_alpha));
+// Generalised Lambert from the cone alone: k_d · π i_a · E, E = lambert_cone(N·B, cos α) (the
+// renderer evaluates E per vertex, ambient.wgsl).
+fn model_lambert_cone(s: Surface, m: Material, e: f32) -> vec3<f32> {
+    return s.albedo * (m.k_d * PI * m.i_a * e);
 }
 
 // Phong with the specular lobe integrated over the mirrored unblocked cone: `cone_s` = S(δ, α, n).
@@ -94,14 +95,15 @@ fn view_angle(n_dot_v: f32) -> f32 {
 }
 
 // Every model and debug view; `eta` is η(θ, n) and `cone_s` is the specular term over the cone
-// (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this fragment.
+// (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this fragment, or lambert-cone's
+// illuminance E.
 fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32> {
     switch model {
         case MODEL_TRADITIONAL: { return model_traditional(s, m); }
         case MODEL_LAMBERT: { return model_lambert(s, m); }
         case MODEL_PHONG: { return model_phong(s, m, eta); }
         case MODEL_PHONG_CONE: { return model_phong_cone(s, m, cone_s); }
-        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m); }
+        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m, cone_s); }
         case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta); }
         case MODEL_PHONG_CAPS: { return model_phong_cone(s, m, cone_s); }
         case MODEL_V_U: { return vec3<f32>(s.v_u); }
