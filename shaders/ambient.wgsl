@@ -158,15 +158,14 @@ fn vs_main(v: VertexIn) -> VertexOut {
         }
     }
     if MODEL == MODEL_LAMBERT_CONE {
-        // lambert-cone's illuminance E is a function of the vertex's own normal and cone: evaluated
+        // lambert-cone's illuminance E depends only on the vertex's own normal and cone: evaluated
         // here and interpolated in V_c's place, which the model does not read, so that its fragments
-        // read one value, as lambert's do (with E per fragment, its acos and atan2, lambert-cone
-        // cost 1.13× the lit baseline; per vertex 1.03×, lambert 1.01×: docs/performance.md,
-        // lambert-cone per vertex). Where the normal or the cone turns
-        // within a triangle, E of the interpolated inputs and the interpolated E differ at second
-        // order; both are interpolations of per-vertex bake data.
-        let bent = select(v.normal, v.bent, dot(v.bent, v.bent) > 0.0);
-        out.normal_vc.w = lambert_cone(dot(normalize(v.normal), normalize(bent)), v.visibility.z);
+        // read one value, as lambert's do (per fragment, its acos and atan2 cost 1.13× the lit
+        // baseline, per vertex 1.03×: docs/performance.md, lambert-cone per vertex). E of the
+        // interpolated inputs and the interpolated E differ at second order where the normal or the
+        // cone turns within a triangle. The bake's bent normal is a unit vector (the normal where
+        // no ray is unblocked).
+        out.normal_vc.w = lambert_cone(dot(normalize(v.normal), normalize(v.bent)), v.visibility.z);
     }
     if MODEL == MODEL_PHONG_CAPS || (ETA_FROM_FIT && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_ETA)) {
         // (n+1)η per vertex, interpolated as an expansion and evaluated per fragment at the
