@@ -8,10 +8,11 @@ BVH first; only the casting is timed, on THREADS worker processes that each cast
 the vertices (embreex's `run` is one thread), started together after their scenes are built.
 
     pip install embreex trimesh
-    python3 scripts/embree_rays.py MESH.glb [--rays 256] [--threads 2] [--repeat 3]
+    python3 scripts/embree_rays.py MESH.glb [--rays 256] [--threads 2] [--repeat 3] [--mix cosine|bake]
 
-Prints the rays, the unblocked fraction (the cosine-weighted visibility averaged over vertices,
-the bake's mean V_c to within its different sampling) and Mrays/s per repeat.
+Prints the rays, the unblocked fraction (with the cosine rays alone, the cosine-weighted visibility
+averaged over vertices: the bake's mean V_c to within its different sampling; with --mix bake, the
+mean of V_c and V_u) and Mrays/s per repeat.
 """
 import argparse
 import multiprocessing as mp
@@ -21,15 +22,22 @@ import numpy as np
 import trimesh
 
 
-def directions(normals, k, seed):
-    """k cosine-distributed unit directions about each normal (Malley's method), float32."""
+def directions(normals, k, seed, mix="cosine"):
+    """k unit directions about each normal, float32: all cosine-distributed (Malley's method), or with
+    mix="bake" the bake's own split, the first ceil(k/2) cosine-distributed and the other floor(k/2)
+    uniform over the hemisphere."""
     rng = np.random.default_rng(seed)
     n = len(normals)
     u1 = rng.random((n, k), dtype=np.float32)
     u2 = rng.random((n, k), dtype=np.float32)
-    r = np.sqrt(u1)
     phi = 2.0 * np.pi * u2
-    x, y, z = r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u1))
+    # cos(theta) per ray: sqrt(1 - u) for the cosine density, u for the uniform one.
+    z = np.sqrt(np.maximum(0.0, 1.0 - u1))
+    if mix == "bake":
+        kc = (k + 1) // 2
+        z[:, kc:] = u1[:, kc:]
+    r = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    x, y = r * np.cos(phi), r * np.sin(phi)
     # An orthonormal basis per normal (Duff et al. 2017).
     nx, ny, nz = normals[:, 0:1], normals[:, 1:2], normals[:, 2:3]
     sign = np.where(nz >= 0.0, 1.0, -1.0).astype(np.float32)
@@ -42,7 +50,7 @@ def directions(normals, k, seed):
 
 
 def worker(args):
-    path, lo, hi, k, repeat, barrier, out = args
+    path, lo, hi, k, mix, repeat, barrier, out = args
     from embreex import rtcore_scene as rtcs
     from embreex.mesh_construction import TriangleMesh
 
@@ -53,7 +61,7 @@ def worker(args):
     eps = 1e-4 * float(np.linalg.norm(mesh.bounds[1] - mesh.bounds[0]))
     scene = rtcs.EmbreeScene()
     TriangleMesh(scene, v[np.asarray(mesh.faces)])
-    dirs = directions(nrm[lo:hi], k, seed=lo)
+    dirs = directions(nrm[lo:hi], k, seed=lo, mix=mix)
     origins = np.repeat(v[lo:hi] + eps * nrm[lo:hi], k, axis=0)
     # Warm-up (the BVH is built lazily on the first query in some versions).
     scene.run(origins[:1024], dirs[:1024], query="OCCLUDED")
@@ -70,17 +78,19 @@ def main():
     p.add_argument("--rays", type=int, default=256)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--mix", choices=["cosine", "bake"], default="cosine",
+                   help="all rays cosine-distributed, or the bake's half cosine, half uniform")
     a = p.parse_args()
     count = len(trimesh.load(a.mesh, force="mesh", process=False).vertices)
     cuts = np.linspace(0, count, a.threads + 1).astype(int)
     barrier, out = mp.Barrier(a.threads), mp.Queue()
     procs = [
-        mp.Process(target=worker, args=((a.mesh, int(cuts[i]), int(cuts[i + 1]), a.rays, a.repeat, barrier, out),))
+        mp.Process(target=worker, args=((a.mesh, int(cuts[i]), int(cuts[i + 1]), a.rays, a.mix, a.repeat, barrier, out),))
         for i in range(a.threads)
     ]
     for pr in procs:
         pr.start()
-    print(f"{a.mesh}: {count} vertices, {a.rays} rays each, {a.threads} processes")
+    print(f"{a.mesh}: {count} vertices, {a.rays} rays each ({a.mix}), {a.threads} processes")
     for r in range(a.repeat):
         parts = [out.get() for _ in range(a.threads)]
         wall = max(t for t, _, _ in parts)

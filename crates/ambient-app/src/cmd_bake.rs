@@ -332,6 +332,9 @@ fn stats(scene: &Scene, bake: &Bake) -> String {
         let _ = writeln!(out, "rays cast     0");
     } else {
         let _ = writeln!(out, "bvh build     {:.3} s", s.bvh_build.as_secs_f64());
+        if !s.fit_tables.is_zero() {
+            let _ = writeln!(out, "fit tables    {:.3} s (alongside the BVH build)", s.fit_tables.as_secs_f64());
+        }
         let _ = writeln!(out, "rays cast     {}", s.rays);
         let _ = writeln!(out, "trace time    {:.3} s", s.trace.as_secs_f64());
         let _ = writeln!(out, "throughput    {:.2} Mrays/s", s.mrays_per_s());

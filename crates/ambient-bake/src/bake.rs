@@ -23,7 +23,6 @@
 //! neighbouring vertices, and nothing depends on the thread that computes it, so bakes are
 //! byte-identical for any thread count.
 
-use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
@@ -145,6 +144,9 @@ pub struct BakeStats {
     pub rays: u64,
     /// BVH build time.
     pub bvh_build: Duration,
+    /// Time taken to tabulate the two-cap fit's lobe functions (once per process, alongside the BVH
+    /// build; zero when an earlier bake of the process did it).
+    pub fit_tables: Duration,
     /// Ray casting time (wall clock, all threads).
     pub trace: Duration,
 }
@@ -182,14 +184,22 @@ pub struct Occluders<'a> {
     tracer: Tracer,
     cutouts: Option<crate::alpha::Cutouts<'a>>,
     offset: f32,
+    fit_tables: Duration,
 }
 
 impl<'a> Occluders<'a> {
-    /// Builds the BVHs of `scene` (with the bake's `High` quality).
+    /// Builds the BVHs of `scene` (with the bake's `High` quality), and meanwhile the fit's tables
+    /// ([`crate::specular_fit::prepare`]): scene-independent set-up, like the BVH not part of the
+    /// trace time.
     pub fn new(scene: &'a Scene, settings: &ValidSettings) -> Self {
-        let (opaque, cutouts) = crate::alpha::Cutouts::split(scene);
-        let tracer = Tracer::new(&scene.positions, &opaque, BuildQuality::High);
-        Occluders { tracer, cutouts, offset: settings.resolved_offset(scene) }
+        let ((tracer, cutouts), fit_tables) = rayon::join(
+            || {
+                let (opaque, cutouts) = crate::alpha::Cutouts::split(scene);
+                (Tracer::new(&scene.positions, &opaque, BuildQuality::High), cutouts)
+            },
+            crate::specular_fit::prepare,
+        );
+        Occluders { tracer, cutouts, offset: settings.resolved_offset(scene), fit_tables }
     }
 }
 
@@ -208,16 +218,22 @@ pub fn bake(
     let start = Instant::now();
     let mut vertices = bake_vertices(scene, settings, &occluders, &all, progress)?;
     crate::specular_fit::settle(&scene.triangles, &mut vertices);
-    Ok(Bake { vertices, stats: stats(scene, settings, &occluders.tracer, start) })
+    Ok(Bake { vertices, stats: stats(scene, settings, (&occluders.tracer, occluders.fit_tables), start) })
 }
 
-fn stats(scene: &Scene, settings: &ValidSettings, tracer: &Tracer, start: Instant) -> BakeStats {
+fn stats(
+    scene: &Scene,
+    settings: &ValidSettings,
+    (tracer, fit_tables): (&Tracer, Duration),
+    start: Instant,
+) -> BakeStats {
     let n = scene.vertex_count();
     BakeStats {
         vertices: n,
         triangles: scene.triangles.len(),
         rays: n as u64 * u64::from(settings.rays),
         bvh_build: tracer.build_time(),
+        fit_tables,
         trace: start.elapsed(),
     }
 }
@@ -230,12 +246,13 @@ pub fn bake_with(
     tracer: &Tracer,
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Bake, BakeError> {
+    let fit_tables = crate::specular_fit::prepare();
     let start = Instant::now();
     let offset = settings.resolved_offset(scene);
     let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
     let mut vertices = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
     crate::specular_fit::settle(&scene.triangles, &mut vertices);
-    Ok(Bake { vertices, stats: stats(scene, settings, tracer, start) })
+    Ok(Bake { vertices, stats: stats(scene, settings, (tracer, fit_tables), start) })
 }
 
 /// Bakes the vertices `which` of `scene` against `occluders` (built from this scene or one with the
@@ -307,11 +324,12 @@ fn bake_vertex(
     // Back-face hits this close are the ray leaving a surface through the origin (see `Tracer::occluded`).
     let near = 2.0 * offset;
     let mut bundle = Bundle::hemisphere(origin, normal);
-    let mut batch = [(Vec3A::ZERO, Vec3::ZERO); BUNDLE];
+    let mut batch = [[0.0f32; 3]; BUNDLE];
     let mut bent = DVec3::ZERO;
     free.clear();
     // Balance-heuristic weight of an unblocked direction at cos θ = z for the bent-normal sum.
-    let weight = |z: f64| 1.0 / (f64::from(kc) * z / PI + f64::from(ku) / (2.0 * PI));
+    let (wz, w1) = (kc as f32 / std::f32::consts::PI, ku as f32 / std::f32::consts::TAU);
+    let weight = |z: f32| 1.0 / (wz * z + w1);
     let mut estimate = |k: u32, salt: u64, density: Density, bent: &mut DVec3, free: &mut Vec<_>| {
         let mut walk = LatticeWalk::new(k, shift(mix(index.wrapping_mul(2).wrapping_add(salt))));
         let mut count = 0u32;
@@ -319,24 +337,27 @@ fn bake_vertex(
         while j < k {
             // Up to 64 rays at a time share one traversal of the BVH.
             let m = (k - j).min(BUNDLE as u32) as usize;
-            bundle.reset(origin, Some(normal));
             for slot in batch.iter_mut().take(m) {
-                let local = walk.next(density).as_vec3();
-                let d = (tw * local.x + bw * local.y + normal * local.z).normalize();
-                *slot = (d, local);
-                bundle.push(d);
+                *slot = walk.next(density).as_vec3().to_array();
             }
+            bundle.fill(origin, [tw, bw, normal], &batch[..m]);
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
-            for (i, &(d, local)) in batch.iter().take(m).enumerate() {
+            let all = if m == BUNDLE { u64::MAX } else { (1u64 << m) - 1 };
+            let mut open = all & !blocked;
+            while open != 0 {
+                let i = open.trailing_zeros() as usize;
+                open &= open - 1;
+                let d = bundle.direction(i);
                 let cut = |c: &crate::alpha::Cutouts<'_>| {
                     let s = tracer.scale();
                     c.blocks(p + n * (offset / s), Vec3::from(d), tmax / s, near / s)
                 };
-                if blocked >> i & 1 == 0 && !cutouts.is_some_and(cut) {
+                if !cutouts.is_some_and(cut) {
                     count += 1;
-                    let c = weight(f64::from(local.z));
-                    *bent += Vec3::from(d).as_dvec3() * c;
-                    free.push((local, c as f32));
+                    let local = Vec3::from_array(batch[i]);
+                    let c = weight(local.z);
+                    *bent += Vec3::from(d).as_dvec3() * f64::from(c);
+                    free.push((local, c));
                 }
             }
             j += m as u32;

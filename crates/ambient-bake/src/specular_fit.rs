@@ -30,7 +30,7 @@
 use std::sync::OnceLock;
 
 use ambient_core::caps::{FixedExponent, cap_cos_alpha, combine, occluder_cos_alpha};
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 
 /// The exponents the weights are fitted at (the two the specular-occlusion goal is measured at;
 /// one fit serves every exponent, measured in docs/verification.md).
@@ -66,6 +66,15 @@ fn directions() -> &'static [Vec3] {
     })
 }
 
+/// Tabulates what the fit reads (the lobe tables of [`FIT_EXPONENTS`], in parallel, and the view
+/// directions) if no earlier call did, and returns the time that took (zero when nothing was left
+/// to do). The first [`fit`] would otherwise do it, and every other thread would wait for it.
+pub fn prepare() -> std::time::Duration {
+    let start = std::time::Instant::now();
+    let _ = (tables(), directions());
+    start.elapsed()
+}
+
 /// The fitted two-cap parameters of one vertex, in the vertex's local frame (`z` along `N`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TwoCaps {
@@ -88,13 +97,8 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
     let stride = free.len().div_ceil(TARGET_RAYS).max(1);
     let scale = stride as f32;
     let free: Vec<(Vec3, f32)> = free.iter().step_by(stride).map(|&(d, c)| (d, c * scale)).collect();
-    let free = &free[..];
-    // Structure of arrays, so that the loops over the rays vectorise.
-    let xs: Vec<f32> = free.iter().map(|f| f.0.x).collect();
-    let ys: Vec<f32> = free.iter().map(|f| f.0.y).collect();
-    let zs: Vec<f32> = free.iter().map(|f| f.0.z).collect();
-    let cs: Vec<f32> = free.iter().map(|f| f.1).collect();
-    let mut powers = vec![0.0f32; free.len()];
+    let Rays { x: xs, y: ys, z: zs, c: cs, .. } = Rays::of(&free);
+    let mut powers = vec![0.0f32; xs.len()];
     let mut values = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
     for &r in directions() {
         for (((p, x), y), z) in powers.iter_mut().zip(&xs).zip(&ys).zip(&zs) {
@@ -175,7 +179,7 @@ pub fn fit(free: &[(Vec3, f32)], integral: Vec3, v_u: f32) -> TwoCaps {
     let r1 = residual(s1, &targets, &g1);
 
     // Family 2: two unblocked caps.
-    let Some(mut caps2) = two_clusters(free, bent) else {
+    let Some(mut caps2) = two_clusters(&Rays::of(free), bent) else {
         return TwoCaps { caps: caps1, mix: s1 as f32 };
     };
     // Cap 2 is the cluster farther from the bent normal (the smaller opening, or the one the cone
@@ -272,23 +276,86 @@ fn align_pairs(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::Bake
     }
 }
 
+/// The unblocked directions and their weights as four arrays (structure of arrays), padded with
+/// zero-weight lanes to a whole number of quads, so that the loops over them run four lanes at a time.
+struct Rays {
+    /// Real rays (the arrays' length rounded up to a multiple of 4).
+    len: usize,
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+    c: Vec<f32>,
+}
+
+impl Rays {
+    fn of(free: &[(Vec3, f32)]) -> Self {
+        let padded = free.len().div_ceil(4) * 4;
+        let column = |f: fn(&(Vec3, f32)) -> f32| {
+            let mut v: Vec<f32> = free.iter().map(f).collect();
+            v.resize(padded, 0.0);
+            v
+        };
+        Rays { len: free.len(), x: column(|f| f.0.x), y: column(|f| f.0.y), z: column(|f| f.0.z), c: column(|f| f.1) }
+    }
+
+    fn at(&self, i: usize) -> Vec3 {
+        Vec3::new(self.x[i], self.y[i], self.z[i])
+    }
+
+    /// The first direction least aligned with `from` (`from` itself where there is none).
+    fn farthest(&self, from: Vec3) -> Vec3 {
+        let mut best = (f32::INFINITY, None);
+        let (x, y, z) = (&self.x[..self.len], &self.y[..self.len], &self.z[..self.len]);
+        for (i, ((x, y), z)) in x.iter().zip(y).zip(z).enumerate() {
+            let d = x * from.x + y * from.y + z * from.z;
+            if d < best.0 {
+                best = (d, Some(i));
+            }
+        }
+        best.1.map_or(from, |i| self.at(i))
+    }
+
+    /// One 2-means step: the weighted sums `(Σ c ω, Σ c)` of the directions nearer `centres[0]` and of
+    /// those nearer `centres[1]` (a tie goes to the first), four lanes at a time without branches, in
+    /// four partial sums per quantity (a fixed order: deterministic).
+    fn split(&self, centres: [Vec3; 2]) -> [(Vec3, f32); 2] {
+        let splat = |v: Vec3| (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
+        let (a, b) = (splat(centres[0]), splat(centres[1]));
+        // Per cluster: Σ c x, Σ c y, Σ c z, Σ c.
+        let (mut s0, mut s1) = ([Vec4::ZERO; 4], [Vec4::ZERO; 4]);
+        for q in 0..self.x.len() / 4 {
+            let lane = |v: &[f32]| Vec4::from_slice(&v[4 * q..4 * q + 4]);
+            let (x, y, z, c) = (lane(&self.x), lane(&self.y), lane(&self.z), lane(&self.c));
+            let second = (x * b.0 + y * b.1 + z * b.2).cmpgt(x * a.0 + y * a.1 + z * a.2);
+            let c1 = Vec4::select(second, c, Vec4::ZERO);
+            let c0 = c - c1;
+            for (k, v) in [x, y, z, Vec4::ONE].into_iter().enumerate() {
+                s0[k] += v * c0;
+                s1[k] += v * c1;
+            }
+        }
+        let total = |s: [Vec4; 4]| {
+            let t = s.map(|l| (l.x + l.y) + (l.z + l.w));
+            (Vec3::new(t[0], t[1], t[2]), t[3])
+        };
+        [total(s0), total(s1)]
+    }
+}
+
 /// The unblocked directions in two clusters (weighted 2-means), each as a cap of its solid angle;
-/// `None` where one cluster ends up empty.
-fn two_clusters(free: &[(Vec3, f32)], bent: Vec3) -> Option<[(Vec3, f32); 2]> {
-    let farthest =
-        |from: Vec3| free.iter().map(|f| f.0).min_by(|a, b| a.dot(from).total_cmp(&b.dot(from))).unwrap_or(from);
-    let mut centres = [farthest(bent), Vec3::ZERO];
-    centres[1] = farthest(centres[0]);
+/// `None` where one cluster ends up empty. At most [`ITERATIONS`] steps; a step that leaves both
+/// centres as they were is a fixed point, so the loop stops there with the same answer.
+fn two_clusters(rays: &Rays, bent: Vec3) -> Option<[(Vec3, f32); 2]> {
+    let first = rays.farthest(bent);
+    let mut centres = [first, rays.farthest(first)];
     let mut sums = [(Vec3::ZERO, 0.0f32); 2];
     for _ in 0..ITERATIONS {
-        sums = [(Vec3::ZERO, 0.0); 2];
-        for &(d, c) in free {
-            let k = usize::from(d.dot(centres[1]) > d.dot(centres[0]));
-            sums[k].0 += d * c;
-            sums[k].1 += c;
-        }
-        for (centre, (sum, _)) in centres.iter_mut().zip(&sums) {
-            *centre = sum.try_normalize().unwrap_or(*centre);
+        sums = rays.split(centres);
+        let next = [0, 1].map(|k| sums[k].0.try_normalize().unwrap_or(centres[k]));
+        let settled = next == centres;
+        centres = next;
+        if settled {
+            break;
         }
     }
     if sums.iter().any(|&(_, w)| w <= 0.0) {

@@ -207,19 +207,31 @@ const THETA_STEPS: usize = 128;
 const HALF_RIGHT: f64 = std::f64::consts::FRAC_1_SQRT_2;
 
 impl FixedExponent {
-    /// Tabulates both functions at `n` (8 385 evaluations of [`cone_g`], in parallel: about a
-    /// tenth of a second).
+    /// Tabulates both functions at `n`: 8 385 evaluations of [`cone_g`], about 0.3 s
+    /// of one core, shared among the machine's cores on scoped threads of their own. Not on rayon's
+    /// pool: a pool worker waiting for its own parallel loop steals other jobs, and a job that needs
+    /// the same table (one held behind a `OnceLock` that this very call is filling) would wait for
+    /// itself.
     pub fn new(n: f64) -> Self {
-        use rayon::prelude::*;
-        let cone = (0..(DELTA_STEPS + 1) * (ALPHA_STEPS + 1))
-            .into_par_iter()
-            .map(|k| {
-                let (i, j) = (k % (DELTA_STEPS + 1), k / (DELTA_STEPS + 1));
-                let delta = 2.0 * (i as f64 / DELTA_STEPS as f64).asin();
-                let alpha = (2.0 * (HALF_RIGHT * j as f64 / ALPHA_STEPS as f64).asin()).min(FRAC_PI_2);
-                cone_g(delta.min(PI), alpha, n) as f32
-            })
-            .collect();
+        let count = (DELTA_STEPS + 1) * (ALPHA_STEPS + 1);
+        let value = |k: usize| {
+            let (i, j) = (k % (DELTA_STEPS + 1), k / (DELTA_STEPS + 1));
+            let delta = 2.0 * (i as f64 / DELTA_STEPS as f64).asin();
+            let alpha = (2.0 * (HALF_RIGHT * j as f64 / ALPHA_STEPS as f64).asin()).min(FRAC_PI_2);
+            cone_g(delta.min(PI), alpha, n) as f32
+        };
+        let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).clamp(1, 16);
+        let part = count.div_ceil(threads);
+        let mut cone = vec![0.0f32; count];
+        std::thread::scope(|scope| {
+            for (p, chunk) in cone.chunks_mut(part).enumerate() {
+                scope.spawn(move || {
+                    for (k, v) in chunk.iter_mut().enumerate() {
+                        *v = value(p * part + k);
+                    }
+                });
+            }
+        });
         let eta = (0..=THETA_STEPS)
             .map(|i| {
                 let u = i as f64 / THETA_STEPS as f64;

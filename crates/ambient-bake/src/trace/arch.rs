@@ -1,8 +1,9 @@
 //! Everything processor-specific, and every `unsafe` of the crate: the `PREFETCHT0` hints of both
-//! walks, and the run-time choice of the AVX-512 build of the bundle walk.
+//! walks, and the run-time choice of the AVX-512 or AVX2 build of the bundle walk.
 //!
-//! Two `unsafe` blocks, each with its reason: the prefetch intrinsic (a hint that reads nothing and
-//! cannot fault) and the call of the `#[target_feature]` function after the features were detected.
+//! Three `unsafe` blocks, each with its reason: the prefetch intrinsic (a hint that reads nothing and
+//! cannot fault) and the calls of the two `#[target_feature]` functions after their features were
+//! detected.
 
 use obvhs::rt_triangle::RtTriangle;
 
@@ -60,6 +61,16 @@ pub(super) fn has_avx512() -> bool {
         && std::arch::is_x86_feature_detected!("popcnt")
 }
 
+/// Whether the processor has the features of [`Tracer::occluded_grouped_avx2`].
+#[cfg(target_arch = "x86_64")]
+pub(super) fn has_avx2() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("bmi1")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("lzcnt")
+        && std::arch::is_x86_feature_detected!("popcnt")
+}
+
 impl Tracer {
     /// [`Tracer::occluded_grouped`], compiled for AVX-512 (and BMI, POPCNT) where the processor has it,
     /// with its wide forms: the single-ray node test on all eight children at once ([`node_hits8`]) and
@@ -73,12 +84,26 @@ impl Tracer {
             // SAFETY: the processor has every feature the function is compiled for (checked just above).
             return unsafe { self.occluded_grouped_avx512(g, tmax, near) };
         }
+        #[cfg(target_arch = "x86_64")]
+        if has_avx2() {
+            #[allow(unsafe_code)]
+            // SAFETY: the processor has every feature the function is compiled for (checked just above).
+            return unsafe { self.occluded_grouped_avx2(g, tmax, near) };
+        }
         self.occluded_grouped::<false>(g, tmax, near)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,bmi1,bmi2,lzcnt,popcnt")]
     fn occluded_grouped_avx512(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+        self.occluded_grouped::<true>(g, tmax, near)
+    }
+
+    /// The same with AVX2 (and BMI, POPCNT), the wide forms as 8-lane instructions: for the
+    /// processors without AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
+    fn occluded_grouped_avx2(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
         self.occluded_grouped::<true>(g, tmax, near)
     }
 }

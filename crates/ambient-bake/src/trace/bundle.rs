@@ -18,7 +18,7 @@ pub struct Bundle {
     origin: Vec3A,
     /// A unit vector `n` with `d · n ≥ 0` for every ray `d`, when known: geometry entirely more than
     /// `FP_BAND` behind the plane through the origin with normal `n` cannot block any ray, and is skipped.
-    normal: Option<Vec3A>,
+    pub(super) normal: Option<Vec3A>,
     len: usize,
     /// Directions, x/y/z; quad `q` (rays `4q..4q + 4`) loads as one `Vec4`.
     dir: [[f32; BUNDLE]; 3],
@@ -88,6 +88,38 @@ impl Bundle {
         }
         self.len += 1;
         true
+    }
+
+    /// Empties the bundle and fills it with `local.len()` (at most [`BUNDLE`]) directions given in the
+    /// frame `(t, b, n)` (`local[i] = (x, y, z)`: the direction `x t + y b + z n`, normalised), four
+    /// at a time; the hemisphere is `n`'s, as in [`Bundle::hemisphere`]. What [`Bundle::reset`] and
+    /// [`Bundle::push`] of each world direction do, without the per-ray work.
+    pub fn fill(&mut self, origin: Vec3A, frame: [Vec3A; 3], local: &[[f32; 3]]) {
+        let m = local.len().min(BUNDLE);
+        let splat = |v: Vec3A| [Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z)];
+        let [t, b, n] = frame.map(splat);
+        let mut below = Vec4::ZERO.cmplt(Vec4::ZERO);
+        for q in 0..m.div_ceil(4) {
+            let at = |i: usize, k: usize| local.get(4 * q + i).map_or(0.0, |l| l[k]);
+            let (x, y, z) = [0, 1, 2].map(|k| Vec4::new(at(0, k), at(1, k), at(2, k), at(3, k))).into();
+            let world = [0, 1, 2].map(|k| t[k] * x + b[k] * y + n[k] * z);
+            let scale = (world[0] * world[0] + world[1] * world[1] + world[2] * world[2]).sqrt().recip();
+            let world = world.map(|w| w * scale);
+            let dot = world[0] * n[0] + world[1] * n[1] + world[2] * n[2];
+            // Lanes past `m` hold 0/0: NaN compares false, so they never turn the hemisphere off.
+            below |= dot.cmplt(Vec4::ZERO);
+            for (k, w) in world.iter().enumerate() {
+                w.write_to_slice(&mut self.dir[k][4 * q..4 * q + 4]);
+            }
+        }
+        self.origin = origin;
+        self.normal = (!below.any()).then_some(frame[2]);
+        self.len = m;
+    }
+
+    /// Ray `i`'s direction.
+    pub fn direction(&self, i: usize) -> Vec3A {
+        Vec3A::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
     }
 
     /// Number of rays.
@@ -203,11 +235,13 @@ impl Grouped {
             }
         }
         for q in 0..n.div_ceil(4) {
-            let dirs = (4 * q..(4 * q + 4).min(n)).map(|k| g.rays.direction(k));
-            let sum: Vec3A = dirs.clone().sum();
-            let axis = sum.normalize_or_zero();
+            // The lanes past `n` hold zeros (they add nothing to the sum) and are left out of the minimum.
+            let valid = Vec4::new(0.0, 1.0, 2.0, 3.0).cmplt(Vec4::splat((n - 4 * q) as f32));
+            let (x, y, z) = (lanes(&g.rays.dir[0], q), lanes(&g.rays.dir[1], q), lanes(&g.rays.dir[2], q));
+            let axis = Vec3A::new(x.element_sum(), y.element_sum(), z.element_sum()).normalize_or_zero();
+            let dot = x * axis.x + y * axis.y + z * axis.z;
             // Margin: the cone must contain every direction despite rounding in this test and in the slab test.
-            let cos = dirs.map(|d| axis.dot(d)).fold(1.0f32, f32::min) - 1e-4;
+            let cos = Vec4::select(valid, dot, Vec4::ONE).min_element().min(1.0) - 1e-4;
             for c in 0..3 {
                 g.axis[c][q] = axis[c];
             }

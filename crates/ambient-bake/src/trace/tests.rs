@@ -230,3 +230,92 @@ fn far_triangles_are_found_and_still_block() {
     }
     assert!(named_far > 0, "no closest hit on a far triangle");
 }
+
+/// The triangle test with its division deferred gives obvhs's `RtTriangle::intersect` bit for bit:
+/// random triangles and rays; rays aimed at vertices and edge midpoints (where the barycentric
+/// signs are decided by rounding); rays in the triangle's plane (`det = 0`); zero-area triangles;
+/// and origins on the triangle.
+#[test]
+fn deferred_division_is_obvhs_intersect() {
+    let mut rng = fastrand::Rng::with_seed(11);
+    let mut v = |s: f32| Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * s;
+    let (mut tested, mut hits) = (0u32, 0u32);
+    for case in 0..200_000u32 {
+        let (a, b) = (v(2.0), v(2.0));
+        let c = match case % 5 {
+            0 => a + (b - a) * 0.5, // zero area: a point on the edge ab
+            1 => a,                 // zero area: two vertices the same
+            _ => v(2.0),
+        };
+        let tri = RtTriangle::from(&Triangle { v0: a, v1: b, v2: c });
+        let origin = if case % 7 == 0 { a * 0.25 + b * 0.25 + c * 0.5 } else { v(4.0) };
+        let target = match case % 4 {
+            0 => [a, b, c][(case / 4 % 3) as usize],
+            1 => (a + b) * 0.5,
+            _ => a * 0.3 + b * 0.3 + c * 0.4 + v(0.5),
+        };
+        let mut dir = (target - origin).normalize_or(Vec3A::X);
+        if case % 11 == 0 {
+            // In the plane of the triangle: det = 0 (or a rounding error of it).
+            let n = (b - a).cross(c - a).normalize_or(Vec3A::Z);
+            dir = (dir - n * n.dot(dir)).normalize_or(Vec3A::X);
+        }
+        let ray = Ray::new(origin, dir, -FP_BAND, if case % 3 == 0 { 2.0 } else { f32::INFINITY });
+        let (ours, theirs) = (intersect(&tri, &ray), tri.intersect(&ray));
+        assert_eq!(ours.to_bits(), theirs.to_bits(), "case {case}: {ours} against {theirs}");
+        tested += 1;
+        hits += u32::from(theirs < f32::INFINITY);
+    }
+    // Both outcomes are well represented, so the comparison is not one of misses only.
+    assert!(hits > tested / 10 && hits < tested * 9 / 10, "{hits} hits of {tested}");
+}
+
+/// `Bundle::fill` is `reset` and a `push` of each direction mapped out of its frame: the same
+/// directions to rounding (the four-lane normalisation may round differently from glam's), the
+/// same length, the same hemisphere (kept for directions above the plane, dropped when one is
+/// below it), and so the same answers from the walk.
+#[test]
+fn filled_bundles_are_pushed_bundles() {
+    use crate::sampling::{basis, cosine_dir, lattice};
+    let mut rng = fastrand::Rng::with_seed(5);
+    let mesh = crate::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
+    let tr = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
+    for k in 0..300 {
+        let i = rng.usize(..mesh.positions.len());
+        let n = mesh.normals[i];
+        let (t, b) = basis(n);
+        let o = tr.to_local(mesh.positions[i]) + Vec3A::from(n) * 1e-4;
+        let count = if k % 3 == 0 { rng.usize(1..=BUNDLE) } else { BUNDLE };
+        let below = k % 7 == 3;
+        let local: Vec<[f32; 3]> = (0..count as u32)
+            .map(|j| {
+                let l = cosine_dir(lattice(j, count as u32, (rng.f64(), rng.f64()))).as_vec3();
+                // One direction below the tangent plane turns the hemisphere off.
+                let z = if below && j == 0 { -l.z - 0.1 } else { l.z };
+                [l.x, l.y, z]
+            })
+            .collect();
+        let mut filled = Bundle::new(Vec3A::ZERO);
+        filled.fill(o, [Vec3A::from(t), Vec3A::from(b), Vec3A::from(n)], &local);
+        let mut pushed = Bundle::hemisphere(o, Vec3A::from(n));
+        for l in &local {
+            assert!(pushed.push(Vec3A::from((t * l[0] + b * l[1] + n * l[2]).normalize())));
+        }
+        assert_eq!(filled.len(), pushed.len());
+        assert_eq!(filled.normal.is_some(), !below, "bundle {k}: hemisphere");
+        assert_eq!(filled.normal.is_some(), pushed.normal.is_some(), "bundle {k}: hemisphere");
+        for j in 0..count {
+            let (f, p) = (filled.direction(j), pushed.direction(j));
+            assert!((f - p).length() < 1e-6 && (f.length() - 1.0).abs() < 1e-6, "bundle {k} ray {j}: {f} against {p}");
+        }
+        // Each filled direction's answer is the single-ray query's on that direction.
+        let got = tr.occluded_bundle(&filled, f32::INFINITY, 2e-4);
+        for j in 0..count {
+            assert_eq!(
+                got >> j & 1 == 1,
+                tr.occluded(o, filled.direction(j), f32::INFINITY, 2e-4),
+                "bundle {k} ray {j}"
+            );
+        }
+    }
+}
