@@ -222,15 +222,22 @@ impl FixedExponent {
         };
         let threads = std::thread::available_parallelism().map_or(1, |t| t.get()).clamp(1, 16);
         let part = count.div_ceil(threads);
-        let mut cone = vec![0.0f32; count];
-        std::thread::scope(|scope| {
-            for (p, chunk) in cone.chunks_mut(part).enumerate() {
-                scope.spawn(move || {
-                    for (k, v) in chunk.iter_mut().enumerate() {
-                        *v = value(p * part + k);
-                    }
-                });
-            }
+        let cone: Vec<f32> = std::thread::scope(|scope| {
+            let range = |p: usize| p * part..((p + 1) * part).min(count);
+            // A part whose thread cannot be started is computed here, when its turn comes.
+            let parts: Vec<_> = (0..threads)
+                .map(|p| {
+                    std::thread::Builder::new().spawn_scoped(scope, move || range(p).map(value).collect::<Vec<_>>())
+                })
+                .collect();
+            parts
+                .into_iter()
+                .enumerate()
+                .flat_map(|(p, h)| match h.map(|h| h.join()) {
+                    Ok(Ok(v)) => v,
+                    _ => range(p).map(value).collect(),
+                })
+                .collect()
         });
         let eta = (0..=THETA_STEPS)
             .map(|i| {
