@@ -36,6 +36,11 @@ use glam::{Vec3, Vec4};
 /// one fit serves every exponent, measured in docs/verification.md).
 pub const FIT_EXPONENTS: [u32; 2] = [8, 32];
 
+/// Squarings from `x` to `x^n₁` and from there to `x^n₂`, `n₁, n₂` the [`FIT_EXPONENTS`] (powers of
+/// two: tested).
+const SQUARINGS: [u32; 2] =
+    [FIT_EXPONENTS[0].trailing_zeros(), FIT_EXPONENTS[1].trailing_zeros() - FIT_EXPONENTS[0].trailing_zeros()];
+
 /// The ridge of the first family, in `g²` summed over the fit's 32 terms: caps whose predictions
 /// differ by less than about `√(0.05/32) ≈ 0.04` RMS (4 % of the lobe) keep `s` near 1.
 const RIDGE: f64 = 0.05;
@@ -97,42 +102,34 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
     let stride = free.len().div_ceil(TARGET_RAYS).max(1);
     let scale = stride as f32;
     let free: Vec<(Vec3, f32)> = free.iter().step_by(stride).map(|&(d, c)| (d, c * scale)).collect();
-    let Rays { x: xs, y: ys, z: zs, c: cs, .. } = Rays::of(&free);
-    let mut powers = vec![0.0f32; xs.len()];
+    let rays = Rays::of(&free);
     let mut values = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
     for &r in directions() {
-        for (((p, x), y), z) in powers.iter_mut().zip(&xs).zip(&ys).zip(&zs) {
-            *p = (x * r.x + y * r.y + z * r.z).max(0.0);
-        }
-        let mut exponent = 1;
-        for (t, &n) in tables.iter().zip(&FIT_EXPONENTS) {
-            // Raise the stored powers to the next fitted exponent by repeated squaring.
-            while exponent < n {
-                for p in powers.iter_mut() {
-                    *p *= *p;
-                }
-                exponent *= 2;
+        let (rx, ry, rz) = (Vec4::splat(r.x), Vec4::splat(r.y), Vec4::splat(r.z));
+        // Per exponent, `Σ c max(ω·R, 0)^n` in four partial sums (a fixed order: deterministic), in
+        // one pass: each quad's powers are raised from one fitted exponent to the next by squaring,
+        // and the sums stay in registers.
+        let (mut low, mut high) = (Vec4::ZERO, Vec4::ZERO);
+        for q in 0..rays.x.len() / 4 {
+            let lane = |v: &[f32]| Vec4::from_slice(&v[4 * q..4 * q + 4]);
+            let mut p = (lane(&rays.x) * rx + lane(&rays.y) * ry + lane(&rays.z) * rz).max(Vec4::ZERO);
+            let c = lane(&rays.c);
+            for _ in 0..SQUARINGS[0] {
+                p *= p;
             }
-            let lobe = weighted_sum(&powers, &cs);
+            low += p * c;
+            for _ in 0..SQUARINGS[1] {
+                p *= p;
+            }
+            high += p * c;
+        }
+        for ((t, &n), sum) in tables.iter().zip(&FIT_EXPONENTS).zip([low, high]) {
+            let lobe = (sum.x + sum.y) + (sum.z + sum.w);
             let target = f64::from(lobe) * f64::from(n + 1) / (2.0 * std::f64::consts::PI);
             values.push((target, f64::from(t.eta_g(r.z))));
         }
     }
     Targets { values }
-}
-
-/// `Σ a_i b_i` in eight interleaved partial sums (a fixed order, so the result is deterministic;
-/// independent sums, so the loop vectorises where one running sum would wait on each addition).
-fn weighted_sum(a: &[f32], b: &[f32]) -> f32 {
-    let mut acc = [0.0f32; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f32 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    acc.iter().sum::<f32>() + tail
 }
 
 /// The two caps' lobe fractions at every fit direction and exponent, in the order of [`Targets`].
@@ -368,15 +365,21 @@ fn two_clusters(rays: &Rays, bent: Vec3) -> Option<[(Vec3, f32); 2]> {
 mod tests {
     use super::*;
 
-    /// The fitted exponents are powers of two apart from the first, as the squaring loop assumes.
+    /// The fitted exponents are reached by squaring: `x` squared `SQUARINGS[0]` times is `x^n₁`,
+    /// and squared `SQUARINGS[1]` times more, `x^n₂`.
     #[test]
     fn exponents_are_reached_by_squaring() {
-        let mut e = 1;
-        for n in FIT_EXPONENTS {
-            while e < n {
-                e *= 2;
+        let [n1, n2] = FIT_EXPONENTS;
+        assert_eq!(1u32 << SQUARINGS[0], n1);
+        assert_eq!(1u32 << (SQUARINGS[0] + SQUARINGS[1]), n2);
+        let x = 0.9f64;
+        let square = |mut p: f64, k: u32| {
+            for _ in 0..k {
+                p *= p;
             }
-            assert_eq!(e, n);
-        }
+            p
+        };
+        assert!((square(x, SQUARINGS[0]) - x.powi(n1 as i32)).abs() < 1e-12);
+        assert!((square(square(x, SQUARINGS[0]), SQUARINGS[1]) - x.powi(n2 as i32)).abs() < 1e-12);
     }
 }
