@@ -47,28 +47,30 @@ pub(super) fn prefetch(p: *const u8) {
     let _ = p;
 }
 
-/// Whether the processor has the features of [`Tracer::occluded_grouped_avx512`] (the standard
-/// library caches the answer).
+/// Whether the processor has the bit instructions both wide builds are compiled with (BMI1, BMI2,
+/// LZCNT, POPCNT); the standard library caches each answer.
+#[cfg(target_arch = "x86_64")]
+fn has_bit_ops() -> bool {
+    std::arch::is_x86_feature_detected!("bmi1")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("lzcnt")
+        && std::arch::is_x86_feature_detected!("popcnt")
+}
+
+/// Whether the processor has the features of [`Tracer::occluded_grouped_avx512`].
 #[cfg(target_arch = "x86_64")]
 pub(super) fn has_avx512() -> bool {
     std::arch::is_x86_feature_detected!("avx512f")
         && std::arch::is_x86_feature_detected!("avx512vl")
         && std::arch::is_x86_feature_detected!("avx512bw")
         && std::arch::is_x86_feature_detected!("avx512dq")
-        && std::arch::is_x86_feature_detected!("bmi1")
-        && std::arch::is_x86_feature_detected!("bmi2")
-        && std::arch::is_x86_feature_detected!("lzcnt")
-        && std::arch::is_x86_feature_detected!("popcnt")
+        && has_bit_ops()
 }
 
 /// Whether the processor has the features of [`Tracer::occluded_grouped_avx2`].
 #[cfg(target_arch = "x86_64")]
 pub(super) fn has_avx2() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-        && std::arch::is_x86_feature_detected!("bmi1")
-        && std::arch::is_x86_feature_detected!("bmi2")
-        && std::arch::is_x86_feature_detected!("lzcnt")
-        && std::arch::is_x86_feature_detected!("popcnt")
+    std::arch::is_x86_feature_detected!("avx2") && has_bit_ops()
 }
 
 impl Tracer {
