@@ -57,9 +57,10 @@ const TARGET_RAYS: usize = 128;
 /// Iterations of the 2-means.
 const ITERATIONS: usize = 6;
 
+static TABLES: OnceLock<[FixedExponent; 2]> = OnceLock::new();
+
 fn tables() -> &'static [FixedExponent; 2] {
-    static T: OnceLock<[FixedExponent; 2]> = OnceLock::new();
-    T.get_or_init(|| FIT_EXPONENTS.map(|n| FixedExponent::new(f64::from(n))))
+    TABLES.get_or_init(|| FIT_EXPONENTS.map(|n| FixedExponent::new(f64::from(n))))
 }
 
 fn directions() -> &'static [Vec3] {
@@ -75,6 +76,10 @@ fn directions() -> &'static [Vec3] {
 /// directions) if no earlier call did, and returns the time that took (zero when nothing was left
 /// to do). The first [`fit`] would otherwise do it, and every other thread would wait for it.
 pub fn prepare() -> std::time::Duration {
+    if TABLES.get().is_some() {
+        let _ = directions();
+        return std::time::Duration::ZERO;
+    }
     let start = std::time::Instant::now();
     let _ = (tables(), directions());
     start.elapsed()
