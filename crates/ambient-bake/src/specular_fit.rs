@@ -29,7 +29,7 @@
 
 use std::sync::OnceLock;
 
-use ambient_core::caps::{FixedExponent, cap_cos_alpha, combine, occluder_cos_alpha};
+use ambient_core::caps::{ConeCell, FixedExponent, cap_cos_alpha, combine, occluder_cos_alpha};
 use glam::{Vec3, Vec4};
 
 /// The exponents the weights are fitted at (the two the specular-occlusion goal is measured at;
@@ -142,9 +142,11 @@ fn predictions(caps: [(Vec3, f32); 2]) -> Vec<(f64, f64)> {
     let tables = tables();
     let mut out = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
     for &r in directions() {
+        // Each cap's cell in the tables, located once for both exponents.
+        let cells = caps.map(|(axis, cos_a)| ConeCell::of(r.dot(axis), cos_a));
         for t in tables {
-            let g = |(axis, cos_a): (Vec3, f32)| f64::from(t.cone(r.dot(axis), cos_a));
-            out.push((g(caps[0]), g(caps[1])));
+            let g = |c: ConeCell| f64::from(t.cone_at(c));
+            out.push((g(cells[0]), g(cells[1])));
         }
     }
     out

@@ -250,10 +250,13 @@ impl FixedExponent {
 
     /// `g_c(δ, α, n)` by bilinear interpolation, from `cos δ` and `cos α` (clamped to their domains).
     pub fn cone(&self, cos_delta: f32, cos_alpha: f32) -> f32 {
-        let x = (0.5 * (1.0 - cos_delta.clamp(-1.0, 1.0))).sqrt() * DELTA_STEPS as f32;
-        let y = (0.5 * (1.0 - cos_alpha.clamp(0.0, 1.0))).sqrt() * (ALPHA_STEPS as f64 / HALF_RIGHT) as f32;
-        let (i, fx) = split(x, DELTA_STEPS);
-        let (j, fy) = split(y, ALPHA_STEPS);
+        self.cone_at(ConeCell::of(cos_delta, cos_alpha))
+    }
+
+    /// [`FixedExponent::cone`] at a cell already located (the location does not depend on `n`:
+    /// tables of several exponents share it).
+    pub fn cone_at(&self, c: ConeCell) -> f32 {
+        let ConeCell { i, j, fx, fy } = c;
         let at = |i: usize, j: usize| self.cone[j * (DELTA_STEPS + 1) + i];
         let lo = at(i, j) + (at(i + 1, j) - at(i, j)) * fx;
         let hi = at(i, j + 1) + (at(i + 1, j + 1) - at(i, j + 1)) * fx;
@@ -265,6 +268,27 @@ impl FixedExponent {
         let x = (1.0 - cos_theta.clamp(0.0, 1.0)).sqrt() * THETA_STEPS as f32;
         let (i, f) = split(x, THETA_STEPS);
         self.eta[i] + (self.eta[i + 1] - self.eta[i]) * f
+    }
+}
+
+/// Where `(cos δ, cos α)` falls in the tables of [`FixedExponent`]: the cell and the fractions
+/// within it, the same for every exponent.
+#[derive(Clone, Copy, Debug)]
+pub struct ConeCell {
+    i: usize,
+    j: usize,
+    fx: f32,
+    fy: f32,
+}
+
+impl ConeCell {
+    /// The cell of `cos δ` and `cos α` (clamped to their domains).
+    pub fn of(cos_delta: f32, cos_alpha: f32) -> Self {
+        let x = (0.5 * (1.0 - cos_delta.clamp(-1.0, 1.0))).sqrt() * DELTA_STEPS as f32;
+        let y = (0.5 * (1.0 - cos_alpha.clamp(0.0, 1.0))).sqrt() * (ALPHA_STEPS as f64 / HALF_RIGHT) as f32;
+        let (i, fx) = split(x, DELTA_STEPS);
+        let (j, fy) = split(y, ALPHA_STEPS);
+        ConeCell { i, j, fx, fy }
     }
 }
 
