@@ -18,8 +18,7 @@
 //!   subtrees that fewer than 24 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
 //!   Child boxes are shrunk to the boxes of their geometry (inside obvhs's quantised ones), and the
 //!   bundle walk is also compiled for AVX-512 and for AVX2, with 8- and 64-lane box tests, chosen at
-//!   run time. The triangle test is obvhs's, with its division deferred past the barycentric signs.
-//!   Both walks prefetch the nodes they will visit and the triangles they will test.
+//!   run time. Both walks prefetch the nodes they will visit and the triangles they will test.
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
 //! misses of a 2 MiB L2; the portable build only, since valgrind hides AVX-512) on a sample of the
@@ -298,40 +297,10 @@ fn blocks(tri: &RtTriangle, ray: &Ray, tmax: f32, near: f32) -> bool {
     blocking_hit(tri, ray, tmax, near).is_some()
 }
 
-/// obvhs's `RtTriangle::intersect` (Möller–Trumbore: the distance of the hit in `[tmin, tmax]`, else
-/// infinity), bit for bit, but the division waits until the barycentric signs have passed. Those
-/// signs need no quotient: `u = (r·e₂)·(1/det)`, and a product's sign is its factors' signs XOR-ed
-/// (zeros and underflows included), where `1/det` has `det`'s. Most tests fail there, so most skip
-/// the division and the rest of the test; the others compute exactly what obvhs computes (tested on
-/// random and degenerate triangles).
-#[inline(always)]
-pub(super) fn intersect(tri: &RtTriangle, ray: &Ray) -> f32 {
-    let c = tri.v0 - ray.origin;
-    let r = ray.direction.cross(c);
-    let det = tri.ng.dot(ray.direction);
-    let (u_num, v_num) = (r.dot(tri.e2), r.dot(tri.e1));
-    let sign = |x: f32| x.to_bits() & 0x8000_0000;
-    if sign(u_num) ^ sign(det) | sign(v_num) ^ sign(det) != 0 {
-        return f32::INFINITY;
-    }
-    let inv_det = 1.0 / det;
-    let u = u_num * inv_det;
-    let v = v_num * inv_det;
-    let w = 1.0 - u - v;
-    let hit = u.to_bits() | v.to_bits() | w.to_bits();
-    if inv_det != 0.0 && hit & 0x8000_0000 == 0 {
-        let t = tri.ng.dot(c) * inv_det;
-        if t >= ray.tmin && t <= ray.tmax {
-            return t;
-        }
-    }
-    f32::INFINITY
-}
-
 /// [`blocks`], with the hit's distance.
 #[inline(always)]
 fn blocking_hit(tri: &RtTriangle, ray: &Ray, tmax: f32, near: f32) -> Option<f32> {
-    let t = intersect(tri, ray);
+    let t = tri.intersect(ray);
     // `intersect` returns infinity for a miss; `ng` is −(counter-clockwise normal): `ng · d > 0`
     // means the ray meets the front face.
     (t < f32::INFINITY && t <= tmax && (t >= near || tri.ng.dot(ray.direction) > 0.0)).then_some(t)

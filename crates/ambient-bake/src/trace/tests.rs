@@ -231,45 +231,6 @@ fn far_triangles_are_found_and_still_block() {
     assert!(named_far > 0, "no closest hit on a far triangle");
 }
 
-/// The triangle test with its division deferred gives obvhs's `RtTriangle::intersect` bit for bit:
-/// random triangles and rays; rays aimed at vertices and edge midpoints (where the barycentric
-/// signs are decided by rounding); rays in the triangle's plane (`det = 0`); zero-area triangles;
-/// and origins on the triangle.
-#[test]
-fn deferred_division_is_obvhs_intersect() {
-    let mut rng = fastrand::Rng::with_seed(11);
-    let mut v = |s: f32| Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5) * s;
-    let (mut tested, mut hits) = (0u32, 0u32);
-    for case in 0..200_000u32 {
-        let (a, b) = (v(2.0), v(2.0));
-        let c = match case % 5 {
-            0 => a + (b - a) * 0.5, // zero area: a point on the edge ab
-            1 => a,                 // zero area: two vertices the same
-            _ => v(2.0),
-        };
-        let tri = RtTriangle::from(&Triangle { v0: a, v1: b, v2: c });
-        let origin = if case % 7 == 0 { a * 0.25 + b * 0.25 + c * 0.5 } else { v(4.0) };
-        let target = match case % 4 {
-            0 => [a, b, c][(case / 4 % 3) as usize],
-            1 => (a + b) * 0.5,
-            _ => a * 0.3 + b * 0.3 + c * 0.4 + v(0.5),
-        };
-        let mut dir = (target - origin).normalize_or(Vec3A::X);
-        if case % 11 == 0 {
-            // In the plane of the triangle: det = 0 (or a rounding error of it).
-            let n = (b - a).cross(c - a).normalize_or(Vec3A::Z);
-            dir = (dir - n * n.dot(dir)).normalize_or(Vec3A::X);
-        }
-        let ray = Ray::new(origin, dir, -FP_BAND, if case % 3 == 0 { 2.0 } else { f32::INFINITY });
-        let (ours, theirs) = (intersect(&tri, &ray), tri.intersect(&ray));
-        assert_eq!(ours.to_bits(), theirs.to_bits(), "case {case}: {ours} against {theirs}");
-        tested += 1;
-        hits += u32::from(theirs < f32::INFINITY);
-    }
-    // Both outcomes are well represented, so the comparison is not one of misses only.
-    assert!(hits > tested / 10 && hits < tested * 9 / 10, "{hits} hits of {tested}");
-}
-
 /// `Bundle::fill` is `reset` and a `push` of each direction mapped out of its frame: the same
 /// directions to rounding (the four-lane normalisation may round differently from glam's), the
 /// same length, the same hemisphere (kept for directions above the plane, dropped when one is
