@@ -323,7 +323,8 @@ fn bake_vertex(
     let origin = tracer.to_local(p) + normal * offset;
     // Back-face hits this close are the ray leaving a surface through the origin (see `Tracer::occluded`).
     let near = 2.0 * offset;
-    let mut bundle = Bundle::hemisphere(origin, normal);
+    // Filled (origin, rays, hemisphere) before each cast.
+    let mut bundle = Bundle::new(origin);
     let mut batch = [[0.0f32; 3]; BUNDLE];
     let mut bent = DVec3::ZERO;
     free.clear();

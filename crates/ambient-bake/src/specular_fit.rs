@@ -104,10 +104,7 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
     let tables = tables();
     // At most TARGET_RAYS of the rays, evenly strided (each standing for `stride` of them): the
     // targets of a 1-parameter fit need no more, and the cost is rays × directions.
-    let stride = free.len().div_ceil(TARGET_RAYS).max(1);
-    let scale = stride as f32;
-    let free: Vec<(Vec3, f32)> = free.iter().step_by(stride).map(|&(d, c)| (d, c * scale)).collect();
-    let rays = Rays::of(&free);
+    let rays = Rays::of(free, free.len().div_ceil(TARGET_RAYS).max(1));
     let mut values = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
     for &r in directions() {
         let (rx, ry, rz) = (Vec4::splat(r.x), Vec4::splat(r.y), Vec4::splat(r.z));
@@ -183,7 +180,7 @@ pub fn fit(free: &[(Vec3, f32)], integral: Vec3, v_u: f32) -> TwoCaps {
     let r1 = residual(s1, &targets, &g1);
 
     // Family 2: two unblocked caps.
-    let Some(mut caps2) = two_clusters(&Rays::of(free), bent) else {
+    let Some(mut caps2) = two_clusters(&Rays::of(free, 1), bent) else {
         return TwoCaps { caps: caps1, mix: s1 as f32 };
     };
     // Cap 2 is the cluster farther from the bent normal (the smaller opening, or the one the cone
@@ -283,7 +280,7 @@ fn align_pairs(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::Bake
 /// The unblocked directions and their weights as four arrays (structure of arrays), padded with
 /// zero-weight lanes to a whole number of quads, so that the loops over them run four lanes at a time.
 struct Rays {
-    /// Real rays (the arrays' length rounded up to a multiple of 4).
+    /// Rays held (the arrays hold this many, then zero lanes up to a multiple of 4).
     len: usize,
     x: Vec<f32>,
     y: Vec<f32>,
@@ -292,14 +289,18 @@ struct Rays {
 }
 
 impl Rays {
-    fn of(free: &[(Vec3, f32)]) -> Self {
-        let padded = free.len().div_ceil(4) * 4;
+    /// Every `stride`-th of `free`, each weight scaled by `stride` (each ray then stands for
+    /// `stride` of them).
+    fn of(free: &[(Vec3, f32)], stride: usize) -> Self {
+        let len = free.len().div_ceil(stride);
+        let scale = stride as f32;
         let column = |f: fn(&(Vec3, f32)) -> f32| {
-            let mut v: Vec<f32> = free.iter().map(f).collect();
-            v.resize(padded, 0.0);
+            let mut v: Vec<f32> = free.iter().step_by(stride).map(f).collect();
+            v.resize(len.div_ceil(4) * 4, 0.0);
             v
         };
-        Rays { len: free.len(), x: column(|f| f.0.x), y: column(|f| f.0.y), z: column(|f| f.0.z), c: column(|f| f.1) }
+        let c = column(|f| f.1).into_iter().map(|c| c * scale).collect();
+        Rays { len, x: column(|f| f.0.x), y: column(|f| f.0.y), z: column(|f| f.0.z), c }
     }
 
     fn at(&self, i: usize) -> Vec3 {
