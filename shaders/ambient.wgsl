@@ -223,8 +223,12 @@ fn base_color(f: VertexOut) -> vec4<f32> {
     return c;
 }
 
-@fragment
-fn fs_main(f: VertexOut) -> @location(0) vec4<f32> {
+// The fragment stage of every model and debug view. Its entry point, fs_main, is generated per
+// pipeline (crates/ambient-render/src/varyings.rs): it declares only the locations this pipeline's
+// model reads and hands the others on as zeros. lavapipe interpolates every location a fragment
+// shader mentions, even in code the pipeline constants make dead, and that per-triangle setup was
+// most of what the models cost over the lit baseline (docs/performance.md).
+fn shade_fragment(f: VertexOut) -> vec4<f32> {
     let normal = normalize(f.normal_vc.xyz);
     let view = normalize(globals.eye - f.world_vu.xyz);
     var s: Surface;

@@ -25,3 +25,4 @@ pub mod readback;
 pub mod renderer;
 pub mod shaders;
 pub mod surfaces;
+pub mod varyings;

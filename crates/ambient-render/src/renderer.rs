@@ -155,7 +155,11 @@ pub enum Shading {
 
 /// The pipelines for one target format, the LUT and the uniform buffer.
 pub struct Renderer {
+    /// The module with `fs_main` reading every location: the vertex stage and entry points of the
+    /// baselines, and the source of the others.
     module: wgpu::ShaderModule,
+    /// The modules whose `fs_main` reads only some locations, by read set ([`crate::varyings`]).
+    modules: std::sync::Mutex<std::collections::HashMap<u8, wgpu::ShaderModule>>,
     layout: wgpu::PipelineLayout,
     pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces, bool), wgpu::RenderPipeline>>,
     /// The surface of meshes uploaded without materials.
@@ -260,6 +264,7 @@ impl Renderer {
         });
         Ok(Renderer {
             module,
+            modules: Default::default(),
             layout: pipeline_layout,
             pipelines: Default::default(),
             plain: GpuSurfaces::plain(device, queue),
@@ -333,6 +338,32 @@ impl Renderer {
             .filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR", "ETA_FROM_FIT"].contains(k))
             .copied()
             .collect();
+        // The model's pipelines get an `fs_main` that mentions only the locations it reads.
+        let module = match shading {
+            Shading::Model { model, use_color } => {
+                let reads = crate::varyings::fragment_reads(&crate::varyings::FragmentConfig {
+                    model,
+                    use_color,
+                    alpha_mask: faces.mask,
+                    alpha_blend: blend,
+                    vertex_color: vertex_colors,
+                    textured: faces.textured,
+                    uv_slot: uv_slot(model),
+                    eta_from_fit: self.eta_from_fit,
+                });
+                let mut modules = self.modules.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+                modules
+                    .entry(reads)
+                    .or_insert_with(|| {
+                        device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                            label: Some("ambient.wgsl"),
+                            source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source_reading(reads).into()),
+                        })
+                    })
+                    .clone()
+            }
+            Shading::Flat | Shading::Lit => self.module.clone(),
+        };
         let mut depth = depth_state();
         if blend {
             // Blended surfaces are tested against the opaque depth but do not hide each other.
@@ -342,7 +373,7 @@ impl Renderer {
             label: Some(entry),
             layout: Some(&self.layout),
             vertex: wgpu::VertexState {
-                module: &self.module,
+                module: &module,
                 entry_point: Some("vs_main"),
                 // The vertex stage reads UV_SLOT, MODEL and VERTEX_COLOR too: both stages must agree
                 // where the texture coordinate and the two-cap data travel.
@@ -362,7 +393,7 @@ impl Renderer {
             depth_stencil: Some(depth),
             multisample: Default::default(),
             fragment: Some(wgpu::FragmentState {
-                module: &self.module,
+                module: &module,
                 entry_point: Some(entry),
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 targets: &[Some(wgpu::ColorTargetState {

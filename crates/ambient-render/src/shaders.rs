@@ -18,7 +18,20 @@ pub const AMBIENT: &str = include_str!("../../../shaders/ambient.wgsl");
 /// The scene renderer's module: the generated model ids, [`ETA_LUT`], [`CONE_LUT`], [`MODELS`],
 /// [`AMBIENT`].
 pub fn ambient_source() -> String {
-    compose(&[&ambient_core::models::Model::wgsl_constants(), ETA_LUT, CONE_LUT, MODELS, AMBIENT])
+    ambient_source_reading(crate::varyings::ALL)
+}
+
+/// [`ambient_source`] with a fragment entry point `fs_main` that reads only the locations `reads`
+/// (bit `k`: location `k`; [`crate::varyings::fragment_entry`]).
+pub fn ambient_source_reading(reads: u8) -> String {
+    compose(&[
+        &ambient_core::models::Model::wgsl_constants(),
+        ETA_LUT,
+        CONE_LUT,
+        MODELS,
+        AMBIENT,
+        &crate::varyings::fragment_entry(reads),
+    ])
 }
 
 /// The cone probe module: the model ids, [`ETA_LUT`], [`CONE_LUT`], [`MODELS`], [`CONE_PROBE`].
