@@ -157,6 +157,15 @@ fn vs_main(v: VertexIn) -> VertexOut {
             out.color = out.cap2;
         }
     }
+    if MODEL == MODEL_PHONG_CONE {
+        // phong-cone reads neither V_u nor, with its cone mirrored here, the normal: the mirrored
+        // axis and the aperture as an angle take the bent normal's location, V_c takes V_u's, and
+        // its fragments read two locations, as the lit baseline's do (docs/performance.md, only the
+        // locations a model reads). The mirror image of the interpolated axis and the interpolated
+        // mirror images differ only where the normal turns within a triangle, as for phong-caps.
+        out.bent_ca = vec4<f32>(reflect(-v.bent, v.normal), acos(clamp(v.visibility.z, 0.0, 1.0)));
+        out.world_vu.w = v.visibility.y;
+    }
     if MODEL == MODEL_LAMBERT_CONE {
         // lambert-cone's illuminance E depends only on the vertex's own normal and cone: evaluated
         // here and interpolated in V_c's place, which the model does not read, so that its fragments
@@ -257,11 +266,12 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
     }
     var cone_s = 0.0;
     if MODEL == MODEL_PHONG_CONE {
-        // The unblocked cone mirrored about N: axis B′ = 2N(N·B) − B, same aperture.
-        let mirrored = 2.0 * s.n_dot_b * normal - s.bent;
-        let delta = acos(clamp(dot(view, mirrored), -1.0, 1.0));
-        let alpha = acos(clamp(s.cos_alpha, 0.0, 1.0));
-        cone_s = cone_lut_g_slice(cone_slice, lut_sampler, delta, alpha, cone_params()) / (globals.n + 1.0);
+        // The unblocked cone mirrored about N (in vs_main): axis B′ = 2N(N·B) − B, interpolated,
+        // so cos δ = V·B′/|B′|; the aperture arrives as an angle, V_c in world_vu.w.
+        let mirrored = f.bent_ca.xyz;
+        let delta = acos(clamp(dot(view, mirrored) * inverseSqrt(dot(mirrored, mirrored)), -1.0, 1.0));
+        cone_s = cone_lut_g_slice(cone_slice, lut_sampler, delta, f.bent_ca.w, cone_params()) / (globals.n + 1.0);
+        s.v_c = f.world_vu.w;
     }
     if MODEL == MODEL_PHONG_CAPS {
         cone_s = two_caps(f, s, view, normal);

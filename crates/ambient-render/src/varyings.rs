@@ -67,7 +67,8 @@ pub fn fragment_reads(c: &FragmentConfig) -> u8 {
         Model::Lambert | Model::LambertCone | Model::VC => NORMAL,
         // N·V, V_c, and η from the horizon expansion or from the table at N·V.
         Model::Phong | Model::PhongLagarde | Model::Eta => view_and_normal | if c.eta_from_fit { HORIZON } else { 0 },
-        Model::PhongCone => view_and_normal | BENT,
+        // The view, the mirrored cone (bent_ca) and V_c (world_vu.w): vs_main mirrors the cone.
+        Model::PhongCone => WORLD | BENT,
         // Cap 1 in bent_ca, the mix in world_vu.w, cap 2 in cap2 (in the colour's location
         // without vertex colours), g_h from the horizon expansion.
         Model::PhongCaps => view_and_normal | BENT | HORIZON | if c.vertex_color { CAP2 } else { COLOR },
@@ -182,7 +183,7 @@ mod tests {
         assert_eq!(fragment_reads(&plain(Model::Traditional)), WORLD, "V_u");
         assert_eq!(fragment_reads(&plain(Model::Lambert)), NORMAL, "V_c");
         assert_eq!(fragment_reads(&plain(Model::Phong)), WORLD | NORMAL | HORIZON, "N·V, V_c, η");
-        assert_eq!(fragment_reads(&plain(Model::PhongCone)), WORLD | NORMAL | BENT, "N·V, V_c, the cone");
+        assert_eq!(fragment_reads(&plain(Model::PhongCone)), WORLD | BENT, "the view, the mirrored cone, V_c");
         assert_eq!(
             fragment_reads(&plain(Model::PhongCaps)),
             WORLD | NORMAL | BENT | COLOR | HORIZON,
