@@ -160,6 +160,8 @@ pub struct Renderer {
     module: wgpu::ShaderModule,
     /// The modules whose `fs_main` reads only some locations, by read set ([`crate::varyings`]).
     modules: std::sync::Mutex<std::collections::HashMap<u8, wgpu::ShaderModule>>,
+    /// Every pipeline's `fs_main` reads every location ([`Renderer::reading_every_location`]).
+    every_location: bool,
     layout: wgpu::PipelineLayout,
     pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces, bool), wgpu::RenderPipeline>>,
     /// The surface of meshes uploaded without materials.
@@ -265,6 +267,7 @@ impl Renderer {
         Ok(Renderer {
             module,
             modules: Default::default(),
+            every_location: false,
             layout: pipeline_layout,
             pipelines: Default::default(),
             plain: GpuSurfaces::plain(device, queue),
@@ -294,6 +297,13 @@ impl Renderer {
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         let key = (shading, faces, vertex_colors);
         cache.entry(key).or_insert_with(|| self.build(device, shading, faces, vertex_colors)).clone()
+    }
+
+    /// This renderer with every fragment stage declaring all seven locations (slower on lavapipe, the
+    /// same images): for the test that no model's read set leaves out a location it uses.
+    pub fn reading_every_location(mut self) -> Self {
+        self.every_location = true;
+        self
     }
 
     /// Whether blended surfaces can be blended into this renderer's target (an `Rgba32Float`
@@ -341,16 +351,20 @@ impl Renderer {
         // The model's pipelines get an `fs_main` that mentions only the locations it reads.
         let module = match shading {
             Shading::Model { model, use_color } => {
-                let reads = crate::varyings::fragment_reads(&crate::varyings::FragmentConfig {
-                    model,
-                    use_color,
-                    alpha_mask: faces.mask,
-                    alpha_blend: blend,
-                    vertex_color: vertex_colors,
-                    textured: faces.textured,
-                    uv_slot: uv_slot(model),
-                    eta_from_fit: self.eta_from_fit,
-                });
+                let reads = if self.every_location {
+                    crate::varyings::ALL
+                } else {
+                    crate::varyings::fragment_reads(&crate::varyings::FragmentConfig {
+                        model,
+                        use_color,
+                        alpha_mask: faces.mask,
+                        alpha_blend: blend,
+                        vertex_color: vertex_colors,
+                        textured: faces.textured,
+                        uv_slot: uv_slot(model),
+                        eta_from_fit: self.eta_from_fit,
+                    })
+                };
                 let mut modules = self.modules.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                 modules
                     .entry(reads)

@@ -8,9 +8,12 @@
 //! model and reads whatever any of them reads, so its entry point `fs_main` is generated per
 //! pipeline: a `FragmentIn` struct with only the locations [`fragment_reads`] names, copied into a
 //! zeroed `VertexOut` for `shade_fragment`. Whatever a model does not read arrives as zero, which
-//! it never looks at: [`fragment_reads`] mirrors `shade_fragment`'s branches, and the golden images
-//! and truth tests of every model and debug view, which would show a missing location as black or
-//! wrong shading, guard it (a test here checks it also against the source's own mentions).
+//! it never looks at: [`fragment_reads`] mirrors `shade_fragment`'s branches, and
+//! `tests/varyings_gpu.rs` guards it, drawing every model and debug view with textured, alpha-tested,
+//! blended and plain materials, with and without vertex colours, both with these entry points and
+//! with one that declares all seven locations, on vertices that differ in every attribute (a
+//! location left out changes the image: leaving out `phong-caps`' colour location without vertex
+//! colours moved pixels by 0.16).
 
 use ambient_core::models::Model;
 
