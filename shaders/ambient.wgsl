@@ -246,7 +246,6 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
     s.v_c = f.normal_vc.w;
     s.cos_alpha = f.bent_ca.w;
     s.bent = normalize(f.bent_ca.xyz);
-    s.n_dot_b = dot(normal, s.bent);
     var base = vec4<f32>(1.0);
     if USE_COLOR || ALPHA_MASK || ALPHA_BLEND || MODEL == MODEL_ALBEDO {
         base = base_color(f);
@@ -268,13 +267,11 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
     if MODEL == MODEL_PHONG_CONE {
         // The unblocked cone mirrored about N (in vs_main): axis B′ = 2N(N·B) − B, interpolated,
         // so cos δ = V·B′/|B′|; the aperture arrives as an angle, V_c in world_vu.w.
-        let mirrored = f.bent_ca.xyz;
-        let delta = acos(clamp(dot(view, mirrored) * inverseSqrt(dot(mirrored, mirrored)), -1.0, 1.0));
-        cone_s = cone_lut_g_slice(cone_slice, lut_sampler, delta, f.bent_ca.w, cone_params()) / (globals.n + 1.0);
+        cone_s = mirrored_cap_g(view, f.bent_ca) / (globals.n + 1.0);
         s.v_c = f.world_vu.w;
     }
     if MODEL == MODEL_PHONG_CAPS {
-        cone_s = two_caps(f, s, view, normal);
+        cone_s = two_caps(f, s, view);
     }
     if MODEL == MODEL_LAMBERT_CONE {
         cone_s = f.normal_vc.w;
@@ -312,23 +309,25 @@ fn horizon_eta(f: VertexOut, n_dot_v: f32) -> f32 {
     return (f.horizon.z * t + f.horizon.y) * t + f.horizon.x;
 }
 
+// (n+1)·S of the Phong lobe around V over a cap mirrored about N in vs_main: `cap` is the
+// interpolated mirrored axis M (not unit) and the aperture as an angle; cos δ = V·M/|M|.
+fn mirrored_cap_g(view: vec3<f32>, cap: vec4<f32>) -> f32 {
+    let delta = acos(clamp(dot(view, cap.xyz) * inverseSqrt(dot(cap.xyz, cap.xyz)), -1.0, 1.0));
+    return cone_lut_g_slice(cone_slice, lut_sampler, delta, cap.w, cone_params());
+}
+
 // The two-cap specular term S (ambient_core::caps): with the weights of the mix s,
 // clamp(w₁ g₁ + w₂ g₂ + w_h (n+1)η, 0, (n+1)η) / (n + 1), g_k the lobe over cap k mirrored about N.
 // The apertures arrive as angles, (n+1)η as each vertex's expansion of the horizon fit (vs_main).
-fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>) -> f32 {
+fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>) -> f32 {
     var cap2 = f.cap2;
     if !VERTEX_COLOR {
         cap2 = f.color;
     }
     let mix_s = clamp(f.world_vu.w, 0.0, 2.0);
     let w1 = min(mix_s, 1.0);
-    // The mirrored axes (vs_main), interpolated: cos δ = V·M/|M|.
-    let m1 = f.bent_ca.xyz;
-    let m2 = cap2.xyz;
-    let delta1 = acos(clamp(dot(view, m1) * inverseSqrt(dot(m1, m1)), -1.0, 1.0));
-    let delta2 = acos(clamp(dot(view, m2) * inverseSqrt(dot(m2, m2)), -1.0, 1.0));
-    let g1 = cone_lut_g_slice(cone_slice, lut_sampler, delta1, f.bent_ca.w, cone_params());
-    let g2 = cone_lut_g_slice(cone_slice, lut_sampler, delta2, cap2.w, cone_params());
+    let g1 = mirrored_cap_g(view, f.bent_ca);
+    let g2 = mirrored_cap_g(view, cap2);
     let gh = horizon_eta(f, s.n_dot_v);
     return clamp(w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh, 0.0, gh) / (globals.n + 1.0);
 }

@@ -12,8 +12,6 @@ struct Surface {
     v_u: f32,
     v_c: f32,
     cos_alpha: f32,
-    // cos β = N·B: the bent normal's angle from the normal.
-    n_dot_b: f32,
     bent: vec3<f32>,
     albedo: vec3<f32>,
 };

@@ -155,8 +155,8 @@ pub enum Shading {
 
 /// The pipelines for one target format, the LUT and the uniform buffer.
 pub struct Renderer {
-    /// The module with `fs_main` reading every location: the vertex stage and entry points of the
-    /// baselines, and the source of the others.
+    /// The module with `fs_main` reading every location: the baselines' pipelines (`fs_flat`,
+    /// `fs_lit`) are built from it.
     module: wgpu::ShaderModule,
     /// The modules whose `fs_main` reads only some locations, by read set ([`crate::varyings`]).
     modules: std::sync::Mutex<std::collections::HashMap<u8, wgpu::ShaderModule>>,
@@ -321,27 +321,31 @@ impl Renderer {
     ) -> wgpu::RenderPipeline {
         let linear = f64::from(u8::from(!self.format.is_srgb()));
         let blend = faces.blend && self.can_blend(device);
-        let (entry, mut constants) = match shading {
-            Shading::Model { model, use_color } => (
-                "fs_main",
-                vec![
-                    ("MODEL", f64::from(model.id())),
-                    ("USE_COLOR", f64::from(u8::from(use_color))),
-                    ("LINEAR_OUTPUT", linear),
-                    ("ALPHA_MASK", f64::from(u8::from(faces.mask))),
-                    ("ALPHA_BLEND", f64::from(u8::from(blend))),
-                    ("VERTEX_COLOR", f64::from(u8::from(vertex_colors))),
-                    ("TEXTURED", f64::from(u8::from(faces.textured))),
-                    ("UV_SLOT", f64::from(uv_slot(model))),
-                    ("ETA_FROM_FIT", f64::from(u8::from(self.eta_from_fit))),
-                ],
-            ),
-            Shading::Flat => ("fs_flat", vec![]),
-            Shading::Lit => ("fs_lit", vec![("LINEAR_OUTPUT", linear)]),
+        // A model's pipeline: its constants and the locations its `fs_main` reads both come from
+        // one description of the fragment stage (crate::varyings).
+        let config = match shading {
+            Shading::Model { model, use_color } => Some(crate::varyings::FragmentConfig {
+                model,
+                use_color,
+                alpha_mask: faces.mask,
+                alpha_blend: blend,
+                vertex_color: vertex_colors,
+                textured: faces.textured,
+                uv_slot: uv_slot(model),
+                eta_from_fit: self.eta_from_fit,
+            }),
+            Shading::Flat | Shading::Lit => None,
         };
-        if matches!(shading, Shading::Model { .. }) {
-            constants.extend(self.table_constants());
-        }
+        let (entry, constants) = match (&config, shading) {
+            (Some(c), _) => {
+                let mut constants = c.constants().to_vec();
+                constants.push(("LINEAR_OUTPUT", linear));
+                constants.extend(self.table_constants());
+                ("fs_main", constants)
+            }
+            (None, Shading::Lit) => ("fs_lit", vec![("LINEAR_OUTPUT", linear)]),
+            (None, _) => ("fs_flat", vec![]),
+        };
         // Only the constants the vertex stage uses (a stage is given no others).
         let vs_constants: Vec<(&str, f64)> = constants
             .iter()
@@ -349,22 +353,9 @@ impl Renderer {
             .copied()
             .collect();
         // The model's pipelines get an `fs_main` that mentions only the locations it reads.
-        let module = match shading {
-            Shading::Model { model, use_color } => {
-                let reads = if self.every_location {
-                    crate::varyings::ALL
-                } else {
-                    crate::varyings::fragment_reads(&crate::varyings::FragmentConfig {
-                        model,
-                        use_color,
-                        alpha_mask: faces.mask,
-                        alpha_blend: blend,
-                        vertex_color: vertex_colors,
-                        textured: faces.textured,
-                        uv_slot: uv_slot(model),
-                        eta_from_fit: self.eta_from_fit,
-                    })
-                };
+        let module = match &config {
+            Some(c) => {
+                let reads = if self.every_location { crate::varyings::ALL } else { crate::varyings::fragment_reads(c) };
                 let mut modules = self.modules.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                 modules
                     .entry(reads)
@@ -376,7 +367,7 @@ impl Renderer {
                     })
                     .clone()
             }
-            Shading::Flat | Shading::Lit => self.module.clone(),
+            None => self.module.clone(),
         };
         let mut depth = depth_state();
         if blend {

@@ -61,6 +61,23 @@ pub struct FragmentConfig {
     pub eta_from_fit: bool,
 }
 
+impl FragmentConfig {
+    /// The pipeline constants of `shaders/ambient.wgsl` this describes, by name.
+    pub fn constants(&self) -> [(&'static str, f64); 8] {
+        let flag = |b: bool| f64::from(u8::from(b));
+        [
+            ("MODEL", f64::from(self.model.id())),
+            ("USE_COLOR", flag(self.use_color)),
+            ("ALPHA_MASK", flag(self.alpha_mask)),
+            ("ALPHA_BLEND", flag(self.alpha_blend)),
+            ("VERTEX_COLOR", flag(self.vertex_color)),
+            ("TEXTURED", flag(self.textured)),
+            ("UV_SLOT", f64::from(self.uv_slot)),
+            ("ETA_FROM_FIT", flag(self.eta_from_fit)),
+        ]
+    }
+}
+
 /// The locations (bit `k`: location `k`) that `shade_fragment` reads under `c`, branch by branch.
 pub fn fragment_reads(c: &FragmentConfig) -> u8 {
     let view_and_normal = WORLD | NORMAL;
@@ -157,9 +174,9 @@ mod tests {
         }
     }
 
-    /// What the table says a model reads is at least what `shade_fragment` and the functions it
-    /// calls mention for it: every location named in the source is claimed by some model, and each
-    /// model's own reads (the table) include the locations of the values its shading function uses.
+    /// Every location `shade_fragment` mentions is read under some configuration, and the table's
+    /// entries for a few plain configurations are what the models' formulas take (`models.wgsl`).
+    /// The guard of the whole table is the GPU test `tests/varyings_gpu.rs`, which compares images.
     #[test]
     fn the_table_covers_the_sources_mentions() {
         let source = crate::shaders::AMBIENT;
@@ -182,7 +199,6 @@ mod tests {
             uv_slot: 0,
             eta_from_fit: true,
         };
-        // Independent of the table: the values each model's function in models.wgsl takes.
         assert_eq!(fragment_reads(&plain(Model::Traditional)), WORLD, "V_u");
         assert_eq!(fragment_reads(&plain(Model::Lambert)), NORMAL, "V_c");
         assert_eq!(fragment_reads(&plain(Model::Phong)), WORLD | NORMAL | HORIZON, "N·V, V_c, η");
