@@ -124,8 +124,7 @@ fn pruned_fragment_stages_draw_what_the_full_one_draws() {
                 let (a, b) = (render(&pruned), render(&full));
                 let covered = b.pixels.iter().filter(|p| p[3] > 0.0).count();
                 assert!(covered > 1000, "{model:?}: {covered} covered pixels");
-                // The same arithmetic on the same interpolated values: equal to the 8-bit step the
-                // display target stores (one step of slack for a differently scheduled rounding).
+                // The same arithmetic on the same interpolated values: the same stored bytes.
                 let worst = a
                     .pixels
                     .iter()
@@ -133,7 +132,7 @@ fn pruned_fragment_stages_draw_what_the_full_one_draws() {
                     .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
                     .fold(0.0f32, f32::max);
                 assert!(
-                    worst <= 1.0 / 255.0 + 1e-6,
+                    worst == 0.0,
                     "{model:?}, colour {use_color}, vertex colours {vertex_colors}: worst difference {worst}"
                 );
                 compared += 1;
