@@ -31,7 +31,7 @@ use rayon::prelude::*;
 
 use crate::sampling::{Density, LatticeWalk, basis, mix, shift};
 use crate::scene::Scene;
-use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer};
+use crate::trace::{BUNDLE, BuildQuality, Bundle, Mask, Tracer};
 
 /// Most rays per vertex a bake takes (2^16: far past where the estimates stop improving visibly,
 /// and a bound on the work one option can ask for).
@@ -336,14 +336,14 @@ fn bake_vertex(
         let mut count = 0u32;
         let mut j = 0;
         while j < k {
-            // Up to 64 rays at a time share one traversal of the BVH.
+            // Up to 128 rays at a time (each half of the vertex's rays) share one traversal of the BVH.
             let m = (k - j).min(BUNDLE as u32) as usize;
             for slot in batch.iter_mut().take(m) {
                 *slot = walk.next(density).as_vec3().to_array();
             }
             bundle.fill(origin, [tw, bw, normal], &batch[..m]);
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
-            let all = if m == BUNDLE { u64::MAX } else { (1u64 << m) - 1 };
+            let all = if m == BUNDLE { Mask::MAX } else { ((1 as Mask) << m) - 1 };
             let mut open = all & !blocked;
             while open != 0 {
                 let i = open.trailing_zeros() as usize;

@@ -76,10 +76,10 @@ pub(super) fn has_avx2() -> bool {
 impl Tracer {
     /// [`Tracer::occluded_grouped`], compiled for AVX-512 (and BMI, POPCNT) where the processor has it,
     /// with its wide forms: the single-ray node test on all eight children at once ([`node_hits8`]) and
-    /// the bundle's box test on all 64 rays at once ([`slab_mask64`], no cones needed). Every lane
+    /// the bundle's box test on all its rays at once ([`slab_mask_all`], no cones needed). Every lane
     /// computes what the portable form computes (Rust never fuses a multiply and an add on its own), so
     /// the answers are the same (tested bit for bit). docs/performance.md gives the paired gains.
-    pub(super) fn occluded_grouped_dispatch(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+    pub(super) fn occluded_grouped_dispatch(&self, g: &Grouped, tmax: f32, near: f32) -> super::bundle::Mask {
         #[cfg(target_arch = "x86_64")]
         if has_avx512() {
             #[allow(unsafe_code)]
@@ -97,7 +97,7 @@ impl Tracer {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,bmi1,bmi2,lzcnt,popcnt")]
-    fn occluded_grouped_avx512(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+    fn occluded_grouped_avx512(&self, g: &Grouped, tmax: f32, near: f32) -> super::bundle::Mask {
         self.occluded_grouped::<true>(g, tmax, near)
     }
 
@@ -105,7 +105,7 @@ impl Tracer {
     /// processors without AVX-512.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
-    fn occluded_grouped_avx2(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+    fn occluded_grouped_avx2(&self, g: &Grouped, tmax: f32, near: f32) -> super::bundle::Mask {
         self.occluded_grouped::<true>(g, tmax, near)
     }
 }

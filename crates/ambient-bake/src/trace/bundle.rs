@@ -1,4 +1,4 @@
-//! The bundle walk ([`Tracer::occluded_bundle`]): up to 64 rays that share an origin traverse the
+//! The bundle walk ([`Tracer::occluded_bundle`]): up to 128 rays that share an origin traverse the
 //! BVH together, regrouped into direction-coherent quads with bounding cones, and hand subtrees that
 //! few rays reach to the single-ray walk.
 
@@ -9,8 +9,13 @@ use super::arch::{prefetch_node, prefetch_tris};
 use super::single::lanes;
 use super::{BOX_PADDING, FP_BAND, OBVHS_NODE_EPSILON, STACK, Tracer};
 
-/// Most rays in one [`Bundle`].
-pub const BUNDLE: usize = 64;
+/// Most rays in one [`Bundle`]: a vertex's 128 cosine-distributed rays (or its 128 uniform ones) at
+/// the default 256 walk the BVH as one bundle. Against bundles of 64, the default bake of two
+/// scans ran 3–4 % faster, with the same bits (docs/performance.md, bundles of 128).
+pub const BUNDLE: usize = 128;
+
+/// A set of a bundle's rays, bit `i` for ray `i`.
+pub type Mask = u128;
 
 /// Up to [`BUNDLE`] rays that share one origin, in structure-of-arrays form for [`Tracer::occluded_bundle`].
 #[derive(Clone)]
@@ -139,7 +144,11 @@ pub(super) const INSIDE_MARGIN: f32 = 2.0 * OBVHS_NODE_EPSILON;
 
 /// Bit `q` set when quad `q` (rays `4q..4q+4`) has a ray in `mask`.
 #[inline(always)]
-pub(super) fn quads_of(mask: u64) -> u32 {
+pub(super) fn quads_of(mask: Mask) -> u32 {
+    quads_of64(mask as u64) | quads_of64((mask >> 64) as u64) << 16
+}
+
+fn quads_of64(mask: u64) -> u32 {
     // Fold each nibble onto its lowest bit, then gather those bits, doubling the run each step.
     let m = mask | (mask >> 1);
     let m = (m | (m >> 2)) & 0x1111_1111_1111_1111;
@@ -271,7 +280,7 @@ impl Grouped {
         let rr = Vec4::splat(r);
         let (cx, cy, cz) = (Vec4::splat(c.x), Vec4::splat(c.y), Vec4::splat(c.z));
         let mut out = 0u32;
-        for h in 0..4 {
+        for h in 0..QUADS / 4 {
             let dot = lanes(&self.axis[0], h) * cx + lanes(&self.axis[1], h) * cy + lanes(&self.axis[2], h) * cz;
             let rhs = lanes(&self.cos, h) * l - lanes(&self.sin, h) * rr;
             out |= dot.cmpge(rhs).bitmask() << (4 * h);
@@ -310,25 +319,25 @@ impl Tracer {
     /// bundle walks the BVH together while many of its rays are alive in a subtree, testing each
     /// child box against the quads of rays whose cones reach it, with the origin's offset computed
     /// once, and hands subtrees that only a few rays reach to the single-ray traversal.
-    pub fn occluded_bundle(&self, bundle: &Bundle, tmax: f32, near: f32) -> u64 {
+    pub fn occluded_bundle(&self, bundle: &Bundle, tmax: f32, near: f32) -> Mask {
         let n = bundle.len;
         if n == 0 || (self.wide.is_empty() && self.far.is_empty()) {
             return 0;
         }
         let grouped = Grouped::new(bundle);
-        let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
-        let far = self.far.iter().fold(0u64, |m, (_, _, t)| m | tri_mask(t, &grouped.rays, all & !m, tmax, near));
+        let all = if n == BUNDLE { Mask::MAX } else { ((1 as Mask) << n) - 1 };
+        let far = self.far.iter().fold(0 as Mask, |m, (_, _, t)| m | tri_mask(t, &grouped.rays, all & !m, tmax, near));
         let blocked = if self.wide.is_empty() || far == all {
             far
         } else {
             far | self.occluded_grouped_dispatch(&grouped, tmax, near)
         };
-        let mut out = 0u64;
+        let mut out: Mask = 0;
         let mut m = blocked;
         while m != 0 {
             let k = m.trailing_zeros() as usize;
             m &= m - 1;
-            out |= 1u64 << grouped.perm[k];
+            out |= (1 as Mask) << grouped.perm[k];
         }
         out
     }
@@ -336,14 +345,14 @@ impl Tracer {
     /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`). `W8`: the wide
     /// forms of the box tests, for the AVX-512 build.
     #[inline(always)]
-    pub(super) fn occluded_grouped<const W8: bool>(&self, g: &Grouped, tmax: f32, near: f32) -> u64 {
+    pub(super) fn occluded_grouped<const W8: bool>(&self, g: &Grouped, tmax: f32, near: f32) -> Mask {
         let bundle = &g.rays;
         let n = bundle.len;
         let tmax_nodes = tmax.max(BOX_PADDING);
-        let all = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let all = if n == BUNDLE { Mask::MAX } else { ((1 as Mask) << n) - 1 };
         let mut alive = all;
         // Node and the rays that go on into it; at most 7 pending siblings per level (STACK).
-        let mut stack = [(0u32, 0u64); STACK];
+        let mut stack = [(0u32, 0 as Mask); STACK];
         let mut ray_stack = [0u32; STACK];
         stack[0] = (0, all);
         let mut sp = 1;
@@ -369,7 +378,7 @@ impl Tracer {
                         near,
                         &mut ray_stack,
                     ) {
-                        alive &= !(1u64 << r);
+                        alive &= !((1 as Mask) << r);
                     }
                 }
                 continue;
@@ -377,9 +386,9 @@ impl Tracer {
             let node = &self.wide[ni as usize];
             let live_quads = quads_of(mask);
             // Children to visit, nearest box last so that it is popped first.
-            let mut kids: [(f32, u32, u64); 8] = [(0.0, 0, 0); 8];
+            let mut kids: [(f32, u32, Mask); 8] = [(0.0, 0, 0); 8];
             let mut nk = 0;
-            let mut leaves: [(usize, u64); 8] = [(0, 0); 8];
+            let mut leaves: [(usize, Mask); 8] = [(0, 0); 8];
             let mut nl = 0;
             let mut valid = node.valid;
             while valid != 0 {
@@ -398,7 +407,7 @@ impl Tracer {
                     // Deep inside the box, every ray meets it (leaves it past obvhs's 1e-4 entry clamp).
                     mask
                 } else if W8 {
-                    slab_mask64(bundle, lo - o, hi - o, tmax_nodes, mask)
+                    slab_mask_all(bundle, lo - o, hi - o, tmax_nodes, mask)
                 } else {
                     let quads = g.cone_quads(lo - o, hi - o) & live_quads;
                     slab_mask(bundle, lo - o, hi - o, tmax_nodes, mask, quads)
@@ -451,11 +460,11 @@ pub(super) fn behind(tri: &RtTriangle, o: Vec3A, n: Vec3A) -> bool {
 /// Which rays of `mask` meet the box `[lo, hi]` (given relative to the origin) within `[1e-4, tmax]`
 /// — the interval obvhs's node test uses — four lanes at a time, skipping quads with no ray of `mask`.
 #[inline(always)]
-pub(super) fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, quads: u32) -> u64 {
+pub(super) fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask, quads: u32) -> Mask {
     let (lx, ly, lz) = (Vec4::splat(lo.x), Vec4::splat(lo.y), Vec4::splat(lo.z));
     let (hx, hy, hz) = (Vec4::splat(hi.x), Vec4::splat(hi.y), Vec4::splat(hi.z));
     let (eps, tmax) = (Vec4::splat(OBVHS_NODE_EPSILON), Vec4::splat(tmax));
-    let mut out = 0u64;
+    let mut out: Mask = 0;
     let mut live = quads;
     while live != 0 {
         let q = live.trailing_zeros() as usize;
@@ -466,19 +475,20 @@ pub(super) fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64, q
         let (z0, z1) = (lz * iz, hz * iz);
         let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1)).max(eps);
         let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1)).min(tmax);
-        out |= u64::from(t_near.cmple(t_far).bitmask()) << (4 * q);
+        out |= Mask::from(t_near.cmple(t_far).bitmask()) << (4 * q);
     }
     out & mask
 }
 
-/// [`slab_mask`] on all 64 lanes without the quads' cones, for the AVX-512 build, where the compiler
-/// makes it four 16-wide tests (cheaper than the cone test and the loop over the quads it passes).
+/// [`slab_mask`] on all the bundle's lanes without the quads' cones, for the AVX-512 and AVX2
+/// builds, where the compiler makes it 16-wide tests (cheaper than the cone test and the loop over
+/// the quads it passes).
 /// `min`/`max` are SSE's, as in [`node_hits8`], so every lane computes what `slab_mask` does.
 #[inline(always)]
-pub(super) fn slab_mask64(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64) -> u64 {
+pub(super) fn slab_mask_all(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask) -> Mask {
     let mn = |a: f32, b: f32| if a < b { a } else { b };
     let mx = |a: f32, b: f32| if a > b { a } else { b };
-    let mut out = 0u64;
+    let mut out: Mask = 0;
     for part in 0..BUNDLE / 16 {
         let mut bits = 0u16;
         for j in 0..16 {
@@ -489,7 +499,7 @@ pub(super) fn slab_mask64(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64)
             let t_far = mn(mn(mn(mx(x0, x1), mx(y0, y1)), mx(z0, z1)), tmax);
             bits |= u16::from(t_near <= t_far) << j;
         }
-        out |= u64::from(bits) << (16 * part);
+        out |= Mask::from(bits) << (16 * part);
     }
     out & mask
 }
@@ -499,7 +509,7 @@ pub(super) fn slab_mask64(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: u64)
 /// side of the three planes through the origin and each edge — then the distance
 /// `t = N·(v0 − o) / N·d` for the range and near-hit rules.
 #[inline(always)]
-pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: u64, tmax: f32, near: f32) -> u64 {
+pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask {
     let c = tri.v0 - b.origin;
     let v1 = c - tri.e1;
     let v2 = c + tri.e2;
@@ -509,7 +519,7 @@ pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: u64, tmax: f32, near: 
     let p = planes.map(splat3);
     let ng = splat3(tri.ng);
     let (band, tmax, near) = (Vec4::splat(-FP_BAND), Vec4::splat(tmax), Vec4::splat(near));
-    let mut out = 0u64;
+    let mut out: Mask = 0;
     for q in 0..QUADS {
         if (mask >> (4 * q)) & 0xF == 0 {
             continue;
@@ -524,7 +534,7 @@ pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: u64, tmax: f32, near: 
         // `det > 0`: the ray meets the front face (`ng` is minus the counter-clockwise normal).
         let in_range = t.cmpge(band) & t.cmple(tmax) & det.cmpne(Vec4::ZERO);
         let counts = t.cmpge(near) | det.cmpgt(Vec4::ZERO);
-        out |= u64::from(((pos | neg) & in_range & counts).bitmask()) << (4 * q);
+        out |= Mask::from(((pos | neg) & in_range & counts).bitmask()) << (4 * q);
     }
     out & mask
 }

@@ -10,7 +10,7 @@
 //! * [`Tracer::occluded_plain`]: obvhs's `ray_traverse_miss` on obvhs's medium build — the baseline a
 //!   plain obvhs user gets (it can miss hits closer than 1e-4, which the bake must not);
 //! * [`Tracer::occluded`]: obvhs's traversal on the bake's BVH (padded primitive boxes, the near-hit rule);
-//! * [`Tracer::occluded_bundle`], the bake's: up to 64 rays that share an origin walk the BVH together
+//! * [`Tracer::occluded_bundle`], the bake's: up to 128 rays that share an origin walk the BVH together
 //!   (child boxes decoded to floats once, tested four rays at a time with glam's SSE `Vec4`). The rays
 //!   are regrouped so that each quad of four points one way, and a box is slab-tested only against the
 //!   quads whose bounding cones can reach it; a box the origin lies deep inside is met by every ray
@@ -48,7 +48,7 @@ mod single;
 mod tests;
 
 use build::{WideNode, build_padded, depth_first, tighten};
-pub use bundle::{BUNDLE, Bundle};
+pub use bundle::{BUNDLE, Bundle, Mask};
 use glam::UVec2;
 
 /// obvhs's node test clamps the entry distance to this absolute value (`cwbvh::node::EPSILON`).
