@@ -166,12 +166,6 @@ fn vs_main(v: VertexIn) -> VertexOut {
         out.bent_ca = vec4<f32>(reflect(-v.bent, v.normal), acos(clamp(v.visibility.z, 0.0, 1.0)));
         out.world_vu.w = v.visibility.y;
     }
-    if MODEL == MODEL_PHONG_LAGARDE {
-        // phong-lagarde does not read V_u: its location carries the exponent of Lagarde's specular
-        // occlusion, 2^(−16 r − 1) with r the exponent's roughness, the same at every vertex, so
-        // that the fragment's pow needs no exp2 and inverseSqrt of its own.
-        out.world_vu.w = lagarde_exponent(globals.n);
-    }
     if MODEL == MODEL_LAMBERT_CONE {
         // lambert-cone's illuminance E depends only on the vertex's own normal and cone: evaluated
         // here and interpolated in V_c's place, which the model does not read, so that its fragments

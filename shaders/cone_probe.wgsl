@@ -18,6 +18,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = points[id.x];
     let g = cone_lut_g_w(lut, lut_sampler, p.x, p.y, cone_lut_w(p.z, lut_params), lut_params);
     // (V_c, N·V) for the Lagarde factor reuse the point's α and δ: any values in [0, 1] will do.
-    let so = lagarde_specular_occlusion(cos(p.x) * 0.5 + 0.5, cos(p.y), lagarde_exponent(p.z));
+    let so = lagarde_specular_occlusion(cos(p.x) * 0.5 + 0.5, cos(p.y), phong_roughness(p.z));
     result[id.x] = vec4<f32>(g, lambert_cone(p.w, cos(p.y)), so, 0.0);
 }

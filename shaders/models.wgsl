@@ -75,39 +75,15 @@ fn phong_roughness(n: f32) -> f32 {
     return inverseSqrt(2.0 * n + 1.0);
 }
 
-// The exponent of Lagarde's specular occlusion at Phong exponent n: 2^(−16 r − 1), r = 1/√(2n + 1).
-fn lagarde_exponent(n: f32) -> f32 {
-    return exp2(-16.0 * phong_roughness(n) - 1.0);
+// Lagarde's specular occlusion: clamp((N·V + ao)^(2^(−16 r − 1)) − 1 + ao, 0, 1).
+fn lagarde_specular_occlusion(n_dot_v: f32, ao: f32, roughness: f32) -> f32 {
+    let base = max(max(n_dot_v, 0.0) + ao, 1e-6);
+    return clamp(pow(base, exp2(-16.0 * roughness - 1.0)) - 1.0 + ao, 0.0, 1.0);
 }
 
-// b^k for b in [1e-6, 2] and k in (0, 1/2], within 1e-5 (8.8e-6 at worst on a dense grid of
-// both): log2 from the float's exponent and a degree-5 polynomial of its mantissa on [1, 2) (error
-// 1.4e-5), then 2^y from y's integer part, set as an exponent, and a degree-4 polynomial of its
-// fraction (relative error 3.6e-6); least-squares fits at Chebyshev nodes. llvmpipe's pow, with its
-// edge cases, cost about 0.05 of the lit baseline's frame, this about 0.03 (docs/performance.md,
-// phong-lagarde's pow).
-fn lagarde_pow(b: f32, k: f32) -> f32 {
-    let bits = bitcast<u32>(b);
-    let m = bitcast<f32>((bits & 0x007fffffu) | 0x3f800000u);
-    let e = f32(i32(bits >> 23u) - 127);
-    let l = ((((0.04392863 * m - 0.40947559) * m + 1.61017755) * m - 3.52021884) * m + 5.06975632) * m - 2.79415368;
-    let y = k * (e + l);
-    let i = floor(y);
-    let f = y - i;
-    let p = (((0.01368398 * f + 0.05171774) * f + 0.24162132) * f + 0.69296955) * f + 1.0000036;
-    return p * bitcast<f32>(u32(i32(i) + 127) << 23u);
-}
-
-// Lagarde's specular occlusion: clamp((N·V + ao)^k − 1 + ao, 0, 1), k = lagarde_exponent(n).
-fn lagarde_specular_occlusion(n_dot_v: f32, ao: f32, k: f32) -> f32 {
-    let base = clamp(max(n_dot_v, 0.0) + ao, 1e-6, 2.0);
-    return clamp(lagarde_pow(base, k) - 1.0 + ao, 0.0, 1.0);
-}
-
-// Phong with η scaled by Lagarde's specular occlusion, ao = V_c: the industry heuristic. The
-// exponent k arrives in v_u (the vertex stage puts it there, ambient.wgsl).
+// Phong with η scaled by Lagarde's specular occlusion, ao = V_c: the industry heuristic.
 fn model_phong_lagarde(s: Surface, m: Material, eta: f32) -> vec3<f32> {
-    let so = lagarde_specular_occlusion(s.n_dot_v, s.v_c, s.v_u);
+    let so = lagarde_specular_occlusion(s.n_dot_v, s.v_c, phong_roughness(m.n));
     return model_lambert(s, m) + vec3<f32>(m.k_s * 2.0 * PI * m.i_a * eta * so);
 }
 
