@@ -9,6 +9,11 @@ the vertices (embreex's `run` is one thread), started together after their scene
 
     pip install embreex trimesh
     python3 scripts/embree_rays.py MESH.glb [--rays 256] [--threads 2] [--repeat 3] [--mix cosine|bake]
+        [--order file|morton]
+
+The vertices are cast in the file's order, or with --order morton along a Morton curve over their
+bounding box (10 bits an axis), the order `ambient bake` casts them in, so that consecutive vertices
+are near each other in space; each process casts a contiguous share of that order.
 
 Prints the rays, the unblocked fraction (with the cosine rays alone, the cosine-weighted visibility
 averaged over vertices: the bake's mean V_c to within its different sampling; with --mix bake, the
@@ -49,8 +54,27 @@ def directions(normals, k, seed, mix="cosine"):
     return d.reshape(-1, 3).astype(np.float32)
 
 
+def vertex_order(v, order):
+    """The vertices' indices in the file's order, or sorted by the Morton code of their position
+    quantised to 10 bits an axis over the bounding box (as `ambient bake` orders them)."""
+    if order == "file":
+        return np.arange(len(v))
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    scale = 1023.0 / max(float((hi - lo).max()), np.finfo(np.float32).tiny)
+    q = np.clip((v - lo) * scale, 0, 1023).astype(np.uint32)
+
+    def spread(x):
+        x = (x | (x << 16)) & 0x030000FF
+        x = (x | (x << 8)) & 0x0300F00F
+        x = (x | (x << 4)) & 0x030C30C3
+        return (x | (x << 2)) & 0x09249249
+
+    key = spread(q[:, 0]) | (spread(q[:, 1]) << 1) | (spread(q[:, 2]) << 2)
+    return np.argsort(key, kind="stable")
+
+
 def worker(args):
-    path, lo, hi, k, mix, repeat, barrier, out = args
+    path, lo, hi, k, mix, order, repeat, barrier, out = args
     from embreex import rtcore_scene as rtcs
     from embreex.mesh_construction import TriangleMesh
 
@@ -61,8 +85,9 @@ def worker(args):
     eps = 1e-4 * float(np.linalg.norm(mesh.bounds[1] - mesh.bounds[0]))
     scene = rtcs.EmbreeScene()
     TriangleMesh(scene, v[np.asarray(mesh.faces)])
-    dirs = directions(nrm[lo:hi], k, seed=lo, mix=mix)
-    origins = np.repeat(v[lo:hi] + eps * nrm[lo:hi], k, axis=0)
+    share = vertex_order(v, order)[lo:hi]
+    dirs = directions(nrm[share], k, seed=lo, mix=mix)
+    origins = np.repeat(v[share] + eps * nrm[share], k, axis=0)
     # Warm-up (the BVH is built lazily on the first query in some versions).
     scene.run(origins[:1024], dirs[:1024], query="OCCLUDED")
     for _ in range(repeat):
@@ -80,17 +105,19 @@ def main():
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--mix", choices=["cosine", "bake"], default="cosine",
                    help="all rays cosine-distributed, or the bake's half cosine, half uniform")
+    p.add_argument("--order", choices=["file", "morton"], default="file",
+                   help="cast the vertices in the file's order or along a Morton curve, as the bake does")
     a = p.parse_args()
     count = len(trimesh.load(a.mesh, force="mesh", process=False).vertices)
     cuts = np.linspace(0, count, a.threads + 1).astype(int)
     barrier, out = mp.Barrier(a.threads), mp.Queue()
     procs = [
-        mp.Process(target=worker, args=((a.mesh, int(cuts[i]), int(cuts[i + 1]), a.rays, a.mix, a.repeat, barrier, out),))
+        mp.Process(target=worker, args=((a.mesh, int(cuts[i]), int(cuts[i + 1]), a.rays, a.mix, a.order, a.repeat, barrier, out),))
         for i in range(a.threads)
     ]
     for pr in procs:
         pr.start()
-    print(f"{a.mesh}: {count} vertices, {a.rays} rays each ({a.mix}), {a.threads} processes")
+    print(f"{a.mesh}: {count} vertices, {a.rays} rays each ({a.mix}, {a.order} order), {a.threads} processes")
     for r in range(a.repeat):
         parts = [out.get() for _ in range(a.threads)]
         wall = max(t for t, _, _ in parts)

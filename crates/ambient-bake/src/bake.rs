@@ -284,8 +284,13 @@ fn trace_vertices(
     let (kc, ku) = settings.split();
     let done = AtomicUsize::new(0);
     let cancelled = AtomicBool::new(false);
+    // Vertices in the order of a curve through space, so that those a thread bakes one after
+    // another cast their rays through the same nodes and triangles, which then stay in its cache;
+    // each vertex's result does not depend on the order (see `bake_vertices`).
+    let mut order = spatial_order(&scene.positions, which);
+    let ordered: Vec<u32> = order.iter().map(|&k| which[k as usize]).collect();
     let mut vertices = vec![BakedVertex::default(); n];
-    vertices.par_chunks_mut(CHUNK).zip(which.par_chunks(CHUNK)).for_each(|(out, ids)| {
+    vertices.par_chunks_mut(CHUNK).zip(ordered.par_chunks(CHUNK)).for_each(|(out, ids)| {
         if cancelled.load(Ordering::Relaxed) {
             return;
         }
@@ -303,7 +308,43 @@ fn trace_vertices(
     if cancelled.load(Ordering::Relaxed) {
         return Err(BakeError::Cancelled);
     }
+    // Back to the order of `which`, in place (no second copy of a million vertices' results):
+    // each swap puts one result where it belongs.
+    for i in 0..n {
+        while order[i] as usize != i {
+            let j = order[i] as usize;
+            vertices.swap(i, j);
+            order.swap(i, j);
+        }
+    }
     Ok(vertices)
+}
+
+/// The positions in `which` (indices into `which`) ordered along a Morton curve over their bounding
+/// box, 10 bits an axis: consecutive entries are near each other in space. The scans' vertices come
+/// in no such order (256 consecutive ones spanned 70–80 % of the scene's diagonal); baked along the
+/// curve, the 200k-triangle scan went 11 % faster (docs/performance.md, the bake in space order).
+fn spatial_order(positions: &[Vec3], which: &[u32]) -> Vec<u32> {
+    let at = |i: u32| positions[i as usize];
+    let (lo, hi) = which
+        .iter()
+        .fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(lo, hi), &i| (lo.min(at(i)), hi.max(at(i))));
+    let scale = 1023.0 / (hi - lo).max_element().max(f32::MIN_POSITIVE);
+    // Spreads the low 10 bits of x to every third bit.
+    let spread = |x: u32| {
+        let x = (x | (x << 16)) & 0x0300_00FF;
+        let x = (x | (x << 8)) & 0x0300_F00F;
+        let x = (x | (x << 4)) & 0x030C_30C3;
+        (x | (x << 2)) & 0x0924_9249
+    };
+    let key = |i: u32| {
+        // NaN positions (rejected by `Scene::validate`) would map to 0.
+        let q = ((at(i) - lo) * scale).clamp(Vec3::ZERO, Vec3::splat(1023.0)).as_uvec3();
+        spread(q.x) | spread(q.y) << 1 | spread(q.z) << 2
+    };
+    let mut order: Vec<u32> = (0..which.len() as u32).collect();
+    order.sort_by_key(|&k| key(which[k as usize]));
+    order
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -399,6 +440,30 @@ pub fn histogram(values: impl Iterator<Item = f32>, bins: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spatial_order_is_a_permutation_that_keeps_neighbours_together() {
+        let mut rng = fastrand::Rng::with_seed(11);
+        let positions: Vec<Vec3> = (0..20_000).map(|_| Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 5.0).collect();
+        // Every other vertex, shuffled: `which` need not be sorted or complete.
+        let mut which: Vec<u32> = (0..20_000).step_by(2).collect();
+        rng.shuffle(&mut which);
+        let order = spatial_order(&positions, &which);
+        let mut seen = vec![false; which.len()];
+        for &k in &order {
+            assert!(!std::mem::replace(&mut seen[k as usize], true), "{k} twice");
+        }
+        assert!(seen.iter().all(|&s| s));
+        let step = |ids: &mut dyn Iterator<Item = u32>| {
+            let p: Vec<Vec3> = ids.map(|i| positions[i as usize]).collect();
+            p.windows(2).map(|w| w[0].distance(w[1])).sum::<f32>() / (p.len() - 1) as f32
+        };
+        let along = step(&mut order.iter().map(|&k| which[k as usize]));
+        let given = step(&mut which.iter().copied());
+        // Random pairs in a cube of side 5 are 2.6 apart on average; 10 000 points along a Morton
+        // curve, about 5 / 10 000^(1/3) ≈ 0.23 (a few times that where the curve jumps).
+        assert!(along < given / 4.0, "mean step {along} along the curve against {given}");
+    }
 
     #[test]
     fn settings_are_checked() {
