@@ -1,10 +1,11 @@
-//! The bake is byte-identical for any thread count and any run, reports progress and can be cancelled.
+//! The bake is byte-identical for any thread count and any run, gives each vertex its own result
+//! whatever the order it is asked for them in, reports progress and can be cancelled.
 
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use ambient_bake::bake::{BakeError, BakeSettings, bake};
+use ambient_bake::bake::{BakeError, BakeSettings, Occluders, bake, bake_vertices};
 use ambient_bake::scene::Scene;
 use ambient_bake::{shapes, subdivide};
 use glam::Vec3;
@@ -38,6 +39,30 @@ fn byte_identical_for_any_thread_count_and_run() {
     let b = bake(&s, &settings, &|_, _| true).unwrap();
     let min_vc = b.vertices.iter().map(|v| v.v_c).fold(1.0, f32::min);
     assert!(min_vc < 0.5, "no occlusion anywhere: min V_c {min_vc}");
+}
+
+/// The bake casts vertices along a curve through space and hands the results back in the order
+/// asked: a shuffled subset gets, at each place, exactly what the whole bake gives that vertex.
+#[test]
+fn any_subset_in_any_order_gets_each_vertex_its_own_result() {
+    let s = scene();
+    let settings = BakeSettings { rays: 32, max_distance: Some(2.0), ..Default::default() }.validate().unwrap();
+    let occluders = Occluders::new(&s, &settings);
+    let all: Vec<u32> = (0..s.vertex_count() as u32).collect();
+    let full = bake_vertices(&s, &settings, &occluders, &all, &|_, _| true).unwrap();
+    let mut rng = fastrand::Rng::with_seed(3);
+    let mut which: Vec<u32> = all.iter().copied().filter(|_| rng.bool()).collect();
+    rng.shuffle(&mut which);
+    let part = bake_vertices(&s, &settings, &occluders, &which, &|_, _| true).unwrap();
+    assert_eq!(part.len(), which.len());
+    for (&i, v) in which.iter().zip(&part) {
+        assert!(bytemuck::bytes_of(v) == bytemuck::bytes_of(&full[i as usize]), "vertex {i} got another's result");
+    }
+    // Results differ from vertex to vertex (bent normals above all), so a misplaced one shows.
+    let mut bents: Vec<[u32; 3]> = full.iter().map(|v| v.bent.map(f32::to_bits)).collect();
+    bents.sort_unstable();
+    bents.dedup();
+    assert!(bents.len() > full.len() / 2, "{} distinct bent normals of {}", bents.len(), full.len());
 }
 
 #[test]
