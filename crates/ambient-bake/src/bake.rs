@@ -31,7 +31,7 @@ use rayon::prelude::*;
 
 use crate::sampling::{Density, LatticeWalk, basis, mix, shift};
 use crate::scene::Scene;
-use crate::trace::{BUNDLE, BuildQuality, Bundle, Mask, Tracer};
+use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer, first_rays};
 
 /// Most rays per vertex a bake takes (2^16: far past where the estimates stop improving visibly,
 /// and a bound on the work one option can ask for).
@@ -384,7 +384,7 @@ fn bake_vertex(
             }
             bundle.fill(origin, [tw, bw, normal], &batch[..m]);
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
-            let all = if m == BUNDLE { Mask::MAX } else { ((1 as Mask) << m) - 1 };
+            let all = first_rays(m);
             let mut open = all & !blocked;
             while open != 0 {
                 let i = open.trailing_zeros() as usize;

@@ -156,7 +156,7 @@ pub enum Shading {
 /// The pipelines for one target format, the LUT and the uniform buffer.
 pub struct Renderer {
     /// The module with `fs_main` reading every location: the baselines' pipelines (`fs_flat`,
-    /// `fs_lit`) are built from it.
+    /// `fs_lit`) are built from it, and any model's whose read set is all of them.
     module: wgpu::ShaderModule,
     /// The modules whose `fs_main` reads only some locations, by read set ([`crate::varyings`]).
     modules: std::sync::Mutex<std::collections::HashMap<u8, wgpu::ShaderModule>>,
@@ -352,10 +352,15 @@ impl Renderer {
             .filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR", "ETA_FROM_FIT"].contains(k))
             .copied()
             .collect();
-        // The model's pipelines get an `fs_main` that mentions only the locations it reads.
-        let module = match &config {
-            Some(c) => {
-                let reads = if self.every_location { crate::varyings::ALL } else { crate::varyings::fragment_reads(c) };
+        // The model's pipelines get an `fs_main` that mentions only the locations it reads; one that
+        // reads them all is `self.module`'s.
+        let reads = match &config {
+            Some(c) if !self.every_location => crate::varyings::fragment_reads(c),
+            _ => crate::varyings::ALL,
+        };
+        let module = match reads {
+            crate::varyings::ALL => self.module.clone(),
+            reads => {
                 let mut modules = self.modules.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                 modules
                     .entry(reads)
@@ -367,7 +372,6 @@ impl Renderer {
                     })
                     .clone()
             }
-            None => self.module.clone(),
         };
         let mut depth = depth_state();
         if blend {

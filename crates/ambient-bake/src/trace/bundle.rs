@@ -17,6 +17,12 @@ pub const BUNDLE: usize = 128;
 /// A set of a bundle's rays, bit `i` for ray `i`.
 pub type Mask = u128;
 
+/// The set of rays `0..n` (`n ≤ BUNDLE`).
+#[inline(always)]
+pub fn first_rays(n: usize) -> Mask {
+    if n >= BUNDLE { Mask::MAX } else { (1 << n) - 1 }
+}
+
 /// Up to [`BUNDLE`] rays that share one origin, in structure-of-arrays form for [`Tracer::occluded_bundle`].
 #[derive(Clone)]
 pub struct Bundle {
@@ -325,7 +331,7 @@ impl Tracer {
             return 0;
         }
         let grouped = Grouped::new(bundle);
-        let all = if n == BUNDLE { Mask::MAX } else { ((1 as Mask) << n) - 1 };
+        let all = first_rays(n);
         let far = self.far.iter().fold(0 as Mask, |m, (_, _, t)| m | tri_mask(t, &grouped.rays, all & !m, tmax, near));
         let blocked = if self.wide.is_empty() || far == all {
             far
@@ -349,7 +355,7 @@ impl Tracer {
         let bundle = &g.rays;
         let n = bundle.len;
         let tmax_nodes = tmax.max(BOX_PADDING);
-        let all = if n == BUNDLE { Mask::MAX } else { ((1 as Mask) << n) - 1 };
+        let all = first_rays(n);
         let mut alive = all;
         // Node and the rays that go on into it; at most 7 pending siblings per level (STACK).
         let mut stack = [(0u32, 0 as Mask); STACK];

@@ -48,7 +48,7 @@ mod single;
 mod tests;
 
 use build::{WideNode, build_padded, depth_first, tighten};
-pub use bundle::{BUNDLE, Bundle, Mask};
+pub use bundle::{BUNDLE, Bundle, Mask, first_rays};
 use glam::UVec2;
 
 /// obvhs's node test clamps the entry distance to this absolute value (`cwbvh::node::EPSILON`).
