@@ -126,7 +126,7 @@ fn every_cited_document_exists() {
 #[test]
 fn unsafe_only_in_the_named_modules() {
     let expected: BTreeMap<&str, usize> =
-        [("crates/ambient-render/src/allocator.rs", 1), ("crates/ambient-bake/src/trace/arch.rs", 3)].into();
+        [("crates/ambient-render/src/allocator.rs", 1), ("crates/ambient-bake/src/trace/arch.rs", 7)].into();
     let mut found = BTreeMap::new();
     for (p, t) in tracked_text().into_iter().filter(|(p, _)| p.extension().is_some_and(|e| e == "rs")) {
         let code = code_of(&t);

@@ -6,7 +6,7 @@ use glam::{Vec3, Vec3A, Vec4};
 use obvhs::rt_triangle::RtTriangle;
 
 use super::arch::{prefetch_node, prefetch_tris};
-use super::single::lanes;
+use super::lanes::{Lanes, Portable, lanes};
 use super::{BOX_PADDING, FP_BAND, OBVHS_NODE_EPSILON, STACK, Tracer};
 
 /// Most rays in one [`Bundle`]: a vertex's 128 cosine-distributed rays (or its 128 uniform ones) at
@@ -332,7 +332,10 @@ impl Tracer {
         }
         let grouped = Grouped::new(bundle);
         let all = first_rays(n);
-        let far = self.far.iter().fold(0 as Mask, |m, (_, _, t)| m | tri_mask(t, &grouped.rays, all & !m, tmax, near));
+        let far = self
+            .far
+            .iter()
+            .fold(0 as Mask, |m, (_, _, t)| m | Portable.tri_hits(t, &grouped.rays, all & !m, tmax, near));
         let blocked = if self.wide.is_empty() || far == all {
             far
         } else {
@@ -348,10 +351,10 @@ impl Tracer {
         out
     }
 
-    /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`). `W8`: the wide
-    /// forms of the box tests, for the AVX-512 build.
+    /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`), with the lane
+    /// tests of `simd` ([`Lanes`]: the portable ones, or a wide build's).
     #[inline(always)]
-    pub(super) fn occluded_grouped<const W8: bool>(&self, g: &Grouped, tmax: f32, near: f32) -> Mask {
+    pub(super) fn occluded_grouped<L: Lanes>(&self, simd: L, g: &Grouped, tmax: f32, near: f32) -> Mask {
         let bundle = &g.rays;
         let n = bundle.len;
         let tmax_nodes = tmax.max(BOX_PADDING);
@@ -375,7 +378,8 @@ impl Tracer {
                 while m != 0 {
                     let r = m.trailing_zeros() as usize;
                     m &= m - 1;
-                    if self.occluded_wide_from::<W8>(
+                    if self.occluded_wide_from(
+                        simd,
                         ni,
                         o,
                         bundle.direction(r),
@@ -412,11 +416,8 @@ impl Tracer {
                 let hits = if (o - lo).min(hi - o).min_element() > INSIDE_MARGIN {
                     // Deep inside the box, every ray meets it (leaves it past obvhs's 1e-4 entry clamp).
                     mask
-                } else if W8 {
-                    slab_mask_all(bundle, lo - o, hi - o, tmax_nodes, mask)
                 } else {
-                    let quads = g.cone_quads(lo - o, hi - o) & live_quads;
-                    slab_mask(bundle, lo - o, hi - o, tmax_nodes, mask, quads)
+                    simd.box_hits(g, lo - o, hi - o, tmax_nodes, mask, live_quads)
                 };
                 if hits == 0 {
                     continue;
@@ -440,7 +441,7 @@ impl Tracer {
                     if bundle.normal.is_some_and(|n| behind(tri, o, n)) {
                         continue;
                     }
-                    alive &= !tri_mask(tri, bundle, hits & alive, tmax, near);
+                    alive &= !simd.tri_hits(tri, bundle, hits & alive, tmax, near);
                 }
             }
             let kids = &mut kids[..nk];
@@ -461,86 +462,4 @@ pub(super) fn behind(tri: &RtTriangle, o: Vec3A, n: Vec3A) -> bool {
     let h0 = (tri.v0 - o).dot(n);
     // Vertices: v0, v1 = v0 − e1, v2 = v0 + e2.
     h0.max(h0 - tri.e1.dot(n)).max(h0 + tri.e2.dot(n)) < -FP_BAND
-}
-
-/// Which rays of `mask` meet the box `[lo, hi]` (given relative to the origin) within `[1e-4, tmax]`
-/// — the interval obvhs's node test uses — four lanes at a time, skipping quads with no ray of `mask`.
-#[inline(always)]
-pub(super) fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask, quads: u32) -> Mask {
-    let (lx, ly, lz) = (Vec4::splat(lo.x), Vec4::splat(lo.y), Vec4::splat(lo.z));
-    let (hx, hy, hz) = (Vec4::splat(hi.x), Vec4::splat(hi.y), Vec4::splat(hi.z));
-    let (eps, tmax) = (Vec4::splat(OBVHS_NODE_EPSILON), Vec4::splat(tmax));
-    let mut out: Mask = 0;
-    let mut live = quads;
-    while live != 0 {
-        let q = live.trailing_zeros() as usize;
-        live &= live - 1;
-        let (ix, iy, iz) = (lanes(&b.inv[0], q), lanes(&b.inv[1], q), lanes(&b.inv[2], q));
-        let (x0, x1) = (lx * ix, hx * ix);
-        let (y0, y1) = (ly * iy, hy * iy);
-        let (z0, z1) = (lz * iz, hz * iz);
-        let t_near = x0.min(x1).max(y0.min(y1)).max(z0.min(z1)).max(eps);
-        let t_far = x0.max(x1).min(y0.max(y1)).min(z0.max(z1)).min(tmax);
-        out |= Mask::from(t_near.cmple(t_far).bitmask()) << (4 * q);
-    }
-    out & mask
-}
-
-/// [`slab_mask`] on all the bundle's lanes without the quads' cones, for the AVX-512 and AVX2
-/// builds, where the compiler makes it 16-wide tests (cheaper than the cone test and the loop over
-/// the quads it passes).
-/// `min`/`max` are SSE's, as in [`node_hits8`], so every lane computes what `slab_mask` does.
-#[inline(always)]
-pub(super) fn slab_mask_all(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask) -> Mask {
-    let mn = |a: f32, b: f32| if a < b { a } else { b };
-    let mx = |a: f32, b: f32| if a > b { a } else { b };
-    let mut out: Mask = 0;
-    for part in 0..BUNDLE / 16 {
-        let mut bits = 0u16;
-        for j in 0..16 {
-            let i = 16 * part + j;
-            let slab = |k: usize| (lo[k] * b.inv[k][i], hi[k] * b.inv[k][i]);
-            let ((x0, x1), (y0, y1), (z0, z1)) = (slab(0), slab(1), slab(2));
-            let t_near = mx(mx(mx(mn(x0, x1), mn(y0, y1)), mn(z0, z1)), OBVHS_NODE_EPSILON);
-            let t_far = mn(mn(mn(mx(x0, x1), mx(y0, y1)), mx(z0, z1)), tmax);
-            bits |= u16::from(t_near <= t_far) << j;
-        }
-        out |= Mask::from(bits) << (16 * part);
-    }
-    out & mask
-}
-
-/// Which rays of `mask` `tri` blocks, under the rule of [`Tracer::occluded`], four lanes at a time:
-/// the shared-origin form of the test — the ray's line meets the triangle when `d` lies on the same
-/// side of the three planes through the origin and each edge — then the distance
-/// `t = N·(v0 − o) / N·d` for the range and near-hit rules.
-#[inline(always)]
-pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask {
-    let c = tri.v0 - b.origin;
-    let v1 = c - tri.e1;
-    let v2 = c + tri.e2;
-    let planes = [c.cross(v1), v1.cross(v2), v2.cross(c)];
-    let ng_c = Vec4::splat(tri.ng.dot(c));
-    let splat3 = |v: Vec3A| (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
-    let p = planes.map(splat3);
-    let ng = splat3(tri.ng);
-    let (band, tmax, near) = (Vec4::splat(-FP_BAND), Vec4::splat(tmax), Vec4::splat(near));
-    let mut out: Mask = 0;
-    for q in 0..QUADS {
-        if (mask >> (4 * q)) & 0xF == 0 {
-            continue;
-        }
-        let (dx, dy, dz) = (lanes(&b.dir[0], q), lanes(&b.dir[1], q), lanes(&b.dir[2], q));
-        let side = |p: &(Vec4, Vec4, Vec4)| dx * p.0 + dy * p.1 + dz * p.2;
-        let (s0, s1, s2) = (side(&p[0]), side(&p[1]), side(&p[2]));
-        let pos = s0.cmpge(Vec4::ZERO) & s1.cmpge(Vec4::ZERO) & s2.cmpge(Vec4::ZERO);
-        let neg = s0.cmple(Vec4::ZERO) & s1.cmple(Vec4::ZERO) & s2.cmple(Vec4::ZERO);
-        let det = side(&ng);
-        let t = ng_c / det;
-        // `det > 0`: the ray meets the front face (`ng` is minus the counter-clockwise normal).
-        let in_range = t.cmpge(band) & t.cmple(tmax) & det.cmpne(Vec4::ZERO);
-        let counts = t.cmpge(near) | det.cmpgt(Vec4::ZERO);
-        out |= Mask::from(((pos | neg) & in_range & counts).bitmask()) << (4 * q);
-    }
-    out & mask
 }

@@ -17,8 +17,9 @@
 //!   without a test; geometry behind the origin's tangent plane is skipped for the whole bundle; and
 //!   subtrees that fewer than 24 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
 //!   Child boxes are shrunk to the boxes of their geometry (inside obvhs's quantised ones), and the
-//!   bundle walk is also compiled for AVX-512 and for AVX2, with 8- and 64-lane box tests, chosen at
-//!   run time. Both walks prefetch the nodes they will visit and the triangles they will test.
+//!   bundle walk is also compiled for AVX-512 and for AVX2, with wide forms of its lane tests
+//!   (`lanes`), chosen at run time. Both walks prefetch the nodes they will visit and the triangles
+//!   they will test.
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
 //! misses of a 2 MiB L2; the portable build only, since valgrind hides AVX-512) on a sample of the
@@ -26,8 +27,9 @@
 //! 2-core machines vary by ±30%: `docs/performance.md` has the numbers.
 //!
 //! The module's rooms: `build` (the BVH and its decoded nodes), `single` (the single-ray walk),
-//! `bundle` (the 64-ray walk), `arch` (prefetching and the AVX-512/AVX2 dispatch — every `unsafe` of
-//! the crate), and the tests.
+//! `bundle` (the 128-ray walk), `lanes` (the walks' box and triangle tests, in the portable and wide
+//! forms), `arch` (prefetching, the AVX2 form of the lane tests and the AVX-512/AVX2 dispatch — every
+//! `unsafe` of the crate), and the tests.
 
 use std::time::{Duration, Instant};
 
@@ -43,6 +45,7 @@ use obvhs::{BvhBuildParams, traverse};
 mod arch;
 mod build;
 mod bundle;
+mod lanes;
 mod single;
 #[cfg(test)]
 mod tests;

@@ -3,6 +3,7 @@
 use glam::Vec4;
 
 use super::bundle::{Grouped, safe_inverse4};
+use super::lanes::{Lanes, Portable, Wide};
 use super::*;
 
 /// Brute force: any front-face hit in [−FP_BAND, tmax], any back-face hit in [near, tmax].
@@ -159,8 +160,8 @@ fn bundles_agree_with_single_rays_on_a_mesh() {
         // The portable walk against its wide forms, both compiled portably here (so the wide
         // forms are checked on any processor), and against the build the processor chose above.
         let grouped = Grouped::new(&bundle);
-        let portable = tr.occluded_grouped::<false>(&grouped, f32::INFINITY, near);
-        assert_eq!(tr.occluded_grouped::<true>(&grouped, f32::INFINITY, near), portable, "bundle {k}: wide forms");
+        let portable = tr.occluded_grouped(Portable, &grouped, f32::INFINITY, near);
+        assert_eq!(tr.occluded_grouped(Wide, &grouped, f32::INFINITY, near), portable, "bundle {k}: wide forms");
         assert_eq!(tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near), portable, "bundle {k}: builds");
         for (j, d) in dirs.iter().enumerate() {
             let want = tr.occluded(o, *d, f32::INFINITY, near);
@@ -279,4 +280,86 @@ fn filled_bundles_are_pushed_bundles() {
             );
         }
     }
+}
+
+/// The lane tests' forms ([`Lanes`]: portable, wide, and AVX2 where the processor has it) give the
+/// same bits. Triangles about the origin, with rays that pass exactly at a vertex or along an edge
+/// (the directions of a vertex or of a point on an edge, where the side tests meet zero), seen from
+/// both faces and from behind; boxes that hold the origin, touch it or lie off it, some flat; node
+/// tests from origins inside and outside the children; every kind of subset of a bundle's rays.
+#[test]
+fn the_lane_tests_agree_in_every_form() {
+    use super::build::WideNode;
+    use obvhs::rt_triangle::RtTriangle;
+    let mut rng = fastrand::Rng::with_seed(23);
+    let r3 = |rng: &mut fastrand::Rng| Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5);
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = super::arch::Avx2::detect();
+    let (mut tri_hits, mut box_hits, mut node_hits, mut cases) = (0u32, 0u32, 0u32, 0u32);
+    for k in 0..2000 {
+        let (v0, v1, v2) = (r3(&mut rng) * 2.0, r3(&mut rng) * 2.0, r3(&mut rng) * 2.0);
+        let tri = RtTriangle::from(&Triangle { v0, v1, v2 });
+        let mut bundle = Bundle::new(Vec3A::ZERO);
+        let n = if k % 3 == 0 { 1 + k % BUNDLE } else { BUNDLE };
+        for j in 0..n {
+            let d = match j % 8 {
+                0 => v0,
+                1 => (v1 + v2) * 0.5,
+                2 => v1 * 0.3 + v2 * 0.7,
+                3 => -v2,
+                4 => Vec3A::new(r3(&mut rng).x, 0.0, 0.0),
+                _ => r3(&mut rng),
+            };
+            assert!(bundle.push(d.normalize_or(Vec3A::Z)));
+        }
+        let g = Grouped::new(&bundle);
+        let mask = if k % 2 == 0 { first_rays(n) } else { first_rays(n) & (rng.u128(..) | 1) };
+        let live = super::bundle::quads_of(mask);
+        let (a, b) = (r3(&mut rng) * 2.0, r3(&mut rng) * 2.0);
+        let (mut lo, mut hi) = (a.min(b), a.max(b));
+        match k % 4 {
+            1 => lo = lo.min(Vec3A::ZERO),
+            2 => hi.y = lo.y,
+            _ => {}
+        }
+        for (tmax, near) in [(f32::INFINITY, 2e-4), (0.5, 0.0), (2.0, 0.1)] {
+            let want = Portable.tri_hits(&tri, &g.rays, mask, tmax, near);
+            assert_eq!(Wide.tri_hits(&tri, &g.rays, mask, tmax, near), want, "triangle {k}, tmax {tmax}");
+            let boxes = Portable.box_hits(&g, lo, hi, tmax, mask, live);
+            assert_eq!(Wide.box_hits(&g, lo, hi, tmax, mask, live), boxes, "box {k}, tmax {tmax}");
+            #[cfg(target_arch = "x86_64")]
+            if let Some(avx2) = avx2 {
+                assert_eq!(avx2.tri_hits(&tri, &g.rays, mask, tmax, near), want, "triangle {k}, tmax {tmax}: AVX2");
+                assert_eq!(avx2.box_hits(&g, lo, hi, tmax, mask, live), boxes, "box {k}, tmax {tmax}: AVX2");
+            }
+            tri_hits += want.count_ones();
+            box_hits += boxes.count_ones();
+            cases += mask.count_ones();
+        }
+        let mut node = WideNode { lo: [[0.0; 8]; 3], hi: [[0.0; 8]; 3], child: [0; 8], count: [0; 8], valid: 0xFF };
+        for c in 0..8 {
+            let (a, b) = (r3(&mut rng), r3(&mut rng));
+            for axis in 0..3 {
+                node.lo[axis][c] = a[axis].min(b[axis]);
+                node.hi[axis][c] = a[axis].max(b[axis]);
+            }
+        }
+        let origin = r3(&mut rng);
+        for j in 0..8 {
+            let dir = if j == 0 { Vec3A::X } else { r3(&mut rng).normalize_or(Vec3A::Y) };
+            let inv = dir.map(obvhs::ray::safe_inverse);
+            let tmax = [f32::INFINITY, 0.3][j % 2];
+            let want = Portable.node_hits(&node, inv, origin * inv, tmax);
+            assert_eq!(Wide.node_hits(&node, inv, origin * inv, tmax), want, "node {k} ray {j}");
+            #[cfg(target_arch = "x86_64")]
+            if let Some(avx2) = avx2 {
+                assert_eq!(avx2.node_hits(&node, inv, origin * inv, tmax), want, "node {k} ray {j}: AVX2");
+            }
+            node_hits += want.count_ones();
+        }
+    }
+    // Both outcomes are well represented.
+    assert!(tri_hits > cases / 20 && tri_hits < cases / 2, "{tri_hits} triangle hits of {cases}");
+    assert!(box_hits > cases / 20 && box_hits < cases * 9 / 10, "{box_hits} box hits of {cases}");
+    assert!(node_hits > 2000 * 8 / 4 && node_hits < 2000 * 8 * 7, "{node_hits} node hits");
 }
