@@ -84,6 +84,15 @@ pub(super) fn has_avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && has_bit_ops()
 }
 
+/// Whether [`Tracer::occluded_grouped_dispatch`] runs the AVX2 build (the processor has AVX2 and
+/// not AVX-512), whose box test has no cones.
+pub(super) fn runs_avx2_build() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return has_avx2() && !has_avx512();
+    #[cfg(not(target_arch = "x86_64"))]
+    false
+}
+
 impl Tracer {
     /// [`Tracer::occluded_grouped`], compiled for AVX-512 (and BMI, POPCNT) where the processor has it,
     /// with the [`Wide`] lane tests, else for AVX2 with the [`Avx2`] ones, else portably. Every lane

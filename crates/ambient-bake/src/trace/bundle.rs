@@ -54,6 +54,17 @@ impl Quads {
     pub(super) fn direction(&self, i: usize) -> Vec3A {
         Vec3A::new(self.dir[0][i], self.dir[1][i], self.dir[2][i])
     }
+
+    /// Fills `inv` from `dir`: the reciprocals obvhs's `Ray::new` takes, so that the node tests agree
+    /// with the single-ray path.
+    fn invert(&mut self) {
+        for q in 0..self.len.div_ceil(4) {
+            for c in 0..3 {
+                let inv = safe_inverse4(lanes(&self.dir[c], q)).to_array();
+                self.inv[c][4 * q..4 * q + 4].copy_from_slice(&inv);
+            }
+        }
+    }
 }
 
 /// obvhs's `safe_inverse` on four lanes, bit for bit: `1/x`, or `±1/ε` where `|x| ≤ ε`.
@@ -170,6 +181,9 @@ fn quads_of64(mask: u64) -> u32 {
 pub(super) struct Grouped {
     pub(super) rays: Quads,
     pub(super) perm: [u8; BUNDLE],
+    /// Whether the rays were regrouped ([`Grouped::new`]) or left in the caller's order
+    /// ([`Grouped::in_order`]: `perm` the identity, no cones).
+    pub(super) sorted: bool,
     /// Quad `q`'s cone axis (unit), component `k`: `axis[k][q]`.
     pub(super) axis: [[f32; QUADS]; 3],
     /// Cosine and sine of each quad's cone half-angle `φ`, with margin; a quad whose cone is 90° or
@@ -230,6 +244,7 @@ impl Grouped {
                 inv: [[0.0; BUNDLE]; 3],
             },
             perm: [0; BUNDLE],
+            sorted: true,
             axis: [[0.0; QUADS]; 3],
             cos: [0.0; QUADS],
             sin: [f32::INFINITY; QUADS],
@@ -242,13 +257,7 @@ impl Grouped {
                 g.rays.dir[c][k] = b.dir[c][i];
             }
         }
-        // The same reciprocals obvhs's `Ray::new` takes, so node tests agree with the single-ray path.
-        for q in 0..n.div_ceil(4) {
-            for c in 0..3 {
-                let inv = safe_inverse4(lanes(&g.rays.dir[c], q)).to_array();
-                g.rays.inv[c][4 * q..4 * q + 4].copy_from_slice(&inv);
-            }
-        }
+        g.rays.invert();
         for q in 0..n.div_ceil(4) {
             // The lanes past `n` hold zeros (they add nothing to the sum) and are left out of the minimum.
             let valid = Vec4::new(0.0, 1.0, 2.0, 3.0).cmplt(Vec4::splat((n - 4 * q) as f32));
@@ -265,6 +274,21 @@ impl Grouped {
                 g.sin[q] = (1.0 - cos * cos).max(0.0).sqrt();
             }
         }
+        g
+    }
+
+    /// The bundle's rays in the caller's order (`perm` the identity), with their reciprocals and no
+    /// cones (every quad's cone is the whole sphere): for the walks whose box test has no cones.
+    pub(super) fn in_order(b: &Bundle) -> Self {
+        let mut g = Grouped {
+            rays: Quads { origin: b.origin, normal: b.normal, len: b.len, dir: b.dir, inv: [[0.0; BUNDLE]; 3] },
+            perm: std::array::from_fn(|k| k as u8),
+            sorted: false,
+            axis: [[0.0; QUADS]; 3],
+            cos: [0.0; QUADS],
+            sin: [f32::INFINITY; QUADS],
+        };
+        g.rays.invert();
         g
     }
 
@@ -330,7 +354,9 @@ impl Tracer {
         if n == 0 || (self.wide.is_empty() && self.far.is_empty()) {
             return 0;
         }
-        let grouped = Grouped::new(bundle);
+        // The AVX2 build's box test needs no cones, and the sort costs it more than the triangle
+        // tests' skipped parts save: it takes the rays in their order (docs/performance.md).
+        let grouped = if super::arch::runs_avx2_build() { Grouped::in_order(bundle) } else { Grouped::new(bundle) };
         let all = first_rays(n);
         let far = self
             .far
@@ -341,6 +367,9 @@ impl Tracer {
         } else {
             far | self.occluded_grouped_dispatch(&grouped, tmax, near)
         };
+        if !grouped.sorted {
+            return blocked;
+        }
         let mut out: Mask = 0;
         let mut m = blocked;
         while m != 0 {
