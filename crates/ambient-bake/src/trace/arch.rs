@@ -245,12 +245,10 @@ mod avx {
     #[target_feature(enable = "avx")]
     #[inline]
     pub(super) fn tri_hits(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask {
-        let c = tri.v0 - b.origin;
-        let v1 = c - tri.e1;
-        let v2 = c + tri.e2;
+        let (planes, ng_c) = super::super::lanes::edge_planes(tri, b.origin);
         let splat = |v: Vec3A| v.to_array().map(|x| _mm256_set1_ps(x));
-        let p = [splat(c.cross(v1)), splat(v1.cross(v2)), splat(v2.cross(c))];
-        let (ng, ng_c) = (splat(tri.ng), _mm256_set1_ps(tri.ng.dot(c)));
+        let p = planes.map(splat);
+        let (ng, ng_c) = (splat(tri.ng), _mm256_set1_ps(ng_c));
         let (zero, band) = (_mm256_setzero_ps(), _mm256_set1_ps(-FP_BAND));
         let (tmax, near) = (_mm256_set1_ps(tmax), _mm256_set1_ps(near));
         let mut bytes = [0u8; BUNDLE / 8];

@@ -156,17 +156,25 @@ pub(super) fn slab_mask_all(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Ma
     out & mask
 }
 
+/// The normals of the three planes through `origin` and each edge of `tri` (a direction `d` meets
+/// the triangle's plane inside it when `d` is on the same side of all three), and `N · (v0 − origin)`.
+#[inline(always)]
+pub(super) fn edge_planes(tri: &RtTriangle, origin: Vec3A) -> ([Vec3A; 3], f32) {
+    let c = tri.v0 - origin;
+    // Vertices: v0, v1 = v0 − e1, v2 = v0 + e2.
+    let v1 = c - tri.e1;
+    let v2 = c + tri.e2;
+    ([c.cross(v1), v1.cross(v2), v2.cross(c)], tri.ng.dot(c))
+}
+
 /// Which rays of `mask` `tri` blocks, under the rule of [`Tracer::occluded`], four lanes at a time:
 /// the shared-origin form of the test — the ray's line meets the triangle when `d` lies on the same
 /// side of the three planes through the origin and each edge — then the distance
 /// `t = N·(v0 − o) / N·d` for the range and near-hit rules.
 #[inline(always)]
 pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask {
-    let c = tri.v0 - b.origin;
-    let v1 = c - tri.e1;
-    let v2 = c + tri.e2;
-    let planes = [c.cross(v1), v1.cross(v2), v2.cross(c)];
-    let ng_c = Vec4::splat(tri.ng.dot(c));
+    let (planes, ng_c) = edge_planes(tri, b.origin);
+    let ng_c = Vec4::splat(ng_c);
     let splat3 = |v: Vec3A| (Vec4::splat(v.x), Vec4::splat(v.y), Vec4::splat(v.z));
     let p = planes.map(splat3);
     let ng = splat3(tri.ng);
@@ -195,11 +203,8 @@ pub(super) fn tri_mask(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near:
 /// skipped. Every lane computes what [`tri_mask`]'s `Vec4` lanes do, in the same order.
 #[inline(always)]
 pub(super) fn tri_mask_all(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask {
-    let c = tri.v0 - b.origin;
-    let v1 = c - tri.e1;
-    let v2 = c + tri.e2;
-    let p = [c.cross(v1), v1.cross(v2), v2.cross(c)];
-    let (ng, ng_c) = (tri.ng, tri.ng.dot(c));
+    let (p, ng_c) = edge_planes(tri, b.origin);
+    let ng = tri.ng;
     let mut out: Mask = 0;
     for part in 0..BUNDLE / 16 {
         if (mask >> (16 * part)) as u16 == 0 {
