@@ -1,6 +1,7 @@
 //! The bundle walk ([`Tracer::occluded_bundle`]): up to 128 rays that share an origin traverse the
-//! BVH together, regrouped into direction-coherent quads with bounding cones, and hand subtrees that
-//! few rays reach to the single-ray walk.
+//! BVH together — regrouped into direction-coherent quads with bounding cones for the builds whose
+//! box test uses them, in their own order for the AVX2 build — and hand subtrees that few rays
+//! reach to the single-ray walk.
 
 use glam::{Vec3, Vec3A, Vec4};
 use obvhs::rt_triangle::RtTriangle;

@@ -18,8 +18,9 @@
 //!   subtrees that fewer than 24 rays reach are finished one ray at a time ([`Tracer::occluded_wide`]).
 //!   Child boxes are shrunk to the boxes of their geometry (inside obvhs's quantised ones), and the
 //!   bundle walk is also compiled for AVX-512 and for AVX2, with wide forms of its lane tests
-//!   (`lanes`), chosen at run time. Both walks prefetch the nodes they will visit and the triangles
-//!   they will test.
+//!   (`lanes`; AVX2's in intrinsics, `arch`) that test a box against all the bundle's rays without
+//!   cones, chosen at run time; the AVX2 build leaves the rays in their order. Both walks prefetch
+//!   the nodes they will visit and the triangles they will test.
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
 //! misses of a 2 MiB L2; the portable build only, since valgrind hides AVX-512) on a sample of the
