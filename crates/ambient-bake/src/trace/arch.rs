@@ -183,7 +183,6 @@ impl Lanes for Avx2 {
 /// `if a < b { a } else { b }` and `_mm256_max_ps(a, b)` `if a > b { a } else { b }`, as there; the
 /// ordered comparisons are false for NaN, as Rust's `<=` and `>=` are, and `!=` is the unordered one.
 #[cfg(target_arch = "x86_64")]
-#[allow(unsafe_code)]
 mod avx {
     use core::arch::x86_64::*;
 
@@ -192,6 +191,7 @@ mod avx {
     /// Eight lanes of `a` from `i`: the slice has them or this panics.
     #[target_feature(enable = "avx")]
     #[inline]
+    #[allow(unsafe_code)]
     fn load(a: &[f32], i: usize) -> __m256 {
         let s = &a[i..i + 8];
         // SAFETY: `s` holds eight `f32`s, and the load is the unaligned one.
