@@ -13,11 +13,12 @@ use obvhs::rt_triangle::RtTriangle;
 
 use super::Tracer;
 use super::build::WideNode;
-use super::bundle::{Grouped, Mask};
+use super::bundle::{Bundle, Mask};
 use super::lanes::Portable;
 #[cfg(target_arch = "x86_64")]
 use super::{
     FP_BAND, OBVHS_NODE_EPSILON,
+    bundle::Grouped,
     bundle::{BUNDLE, Quads},
     lanes::{Lanes, Wide},
 };
@@ -84,34 +85,34 @@ pub(super) fn has_avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && has_bit_ops()
 }
 
-/// Whether [`Tracer::occluded_grouped_dispatch`] runs the AVX2 build (the processor has AVX2 and
-/// not AVX-512), whose box test has no cones.
-pub(super) fn runs_avx2_build() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    return has_avx2() && !has_avx512();
-    #[cfg(not(target_arch = "x86_64"))]
-    false
-}
-
 impl Tracer {
-    /// [`Tracer::occluded_grouped`], compiled for AVX-512 (and BMI, POPCNT) where the processor has it,
-    /// with the [`Wide`] lane tests, else for AVX2 with the [`Avx2`] ones, else portably. Every lane
-    /// computes what the portable form computes, so the answers are the same (tested bit for bit).
-    /// docs/performance.md gives the paired gains.
-    pub(super) fn occluded_grouped_dispatch(&self, g: &Grouped, tmax: f32, near: f32) -> Mask {
+    /// [`Tracer::occluded_bundle_with`] with the walk compiled for AVX-512 (and BMI, POPCNT) where
+    /// the processor has it, with the [`Wide`] lane tests, else for AVX2 with the [`Avx2`] ones,
+    /// else portably; the rays grouped as each form asks. Every lane computes what the portable form
+    /// computes, so the answers are the same (tested bit for bit). docs/performance.md gives the
+    /// paired gains.
+    pub(super) fn occluded_bundle_dispatch(&self, b: &Bundle, tmax: f32, near: f32) -> Mask {
         #[cfg(target_arch = "x86_64")]
         if has_avx512() {
-            #[allow(unsafe_code)]
-            // SAFETY: the processor has every feature the function is compiled for (checked just above).
-            return unsafe { self.occluded_grouped_avx512(g, tmax, near) };
+            return self.occluded_bundle_by(Wide::GROUPED, b, tmax, near, |g| {
+                #[allow(unsafe_code)]
+                // SAFETY: the processor has every feature the function is compiled for (checked just above).
+                unsafe {
+                    self.occluded_grouped_avx512(g, tmax, near)
+                }
+            });
         }
         #[cfg(target_arch = "x86_64")]
         if has_avx2() {
-            #[allow(unsafe_code)]
-            // SAFETY: the processor has every feature the function is compiled for (checked just above).
-            return unsafe { self.occluded_grouped_avx2(g, tmax, near) };
+            return self.occluded_bundle_by(Avx2::GROUPED, b, tmax, near, |g| {
+                #[allow(unsafe_code)]
+                // SAFETY: the processor has every feature the function is compiled for (checked just above).
+                unsafe {
+                    self.occluded_grouped_avx2(g, tmax, near)
+                }
+            });
         }
-        self.occluded_grouped(Portable, g, tmax, near)
+        self.occluded_bundle_with(Portable, b, tmax, near)
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -149,6 +150,10 @@ impl Avx2 {
 
 #[cfg(target_arch = "x86_64")]
 impl Lanes for Avx2 {
+    // Its box test has no cones, and regrouping cost more than the triangle tests' skipped parts
+    // save (docs/performance.md, the AVX2 build takes the rays in their order).
+    const GROUPED: bool = false;
+
     #[inline(always)]
     fn node_hits(self, node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32 {
         #[allow(unsafe_code)]

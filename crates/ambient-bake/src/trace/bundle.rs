@@ -182,9 +182,6 @@ fn quads_of64(mask: u64) -> u32 {
 pub(super) struct Grouped {
     pub(super) rays: Quads,
     pub(super) perm: [u8; BUNDLE],
-    /// Whether the rays were regrouped ([`Grouped::new`]) or left in the caller's order
-    /// ([`Grouped::in_order`]: `perm` the identity, no cones).
-    pub(super) sorted: bool,
     /// Quad `q`'s cone axis (unit), component `k`: `axis[k][q]`.
     pub(super) axis: [[f32; QUADS]; 3],
     /// Cosine and sine of each quad's cone half-angle `φ`, with margin; a quad whose cone is 90° or
@@ -245,7 +242,6 @@ impl Grouped {
                 inv: [[0.0; BUNDLE]; 3],
             },
             perm: [0; BUNDLE],
-            sorted: true,
             axis: [[0.0; QUADS]; 3],
             cos: [0.0; QUADS],
             sin: [f32::INFINITY; QUADS],
@@ -284,7 +280,6 @@ impl Grouped {
         let mut g = Grouped {
             rays: Quads { origin: b.origin, normal: b.normal, len: b.len, dir: b.dir, inv: [[0.0; BUNDLE]; 3] },
             perm: std::array::from_fn(|k| k as u8),
-            sorted: false,
             axis: [[0.0; QUADS]; 3],
             cos: [0.0; QUADS],
             sin: [f32::INFINITY; QUADS],
@@ -351,24 +346,37 @@ impl Tracer {
     /// child box against the quads of rays whose cones reach it, with the origin's offset computed
     /// once, and hands subtrees that only a few rays reach to the single-ray traversal.
     pub fn occluded_bundle(&self, bundle: &Bundle, tmax: f32, near: f32) -> Mask {
-        let n = bundle.len;
-        if n == 0 || (self.wide.is_empty() && self.far.is_empty()) {
+        if bundle.len == 0 || (self.wide.is_empty() && self.far.is_empty()) {
             return 0;
         }
-        // The AVX2 build's box test needs no cones, and the sort costs it more than the triangle
-        // tests' skipped parts save: it takes the rays in their order (docs/performance.md).
-        let grouped = if super::arch::runs_avx2_build() { Grouped::in_order(bundle) } else { Grouped::new(bundle) };
-        let all = first_rays(n);
-        let far = self
-            .far
-            .iter()
-            .fold(0 as Mask, |m, (_, _, t)| m | Portable.tri_hits(t, &grouped.rays, all & !m, tmax, near));
-        let blocked = if self.wide.is_empty() || far == all {
-            far
-        } else {
-            far | self.occluded_grouped_dispatch(&grouped, tmax, near)
-        };
-        if !grouped.sorted {
+        self.occluded_bundle_dispatch(bundle, tmax, near)
+    }
+
+    /// [`Tracer::occluded_bundle`] with the lane tests of `simd`, its rays grouped as that form
+    /// asks ([`Lanes::GROUPED`]).
+    #[inline(always)]
+    pub(super) fn occluded_bundle_with<L: Lanes>(&self, simd: L, bundle: &Bundle, tmax: f32, near: f32) -> Mask {
+        self.occluded_bundle_by(L::GROUPED, bundle, tmax, near, |g| self.occluded_grouped(simd, g, tmax, near))
+    }
+
+    /// [`Tracer::occluded_bundle`] with `walk` for the BVH walk of the rays, regrouped by direction
+    /// (`grouped`) or in their order: the far triangles, then the walk, then the answer in the
+    /// caller's order. The builds' dispatch calls this with a walk compiled for their features.
+    #[inline(always)]
+    pub(super) fn occluded_bundle_by(
+        &self,
+        grouped: bool,
+        bundle: &Bundle,
+        tmax: f32,
+        near: f32,
+        walk: impl FnOnce(&Grouped) -> Mask,
+    ) -> Mask {
+        let rays = if grouped { Grouped::new(bundle) } else { Grouped::in_order(bundle) };
+        let all = first_rays(bundle.len);
+        let far =
+            self.far.iter().fold(0 as Mask, |m, (_, _, t)| m | Portable.tri_hits(t, &rays.rays, all & !m, tmax, near));
+        let blocked = if self.wide.is_empty() || far == all { far } else { far | walk(&rays) };
+        if !grouped {
             return blocked;
         }
         let mut out: Mask = 0;
@@ -376,7 +384,7 @@ impl Tracer {
         while m != 0 {
             let k = m.trailing_zeros() as usize;
             m &= m - 1;
-            out |= (1 as Mask) << grouped.perm[k];
+            out |= (1 as Mask) << rays.perm[k];
         }
         out
     }

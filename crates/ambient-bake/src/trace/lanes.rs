@@ -17,6 +17,9 @@ use super::{FP_BAND, OBVHS_NODE_EPSILON};
 /// One form of the walks' lane tests (the module doc). Implemented by zero-sized types, passed by
 /// value: the walks are generic over them and compiled once per form.
 pub(super) trait Lanes: Copy {
+    /// Whether the bundle walk regroups the rays by direction, with the quads' cones
+    /// ([`Grouped::new`]), or takes them in their order ([`Grouped::in_order`]).
+    const GROUPED: bool;
     /// The single-ray node test: bit `c` when the ray (reciprocal direction `inv`, `oi` = origin ×
     /// `inv`) meets child `c`'s box at some `t ∈ [0, tmax]` (the boxes are padded: no entry clamp).
     fn node_hits(self, node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32;
@@ -33,6 +36,8 @@ pub(super) trait Lanes: Copy {
 pub(super) struct Portable;
 
 impl Lanes for Portable {
+    const GROUPED: bool = true;
+
     #[inline(always)]
     fn node_hits(self, node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32 {
         let (ix, iy, iz) = (Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z));
@@ -70,6 +75,9 @@ impl Lanes for Portable {
 pub(super) struct Wide;
 
 impl Lanes for Wide {
+    // Measured with the grouping; not measured without (no AVX-512 machine since that change).
+    const GROUPED: bool = true;
+
     #[inline(always)]
     fn node_hits(self, node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32 {
         node_hits8(node, inv, oi, tmax)

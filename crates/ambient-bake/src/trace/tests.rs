@@ -157,23 +157,23 @@ fn bundles_agree_with_single_rays_on_a_mesh() {
         }
         let near = 2.0 * offset;
         let got = tr.occluded_bundle(&bundle, f32::INFINITY, near);
-        // The portable walk against its wide forms, both compiled portably here (so the wide
-        // forms are checked on any processor), and against the build the processor chose above;
-        // with the rays regrouped and in their order (bit `k` of a walk's answer is ray `perm[k]`).
-        let grouped = Grouped::new(&bundle);
-        let portable = tr.occluded_grouped(Portable, &grouped, f32::INFINITY, near);
-        assert_eq!(tr.occluded_grouped(Wide, &grouped, f32::INFINITY, near), portable, "bundle {k}: wide forms");
-        assert_eq!(tr.occluded_grouped_dispatch(&grouped, f32::INFINITY, near), portable, "bundle {k}: builds");
-        let in_order = Grouped::in_order(&bundle);
-        let unsorted = tr.occluded_grouped(Portable, &in_order, f32::INFINITY, near);
-        let regrouped = (0..count).fold(0 as Mask, |m, j| m | (portable >> j & 1) << grouped.perm[j]);
-        assert_eq!(unsorted, regrouped, "bundle {k}: in order");
-        assert_eq!(tr.occluded_grouped(Wide, &in_order, f32::INFINITY, near), unsorted, "bundle {k}: in order, wide");
-        assert_eq!(
-            tr.occluded_grouped_dispatch(&in_order, f32::INFINITY, near),
-            unsorted,
-            "bundle {k}: in order, builds"
-        );
+        // Every form of the lane tests (the wide ones compiled portably here, so they are checked
+        // on any processor), each on the rays regrouped and in their order, answers as the build
+        // the processor chose (`got`), which answers as the single-ray query below.
+        fn check<L: Lanes>(tr: &Tracer, simd: L, b: &Bundle, near: f32, got: Mask, what: &str) {
+            assert_eq!(tr.occluded_bundle_with(simd, b, f32::INFINITY, near), got, "{what}");
+            let (grouped, in_order) = (Grouped::new(b), Grouped::in_order(b));
+            let regrouped = tr.occluded_grouped(simd, &grouped, f32::INFINITY, near);
+            let back = (0..b.len()).fold(0 as Mask, |m, j| m | (regrouped >> j & 1) << grouped.perm[j]);
+            assert_eq!(back, got, "{what}, regrouped");
+            assert_eq!(tr.occluded_grouped(simd, &in_order, f32::INFINITY, near), got, "{what}, in order");
+        }
+        check(&tr, Portable, &bundle, near, got, &format!("bundle {k}: portable"));
+        check(&tr, Wide, &bundle, near, got, &format!("bundle {k}: wide"));
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx2) = super::arch::Avx2::detect() {
+            check(&tr, avx2, &bundle, near, got, &format!("bundle {k}: AVX2"));
+        }
         for (j, d) in dirs.iter().enumerate() {
             let want = tr.occluded(o, *d, f32::INFINITY, near);
             assert_eq!(got >> j & 1 == 1, want, "bundle {k} ray {j} of {count}, o {o} d {d}");
