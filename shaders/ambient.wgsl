@@ -166,6 +166,15 @@ fn vs_main(v: VertexIn) -> VertexOut {
         out.bent_ca = vec4<f32>(reflect(-v.bent, v.normal), acos(clamp(v.visibility.z, 0.0, 1.0)));
         out.world_vu.w = v.visibility.y;
     }
+    if MODEL == MODEL_PHONG_LAGARDE {
+        // Lagarde's factor (N·V + V_c)^k − 1 + V_c at the vertex's own N·V, interpolated in V_u's
+        // place, which the model does not read: per fragment its power and the exponent's exp2
+        // cost 0.04–0.06 of the lit baseline's frame, per vertex nothing measurable, and the
+        // images' error against the ground truth is the same to four digits (docs/performance.md,
+        // Lagarde's factor per vertex). The factor is a heuristic of N·V and V_c, both smooth over
+        // a triangle, with an exponent k = 2^(−16r−1) ≤ ½ that flattens its dependence on N·V.
+        out.world_vu.w = lagarde_specular_occlusion(dot(normalize(v.normal), normalize(globals.eye - v.position)), v.visibility.y, phong_roughness(globals.n));
+    }
     if MODEL == MODEL_LAMBERT_CONE {
         // lambert-cone's illuminance E depends only on the vertex's own normal and cone: evaluated
         // here and interpolated in V_c's place, which the model does not read, so that its fragments
@@ -275,6 +284,9 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
     }
     if MODEL == MODEL_LAMBERT_CONE {
         cone_s = f.normal_vc.w;
+    }
+    if MODEL == MODEL_PHONG_LAGARDE {
+        cone_s = f.world_vu.w;
     }
     if MODEL == MODEL_CAPS_MIX {
         s.v_u = f.cap2.w;

@@ -81,9 +81,9 @@ fn lagarde_specular_occlusion(n_dot_v: f32, ao: f32, roughness: f32) -> f32 {
     return clamp(pow(base, exp2(-16.0 * roughness - 1.0)) - 1.0 + ao, 0.0, 1.0);
 }
 
-// Phong with η scaled by Lagarde's specular occlusion, ao = V_c: the industry heuristic.
-fn model_phong_lagarde(s: Surface, m: Material, eta: f32) -> vec3<f32> {
-    let so = lagarde_specular_occlusion(s.n_dot_v, s.v_c, phong_roughness(m.n));
+// Phong with η scaled by Lagarde's specular occlusion `so` of ao = V_c: the industry heuristic
+// (the renderer evaluates so per vertex, ambient.wgsl).
+fn model_phong_lagarde(s: Surface, m: Material, eta: f32, so: f32) -> vec3<f32> {
     return model_lambert(s, m) + vec3<f32>(m.k_s * 2.0 * PI * m.i_a * eta * so);
 }
 
@@ -93,8 +93,8 @@ fn view_angle(n_dot_v: f32) -> f32 {
 }
 
 // Every model and debug view; `eta` is η(θ, n) and `cone_s` is the specular term over the cone
-// (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this fragment, or lambert-cone's
-// illuminance E.
+// (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this fragment, lambert-cone's
+// illuminance E, or phong-lagarde's specular occlusion.
 fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32> {
     switch model {
         case MODEL_TRADITIONAL: { return model_traditional(s, m); }
@@ -102,7 +102,7 @@ fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32
         case MODEL_PHONG: { return model_phong(s, m, eta); }
         case MODEL_PHONG_CONE: { return model_phong_cone(s, m, cone_s); }
         case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m, cone_s); }
-        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta); }
+        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta, cone_s); }
         case MODEL_PHONG_CAPS: { return model_phong_cone(s, m, cone_s); }
         case MODEL_V_U: { return vec3<f32>(s.v_u); }
         case MODEL_V_C: { return vec3<f32>(s.v_c); }

@@ -85,7 +85,8 @@ pub fn fragment_reads(c: &FragmentConfig) -> u8 {
         // V_u in world_vu.w; V_c (lambert-cone: its illuminance E) in normal_vc.w.
         Model::Traditional | Model::VU => WORLD,
         Model::Lambert | Model::LambertCone | Model::VC => NORMAL,
-        // N·V, V_c, and η from the horizon expansion or from the table at N·V.
+        // N·V, V_c, and η from the horizon expansion or from the table at N·V; phong-lagarde's
+        // factor from the vertex stage in world_vu.w.
         Model::Phong | Model::PhongLagarde | Model::Eta => view_and_normal | if c.eta_from_fit { HORIZON } else { 0 },
         // The view, the mirrored cone (bent_ca) and V_c (world_vu.w): vs_main mirrors the cone.
         Model::PhongCone => WORLD | BENT,
