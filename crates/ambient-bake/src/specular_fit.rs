@@ -292,15 +292,30 @@ impl Rays {
     /// Every `stride`-th of `free`, each weight scaled by `stride` (each ray then stands for
     /// `stride` of them).
     fn of(free: &[(Vec3, f32)], stride: usize) -> Self {
+        let stride = stride.max(1);
         let len = free.len().div_ceil(stride);
+        let padded = len.div_ceil(4) * 4;
         let scale = stride as f32;
-        let column = |f: fn(&(Vec3, f32)) -> f32| {
-            let mut v: Vec<f32> = free.iter().step_by(stride).map(f).collect();
-            v.resize(len.div_ceil(4) * 4, 0.0);
-            v
+        // One pass over the rays into the four columns (four passes of an iterator adapter each
+        // took 4 % of a bake's samples on a 235k-triangle scan).
+        let mut rays = Rays {
+            len,
+            x: Vec::with_capacity(padded),
+            y: Vec::with_capacity(padded),
+            z: Vec::with_capacity(padded),
+            c: Vec::with_capacity(padded),
         };
-        let c = column(|f| f.1).into_iter().map(|c| c * scale).collect();
-        Rays { len, x: column(|f| f.0.x), y: column(|f| f.0.y), z: column(|f| f.0.z), c }
+        for i in (0..free.len()).step_by(stride) {
+            let (w, c) = free[i];
+            rays.x.push(w.x);
+            rays.y.push(w.y);
+            rays.z.push(w.z);
+            rays.c.push(c * scale);
+        }
+        for column in [&mut rays.x, &mut rays.y, &mut rays.z, &mut rays.c] {
+            column.resize(padded, 0.0);
+        }
+        rays
     }
 
     fn at(&self, i: usize) -> Vec3 {
