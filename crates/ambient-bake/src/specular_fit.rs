@@ -296,24 +296,13 @@ impl Rays {
         let len = free.len().div_ceil(stride);
         let padded = len.div_ceil(4) * 4;
         let scale = stride as f32;
-        // One pass over the rays into the four columns (four passes of an iterator adapter each
-        // took 4 % of a bake's samples on a 235k-triangle scan).
-        let mut rays = Rays {
-            len,
-            x: Vec::with_capacity(padded),
-            y: Vec::with_capacity(padded),
-            z: Vec::with_capacity(padded),
-            c: Vec::with_capacity(padded),
-        };
-        for i in (0..free.len()).step_by(stride) {
-            let (w, c) = free[i];
-            rays.x.push(w.x);
-            rays.y.push(w.y);
-            rays.z.push(w.z);
-            rays.c.push(c * scale);
-        }
-        for column in [&mut rays.x, &mut rays.y, &mut rays.z, &mut rays.c] {
-            column.resize(padded, 0.0);
+        // One pass over the rays into the four zeroed columns (four passes of an iterator adapter
+        // each took 4 % of a bake's samples on a 235k-triangle scan).
+        let mut rays =
+            Rays { len, x: vec![0.0; padded], y: vec![0.0; padded], z: vec![0.0; padded], c: vec![0.0; padded] };
+        let columns = rays.x.iter_mut().zip(&mut rays.y).zip(&mut rays.z).zip(&mut rays.c);
+        for ((((x, y), z), c), &(w, weight)) in columns.zip(free.chunks(stride).map(|chunk| &chunk[0])) {
+            (*x, *y, *z, *c) = (w.x, w.y, w.z, weight * scale);
         }
         rays
     }
