@@ -112,10 +112,8 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
         // one pass: each quad's powers are raised from one fitted exponent to the next by squaring,
         // and the sums stay in registers.
         let (mut low, mut high) = (Vec4::ZERO, Vec4::ZERO);
-        for q in 0..rays.x.len() / 4 {
-            let lane = |v: &[f32]| Vec4::from_slice(&v[4 * q..4 * q + 4]);
-            let mut p = (lane(&rays.x) * rx + lane(&rays.y) * ry + lane(&rays.z) * rz).max(Vec4::ZERO);
-            let c = lane(&rays.c);
+        for (((x, y), z), c) in quads(&rays.x).zip(quads(&rays.y)).zip(quads(&rays.z)).zip(quads(&rays.c)) {
+            let mut p = (x * rx + y * ry + z * rz).max(Vec4::ZERO);
             for _ in 0..SQUARINGS[0] {
                 p *= p;
             }
@@ -132,6 +130,11 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
         }
     }
     Targets { values }
+}
+
+/// A column's lanes four at a time.
+fn quads(v: &[f32]) -> impl Iterator<Item = Vec4> + '_ {
+    v.chunks_exact(4).map(Vec4::from_slice)
 }
 
 /// The two caps' lobe fractions at every fit direction and exponent, in the order of [`Targets`].
@@ -332,9 +335,7 @@ impl Rays {
         let (a, b) = (splat(centres[0]), splat(centres[1]));
         // Per cluster: Σ c x, Σ c y, Σ c z, Σ c.
         let (mut s0, mut s1) = ([Vec4::ZERO; 4], [Vec4::ZERO; 4]);
-        for q in 0..self.x.len() / 4 {
-            let lane = |v: &[f32]| Vec4::from_slice(&v[4 * q..4 * q + 4]);
-            let (x, y, z, c) = (lane(&self.x), lane(&self.y), lane(&self.z), lane(&self.c));
+        for (((x, y), z), c) in quads(&self.x).zip(quads(&self.y)).zip(quads(&self.z)).zip(quads(&self.c)) {
             let second = (x * b.0 + y * b.1 + z * b.2).cmpgt(x * a.0 + y * a.1 + z * a.2);
             let c1 = Vec4::select(second, c, Vec4::ZERO);
             let c0 = c - c1;
