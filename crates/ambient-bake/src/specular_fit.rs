@@ -104,7 +104,7 @@ fn targets(free: &[(Vec3, f32)]) -> Targets {
     let tables = tables();
     // At most TARGET_RAYS of the rays, evenly strided (each standing for `stride` of them): the
     // targets of a 1-parameter fit need no more, and the cost is rays × directions.
-    let rays = Rays::of(free, free.len().div_ceil(TARGET_RAYS).max(1));
+    let rays = Rays::of(free, free.len().div_ceil(TARGET_RAYS));
     let mut values = Vec::with_capacity(directions().len() * FIT_EXPONENTS.len());
     for &r in directions() {
         let (rx, ry, rz) = (Vec4::splat(r.x), Vec4::splat(r.y), Vec4::splat(r.z));
@@ -292,15 +292,15 @@ struct Rays {
 }
 
 impl Rays {
-    /// Every `stride`-th of `free`, each weight scaled by `stride` (each ray then stands for
-    /// `stride` of them).
+    /// Every `stride`-th of `free` (`stride` at least 1), each weight scaled by `stride` (each ray
+    /// then stands for `stride` of them).
     fn of(free: &[(Vec3, f32)], stride: usize) -> Self {
         let stride = stride.max(1);
         let len = free.len().div_ceil(stride);
         let padded = len.div_ceil(4) * 4;
         let scale = stride as f32;
-        // One pass over the rays into the four zeroed columns (four passes of an iterator adapter
-        // each took 4 % of a bake's samples on a 235k-triangle scan).
+        // One pass over the rays into the four zeroed columns (four passes of an iterator adapter,
+        // one per column, took 4 % of a bake's samples on a 235k-triangle scan).
         let mut rays =
             Rays { len, x: vec![0.0; padded], y: vec![0.0; padded], z: vec![0.0; padded], c: vec![0.0; padded] };
         let columns = rays.x.iter_mut().zip(&mut rays.y).zip(&mut rays.z).zip(&mut rays.c);

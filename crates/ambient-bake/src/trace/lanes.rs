@@ -94,13 +94,23 @@ impl Lanes for Wide {
     }
 }
 
+/// SSE's `min`: the second operand unless the first is strictly smaller (so NaN and ties as there).
+#[inline(always)]
+fn mn(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
+/// SSE's `max`: the second operand unless the first is strictly larger.
+#[inline(always)]
+fn mx(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
 /// The single-ray node test of [`Tracer::occluded_wide_from`] on all eight children as plain lanes,
 /// for the AVX-512 build, where the compiler makes it one 8-wide test; every lane computes exactly
 /// what [`Portable`]'s two `Vec4` halves do.
 #[inline(always)]
 pub(super) fn node_hits8(node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32 {
-    let mn = |a: f32, b: f32| if a < b { a } else { b };
-    let mx = |a: f32, b: f32| if a > b { a } else { b };
     let mut hits = 0u32;
     for c in 0..8 {
         let slab = |k: usize| (node.lo[k][c] * inv[k] - oi[k], node.hi[k][c] * inv[k] - oi[k]);
@@ -142,12 +152,10 @@ pub(super) fn slab_mask(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask, 
     out & mask
 }
 
-/// [`slab_mask`] on all the bundle's lanes without the quads' cones ([`Wide`]); `min`/`max` are
-/// SSE's, as in [`node_hits8`], so every lane computes what `slab_mask` does.
+/// [`slab_mask`] on all the bundle's lanes without the quads' cones ([`Wide`]); with SSE's
+/// `min`/`max` ([`mn`], [`mx`]) every lane computes what `slab_mask` does.
 #[inline(always)]
 pub(super) fn slab_mask_all(b: &Quads, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask) -> Mask {
-    let mn = |a: f32, b: f32| if a < b { a } else { b };
-    let mx = |a: f32, b: f32| if a > b { a } else { b };
     let mut out: Mask = 0;
     for part in 0..BUNDLE / 16 {
         let mut bits = 0u16;
