@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The bake against Embree 4 on the same meshes, alternated round by round so that the shared
-# machine's slow spells fall on both (docs/performance.md, "Big scenes"): per round, each binary's
+# machine's slow spells fall on both (docs/performance.md, "The bake"): per round, each binary's
 # `ambient bake MESH --no-cache --refine off --stats` (256 rays, 2 threads: its Mrays/s), then
 # scripts/embree_rays.py on the mesh's cosine rays in the file's vertex order, on the bake's own mix,
 # and on the cosine rays in the bake's own vertex order (a Morton curve; two timed passes each, their

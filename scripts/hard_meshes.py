@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Hard cases for the bake against Embree that are not the dragon (docs/performance.md, "The fit's
-ray columns"): writes into OUT (default target/hard)
+"""Hard cases for the bake against Embree that are not the dragon (docs/performance.md, "The bake";
+docs/notebook/big-scenes.md#the-fits-ray-columns): writes into OUT (default target/hard)
   bunny-rough.glb  tests/data/bunny.glb subdivided three times (235k triangles) and displaced along
                    its normals by three octaves of sine noise: a rough scan;
   terrain.glb      a 320 x 320 height field with ridges (204k triangles): wide, mostly open;

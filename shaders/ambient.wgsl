@@ -23,7 +23,8 @@ override VERTEX_COLOR: bool = true;
 override TEXTURED: bool = true;
 // Where the texture coordinate travels to the fragment stage: 0 its own location; 1, 2, 3 the xy
 // of the world, normal or bent-normal location, for a model that does not read that one — on
-// llvmpipe every location a fragment shader reads costs per-triangle setup (docs/performance.md).
+// llvmpipe every location a fragment shader reads costs per-triangle setup
+// (docs/notebook/renderer.md#only-the-locations-a-model-reads).
 override UV_SLOT: u32 = 0u;
 
 // η of phong, phong-lagarde and the eta view from the horizon fit's per-vertex expansion (as
@@ -32,8 +33,8 @@ override UV_SLOT: u32 = 0u;
 override ETA_FROM_FIT: bool = true;
 
 // The tables' shapes (EtaLutSpec, ConeLutSpec), fixed for the renderer's life and set as pipeline
-// constants: on llvmpipe every uniform a fragment reads is a load per fragment, at a measurable
-// cost (docs/performance.md), and constants also fold the mapping switches away.
+// constants: on llvmpipe every uniform a fragment reads is a load per fragment, with a bounds check
+// (docs/notebook/renderer.md#fewer-loads-per-fragment), and constants also fold the mapping switches away.
 override ETA_LUT_WIDTH: f32 = 2.0;
 override ETA_LUT_HEIGHT: f32 = 2.0;
 override ETA_LUT_N_MIN: f32 = 0.0;
@@ -111,8 +112,7 @@ struct VertexIn {
 
 // The varyings packed four to a location (world + V_u, normal + V_c, bent + cos α): on llvmpipe the
 // cost over the flat shader is mostly per-triangle setup, which grows with the locations a fragment
-// shader reads; packed, traditional went from 1.35× to 1.23× the flat frame time and phong from 1.55×
-// to 1.44× (medians of 5 alternating runs, docs/performance.md).
+// shader reads (docs/notebook/renderer.md#packing).
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) world_vu: vec4<f32>,
@@ -160,26 +160,26 @@ fn vs_main(v: VertexIn) -> VertexOut {
     if MODEL == MODEL_PHONG_CONE {
         // phong-cone reads neither V_u nor, with its cone mirrored here, the normal: the mirrored
         // axis and the aperture as an angle take the bent normal's location, V_c takes V_u's, and
-        // its fragments read two locations, as the lit baseline's do (docs/performance.md, only the
-        // locations a model reads). The mirror image of the interpolated axis and the interpolated
-        // mirror images differ only where the normal turns within a triangle, as for phong-caps.
+        // its fragments read two locations, as the lit baseline's do
+        // (docs/notebook/renderer.md#only-the-locations-a-model-reads). The mirror image of the
+        // interpolated axis and the interpolated mirror images differ only where the normal turns
+        // within a triangle, as for phong-caps.
         out.bent_ca = vec4<f32>(reflect(-v.bent, v.normal), acos(clamp(v.visibility.z, 0.0, 1.0)));
         out.world_vu.w = v.visibility.y;
     }
     if MODEL == MODEL_PHONG_LAGARDE {
         // Lagarde's factor (N·V + V_c)^k − 1 + V_c at the vertex's own N·V, interpolated in V_u's
-        // place, which the model does not read: per fragment its power and the exponent's exp2
-        // cost 0.04–0.06 of the lit baseline's frame, per vertex nothing measurable, and the
-        // images' error against the ground truth is the same to four digits (docs/performance.md,
-        // Lagarde's factor per vertex). The factor is a heuristic of N·V and V_c, both smooth over
+        // place, which the model does not read: its fragments then compute no power, and the
+        // images' error against the ground truth is unchanged
+        // (docs/notebook/renderer.md#lagardes-factor-per-vertex). The factor is a heuristic of N·V and V_c, both smooth over
         // a triangle, with an exponent k = 2^(−16r−1) ≤ ½ that flattens its dependence on N·V.
         out.world_vu.w = lagarde_specular_occlusion(dot(normalize(v.normal), normalize(globals.eye - v.position)), v.visibility.y, phong_roughness(globals.n));
     }
     if MODEL == MODEL_LAMBERT_CONE {
         // lambert-cone's illuminance E depends only on the vertex's own normal and cone: evaluated
         // here and interpolated in V_c's place, which the model does not read, so that its fragments
-        // read one value, as lambert's do (per fragment, its acos and atan2 cost 1.13× the lit
-        // baseline, per vertex 1.03×: docs/performance.md, lambert-cone per vertex). E of the
+        // read one value, as lambert's do, instead of an acos, an atan2 and two square roots
+        // (docs/notebook/renderer.md#lambert-cone-per-vertex). E of the
         // interpolated inputs and the interpolated E differ at second order where the normal or the
         // cone turns within a triangle. The bake's bent normal is a unit vector (the normal where
         // no ray is unblocked).
@@ -188,7 +188,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     if MODEL == MODEL_PHONG_CAPS || (ETA_FROM_FIT && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_ETA)) {
         // (n+1)η per vertex, interpolated as an expansion and evaluated per fragment at the
         // fragment's own N·V (horizon_eta): read per fragment, the fit's 13 coefficients are
-        // uniform loads, and on llvmpipe those cost more than a texture fetch (docs/performance.md).
+        // uniform loads, each with a bounds check on llvmpipe
+        // (docs/notebook/renderer.md#the-horizon-term-per-vertex).
         let inv_x = globals.horizon[3].x;
         out.horizon = vec4<f32>(horizon_expansion(horizon_t(dot(v.normal, normalize(globals.eye - v.position)), inv_x)), inv_x);
     }
@@ -245,7 +246,8 @@ fn base_color(f: VertexOut) -> vec4<f32> {
 // pipeline (crates/ambient-render/src/varyings.rs): it declares only the locations this pipeline's
 // model reads and hands the others on as zeros. lavapipe interpolates every location a fragment
 // shader mentions, even in code the pipeline constants make dead, and that per-triangle setup was
-// most of what the models cost over the lit baseline (docs/performance.md).
+// most of what the models cost over the lit baseline
+// (docs/notebook/renderer.md#only-the-locations-a-model-reads).
 fn shade_fragment(f: VertexOut) -> vec4<f32> {
     let normal = normalize(f.normal_vc.xyz);
     let view = normalize(globals.eye - f.world_vu.xyz);

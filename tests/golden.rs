@@ -79,10 +79,11 @@ fn every_model_and_debug_view_matches_its_reference() {
     let golden = common::root().join("tests/golden");
     let failed_dir = common::root().join("target/golden");
     let mut failures = Vec::new();
-    // Every model and view with levels of detail (the default), and one without them.
+    // Every model and view with levels of detail (the viewer's default, asked for), and one at the
+    // headless default, every triangle.
     let mut cases: Vec<(String, Vec<&str>)> =
-        Model::ALL.iter().map(|m| (m.name().to_owned(), vec!["--model", m.name()])).collect();
-    cases.push(("phong-lod-off".into(), vec!["--model", "phong", "--lod", "off"]));
+        Model::ALL.iter().map(|m| (m.name().to_owned(), vec!["--model", m.name(), "--lod", "auto"])).collect();
+    cases.push(("phong-lod-off".into(), vec!["--model", "phong"]));
     for (name, args) in &cases {
         let out = work.path().join(format!("{name}.png"));
         render(cache.path(), &out, args);
@@ -131,11 +132,12 @@ fn tolerance_rejects_a_five_percent_change() {
     let work = tempfile::tempdir().unwrap();
     let kd = ambient_core::models::Material::default().k_d;
     let brighter = work.path().join("brighter.png");
-    render(cache.path(), &brighter, &["--model", "lambert", "--kd", &(kd * 1.05).to_string()]);
+    // The reference is drawn with levels of detail (`every_model_and_debug_view_matches_its_reference`).
+    render(cache.path(), &brighter, &["--model", "lambert", "--lod", "auto", "--kd", &(kd * 1.05).to_string()]);
     let err = within_tolerance(&image::open(&brighter).unwrap().to_rgb8(), &reference);
     assert!(err.is_err(), "a 5% brighter k_d passed the golden tolerance");
     let same = work.path().join("same.png");
-    render(cache.path(), &same, &["--model", "lambert", "--kd", &kd.to_string()]);
+    render(cache.path(), &same, &["--model", "lambert", "--lod", "auto", "--kd", &kd.to_string()]);
     within_tolerance(&image::open(&same).unwrap().to_rgb8(), &reference).unwrap();
 }
 

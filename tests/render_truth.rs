@@ -296,10 +296,12 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
         v
     };
     let run = |a: Vec<String>| ambient(dir.path(), &a.iter().map(String::as_str).collect::<Vec<_>>());
-    // Every triangle: this checks the shader, the table and the constants pixel by pixel (the
-    // levels of detail are checked against the reference below, as a whole).
-    run(args(&["render", sphere, "--model", "phong", "--lod", "off", "--out", &gpu]));
-    run(args(&["render", sphere, "--model", "n-dot-v", "--lod", "off", "--out", &ndv]));
+    // At the default options, which draw every triangle: this checks the shader, the table and the
+    // constants pixel by pixel (the levels of detail, asked for, are checked against the reference
+    // below, as a whole; drawn by default they would fail the closed form's 2e-3 at the silhouette's
+    // and the simplified facets' pixels).
+    run(args(&["render", sphere, "--model", "phong", "--out", &gpu]));
+    run(args(&["render", sphere, "--model", "n-dot-v", "--out", &ndv]));
     run(args(&["reference", sphere, "--model", "phong", "--spp", "512", "--out", &cpu]));
     let (_, _, gpu) = common::read_exr(Path::new(&gpu));
     let (_, _, ndv) = common::read_exr(Path::new(&ndv));
@@ -332,7 +334,7 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
     // With levels of detail (a sphere 70 pixels across is drawn simplified) the image stays within
     // 35 dB of the reference over the pixels both cover in full, the bound on convex objects.
     let lod = path("lod.exr");
-    run(args(&["render", sphere, "--model", "phong", "--out", &lod]));
+    run(args(&["render", sphere, "--model", "phong", "--lod", "auto", "--out", &lod]));
     let (_, _, lod) = common::read_exr(Path::new(&lod));
     let (mut se_lod, mut n_lod, mut peak) = (0.0f64, 0usize, 0.0f64);
     for k in 0..lod.len() {
@@ -500,7 +502,14 @@ fn gpu_lambert_is_the_cosine_weighted_visibility() {
         l["mean_difference"].as_f64().unwrap(),
         l["rmse_without_noise"].as_f64().unwrap(),
     );
-    assert!(rmse > 0.0 && psnr.is_finite());
+    // The noise removal only lowers the RMSE, and by no more than the reference's own noise: a
+    // pixel's estimator lies in [0, 1] here (k_d = 1/π, i_a = 1), so its variance is at most 1/4
+    // per sample, 1/(4·256) at 256 spp. The PSNR's peak is the reference's brightest pixel, at
+    // most 1 and, with the platform's open top in view, above ½: 20 log10(peak / RMSE).
+    assert!(clean <= rmse, "noise-corrected {clean} above the raw {rmse}");
+    assert!(rmse * rmse - clean * clean <= 1.0 / (4.0 * 256.0), "raw {rmse}, noise-corrected {clean}");
+    let unit_peak = -20.0 * rmse.log10();
+    assert!(psnr <= unit_peak + 1e-9 && psnr >= unit_peak - 20.0 * 2f64.log10(), "PSNR {psnr} dB for RMSE {rmse}");
     assert!(bias.abs() < 2e-3, "bias {bias}");
     assert!(clean < 0.01, "noise-corrected RMSE {clean}");
 }

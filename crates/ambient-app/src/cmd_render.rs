@@ -91,18 +91,21 @@ pub struct ViewArgs {
     /// Render with the cone table generated into DIR by `ambient lut --kind cone --out DIR`.
     #[arg(long, value_name = "DIR")]
     pub cone_lut: Option<PathBuf>,
-    /// Levels of detail: `auto` draws each cluster of triangles at the coarsest level whose error
-    /// projects to at most a pixel and skips clusters outside the view or (single-sided) facing
-    /// away; `off` draws every triangle. The CPU reference always uses the full mesh.
-    #[arg(long, value_name = "MODE", default_value = "auto")]
+    /// Levels of detail: `off` (the default) draws every triangle; `auto` draws each cluster of
+    /// triangles at the coarsest level whose error projects to at most a pixel and skips clusters
+    /// outside the view or (single-sided) facing away. A written image is a measurement, and a
+    /// one-pixel geometric bound does not bound the shading (normals and the bake change across a
+    /// collapsed edge), so `auto` is asked for, never assumed; the viewer starts with `auto`.
+    /// The CPU reference always uses the full mesh.
+    #[arg(long, value_name = "MODE", default_value = "off")]
     pub lod: LodMode,
 }
 
-/// Levels of detail (`--lod`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+/// Levels of detail (`--lod`): the headless commands default to [`LodMode::Off`], the viewer to
+/// [`LodMode::Auto`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum LodMode {
     /// Clusters at the coarsest level within a pixel of error, culled to the view.
-    #[default]
     Auto,
     /// Every triangle, every frame.
     Off,

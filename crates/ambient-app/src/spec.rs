@@ -48,7 +48,7 @@ mod tests {
     use super::parse_spec;
 
     #[test]
-    fn forms() {
+    fn single_values_lists_and_ranges_parse() {
         assert_eq!(parse_spec("2.5"), Ok(vec![2.5]));
         assert_eq!(parse_spec("0, 1,2"), Ok(vec![0.0, 1.0, 2.0]));
         assert_eq!(parse_spec("0:90:30"), Ok(vec![0.0, 30.0, 60.0, 90.0]));
@@ -57,7 +57,7 @@ mod tests {
     }
 
     #[test]
-    fn errors() {
+    fn empty_malformed_and_endless_specs_are_refused() {
         for bad in ["", "a", "1,,2", "0:10", "0:10:0", "10:0:1", "nan", "0:inf:1", "1:2:3:4"] {
             assert!(parse_spec(bad).is_err(), "{bad}");
         }

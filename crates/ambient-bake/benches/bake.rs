@@ -9,7 +9,7 @@
 //!
 //! `-- --sample` casts only the bake's bundles, on one thread, from a 2750-vertex sample of the 100k
 //! knot (blocks of 250 vertices every 5000): a short run to measure under cachegrind, which counts
-//! instructions and simulates branch prediction and caches deterministically (docs/performance.md, the bake):
+//! instructions and simulates branch prediction and caches deterministically (docs/performance.md, method):
 //! `valgrind --tool=cachegrind --cache-sim=yes --branch-sim=yes --LL=2097152,16,64 BENCH --sample`.
 //! `-- --alone` casts the bake's bundles alone over all the 100k knot's vertices, one thread, after
 //! an untimed pass: whole runs of two builds, alternated, compare them in time.

@@ -321,9 +321,9 @@ fn trace_vertices(
 }
 
 /// The positions in `which` (indices into `which`) ordered along a Morton curve over their bounding
-/// box, 10 bits an axis: consecutive entries are near each other in space. The scans' vertices come
-/// in no such order (256 consecutive ones spanned 70–80 % of the scene's diagonal); baked along the
-/// curve, the 200k-triangle scan went 11 % faster (docs/performance.md, the bake in space order).
+/// box, 10 bits an axis: consecutive entries are near each other in space, so consecutive vertices'
+/// rays reuse each other's nodes and triangles in cache. Scanned meshes store their vertices in no
+/// such order (docs/notebook/big-scenes.md#the-bake-in-space-order).
 fn spatial_order(positions: &[Vec3], which: &[u32]) -> Vec<u32> {
     let at = |i: u32| positions[i as usize];
     let (lo, hi) = which

@@ -76,7 +76,7 @@ const HORIZON_NODES: usize = 32;
 /// `x = N·V = cos θ` at one exponent, as a polynomial for the shader (rebuilt when `n` changes:
 /// no lookup at all). The vertex stage evaluates it with its first two derivatives and hands each
 /// fragment the quadratic [`HorizonFit::expansion`]: on llvmpipe the 13 coefficients read per
-/// fragment are uniform loads that cost more than a texture fetch (docs/performance.md).
+/// fragment are uniform loads, each with a bounds check (docs/notebook/renderer.md#the-horizon-term-per-vertex).
 ///
 /// The fit covers `x ∈ [0, X]`, `X = min(1, 4/√(n+1))`: beyond, less than 10⁻⁴ of the lobe is
 /// below the horizon (the lobe is close to a Gaussian of width `1/√n` in angle, and 4 widths leave
@@ -391,7 +391,7 @@ mod tests {
     /// cap is a point) is the hemisphere, `(n+1)η`; with everything blocked (`α_o = 90°` around
     /// `O = N`) it is 0; `s = 2` adds the caps; the weights are continuous at `s = 1`.
     #[test]
-    fn limits() {
+    fn the_mix_reduces_to_the_cone_the_hemisphere_and_nothing_at_its_limits() {
         for n in [1.0, 8.0, 32.0] {
             for theta in [0.0, 0.4, 1.2] {
                 let u = (0.3, 1.0);

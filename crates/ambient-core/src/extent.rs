@@ -8,7 +8,7 @@
 //! extent: a vertex is an *outlier* when its distance from the per-axis median of all vertices is
 //! more than [`OUTLIER_FACTOR`] times the 99th percentile of those distances. By construction at
 //! most 1% of the vertices can be outliers, and a scene without any keeps exactly its bounding box,
-//! so ordinary scenes bake exactly as before.
+//! so an ordinary scene bakes in the frame of its bounding box.
 
 use glam::{DVec3, Vec3};
 

@@ -2,12 +2,11 @@
 //!
 //! lavapipe frees and reallocates multi-megabyte blocks on its own threads every frame. glibc's
 //! default trims the top of a thread's heap back to the kernel whenever more than 128 KiB is free
-//! there, so every frame those pages are unmapped, faulted in again and zeroed by the kernel: on
-//! these 2-core machines that was ~18% of the viewer's CPU samples (`perf`: `exc_page_fault`,
-//! `clear_page_erms`, `unmap_page_range` under `heap_trim`). A 512 MiB trim threshold keeps the
-//! freed pages for reuse (freed memory is still reused by the process, only not returned to the
-//! kernel until that much is free). Measured in the viewer, Phong on the default scene, 1280×720
-//! under Xvfb: 47.5 and 51.5 ms per frame without it, 39.2 and 39.5 ms with it (docs/performance.md).
+//! there, so every frame those pages are unmapped, faulted in again and zeroed by the kernel
+//! (`perf`: `exc_page_fault`, `clear_page_erms`, `unmap_page_range` under `heap_trim`). A 512 MiB
+//! trim threshold keeps the freed pages for reuse (freed memory is still reused by the process,
+//! only not returned to the kernel until that much is free)
+//! (docs/notebook/viewer.md#trim-threshold).
 
 /// glibc keeps up to this much freed memory at the top of each heap instead of returning it.
 pub const TRIM_THRESHOLD_BYTES: i32 = 512 << 20;

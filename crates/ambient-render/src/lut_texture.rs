@@ -212,7 +212,7 @@ fn uniform(device: &wgpu::Device, label: &str, contents: &[u8]) -> wgpu::Buffer 
 /// `(j, i)` interpolated linearly between the two layers around `n`, which is the trilinear
 /// filter's interpolation along `n` done once per exponent instead of per pixel: the renderer's
 /// exponent is one uniform per frame, and a fragment then reads four texels instead of eight
-/// (docs/performance.md measures this change with the others made with it). The only difference
+/// (docs/notebook/renderer.md#fewer-loads-per-fragment). The only difference
 /// to the 3D fetch is one more rounding to f16 of the interpolated value (at most 2.5·10⁻⁴ for
 /// values in `[0, 1]`).
 pub struct ConeSlice {

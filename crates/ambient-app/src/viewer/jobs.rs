@@ -6,14 +6,11 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
-use ambient_bake::bake::{BakeError, BakeSettings, ValidSettings};
+use ambient_bake::bake::{BakeError, ValidSettings};
 use ambient_bake::{Bake, Scene};
 use winit::event_loop::EventLoopProxy;
 
-use super::App;
-use super::orbit::Orbit;
 use crate::cmd_bake;
-use crate::cmd_render::upload_scene;
 
 /// How a job ended.
 pub(super) enum Outcome {
@@ -141,73 +138,5 @@ pub(super) fn background_priority() {
     let result = thread_priority::set_current_thread_priority(thread_priority::ThreadPriority::Min);
     if let Err(e) = result {
         log::warn!("could not lower the bake thread's priority: {e:?}");
-    }
-}
-
-impl App {
-    /// Starts loading and baking `path` (`None`: the embedded scene), cancelling a job in progress.
-    /// `rebake`: bake even when the file carries a bake (the Re-bake button); a newly opened file's
-    /// own bake is used as it is.
-    pub(super) fn start(&mut self, path: Option<PathBuf>, rebake: bool) {
-        if let Some(job) = &self.job {
-            job.cancel.store(true, Ordering::Relaxed);
-        }
-        let settings = BakeSettings {
-            rays: self.settings.rays,
-            max_distance: self.settings.max_distance,
-            offset: self.args.bake.offset,
-            max_edge: self.settings.max_edge,
-        };
-        let settings = match settings.validate() {
-            Ok(s) => s,
-            Err(e) => {
-                self.error = Some(e.to_string());
-                return;
-            }
-        };
-        let use_stored = !(rebake || self.args.bake.rebake);
-        self.job = Some(start_job(
-            path,
-            (settings, self.args.bake.refine()),
-            self.args.bake.load_options(),
-            (self.args.bake.no_cache, use_stored),
-            self.proxy.clone(),
-        ));
-    }
-
-    /// Picks up a finished job.
-    pub(super) fn poll_job(&mut self) {
-        let Some(job) = &self.job else { return };
-        let Ok(result) = job.result.try_recv() else { return };
-        let what = job.what.clone();
-        self.job = None;
-        match result {
-            Outcome::Loaded(loaded) => {
-                let Some(gfx) = &self.gfx else { return };
-                let loaded = *loaded;
-                match upload_scene(&gfx.gpu.device, &gfx.gpu.queue, &loaded.scene, &loaded.bake, Some(loaded.lod)) {
-                    Ok(mesh) => {
-                        let (bounds, view) = (mesh.bounds, mesh.default_view);
-                        let new_scene = loaded.path != self.scene_path || self.mesh.is_none();
-                        self.mesh = Some((mesh, bounds));
-                        if new_scene || self.orbit.is_none() {
-                            self.orbit = Some(Orbit::start(view, bounds, self.region[2] / self.region[3].max(1.0)));
-                        }
-                        self.scene_label = loaded.scene.source.clone();
-                        self.scene_path = loaded.path;
-                        self.status = format!(
-                            "{} vertices, {} triangles, {} rays per vertex",
-                            loaded.scene.vertex_count(),
-                            loaded.scene.triangles.len(),
-                            self.settings.rays
-                        );
-                        self.error = None;
-                    }
-                    Err(e) => self.error = Some(format!("{}: {e}", loaded.scene.source)),
-                }
-            }
-            Outcome::Cancelled => self.status = format!("cancelled: {what}"),
-            Outcome::Failed(e) => self.error = Some(e),
-        }
     }
 }

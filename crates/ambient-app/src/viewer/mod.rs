@@ -13,6 +13,7 @@
 //! cache), `script` (scripted runs for tests and benchmarks), `screenshot`.
 
 use std::path::PathBuf;
+use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 use ambient_bake::bake::BakeSettings;
@@ -36,7 +37,7 @@ mod settings;
 mod shell;
 
 use gfx::{Gfx, install_fonts};
-use jobs::{Job, Wake};
+use jobs::{Job, Outcome, Wake, start_job};
 use orbit::Orbit;
 use settings::{Settings, load_settings};
 
@@ -206,6 +207,80 @@ fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
     crate::images::write_png(&out, size.0, size.1, &image.pixels)?;
     status!("wrote {} ({model} on {})", out.display(), gpu.ctx.adapter_name());
     Ok(())
+}
+
+impl App {
+    /// Starts loading and baking `path` (`None`: the embedded scene), cancelling a job in progress.
+    /// `rebake`: bake even when the file carries a bake (the Re-bake button); a newly opened file's
+    /// own bake is used as it is.
+    pub(super) fn start(&mut self, path: Option<PathBuf>, rebake: bool) {
+        if let Some(job) = &self.job {
+            job.cancel.store(true, Ordering::Relaxed);
+        }
+        let settings = BakeSettings {
+            rays: self.settings.rays,
+            max_distance: self.settings.max_distance,
+            offset: self.args.bake.offset,
+            max_edge: self.settings.max_edge,
+        };
+        let settings = match settings.validate() {
+            Ok(s) => s,
+            Err(e) => {
+                self.error = Some(e.to_string());
+                return;
+            }
+        };
+        let use_stored = !(rebake || self.args.bake.rebake);
+        self.job = Some(start_job(
+            path,
+            (settings, self.args.bake.refine()),
+            self.args.bake.load_options(),
+            (self.args.bake.no_cache, use_stored),
+            self.proxy.clone(),
+        ));
+    }
+
+    /// Picks up a finished job.
+    pub(super) fn poll_job(&mut self) {
+        let Some(job) = &self.job else { return };
+        let Ok(result) = job.result.try_recv() else { return };
+        let what = job.what.clone();
+        self.job = None;
+        match result {
+            Outcome::Loaded(loaded) => {
+                let Some(gfx) = &self.gfx else { return };
+                let loaded = *loaded;
+                match crate::cmd_render::upload_scene(
+                    &gfx.gpu.device,
+                    &gfx.gpu.queue,
+                    &loaded.scene,
+                    &loaded.bake,
+                    Some(loaded.lod),
+                ) {
+                    Ok(mesh) => {
+                        let (bounds, view) = (mesh.bounds, mesh.default_view);
+                        let new_scene = loaded.path != self.scene_path || self.mesh.is_none();
+                        self.mesh = Some((mesh, bounds));
+                        if new_scene || self.orbit.is_none() {
+                            self.orbit = Some(Orbit::start(view, bounds, self.region[2] / self.region[3].max(1.0)));
+                        }
+                        self.scene_label = loaded.scene.source.clone();
+                        self.scene_path = loaded.path;
+                        self.status = format!(
+                            "{} vertices, {} triangles, {} rays per vertex",
+                            loaded.scene.vertex_count(),
+                            loaded.scene.triangles.len(),
+                            self.settings.rays
+                        );
+                        self.error = None;
+                    }
+                    Err(e) => self.error = Some(format!("{}: {e}", loaded.scene.source)),
+                }
+            }
+            Outcome::Cancelled => self.status = format!("cancelled: {what}"),
+            Outcome::Failed(e) => self.error = Some(e),
+        }
+    }
 }
 
 #[cfg(test)]

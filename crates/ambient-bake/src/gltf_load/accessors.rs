@@ -7,7 +7,7 @@ use gltf::json;
 use json::accessor::{ComponentType, Type};
 use json::validation::Checked;
 
-use super::{Loader, Malformed, Res};
+use super::loader::{Loader, Malformed, Res};
 
 impl Loader<'_> {
     /// Reads a float attribute of `dims` components (float, or normalized/unnormalized integers as

@@ -15,7 +15,7 @@ use ambient_core::surface::{
 use gltf::json;
 use json::validation::Checked;
 
-use super::{Loader, Malformed, Res};
+use super::loader::{Loader, Malformed, Res};
 use crate::asset_files;
 
 /// Largest image side accepted (texels): 16384, the largest texture most GPUs take.
@@ -56,7 +56,9 @@ impl Loader<'_> {
                         base_color = factor;
                         info = texture;
                     }
-                    Err(e) => self.scene.warn(format!("{name}: {} is malformed ({e}); ignored", super::SPEC_GLOSS)),
+                    Err(e) => {
+                        self.scene.warn(format!("{name}: {} is malformed ({e}); ignored", super::loader::SPEC_GLOSS))
+                    }
                 }
             }
             let texture = match &info {
@@ -78,7 +80,7 @@ impl Loader<'_> {
     /// Material `i`'s specular-glossiness diffuse factor and texture, when it has the extension.
     #[allow(clippy::type_complexity)]
     fn spec_gloss(&self, i: usize) -> Option<Result<([f32; 4], Option<json::texture::Info>), serde_json::Error>> {
-        let ext = self.raw_materials.as_ref()?.get(i)?.get("extensions")?.get(super::SPEC_GLOSS)?;
+        let ext = self.raw_materials.as_ref()?.get(i)?.get("extensions")?.get(super::loader::SPEC_GLOSS)?;
         #[derive(serde::Deserialize)]
         #[serde(rename_all = "camelCase")]
         struct SpecGloss {
@@ -169,7 +171,7 @@ impl Loader<'_> {
         let img = &self.root.images[index];
         let (bytes, name): (std::borrow::Cow<[u8]>, String) = match (&img.uri, img.buffer_view) {
             (Some(uri), _) if uri.starts_with("data:") => {
-                (super::decode_data_uri(uri).map_err(ImageProblem::Source)?.into(), "a data URI".to_owned())
+                (super::loader::decode_data_uri(uri).map_err(ImageProblem::Source)?.into(), "a data URI".to_owned())
             }
             (Some(uri), _) => {
                 let base = self

@@ -9,7 +9,6 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use base64::Engine as _;
 use glam::{Mat3, Mat4, Quat, Vec3};
 use gltf::json;
 use json::mesh::{Mode, Semantic};
@@ -18,6 +17,10 @@ use json::validation::Checked;
 use crate::asset_files;
 pub use crate::asset_files::LoadOptions;
 use crate::scene::Scene;
+
+// First: its macro serves the rooms below.
+#[macro_use]
+mod loader;
 
 /// A scene that could not be loaded: the file and what is wrong with it.
 #[derive(Debug, thiserror::Error)]
@@ -181,47 +184,13 @@ fn attr_custom(prim: &json::mesh::Primitive) -> HashMap<String, usize> {
         .collect()
 }
 
-/// The specular-glossiness extension's name: its diffuse colour is the base colour.
-const SPEC_GLOSS: &str = "KHR_materials_pbrSpecularGlossiness";
-
-struct Loader<'a> {
-    root: &'a json::Root,
-    /// The materials as untyped JSON, where an extension the typed root drops is present.
-    raw_materials: Option<serde_json::Value>,
-    base_dir: Option<&'a Path>,
-    options: LoadOptions,
-    /// Per instance, the bake the file stores (`ambient bake --gltf-out`), if any.
-    stored: Vec<Option<Vec<ambient_core::baked::BakedVertex>>>,
-    bin: Option<Vec<u8>>,
-    buffers: Vec<Vec<u8>>,
-    scene: Scene,
-}
-
-/// A defect of the file that stops the load: its message names the element (node, mesh, accessor,
-/// buffer) and what is wrong with it. [`SceneError`] adds the file.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct Malformed(pub String);
-
-impl From<&str> for Malformed {
-    fn from(s: &str) -> Self {
-        Malformed(s.to_owned())
-    }
-}
-
-/// `format!` into a [`Malformed`].
-macro_rules! malformed {
-    ($($t:tt)*) => {
-        Malformed(format!($($t)*))
-    };
-}
-
-type Res<T> = Result<T, Malformed>;
-
 // After the macro: the accessor decoding and the materials use it.
 mod accessors;
 mod materials;
 mod stored;
+pub use loader::Malformed;
+pub(crate) use loader::decode_data_uri;
+use loader::{Loader, Res, SPEC_GLOSS};
 pub use materials::MAX_IMAGE_SIDE;
 
 impl Loader<'_> {
@@ -501,14 +470,4 @@ pub(crate) fn node_matrix(node: &json::Node) -> Res<Mat4> {
         None => Quat::IDENTITY,
     };
     Ok(Mat4::from_scale_rotation_translation(s, r, t))
-}
-
-pub(crate) fn decode_data_uri(uri: &str) -> Res<Vec<u8>> {
-    let (header, data) = uri.split_once(',').ok_or(malformed!("data URI has no ','"))?;
-    if !header.ends_with(";base64") {
-        return Err(malformed!("data URI is not base64-encoded"));
-    }
-    base64::engine::general_purpose::STANDARD
-        .decode(data.trim())
-        .map_err(|e| malformed!("data URI: invalid base64: {e}"))
 }

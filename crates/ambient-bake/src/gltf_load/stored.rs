@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use glam::{Mat3, Vec3};
 
-use super::{Loader, Malformed, Res};
+use super::loader::{Loader, Malformed, Res};
 
 impl Loader<'_> {
     /// The bake a file written by `ambient bake --gltf-out` carries: the four `_AMBIENT_*`

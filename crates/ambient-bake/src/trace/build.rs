@@ -1,22 +1,31 @@
-//! The bake's BVH: obvhs's build with padded primitive boxes, then its compressed nodes decoded to
-//! float boxes ([`WideNode`]), renumbered depth-first and shrunk to their geometry.
+//! The second link of the trace chain: the [`Tracer`] and its build — obvhs's build with padded
+//! primitive boxes, its compressed nodes decoded to float boxes ([`WideNode`]), renumbered
+//! depth-first and shrunk to their geometry, and the far triangles kept out of it. It uses only
+//! `rays`.
 
-use glam::Vec3A;
+use std::time::{Duration, Instant};
+
+use glam::{Vec3, Vec3A};
 use obvhs::BvhBuildParams;
 use obvhs::aabb::Aabb;
 use obvhs::bvh2::reinsertion::ReinsertionOptimizer;
 use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::bvh2_to_cwbvh::bvh2_to_cwbvh;
 use obvhs::ploc::PlocBuilder;
+use obvhs::ray::Ray;
+use obvhs::rt_triangle::RtTriangle;
 use obvhs::splits::split_aabbs_preset;
 use obvhs::triangle::Triangle;
+
+use super::rays::{BOX_PADDING, blocks};
 
 /// One BVH node with its eight child boxes as floats, structure of arrays: children 0–3 and 4–7
 /// load as two `Vec4`s per bound (SSE on x86). obvhs's compressed nodes spend most of a node visit turning
 /// their 8-bit child planes into floats; decoding them once at build time removes that from every
 /// visit. The boxes start as obvhs's conservative quantised ones and are then shrunk to their
 /// geometry ([`tighten`]), so nothing is lost. Aligned to a cache
-/// line, a node is exactly four (233 bytes padded to 256), which [`super::arch::prefetch_node`] asks for.
+/// line, a node is exactly four (233 bytes padded to 256), which `prefetch::prefetch_node` asks for.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 pub(super) struct WideNode {
@@ -150,4 +159,136 @@ pub(super) fn build_padded(tris: &[Triangle], params: BvhBuildParams, pad: f32) 
     bvh2.uses_spatial_splits = params.pre_split;
     ReinsertionOptimizer::default().run(&mut bvh2, params.reinsertion_batch_ratio, None);
     bvh2_to_cwbvh(&bvh2, params.max_prims_per_leaf.clamp(1, 3), true, false)
+}
+
+/// Which BVH build to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BuildQuality {
+    /// obvhs's `build_cwbvh_from_tris` with `medium_build`: what a plain obvhs user gets (the
+    /// benchmark's baseline). Hits closer than 1e-4 (tracer frame) can be missed.
+    Medium,
+    /// The bake's BVH: `slow_build`'s spatial pre-splits and reinsertion, primitive boxes padded by
+    /// [`BOX_PADDING`] so that no hit is lost to obvhs's entry clamp.
+    High,
+}
+
+/// Most triangles kept out of the BVH as far triangles ([`Tracer`]); a scene with more is built
+/// into one BVH as it is.
+const MAX_FAR: usize = 4096;
+
+/// A BVH over world-space triangles with occlusion queries.
+///
+/// The normalised frame is that of the scene's robust extent ([`crate::robust::Extent`]), and the
+/// triangles that touch a stray vertex far outside it (*far* triangles, at most [`MAX_FAR`]) are
+/// kept out of the BVH and tested against every ray by brute force: one such vertex would
+/// otherwise crush all real geometry into one cell of the BVH's spatial sort (a build hundreds of
+/// times slower) and into a sliver of the f32 frame. An ordinary scene has none, and its frame is
+/// its bounding box, as it always was.
+pub struct Tracer {
+    pub(super) bvh: CwBvh,
+    /// The BVH's triangles in the normalised frame, for the plain (baseline) query through `primitive_indices`.
+    pub(super) triangles: Vec<Triangle>,
+    /// Index in the caller's order of each of `triangles` (`None`: the identity, no far triangles).
+    pub(super) core_ids: Option<Vec<u32>>,
+    /// The far triangles: index in the caller's order, plain and precomputed forms.
+    pub(super) far: Vec<(u32, Triangle, RtTriangle)>,
+    /// The same triangles in BVH order, precomputed for intersection: the fast path reads them contiguously.
+    pub(super) ordered: Vec<RtTriangle>,
+    /// The BVH's nodes with their child boxes decoded to floats, for [`Tracer::occluded_wide`].
+    pub(super) wide: Vec<WideNode>,
+    pub(super) center: Vec3,
+    pub(super) scale: f32,
+    pub(super) build_time: Duration,
+}
+
+impl Tracer {
+    /// Builds the BVH over `triangles` (indices into `positions`).
+    pub fn new(positions: &[Vec3], triangles: &[[u32; 3]], quality: BuildQuality) -> Self {
+        match quality {
+            BuildQuality::Medium => Self::build(positions, triangles, None),
+            BuildQuality::High => Self::build(positions, triangles, Some((BvhBuildParams::slow_build(), BOX_PADDING))),
+        }
+    }
+
+    /// Builds with explicit obvhs parameters and box padding (`None`: obvhs's own medium build, unpadded).
+    fn build(positions: &[Vec3], triangles: &[[u32; 3]], params: Option<(BvhBuildParams, f32)>) -> Self {
+        let start = Instant::now();
+        let extent = crate::robust::Extent::of(positions);
+        let bounds = extent.as_ref().map(|e| e.core);
+        let center = bounds.map_or(Vec3::ZERO, |b| b.center());
+        let diag = bounds.map_or(0.0, |b| b.diagonal());
+        let scale = if diag.is_finite() && diag > 0.0 { 1.0 / diag } else { 1.0 };
+        let local = |p: Vec3| Vec3A::from((p - center) * scale);
+        let tri = |t: &[u32; 3]| Triangle {
+            v0: local(positions[t[0] as usize]),
+            v1: local(positions[t[1] as usize]),
+            v2: local(positions[t[2] as usize]),
+        };
+        let mut stray = vec![false; positions.len()];
+        for &i in extent.as_ref().map_or(&[][..], |e| &e.outliers[..]) {
+            stray[i as usize] = true;
+        }
+        let is_far = |t: &[u32; 3]| t.iter().any(|&i| stray[i as usize]);
+        let far_count = triangles.iter().filter(|t| is_far(t)).count();
+        let (tris, core_ids, far) = if far_count == 0 || far_count > MAX_FAR {
+            (triangles.iter().map(tri).collect::<Vec<_>>(), None, Vec::new())
+        } else {
+            let mut core = Vec::with_capacity(triangles.len() - far_count);
+            let mut ids = Vec::with_capacity(triangles.len() - far_count);
+            let mut far = Vec::with_capacity(far_count);
+            for (i, t) in triangles.iter().enumerate() {
+                let plain = tri(t);
+                if is_far(t) {
+                    far.push((i as u32, plain, RtTriangle::from(&plain)));
+                } else {
+                    core.push(plain);
+                    ids.push(i as u32);
+                }
+            }
+            (core, Some(ids), far)
+        };
+        let bvh = match params {
+            None => build_cwbvh_from_tris(&tris, BvhBuildParams::medium_build(), &mut Duration::default()),
+            Some((params, pad)) => build_padded(&tris, params, pad),
+        };
+        let ordered = bvh.primitive_indices.iter().map(|&i| RtTriangle::from(&tris[i as usize])).collect();
+        let mut wide = depth_first(bvh.nodes.iter().map(WideNode::decode).collect());
+        let pad = params.map_or(0.0, |p| p.1);
+        tighten(&mut wide, |i| {
+            let b = tris[bvh.primitive_indices[i as usize] as usize].aabb();
+            Aabb::new(b.min - pad, b.max + pad)
+        });
+        Tracer { bvh, triangles: tris, core_ids, far, ordered, wide, center, scale, build_time: start.elapsed() }
+    }
+
+    /// Time the build took (frame change, BVH, triangle reordering).
+    pub fn build_time(&self) -> Duration {
+        self.build_time
+    }
+
+    /// World distance × `scale` = distance in the tracer's frame.
+    pub fn scale(&self) -> f32 {
+        self.scale
+    }
+
+    /// A world-space point in the tracer's frame.
+    pub fn to_local(&self, p: Vec3) -> Vec3A {
+        Vec3A::from((p - self.center) * self.scale)
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len() + self.far.len()
+    }
+
+    /// Number of far triangles (kept out of the BVH, tested by brute force).
+    pub fn far_count(&self) -> usize {
+        self.far.len()
+    }
+
+    /// Whether a far triangle blocks `ray` under the rule of [`Tracer::occluded`].
+    #[inline(always)]
+    pub(super) fn far_blocks(&self, ray: &Ray, tmax: f32, near: f32) -> bool {
+        self.far.iter().any(|(_, _, t)| blocks(t, ray, tmax, near))
+    }
 }

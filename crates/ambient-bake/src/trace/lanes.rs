@@ -1,7 +1,7 @@
-//! The walks' lane tests — a ray against a node's eight child boxes, a bundle's rays against one
+//! The fourth link of the trace chain (it uses `rays` and `build`): the walks' lane tests — a ray against a node's eight child boxes, a bundle's rays against one
 //! box, a bundle's rays against one triangle — in the forms the builds choose between ([`Lanes`]):
 //! [`Portable`] (glam's SSE `Vec4`, with the quads' cones), [`Wide`] (plain lanes that the
-//! AVX-512 build's compiler makes 8- and 16-wide tests, no cones) and, in `arch`, `Avx2` (AVX
+//! AVX-512 build's compiler makes 8- and 16-wide tests, no cones) and, in `avx2`, `Avx2` (AVX
 //! intrinsics, each test's lanes gathered into a bit set by one `movmsk`). Every form computes
 //! every lane with the same operations in the same order (Rust never fuses a multiply and an add on
 //! its own, and `min`/`max` are SSE's: the second operand unless the first is strictly
@@ -11,8 +11,7 @@ use glam::{Vec3A, Vec4};
 use obvhs::rt_triangle::RtTriangle;
 
 use super::build::WideNode;
-use super::bundle::{BUNDLE, Grouped, Mask, QUADS, Quads};
-use super::{FP_BAND, OBVHS_NODE_EPSILON};
+use super::rays::{BUNDLE, FP_BAND, Grouped, Mask, OBVHS_NODE_EPSILON, QUADS, Quads, lanes};
 
 /// One form of the walks' lane tests (the module doc). Implemented by zero-sized types, passed by
 /// value: the walks are generic over them and compiled once per form.
@@ -24,7 +23,7 @@ pub(super) trait Lanes: Copy {
     /// `inv`) meets child `c`'s box at some `t ∈ [0, tmax]` (the boxes are padded: no entry clamp).
     fn node_hits(self, node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u32;
     /// Which rays of `mask` meet the box `[lo, hi]` (relative to the origin) within `[1e-4, tmax]`,
-    /// obvhs's node interval; `live_quads` is [`super::bundle::quads_of`]`(mask)`.
+    /// obvhs's node interval; `live_quads` is [`super::rays::quads_of`]`(mask)`.
     fn box_hits(self, g: &Grouped, lo: Vec3A, hi: Vec3A, tmax: f32, mask: Mask, live_quads: u32) -> Mask;
     /// Which rays of `mask` `tri` blocks ([`tri_mask`]).
     fn tri_hits(self, tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask;
@@ -120,13 +119,6 @@ pub(super) fn node_hits8(node: &WideNode, inv: Vec3A, oi: Vec3A, tmax: f32) -> u
         hits |= u32::from(t_near <= mn(t_far, tmax) && t_far >= 0.0) << c;
     }
     hits
-}
-
-/// Lanes `4q..4q + 4` of `a` as a `Vec4` (one load). Lanes are kept as plain `f32` arrays: indexing a
-/// `Vec4` by a variable lane compiles to a jump table.
-#[inline(always)]
-pub(super) fn lanes(a: &[f32], q: usize) -> Vec4 {
-    Vec4::from_slice(&a[4 * q..4 * q + 4])
 }
 
 /// Which rays of `mask` meet the box `[lo, hi]` (given relative to the origin) within `[1e-4, tmax]`

@@ -1,12 +1,14 @@
-//! The single-ray walk over the decoded nodes ([`Tracer::occluded_wide`]): the bake's query for a
+//! The fifth link of the trace chain (it uses `rays`, `build`, `prefetch` and `lanes`): the
+//! single-ray walk over the decoded nodes ([`Tracer::occluded_wide`]): the bake's query for a
 //! ray alone, and what a bundle hands its sparse subtrees to.
 
 use glam::Vec3A;
 use obvhs::ray::Ray;
 
-use super::arch::{prefetch_node, prefetch_tris};
+use super::build::Tracer;
 use super::lanes::{Lanes, Portable};
-use super::{FP_BAND, STACK, Tracer, blocks};
+use super::prefetch::{prefetch_node, prefetch_tris};
+use super::rays::{FP_BAND, STACK, blocks};
 
 impl Tracer {
     /// [`Tracer::occluded`] on the decoded nodes: the same answers (the boxes are padded, so the node

@@ -1,9 +1,10 @@
 //! The three queries against brute force and against each other.
 
 use glam::Vec4;
+use obvhs::triangle::Triangle;
 
-use super::bundle::{Grouped, safe_inverse4};
 use super::lanes::{Lanes, Portable, Wide};
+use super::rays::{Grouped, safe_inverse4};
 use super::*;
 
 /// Brute force: any front-face hit in [−FP_BAND, tmax], any back-face hit in [near, tmax].
@@ -171,7 +172,7 @@ fn bundles_agree_with_single_rays_on_a_mesh() {
         check(&tr, Portable, &bundle, near, got, &format!("bundle {k}: portable"));
         check(&tr, Wide, &bundle, near, got, &format!("bundle {k}: wide"));
         #[cfg(target_arch = "x86_64")]
-        if let Some(avx2) = super::arch::Avx2::detect() {
+        if let Some(avx2) = super::avx2::Avx2::detect() {
             check(&tr, avx2, &bundle, near, got, &format!("bundle {k}: AVX2"));
         }
         for (j, d) in dirs.iter().enumerate() {
@@ -305,7 +306,7 @@ fn the_lane_tests_agree_in_every_form() {
     let mut rng = fastrand::Rng::with_seed(23);
     let r3 = |rng: &mut fastrand::Rng| Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5);
     #[cfg(target_arch = "x86_64")]
-    let avx2 = super::arch::Avx2::detect();
+    let avx2 = super::avx2::Avx2::detect();
     let (mut tri_hits, mut box_hits, mut node_hits, mut cases) = (0u32, 0u32, 0u32, 0u32);
     for k in 0..2000 {
         let (v0, v1, v2) = (r3(&mut rng) * 2.0, r3(&mut rng) * 2.0, r3(&mut rng) * 2.0);
@@ -325,7 +326,7 @@ fn the_lane_tests_agree_in_every_form() {
         }
         let g = Grouped::new(&bundle);
         let mask = if k % 2 == 0 { first_rays(n) } else { first_rays(n) & (rng.u128(..) | 1) };
-        let live = super::bundle::quads_of(mask);
+        let live = super::rays::quads_of(mask);
         let (a, b) = (r3(&mut rng) * 2.0, r3(&mut rng) * 2.0);
         let (mut lo, mut hi) = (a.min(b), a.max(b));
         match k % 4 {

@@ -1,63 +1,19 @@
-//! Everything processor-specific, and every `unsafe` of the crate: the `PREFETCHT0` hints of both
-//! walks, the AVX2 form of the walks' lane tests ([`Avx2`]), and the run-time choice of the AVX-512
-//! or AVX2 build of the bundle walk.
-//!
-//! Seven `unsafe` blocks, each with its reason: the prefetch intrinsic (a hint that reads nothing and
-//! cannot fault), the calls of the `#[target_feature]` functions after their features were detected
-//! (two walks; the three AVX lane tests, reached only through an [`Avx2`] value, which only that
-//! detection makes), and the AVX load, from a slice of eight `f32`s.
+//! The fifth link of the trace chain (beside `single`, neither using the other): the AVX2 form of the walks' lane tests ([`Avx2`]), with the
+//! `unsafe` it needs — the AVX load from a slice of eight `f32`s, and the calls of the
+//! `#[target_feature]` tests, reached only through an [`Avx2`] value, which only a detection of
+//! the processor's features makes. It uses `rays`, `build` and `lanes`.
 
 #[cfg(target_arch = "x86_64")]
 use glam::Vec3A;
+#[cfg(target_arch = "x86_64")]
 use obvhs::rt_triangle::RtTriangle;
 
-use super::Tracer;
-use super::build::WideNode;
-use super::bundle::{Bundle, Mask};
-use super::lanes::Portable;
 #[cfg(target_arch = "x86_64")]
-use super::{
-    FP_BAND, OBVHS_NODE_EPSILON,
-    bundle::Grouped,
-    bundle::{BUNDLE, Quads},
-    lanes::{Lanes, Wide},
-};
-
-/// Asks the cache for node `i` (a hint: nothing is read, nothing can fault).
-#[inline(always)]
-pub(super) fn prefetch_node(nodes: &[WideNode], i: u32) {
-    if let Some(n) = nodes.get(i as usize) {
-        let p: *const u8 = (n as *const WideNode).cast();
-        for line in 0..4 {
-            prefetch(p.wrapping_add(64 * line));
-        }
-    }
-}
-
-/// Asks the cache for `count` triangles from `start` (BVH order).
-#[inline(always)]
-pub(super) fn prefetch_tris(tris: &[RtTriangle], start: u32, count: u8) {
-    if let Some(t) = tris.get(start as usize..start as usize + count as usize) {
-        let p: *const u8 = t.as_ptr().cast();
-        for line in 0..=count as usize {
-            prefetch(p.wrapping_add(64 * line));
-        }
-    }
-}
-
-/// `PREFETCHT0` of the cache line at `p` (no-op off x86-64): the traversals are bound by cache misses on
-/// nodes and triangles (`perf annotate`: 11% and 20% of the single-ray samples on their first loads).
-#[inline(always)]
-pub(super) fn prefetch(p: *const u8) {
-    #[cfg(target_arch = "x86_64")]
-    #[allow(unsafe_code)]
-    // SAFETY: PREFETCHT0 is a hint: it reads nothing into the program and never faults, whatever the address.
-    unsafe {
-        core::arch::x86_64::_mm_prefetch::<{ core::arch::x86_64::_MM_HINT_T0 }>(p.cast())
-    };
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
-}
+use super::build::WideNode;
+#[cfg(target_arch = "x86_64")]
+use super::lanes::{Lanes, edge_planes};
+#[cfg(target_arch = "x86_64")]
+use super::rays::{BUNDLE, FP_BAND, Grouped, Mask, OBVHS_NODE_EPSILON, Quads};
 
 /// Whether the processor has the bit instructions both wide builds are compiled with (BMI1, BMI2,
 /// LZCNT, POPCNT); the standard library caches each answer.
@@ -69,7 +25,7 @@ fn has_bit_ops() -> bool {
         && std::arch::is_x86_feature_detected!("popcnt")
 }
 
-/// Whether the processor has the features of [`Tracer::occluded_grouped_avx512`].
+/// Whether the processor has the features of the AVX-512 build of the bundle walk.
 #[cfg(target_arch = "x86_64")]
 pub(super) fn has_avx512() -> bool {
     std::arch::is_x86_feature_detected!("avx512f")
@@ -79,68 +35,22 @@ pub(super) fn has_avx512() -> bool {
         && has_bit_ops()
 }
 
-/// Whether the processor has the features of [`Tracer::occluded_grouped_avx2`].
+/// Whether the processor has the features of the AVX2 build of the bundle walk.
 #[cfg(target_arch = "x86_64")]
-pub(super) fn has_avx2() -> bool {
+fn has_avx2() -> bool {
     std::arch::is_x86_feature_detected!("avx2") && has_bit_ops()
-}
-
-impl Tracer {
-    /// [`Tracer::occluded_bundle_with`] with the walk compiled for AVX-512 (and BMI, POPCNT) where
-    /// the processor has it, with the [`Wide`] lane tests, else for AVX2 with the [`Avx2`] ones,
-    /// else portably; the rays grouped as each form asks. Every lane computes what the portable form
-    /// computes, so the answers are the same (tested bit for bit). docs/performance.md gives the
-    /// paired gains.
-    pub(super) fn occluded_bundle_dispatch(&self, b: &Bundle, tmax: f32, near: f32) -> Mask {
-        #[cfg(target_arch = "x86_64")]
-        if has_avx512() {
-            return self.occluded_bundle_by(Wide::GROUPED, b, tmax, near, |g| {
-                #[allow(unsafe_code)]
-                // SAFETY: the processor has every feature the function is compiled for (checked just above).
-                unsafe {
-                    self.occluded_grouped_avx512(g, tmax, near)
-                }
-            });
-        }
-        #[cfg(target_arch = "x86_64")]
-        if has_avx2() {
-            return self.occluded_bundle_by(Avx2::GROUPED, b, tmax, near, |g| {
-                #[allow(unsafe_code)]
-                // SAFETY: the processor has every feature the function is compiled for (checked just above).
-                unsafe {
-                    self.occluded_grouped_avx2(g, tmax, near)
-                }
-            });
-        }
-        self.occluded_bundle_with(Portable, b, tmax, near)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl,avx512bw,avx512dq,bmi1,bmi2,lzcnt,popcnt")]
-    fn occluded_grouped_avx512(&self, g: &Grouped, tmax: f32, near: f32) -> Mask {
-        self.occluded_grouped(Wide, g, tmax, near)
-    }
-
-    /// The same with AVX2 (and BMI, POPCNT) and the [`Avx2`] lane tests: for the processors without
-    /// AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
-    fn occluded_grouped_avx2(&self, g: &Grouped, tmax: f32, near: f32) -> Mask {
-        self.occluded_grouped(Avx2(()), g, tmax, near)
-    }
 }
 
 /// The walks' lane tests with AVX intrinsics, eight lanes an instruction: what [`Wide`]'s plain
 /// lanes compute, lane for lane, but each test's lanes gathered into its bit set by one `movmsk`
 /// (compiled for AVX2 from plain lanes, the gathering was a shift per lane and a tree of `or`s:
-/// docs/performance.md, the lane tests with AVX2 intrinsics). A value exists only where the processor
-/// has AVX2: only this module makes one, in the AVX2 build of the bundle walk (reached after
-/// [`has_avx2`]) and in the tests' `Avx2::detect`.
+/// docs/notebook/big-scenes.md#the-lane-tests-with-avx2-intrinsics). A value exists only where the processor
+/// has AVX2: only [`Avx2::detect`] makes one, after [`has_avx2`].
 #[cfg(target_arch = "x86_64")]
 #[derive(Clone, Copy)]
 pub(super) struct Avx2(());
 
-#[cfg(all(test, target_arch = "x86_64"))]
+#[cfg(target_arch = "x86_64")]
 impl Avx2 {
     /// An [`Avx2`] where the processor has AVX2 and the bit instructions of the AVX2 build.
     pub(super) fn detect() -> Option<Avx2> {
@@ -151,7 +61,7 @@ impl Avx2 {
 #[cfg(target_arch = "x86_64")]
 impl Lanes for Avx2 {
     // Its box test has no cones, and regrouping cost more than the triangle tests' skipped parts
-    // save (docs/performance.md, the AVX2 build takes the rays in their order).
+    // save (docs/notebook/big-scenes.md#the-avx2-build-takes-the-rays-in-their-order).
     const GROUPED: bool = false;
 
     #[inline(always)]
@@ -183,8 +93,8 @@ impl Lanes for Avx2 {
     }
 }
 
-/// The AVX forms of [`super::lanes::node_hits8`], [`super::lanes::slab_mask_all`] and
-/// [`super::lanes::tri_mask_all`]: the same operations in the same order. `_mm256_min_ps(a, b)` is
+/// The AVX forms of `lanes::node_hits8`, `lanes::slab_mask_all` and
+/// `lanes::tri_mask_all`: the same operations in the same order. `_mm256_min_ps(a, b)` is
 /// `if a < b { a } else { b }` and `_mm256_max_ps(a, b)` `if a > b { a } else { b }`, as there; the
 /// ordered comparisons are false for NaN, as Rust's `<=` and `>=` are, and `!=` is the unordered one.
 #[cfg(target_arch = "x86_64")]
@@ -250,7 +160,7 @@ mod avx {
     #[target_feature(enable = "avx")]
     #[inline]
     pub(super) fn tri_hits(tri: &RtTriangle, b: &Quads, mask: Mask, tmax: f32, near: f32) -> Mask {
-        let (planes, ng_c) = super::super::lanes::edge_planes(tri, b.origin);
+        let (planes, ng_c) = edge_planes(tri, b.origin);
         let splat = |v: Vec3A| v.to_array().map(|x| _mm256_set1_ps(x));
         let p = planes.map(splat);
         let (ng, ng_c) = (splat(tri.ng), _mm256_set1_ps(ng_c));
