@@ -388,3 +388,43 @@ print(len(rows), "rows equal")
     );
     eprintln!("{}", String::from_utf8_lossy(&o.stdout));
 }
+
+/// An output on the input's path (under another spelling too), or two outputs on one path, is
+/// refused before any work, naming both, and no file changes.
+#[test]
+fn outputs_that_would_replace_the_input_or_each_other_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path());
+    let before = std::fs::read(&scene).unwrap();
+    let dotted = dir.path().join(".").join(scene.file_name().unwrap());
+    for same in [scene.to_str().unwrap(), dotted.to_str().unwrap()] {
+        for flag in ["--csv", "--out", "--gltf-out", "--npz"] {
+            let o = ambient(dir.path(), &["bake", scene.to_str().unwrap(), "--rays", "8", flag, same]);
+            assert!(!o.status.success(), "{flag} {same}: {}", text(&o));
+            assert!(text(&o).contains("that is the input scene"), "{flag} {same}: {}", text(&o));
+            assert_eq!(std::fs::read(&scene).unwrap(), before, "{flag} {same} changed the scene");
+        }
+    }
+    let both = dir.path().join("both.out");
+    let b = both.to_str().unwrap();
+    let o = ambient(dir.path(), &["bake", scene.to_str().unwrap(), "--rays", "8", "--csv", b, "--npz", b]);
+    assert!(!o.status.success() && text(&o).contains("name the same file"), "{}", text(&o));
+    assert!(!both.exists(), "a refused bake wrote {}", both.display());
+    // `--gltf-out X.gltf` writes X.bin beside it.
+    let (gltf, bin) = (dir.path().join("x.gltf"), dir.path().join("x.bin"));
+    let o = ambient(
+        dir.path(),
+        &[
+            "bake",
+            scene.to_str().unwrap(),
+            "--rays",
+            "8",
+            "--gltf-out",
+            gltf.to_str().unwrap(),
+            "--csv",
+            bin.to_str().unwrap(),
+        ],
+    );
+    assert!(!o.status.success() && text(&o).contains("name the same file"), "{}", text(&o));
+    assert!(!gltf.exists() && !bin.exists());
+}

@@ -186,6 +186,9 @@ fn oversized_images_plots_windows_and_subdivisions_are_refused() {
         assert!(!out.exists());
         let png = out.with_extension("png");
         refused(&run(&cache, &["render", "--fov", "0", "--out", png.to_str().unwrap()], SECOND), "field of view");
+        // Narrower than the f32 view arithmetic resolves: it rendered a blank image and exit 0.
+        refused(&run(&cache, &["render", "--fov", "1e-6", "--out", png.to_str().unwrap()], SECOND), "field of view");
+        refused(&run(&cache, &["reference", "--fov", "1e-6", "--out", png.to_str().unwrap()], SECOND), "field of view");
         refused(&run(&cache, &["render", "--eye", "1e30,0,0", "--out", png.to_str().unwrap()], SECOND), "within");
     }
     refused(&run(&cache, &["plot-eta", "--width", "100000", "--height", "100000"], SECOND), "16384");

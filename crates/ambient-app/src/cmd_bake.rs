@@ -223,6 +223,7 @@ pub fn bake_fresh(scene: Scene, args: &BakeArgs) -> anyhow::Result<(Scene, Bake)
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let settings = args.bake.settings()?;
+    check_destinations(args)?;
     let scene = load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
     // `bake` always bakes: that is what it is for.
     let (scene, bake) = bake_fresh(scene, &args.bake)?;
@@ -269,6 +270,55 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         print!("{}", stats(&scene, &bake));
     }
     Ok(())
+}
+
+/// Refuses, before any work, outputs that would replace the input scene or each other: a bake that
+/// names one file twice keeps only the last write while saying it wrote each. `--gltf-out X.gltf`
+/// also writes `X.bin`, which counts as an output of its own.
+fn check_destinations(args: &Args) -> anyhow::Result<()> {
+    let glb = |p: &Path| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    let bin = args.gltf_out.as_deref().filter(|p| !glb(p)).map(|p| p.with_extension("bin"));
+    let outputs = [
+        ("--out", args.out.as_deref()),
+        ("--csv", args.csv.as_deref()),
+        ("--gltf-out", args.gltf_out.as_deref()),
+        ("--gltf-out's buffer", bin.as_deref()),
+        ("--npz", args.npz.as_deref()),
+    ];
+    let input = args.scene.as_deref().map(|i| (i, resolved(i)));
+    let mut seen: Vec<(&str, &Path, std::path::PathBuf)> = Vec::new();
+    for (flag, path) in outputs.into_iter().filter_map(|(f, p)| p.map(|p| (f, p))) {
+        let r = resolved(path);
+        if let Some((i, _)) = input.as_ref().filter(|(_, ri)| *ri == r) {
+            anyhow::bail!(
+                "{flag} {}: that is the input scene {}; write the output to another file",
+                path.display(),
+                i.display()
+            );
+        }
+        if let Some((other, o, _)) = seen.iter().find(|(_, _, s)| *s == r) {
+            anyhow::bail!(
+                "{flag} {} and {other} {} name the same file; give each output a file of its own",
+                path.display(),
+                o.display()
+            );
+        }
+        seen.push((flag, path, r));
+    }
+    Ok(())
+}
+
+/// `path` with its folder's links and `.`/`..` resolved (the file itself too, where it exists), so
+/// that two spellings of one file compare equal.
+fn resolved(path: &Path) -> std::path::PathBuf {
+    if let Ok(c) = std::fs::canonicalize(path) {
+        return c;
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    match (std::fs::canonicalize(parent), path.file_name()) {
+        (Ok(dir), Some(name)) => dir.join(name),
+        _ => path.to_owned(),
+    }
 }
 
 /// The CSV header (the column order is part of the interface).

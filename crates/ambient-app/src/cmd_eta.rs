@@ -3,7 +3,7 @@
 use anyhow::bail;
 use std::io::Write;
 
-use crate::spec::{Values, parse_values};
+use crate::value_lists::{Values, parse_values};
 
 /// Print η(θ, n) for every (θ, n) pair (θ varies fastest).
 #[derive(clap::Args)]

@@ -38,10 +38,10 @@ pub struct Args {
     #[arg(long)]
     depth: Option<u32>,
     /// cone: mapping of d = δ − α: linear or sqrt (packed towards the cap's rim).
-    #[arg(long, default_value_t = ConeLutSpec::default().delta_mapping, value_parser = crate::values::names::<DeltaMapping>(DeltaMapping::NAMES))]
+    #[arg(long, default_value_t = ConeLutSpec::default().delta_mapping, value_parser = crate::name_lists::names::<DeltaMapping>(DeltaMapping::NAMES))]
     delta_mapping: DeltaMapping,
     /// cone: mapping of the aperture α: linear or sqrt.
-    #[arg(long, default_value_t = ConeLutSpec::default().alpha_mapping, value_parser = crate::values::names::<AlphaMapping>(AlphaMapping::NAMES))]
+    #[arg(long, default_value_t = ConeLutSpec::default().alpha_mapping, value_parser = crate::name_lists::names::<AlphaMapping>(AlphaMapping::NAMES))]
     alpha_mapping: AlphaMapping,
     /// Smallest Phong exponent (row 0).
     #[arg(long, default_value_t = LutSpec::default().n_min)]
@@ -50,13 +50,13 @@ pub struct Args {
     #[arg(long, default_value_t = LutSpec::default().n_max)]
     n_max: f64,
     /// Column parameterisation: linear, grazing, one-minus-cos.
-    #[arg(long, default_value_t = LutSpec::default().theta_mapping, value_parser = crate::values::names::<ThetaMapping>(ThetaMapping::NAMES))]
+    #[arg(long, default_value_t = LutSpec::default().theta_mapping, value_parser = crate::name_lists::names::<ThetaMapping>(ThetaMapping::NAMES))]
     theta_mapping: ThetaMapping,
     /// Row parameterisation: linear, log, sqrt.
-    #[arg(long, default_value_t = LutSpec::default().n_mapping, value_parser = crate::values::names::<NMapping>(NMapping::NAMES))]
+    #[arg(long, default_value_t = LutSpec::default().n_mapping, value_parser = crate::name_lists::names::<NMapping>(NMapping::NAMES))]
     n_mapping: NMapping,
     /// Storage format of the texels: f16 or f32.
-    #[arg(long, default_value_t = LutSpec::default().format, value_parser = crate::values::names::<StorageFormat>(StorageFormat::NAMES))]
+    #[arg(long, default_value_t = LutSpec::default().format, value_parser = crate::name_lists::names::<StorageFormat>(StorageFormat::NAMES))]
     format: StorageFormat,
     /// Measure every pair of parameterisations at this size and format, print a table and write
     /// nothing.

@@ -12,7 +12,7 @@ use ambient_render::renderer;
 use anyhow::{anyhow, bail};
 
 use crate::cmd_bake::{self, BakeArgs};
-use crate::cmd_render::{Gpu, ViewArgs};
+use crate::cmd_render::{UploadedScene, ViewArgs};
 use crate::images;
 
 /// Default size of reference renders.
@@ -25,7 +25,7 @@ pub struct Args {
     scene: Option<PathBuf>,
     /// traditional, lambert, phong, v-u or v-c (a cone variant renders the exact integral it
     /// approximates: lambert-cone that of lambert, phong-cone and phong-lagarde that of phong).
-    #[arg(long, default_value = "phong", value_parser = crate::values::names::<Model>(&Model::NAMES))]
+    #[arg(long, default_value = "phong", value_parser = crate::name_lists::names::<Model>(&Model::NAMES))]
     model: Model,
     /// Samples per pixel (each one primary ray and one or two visibility rays).
     #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=65536))]
@@ -122,7 +122,7 @@ pub struct CompareArgs {
     /// The scene: a .gltf or .glb file. Default: the embedded scene.
     scene: Option<PathBuf>,
     /// The models to compare (comma list).
-    #[arg(long, value_delimiter = ',', default_values_t = Model::REFLECTION, value_parser = crate::values::names::<Model>(&Model::NAMES))]
+    #[arg(long, value_delimiter = ',', default_values_t = Model::REFLECTION, value_parser = crate::name_lists::names::<Model>(&Model::NAMES))]
     models: Vec<Model>,
     /// Phong exponents to compare at (comma list); default: the one of --n. Models without a
     /// specular term are rendered once and reported at every exponent.
@@ -207,7 +207,7 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     // The GPU draws the refined mesh; the reference traces the surfaces as loaded (the same ones).
     let (refined, bake) = cmd_bake::bake_scene(ground.scene.clone(), &args.bake)?;
-    let gpu = Gpu::with_context(ctx, &refined, &bake, args.view.lod)?;
+    let gpu = UploadedScene::with_context(ctx, &refined, &bake, args.view.lod)?;
     let renderer = gpu.renderer(renderer::LINEAR_FORMAT, &args.view)?;
     println!(
         "{:<14} {:>7} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",

@@ -269,25 +269,25 @@ pub fn upload_scene(
 }
 
 /// A scene, baked and uploaded, with the device and a renderer per target format.
-pub struct Gpu {
+pub struct UploadedScene {
     /// The device.
     pub ctx: GpuContext,
     /// The mesh.
     pub mesh: GpuMesh,
 }
 
-impl Gpu {
+impl UploadedScene {
     /// Opens the device and uploads the baked scene.
-    pub fn new(scene: &Scene, bake: &Bake, lod: LodMode) -> anyhow::Result<Gpu> {
+    pub fn new(scene: &Scene, bake: &Bake, lod: LodMode) -> anyhow::Result<UploadedScene> {
         Self::with_context(GpuContext::headless()?, scene, bake, lod)
     }
 
     /// Uploads the baked scene to an open device.
-    pub fn with_context(ctx: GpuContext, scene: &Scene, bake: &Bake, lod: LodMode) -> anyhow::Result<Gpu> {
+    pub fn with_context(ctx: GpuContext, scene: &Scene, bake: &Bake, lod: LodMode) -> anyhow::Result<UploadedScene> {
         let levels = (lod == LodMode::Auto).then(|| build_lod(scene, bake));
         let mesh =
             upload_scene(&ctx.device, &ctx.queue, scene, bake, levels).map_err(|e| anyhow!("{}: {e}", scene.source))?;
-        Ok(Gpu { ctx, mesh })
+        Ok(UploadedScene { ctx, mesh })
     }
 
     /// A renderer for `format` with the tables `view` names (the embedded ones by default).
@@ -355,7 +355,7 @@ pub struct Args {
     /// The scene: a .gltf or .glb file. Default: the embedded scene (assets/scenes/airliner.glb).
     scene: Option<PathBuf>,
     /// The model or debug view: traditional, lambert, phong, v-u, v-c, bent-normal, aperture, eta, n-dot-v.
-    #[arg(long, default_value = "phong", value_parser = crate::values::names::<Model>(&Model::NAMES))]
+    #[arg(long, default_value = "phong", value_parser = crate::name_lists::names::<Model>(&Model::NAMES))]
     model: Model,
     /// Output file: .png (the displayed sRGB image) or .exr (linear radiance before exposure).
     #[arg(long, value_name = "FILE")]
@@ -372,7 +372,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = Gpu::with_context(ctx, &scene, &bake, args.view.lod)?;
+    let gpu = UploadedScene::with_context(ctx, &scene, &bake, args.view.lod)?;
     let size = args.view.size.unwrap_or((1280, 720));
     let frame = args.view.frame(args.model, &gpu.mesh, size)?;
     let format = match kind {
@@ -413,7 +413,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = Gpu::with_context(ctx, &scene, &bake, args.view.lod)?;
+    let gpu = UploadedScene::with_context(ctx, &scene, &bake, args.view.lod)?;
     let renderer = gpu.renderer(renderer::DISPLAY_FORMAT, &args.view)?;
     let (w, h) = args.view.size.unwrap_or((640, 480));
     let m = args.view.material()?;

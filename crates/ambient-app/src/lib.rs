@@ -28,9 +28,9 @@ mod cmd_plot;
 mod cmd_reference;
 mod cmd_render;
 mod images;
+mod name_lists;
 mod npz;
-mod spec;
-mod values;
+mod value_lists;
 mod viewer;
 
 use clap::{CommandFactory, Parser, Subcommand};

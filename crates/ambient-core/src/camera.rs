@@ -36,13 +36,19 @@ pub enum CameraError {
     /// The up vector is zero or parallel to the view direction.
     #[error("the up vector must be non-zero and not parallel to the view direction")]
     BadUp,
-    /// The field of view is outside (0°, 180°).
-    #[error("the field of view must be between 0 and 180 degrees (exclusive), got {0}")]
+    /// The field of view is outside [`MIN_FOV_DEG`, 180°).
+    #[error("the field of view must be at least {MIN_FOV_DEG} and under 180 degrees, got {0}")]
     Fov(f32),
     /// A coordinate is so large that the view matrix would overflow f32.
     #[error("the eye and target must lie within {MAX_COORDINATE:e} of the origin (f32 view arithmetic), got {0:e}")]
     TooFar(f32),
 }
+
+/// The narrowest field of view, in degrees (0.01° = 1.7·10⁻⁴ rad): at 720 rows a pixel then spans
+/// 2.4·10⁻⁷ rad, twice f32's relative precision (2⁻²³ = 1.2·10⁻⁷), so the rounding of the view
+/// arithmetic's eye-relative coordinates stays within about a pixel. Narrower, it grows past the
+/// pixels (at 10⁻⁶° the image came out blank, without a word).
+pub const MIN_FOV_DEG: f32 = 0.01;
 
 /// The largest eye or target coordinate: squares of distances must stay inside f32's range.
 pub const MAX_COORDINATE: f32 = 1e18;
@@ -71,7 +77,7 @@ impl Camera {
     /// Checks the camera describes a view.
     pub fn validate(&self) -> Result<(), CameraError> {
         // The field of view first: a framing with a zero or straight angle puts the eye at infinity.
-        if !(self.fov_y_deg > 0.0 && self.fov_y_deg < 180.0) {
+        if !(self.fov_y_deg >= MIN_FOV_DEG && self.fov_y_deg < 180.0) {
             return Err(CameraError::Fov(self.fov_y_deg));
         }
         if !(self.eye.is_finite() && self.target.is_finite() && self.up.is_finite()) {
@@ -196,6 +202,8 @@ mod tests {
         assert_eq!(Camera { eye: Vec3::ZERO, ..ok }.validate(), Err(CameraError::EyeAtTarget));
         assert_eq!(Camera { up: Vec3::Z, ..ok }.validate(), Err(CameraError::BadUp));
         assert_eq!(Camera { fov_y_deg: 180.0, ..ok }.validate(), Err(CameraError::Fov(180.0)));
+        assert_eq!(Camera { fov_y_deg: 1e-6, ..ok }.validate(), Err(CameraError::Fov(1e-6)));
+        assert_eq!(Camera { fov_y_deg: MIN_FOV_DEG, ..ok }.validate(), Ok(()));
         assert_eq!(Camera { eye: Vec3::NAN, ..ok }.validate(), Err(CameraError::NotFinite));
         assert_eq!(Camera { fov_y_deg: 0.0, eye: Vec3::INFINITY, ..ok }.validate(), Err(CameraError::Fov(0.0)));
         assert_eq!(Camera { eye: Vec3::new(1e30, 0.0, 0.0), ..ok }.validate(), Err(CameraError::TooFar(1e30)));

@@ -57,7 +57,7 @@ pub struct Args {
     /// The scene: a .gltf or .glb file. Default: the embedded scene.
     pub scene: Option<PathBuf>,
     /// The model shown first (default: the last one used, else phong).
-    #[arg(long, value_parser = crate::values::names::<Model>(&Model::NAMES))]
+    #[arg(long, value_parser = crate::name_lists::names::<Model>(&Model::NAMES))]
     pub model: Option<Model>,
     /// Run this many frames once the scene is ready, then exit (for tests and benchmarks; settings
     /// are then neither read nor written).
@@ -196,7 +196,7 @@ fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
     eprintln!("no display server is reachable ({why}); rendering the view to a PNG instead");
     let out = args.screenshot.clone().unwrap_or_else(|| PathBuf::from("ambient-view.png"));
     let (scene, bake) = crate::cmd_render::prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = crate::cmd_render::Gpu::new(&scene, &bake, args.lod)?;
+    let gpu = crate::cmd_render::UploadedScene::new(&scene, &bake, args.lod)?;
     let size = args.window;
     let model = args.model.unwrap_or(Model::Phong);
     let view = crate::cmd_render::ViewArgs::defaults();
