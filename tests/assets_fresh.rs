@@ -23,12 +23,12 @@ fn cone_lut_is_fresh() {
 #[test]
 fn procedural_scenes_are_fresh_and_load() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes");
-    for spec in ambient_bake::scenes::SCENES {
+    for spec in ambient_scene::scenes::SCENES {
         let path = dir.join(format!("{}.glb", spec.name));
         let committed =
             std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}; run `cargo xtask scenes`", path.display()));
         assert!(committed == spec.glb(), "{} is stale: run `cargo xtask scenes` and commit", path.display());
-        let scene = ambient_bake::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let scene = ambient_scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         assert!(scene.warnings.is_empty(), "{}: {:?}", spec.name, scene.warnings);
         // Each bakes; the lone sphere is convex, so it sees the whole hemisphere everywhere.
         let settings = ambient_bake::BakeSettings { rays: 8, ..Default::default() }.validate().unwrap();
@@ -39,5 +39,5 @@ fn procedural_scenes_are_fresh_and_load() {
         }
     }
     // The embedded default is the committed file.
-    assert!(ambient_bake::scenes::DEFAULT_GLB == std::fs::read(dir.join("airliner.glb")).unwrap().as_slice());
+    assert!(ambient_scene::scenes::DEFAULT_GLB == std::fs::read(dir.join("airliner.glb")).unwrap().as_slice());
 }

@@ -6,8 +6,8 @@
 use std::path::Path;
 use std::process::Command;
 
-use ambient_bake::gltf_write::GltfBuilder;
-use ambient_bake::shapes;
+use ambient_scene::gltf_write::GltfBuilder;
+use ambient_scene::shapes;
 use glam::{DVec3, Vec3};
 
 const HEADER: &str =

@@ -11,8 +11,8 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use ambient_bake::gltf_write::{GltfBuilder, component};
-use ambient_bake::shapes;
+use ambient_scene::gltf_write::{GltfBuilder, component};
+use ambient_scene::shapes;
 use glam::{Mat3, Quat, Vec3};
 use serde_json::{Value, json};
 
@@ -210,8 +210,8 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
     let cube = &doc["meshes"][meshes[1] as usize]["primitives"][0]["attributes"];
     assert!(cube.get("COLOR_0").is_some() && cube.get("COLOR_1").is_none(), "{cube}");
     // The geometry is the input's: the output loads to the same positions.
-    let a = ambient_bake::load(&input).unwrap();
-    let b = ambient_bake::load(&out).unwrap();
+    let a = ambient_scene::load(&input).unwrap();
+    let b = ambient_scene::load(&out).unwrap();
     assert_eq!(a.positions, b.positions);
 
     // The Khronos validator: no errors and no warnings (the input has none).
@@ -257,13 +257,13 @@ fn a_baked_file_renders_from_its_own_bake() {
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let fresh = ambient_bake::bake(
-        &ambient_bake::load(&input).unwrap(),
+        &ambient_scene::load(&input).unwrap(),
         &ambient_bake::BakeSettings { rays: 32, ..Default::default() }.validate().unwrap(),
         &|_, _| true,
     )
     .unwrap();
-    let stored = ambient_bake::load(&out).unwrap().stored_bake.expect("the stored bake is read back");
-    assert_eq!(stored.settings.as_ref().and_then(|s| s["rays"].as_u64()), Some(32));
+    let stored = ambient_scene::load(&out).unwrap().stored_bake.expect("the stored bake is read back");
+    assert_eq!(stored.settings.map(|s| s.rays), Some(32));
     assert_eq!(stored.vertices.len(), fresh.vertices.len());
     for (s, f) in stored.vertices.iter().zip(&fresh.vertices) {
         assert_eq!((s.v_u, s.v_c, s.cos_alpha), (f.v_u, f.v_c, f.cos_alpha));

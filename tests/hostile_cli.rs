@@ -12,8 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use ambient_bake::gltf_write::GltfBuilder;
-use ambient_bake::shapes;
+use ambient_scene::gltf_write::GltfBuilder;
+use ambient_scene::shapes;
 use glam::Vec3;
 use serde_json::json;
 

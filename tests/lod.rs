@@ -10,28 +10,21 @@ mod common;
 use std::path::Path;
 
 use ambient_bake::bake::{BakeSettings, bake};
-use ambient_bake::{Scene, shapes};
 use ambient_core::camera::{self, Camera};
+use ambient_core::image_metrics;
 use ambient_core::models::{Material, Model};
 use ambient_core::surface::SurfaceMaterial;
 use ambient_render::readback;
 use ambient_render::renderer::{self, Frame, GpuMesh, Renderer};
 use ambient_render::surfaces::GpuSurfaces;
+use ambient_scene::{Scene, shapes};
 use common::{ambient, gpu_available, read_exr, root};
 use glam::Vec3;
 
-/// PSNR (RGB, range 1) and coverage overlap (pixels covered in both ÷ in either) of two renders.
+/// PSNR of the displayed images and coverage overlap of two renders
+/// (`ambient_core::image_metrics`, the library's).
 fn psnr_and_overlap(a: &[[f32; 4]], b: &[[f32; 4]]) -> (f64, f64) {
-    let (mut se, mut both, mut either) = (0.0f64, 0usize, 0usize);
-    for (p, q) in a.iter().zip(b) {
-        for c in 0..3 {
-            se += f64::from(p[c].clamp(0.0, 1.0) - q[c].clamp(0.0, 1.0)).powi(2);
-        }
-        both += usize::from(p[3] > 0.0 && q[3] > 0.0);
-        either += usize::from(p[3] > 0.0 || q[3] > 0.0);
-    }
-    let mse = se / (3 * a.len()) as f64;
-    (if mse > 0.0 { 10.0 * (1.0 / mse).log10() } else { f64::INFINITY }, both as f64 / either.max(1) as f64)
+    (image_metrics::display_psnr(a, b), image_metrics::coverage_overlap(a, b))
 }
 
 fn render(cache: &Path, scene: &Path, model: &str, lod: &str, out: &Path) -> Vec<[f32; 4]> {
@@ -119,7 +112,7 @@ fn cluster_culling_changes_no_pixel() {
     let b = bake(&scene, &BakeSettings { rays: 16, ..Default::default() }.validate().unwrap(), &|_, _| true).unwrap();
     let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &scene.uvs, &b.vertices);
     let surface_of = vec![0u32; scene.triangles.len()];
-    let lod = ambient_bake::lod::build(&ambient_bake::lod::LodInput {
+    let lod = ambient_scene::lod::build(&ambient_scene::lod::LodInput {
         positions: &scene.positions,
         normals: &scene.normals,
         uvs: &scene.uvs,

@@ -15,8 +15,8 @@ use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use ambient_bake::gltf_write::GltfBuilder;
-use ambient_bake::shapes;
+use ambient_scene::gltf_write::GltfBuilder;
+use ambient_scene::shapes;
 use glam::{DVec3, Vec3};
 
 use common::ambient;
@@ -336,16 +336,13 @@ fn gpu_phong_on_a_convex_sphere_matches_the_closed_form_and_the_reference() {
     let lod = path("lod.exr");
     run(args(&["render", sphere, "--model", "phong", "--lod", "auto", "--out", &lod]));
     let (_, _, lod) = common::read_exr(Path::new(&lod));
-    let (mut se_lod, mut n_lod, mut peak) = (0.0f64, 0usize, 0.0f64);
-    for k in 0..lod.len() {
-        if lod[k][3] < 1.0 || cpu[k][3] < 1.0 {
-            continue;
-        }
-        se_lod += (f64::from(lod[k][0]) - f64::from(cpu[k][0])).powi(2);
-        peak = peak.max(f64::from(cpu[k][0]));
-        n_lod += 1;
-    }
-    let psnr_lod = 10.0 * (peak * peak / (se_lod / n_lod.max(1) as f64)).log10();
+    // Over the pixels both cover in full (the library's PSNR: peak the reference's brightest of them).
+    let full = |k: usize| lod[k][3] >= 1.0 && cpu[k][3] >= 1.0;
+    let only = |img: &[[f32; 4]]| -> Vec<[f32; 4]> {
+        img.iter().enumerate().map(|(k, p)| if full(k) { *p } else { [0.0; 4] }).collect()
+    };
+    let lod_error = ambient_core::image_metrics::error(&only(&lod), &only(&cpu), &vec![0.0; cpu.len()]);
+    let (psnr_lod, n_lod) = (lod_error.psnr, lod_error.pixels);
     eprintln!("sphere with levels of detail: {psnr_lod:.1} dB against the reference over {n_lod} pixels");
     assert!(psnr_lod >= 35.0, "levels of detail: {psnr_lod:.1} dB against the reference");
     let bias = sum_d / interior as f64;

@@ -293,7 +293,7 @@ fn dependencies_point_one_way() {
             .filter(|s| !s.is_empty())
             .collect()
     };
-    for c in ["crates/ambient-core", "crates/ambient-bake"] {
+    for c in ["crates/ambient-core", "crates/ambient-scene", "crates/ambient-bake"] {
         let d = deps(c);
         for gpu in ["wgpu", "winit", "egui", "egui-wgpu", "egui-winit", "ambient-render"] {
             assert!(!d.contains(gpu), "{c} depends on {gpu}");
@@ -301,11 +301,17 @@ fn dependencies_point_one_way() {
     }
     let core = deps("crates/ambient-core");
     assert!(!core.contains("ambient-bake") && !core.contains("gltf"), "ambient-core depends on the bake");
+    // Scenes lie under the bake: the scene crate never sees the bake, the bake never parses glTF.
+    let scene = deps("crates/ambient-scene");
+    assert!(!scene.contains("ambient-bake") && !scene.contains("obvhs"), "ambient-scene depends on the bake");
+    let bake = deps("crates/ambient-bake");
+    assert!(bake.contains("ambient-scene") && !bake.contains("gltf"), "ambient-bake parses glTF itself");
     let render = deps("crates/ambient-render");
-    for no in ["gltf", "ambient-bake"] {
+    for no in ["gltf", "ambient-bake", "ambient-scene"] {
         assert!(!render.contains(no), "ambient-render depends on {no}");
     }
-    for (p, t) in rust_files_under("crates/ambient-bake").into_iter().chain(rust_files_under("crates/ambient-core")) {
+    let libraries = ["crates/ambient-bake", "crates/ambient-scene", "crates/ambient-core"];
+    for (p, t) in libraries.into_iter().flat_map(rust_files_under) {
         let code = code_of(&t);
         assert!(!code.contains("wgpu::") && !code.contains("use wgpu"), "{} uses wgpu", p.display());
     }
@@ -315,7 +321,9 @@ fn dependencies_point_one_way() {
 #[test]
 fn library_errors_are_typed() {
     let mut hits = Vec::new();
-    for dir in ["crates/ambient-core/src", "crates/ambient-bake/src", "crates/ambient-render/src"] {
+    for dir in
+        ["crates/ambient-core/src", "crates/ambient-scene/src", "crates/ambient-bake/src", "crates/ambient-render/src"]
+    {
         for (p, t) in rust_files_under(dir) {
             let code = code_of(&t).replace(char::is_whitespace, "");
             let mut rest = code.as_str();
@@ -354,9 +362,13 @@ fn library_errors_are_typed() {
 /// its own submodules. Test files (`tests.rs`) and `#[cfg(test)] mod tests` blocks are left out.
 #[test]
 fn no_module_cycles() {
-    for krate in
-        ["crates/ambient-core/src", "crates/ambient-bake/src", "crates/ambient-render/src", "crates/ambient-app/src"]
-    {
+    for krate in [
+        "crates/ambient-core/src",
+        "crates/ambient-scene/src",
+        "crates/ambient-bake/src",
+        "crates/ambient-render/src",
+        "crates/ambient-app/src",
+    ] {
         let graph = module_graph(krate);
         // Depth-first search for a back edge.
         fn visit(
@@ -473,7 +485,7 @@ fn module_graph(krate: &str) -> BTreeMap<String, BTreeSet<String>> {
 fn every_module_is_in_the_code_map() {
     let arch = std::fs::read_to_string(root().join("ARCHITECTURE.md")).expect("ARCHITECTURE.md");
     let mut missing = Vec::new();
-    for krate in ["ambient-core", "ambient-bake", "ambient-render", "ambient-app"] {
+    for krate in ["ambient-core", "ambient-scene", "ambient-bake", "ambient-render", "ambient-app"] {
         let heading = format!("### `crates/{krate}`");
         let section = arch.split(&heading).nth(1).unwrap_or_else(|| panic!("ARCHITECTURE.md: no {heading}"));
         let section = section.split("\n### ").next().unwrap_or("");
@@ -558,6 +570,7 @@ fn writes_go_through_the_atomic_writer() {
     let mut direct = Vec::new();
     for dir in [
         "crates/ambient-core/src",
+        "crates/ambient-scene/src",
         "crates/ambient-bake/src",
         "crates/ambient-render/src",
         "crates/ambient-app/src",

@@ -137,7 +137,7 @@ fn main() -> anyhow::Result<()> {
             let dir = workspace_root().join("assets").join("scenes");
             std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
             let mut stale = Vec::new();
-            for spec in ambient_bake::scenes::SCENES {
+            for spec in ambient_scene::scenes::SCENES {
                 let path = dir.join(format!("{}.glb", spec.name));
                 let bytes = spec.glb();
                 if check {

@@ -16,8 +16,8 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use ambient_bake::gltf_write::GltfBuilder;
-use ambient_bake::shapes::Mesh;
+use ambient_scene::gltf_write::GltfBuilder;
+use ambient_scene::shapes::Mesh;
 use anyhow::{Context, bail};
 use glam::Vec3;
 
@@ -68,7 +68,7 @@ fn finish(positions: Vec<Vec3>, mut triangles: Vec<[u32; 3]>) -> Mesh {
             t.swap(1, 2);
         }
     }
-    let normals = ambient_bake::scene::vertex_normals(&positions, &triangles);
+    let normals = ambient_scene::scene::vertex_normals(&positions, &triangles);
     Mesh { positions, normals, triangles }
 }
 

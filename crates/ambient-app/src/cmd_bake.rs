@@ -3,77 +3,16 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use ambient_bake::bake::{BakeSettings, ValidSettings, histogram};
-use ambient_bake::cache::{self, CacheOutcome};
-use ambient_bake::gltf_export::{self, ColorMode};
-use ambient_bake::{Bake, LoadOptions, Scene};
+use ambient_bake::Bake;
+use ambient_bake::bake::histogram;
+use ambient_bake::cache;
+use ambient_scene::Scene;
+use ambient_scene::gltf_export::{self, ColorMode};
+use ambient_scene::stored::RecordedSettings;
 use anyhow::Context;
 
-/// The bake options, shared by every subcommand that bakes.
-#[derive(clap::Args, Clone, Debug)]
-pub struct BakeArgs {
-    /// Rays per vertex: half cosine-distributed (for V_c), half uniform (for V_u); both feed the bent normal.
-    #[arg(long, default_value_t = BakeSettings::default().rays)]
-    pub rays: u32,
-    /// Ignore occluders farther than this (scene units). Default: unlimited.
-    #[arg(long, value_name = "D")]
-    pub max_distance: Option<f32>,
-    /// Lift ray origins by this along the normal (scene units). Default: 1e-4 of the scene's bounding diagonal.
-    #[arg(long, value_name = "E")]
-    pub offset: Option<f32>,
-    /// Subdivide triangles before baking until no edge is longer than this (scene units).
-    #[arg(long, value_name = "L")]
-    pub max_edge: Option<f32>,
-    /// Bake afresh even when the cache holds this bake (the new bake still replaces the cached one).
-    #[arg(long)]
-    pub no_cache: bool,
-    /// Bake even when the file carries a bake of its own (written by `ambient bake --gltf-out`),
-    /// which render, view, figure3 and compare otherwise use as it is.
-    #[arg(long)]
-    pub rebake: bool,
-    /// Adaptive refinement: `auto` splits the edges whose end vertices' V_c or V_u differ by more
-    /// than 0.1, and long edges whose midpoint differs that much from its ends (down to 0.5 % of
-    /// the scene's diagonal, 10 passes, at most 3× the vertices or 100 000 more), and bakes the
-    /// new vertices; `off` bakes the mesh as it is.
-    #[arg(long, value_enum, default_value_t = RefineMode::Auto)]
-    pub refine: RefineMode,
-    /// Read a glTF file's external URIs even where they leave its folder (absolute paths, `..`,
-    /// symbolic links). Unsafe for files from untrusted sources: their URIs could name any file.
-    #[arg(long)]
-    pub allow_outside_uris: bool,
-}
-
-/// `--refine`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum RefineMode {
-    /// Refine where the visibility changes faster than the mesh's vertices.
-    Auto,
-    /// Bake the mesh as it is.
-    Off,
-}
-
-impl BakeArgs {
-    /// The refinement these options ask for.
-    pub fn refine(&self) -> Option<ambient_bake::refine::Refine> {
-        (self.refine == RefineMode::Auto).then(ambient_bake::refine::Refine::default)
-    }
-
-    /// How far the scene's URIs may reach.
-    pub fn load_options(&self) -> LoadOptions {
-        LoadOptions { allow_outside_uris: self.allow_outside_uris }
-    }
-
-    /// The settings these options describe, checked: the one place the CLI's bake options are validated.
-    pub fn settings(&self) -> anyhow::Result<ValidSettings> {
-        let s = BakeSettings {
-            rays: self.rays,
-            max_distance: self.max_distance,
-            offset: self.offset,
-            max_edge: self.max_edge,
-        };
-        Ok(s.validate()?)
-    }
-}
+use crate::options::BakeArgs;
+use crate::pipeline;
 
 /// The colour `--gltf-out` writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -118,115 +57,13 @@ pub struct Args {
     stats: bool,
 }
 
-/// Loads `path` (`None`: the embedded default scene) and subdivides it as the settings ask.
-pub fn load_scene(path: Option<&Path>, settings: &ValidSettings, options: LoadOptions) -> anyhow::Result<Scene> {
-    let scene = match path {
-        Some(p) => ambient_bake::load_with(p, options)?,
-        None => ambient_bake::scenes::default_scene()?,
-    };
-    match settings.max_edge {
-        Some(l) => ambient_bake::subdivide(&scene, l).map_err(|e| anyhow::anyhow!("{}: {e}", scene.source)),
-        None => Ok(scene),
-    }
-}
-
-/// The bake `scene` carries in its file, unless `--rebake`; else [`bake_fresh`]. A note says when
-/// the stored bake was made with other settings than the ones given. Returns the scene the bake
-/// belongs to (refined by [`bake_fresh`]; a stored bake is used as it is).
-pub fn bake_scene(scene: Scene, args: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
-    if let (Some(stored), false) = (&scene.stored_bake, args.rebake) {
-        let given = args.settings()?;
-        let recorded = stored.settings.as_ref();
-        let differs = recorded.is_none_or(|s| {
-            s["rays"].as_u64() != Some(u64::from(given.rays))
-                || s["max_distance"].as_f64().map(|d| d as f32) != given.max_distance
-                || given.offset.is_some_and(|o| s["offset"].as_f64().map(|d| d as f32) != Some(o))
-        });
-        if differs {
-            log::info!(
-                "{}: using the bake stored in the file (made with {}); --rebake bakes with the settings given",
-                scene.source,
-                recorded.map_or_else(|| "unrecorded settings".to_owned(), |s| s.to_string())
-            );
-        } else {
-            log::info!("{}: using the bake stored in the file", scene.source);
-        }
-        let stats = ambient_bake::BakeStats {
-            vertices: stored.vertices.len(),
-            triangles: scene.triangles.len(),
-            ..Default::default()
-        };
-        let bake = Bake { vertices: stored.vertices.clone(), stats };
-        return Ok((scene, bake));
-    }
-    bake_fresh(scene, args)
-}
-
-/// Bakes `scene` through the cache (unless `no_cache`) with a terminal progress bar, then refines
-/// it as `--refine` asks; returns the (refined) scene and its bake.
-pub fn bake_fresh(scene: Scene, args: &BakeArgs) -> anyhow::Result<(Scene, Bake)> {
-    let settings = args.settings()?;
-    let bar = indicatif::ProgressBar::new(scene.vertex_count() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("baking {bar:40} {pos}/{len} vertices, {per_sec}, ETA {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let progress = |done: usize, _total: usize| {
-        bar.set_position(done as u64);
-        true
-    };
-    // --no-cache bakes afresh but still leaves the result in the cache for the next run.
-    let dir = cache::cache_dir();
-    let (scene, bake, outcome) = match args.refine() {
-        Some(r) => {
-            let (scene, bake, outcome, stats) =
-                ambient_bake::refine::bake_refined(scene, &settings, &r, dir.as_deref(), !args.no_cache, &progress)?;
-            if stats.passes > 0 {
-                log::info!(
-                    "refined {} → {} vertices in {} passes ({} baked now, the rest cached)",
-                    stats.vertices_before,
-                    stats.vertices_after,
-                    stats.passes,
-                    stats.baked
-                );
-            }
-            (scene, bake, outcome)
-        }
-        None => {
-            let (bake, outcome) = cache::bake_cached(&scene, &settings, dir.as_deref(), !args.no_cache, &progress)?;
-            (scene, bake, outcome)
-        }
-    };
-    bar.finish_and_clear();
-    match outcome {
-        CacheOutcome::Hit(path) => log::info!("reused the cached bake {}", path.display()),
-        CacheOutcome::Baked { reason, stored } => {
-            log::info!(
-                "baked {} vertices with {} rays each in {:.2} s ({:.2} Mrays/s)",
-                bake.stats.vertices,
-                settings.rays,
-                bake.stats.trace.as_secs_f64(),
-                bake.stats.mrays_per_s()
-            );
-            match (reason, &stored) {
-                (Some(r), Some(_)) => log::warn!("the cached bake was not usable and was replaced: {r}"),
-                (Some(r), None) => log::warn!("the cached bake was not usable (and could not be replaced): {r}"),
-                _ => {}
-            }
-            if let Some(p) = stored {
-                log::debug!("cached as {}", p.display());
-            }
-        }
-    }
-    Ok((scene, bake))
-}
-
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let settings = args.bake.settings()?;
+    // `bake` always bakes (never the file's own stored bake): that is what it is for.
+    let request = args.bake.request(false)?;
+    let settings = request.settings;
     check_destinations(args)?;
-    let scene = load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
-    // `bake` always bakes: that is what it is for.
-    let (scene, bake) = bake_fresh(scene, &args.bake)?;
+    let scene = pipeline::load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
+    let (scene, bake) = pipeline::bake(scene, &request)?;
     if let Some(out) = &args.out {
         let k = cache::key(&scene, &settings);
         cache::write(out, k, settings.rays, &bake.vertices)?;
@@ -243,19 +80,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             GltfColor::None => ColorMode::None,
         };
         let options = args.bake.load_options();
+        let what = gltf_export::BakeToWrite {
+            scene: &scene,
+            vertices: &bake.vertices,
+            settings: RecordedSettings::of(&settings, &scene),
+            color,
+        };
         let warnings = match args.scene.as_deref() {
-            Some(input) => gltf_export::export(input, options, &scene, &bake, &settings, out, color)?,
-            None => gltf_export::export_bytes(
-                std::path::Path::new("default scene (airliner)"),
-                ambient_bake::scenes::DEFAULT_GLB,
-                None,
-                options,
-                &scene,
-                &bake,
-                &settings,
-                out,
-                color,
-            )?,
+            Some(input) => gltf_export::export(input, options, &what, out)?,
+            None => {
+                let source = gltf_export::Source {
+                    name: Path::new("default scene (airliner)"),
+                    bytes: ambient_scene::scenes::DEFAULT_GLB,
+                    base: None,
+                    options,
+                };
+                gltf_export::export_bytes(&source, &what, out)?
+            }
         };
         for w in warnings {
             log::warn!("{}: {w}", out.display());

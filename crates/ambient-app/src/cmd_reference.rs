@@ -4,16 +4,18 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use ambient_bake::ValidSettings;
 use ambient_bake::reference::{self, ReferenceImage, ReferenceSettings};
 use ambient_bake::trace::{BuildQuality, Tracer};
-use ambient_bake::{Scene, ValidSettings};
+use ambient_core::image_metrics::Error;
 use ambient_core::models::Model;
 use ambient_render::renderer;
+use ambient_scene::Scene;
 use anyhow::{anyhow, bail};
 
-use crate::cmd_bake::{self, BakeArgs};
-use crate::cmd_render::{UploadedScene, ViewArgs};
 use crate::images;
+use crate::options::{BakeArgs, ViewArgs};
+use crate::pipeline::{self, UploadedScene};
 
 /// Default size of reference renders.
 const DEFAULT_SIZE: (u32, u32) = (480, 270);
@@ -54,7 +56,7 @@ impl Ground {
     /// Loads (and subdivides) the scene and builds its BVH.
     pub fn new(scene: Option<&Path>, bake: &BakeArgs) -> anyhow::Result<Ground> {
         let settings = bake.settings()?;
-        let scene = cmd_bake::load_scene(scene, &settings, bake.load_options())?;
+        let scene = pipeline::load_scene(scene, &settings, bake.load_options())?;
         scene.validate().map_err(|e| anyhow!("{}: {e}", scene.source))?;
         let tracer = Tracer::new(&scene.positions, &scene.triangles, BuildQuality::High);
         Ok(Ground { scene, tracer, settings })
@@ -172,15 +174,57 @@ pub enum Terms {
 }
 
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
+    let (args, exponents) = restricted(args)?;
+    let args = &args;
+    let size = args.view.size.unwrap_or(DEFAULT_SIZE);
+    args.view.material()?;
+    // The device first: without one, say so before baking.
+    let ctx = ambient_render::gpu::GpuContext::headless()?;
+    let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
+    // The GPU draws the refined mesh; the reference traces the surfaces as loaded (the same ones).
+    let (refined, bake) = pipeline::bake(ground.scene.clone(), &args.bake.request(true)?)?;
+    let gpu = UploadedScene::with_context(ctx, &refined, &bake, args.view.lod)?;
+    let renderer = gpu.renderer(renderer::LINEAR_FORMAT, &args.view)?;
+    print_header(args, size);
+    let mut study = Study::new(args, &ground, &gpu, &renderer, size);
+    let mut by_exponent = Vec::new();
+    for (index, &n) in exponents.iter().enumerate() {
+        let mut table = BTreeMap::new();
+        for &model in &args.models {
+            let e = study.score(index, n, model)?;
+            // A model without a specular term is reported once, at the first exponent (the JSON
+            // repeats it at every one).
+            if index == 0 || model.has_specular() {
+                print_row(model, n, &e);
+            }
+            table.insert(model.name().to_owned(), e);
+        }
+        by_exponent.push((n, table));
+    }
+    if let Some(path) = &args.error_figure {
+        let image = crate::cmd_render::labelled_panels(&study.figure, size)?;
+        images::save_png(path, &image)?;
+        status!("wrote {}", path.display());
+    }
+    if let Some(path) = &args.json {
+        write_json(path, &ground.scene.source, &gpu.ctx.adapter_name(), (size, args.spp), &by_exponent)?;
+        status!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+/// The arguments as `--terms` restricts them (the material's other terms zeroed, the models
+/// without the term left out) and the exponents to score at, each checked.
+fn restricted(args: &CompareArgs) -> anyhow::Result<(CompareArgs, Vec<f32>)> {
     if let Some(m) = args.models.iter().find(|m| !reference::supports(**m)) {
         bail!("--models: {m} has no reference (use the reflection models, v-u or v-c)");
     }
-    let mut base_view = args.view.clone();
+    let mut view = args.view.clone();
     let mut models = args.models.clone();
     match args.terms {
         Terms::All => {}
         Terms::Specular => {
-            (base_view.ka, base_view.kd) = (0.0, 0.0);
+            (view.ka, view.kd) = (0.0, 0.0);
             models.retain(|m| m.has_specular());
             if models.is_empty() {
                 let specular: Vec<&str> =
@@ -188,9 +232,9 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
                 bail!("--terms specular: none of --models has a specular term ({})", specular.join(", "));
             }
         }
-        Terms::Diffuse => base_view.ks = 0.0,
+        Terms::Diffuse => view.ks = 0.0,
     }
-    let args = &CompareArgs { models, view: base_view, ..args.clone() };
+    let args = CompareArgs { models, view, ..args.clone() };
     let exponents = if args.exponents.is_empty() { vec![args.view.n] } else { args.exponents.clone() };
     if let Some(n) = exponents.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         bail!("--exponents: {n} must be finite and >= 0");
@@ -200,15 +244,11 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     {
         bail!("{}: --error-figure writes a .png", path.display());
     }
-    let size = args.view.size.unwrap_or(DEFAULT_SIZE);
-    args.view.material()?;
-    // The device first: without one, say so before baking.
-    let ctx = ambient_render::gpu::GpuContext::headless()?;
-    let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
-    // The GPU draws the refined mesh; the reference traces the surfaces as loaded (the same ones).
-    let (refined, bake) = cmd_bake::bake_scene(ground.scene.clone(), &args.bake)?;
-    let gpu = UploadedScene::with_context(ctx, &refined, &bake, args.view.lod)?;
-    let renderer = gpu.renderer(renderer::LINEAR_FORMAT, &args.view)?;
+    Ok((args, exponents))
+}
+
+/// The table's header line.
+fn print_header(args: &CompareArgs, size: (u32, u32)) {
     println!(
         "{:<14} {:>7} {:>10} {:>9} {:>11} {:>10} {:>10}  (reference: {} spp, {}x{}; GPU: {}x{} samples per pixel)",
         "model",
@@ -224,85 +264,104 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
         args.gpu_supersampling,
         args.gpu_supersampling
     );
-    // Reference images by (ground-truth model, exponent if it matters), and errors of the models
-    // that do not depend on n, so that nothing is rendered twice.
-    let mut truths: BTreeMap<(String, u32), ReferenceImage> = BTreeMap::new();
-    let mut fixed: BTreeMap<String, images::Error> = BTreeMap::new();
-    let mut by_exponent = Vec::new();
-    let mut figure = Vec::new();
-    for (index, &n) in exponents.iter().enumerate() {
-        let view = ViewArgs { n, ..args.view.clone() };
-        let mut table = BTreeMap::new();
-        for &model in &args.models {
-            let e = if let (false, Some(e)) = (model.has_specular(), fixed.get(model.name())) {
-                *e
-            } else {
-                let frame = view.frame(model, &gpu.mesh, size)?;
-                let image = gpu.render_supersampled(&renderer, &frame, size, args.gpu_supersampling)?;
-                let truth_model = model.ground_truth();
-                let key = (truth_model.name().to_owned(), if model.has_specular() { n.to_bits() } else { 0 });
-                if !truths.contains_key(&key) {
-                    truths.insert(key.clone(), ground.render(&view, truth_model, size, args.spp, args.seed)?);
-                }
-                let truth = &truths[&key];
-                let e = images::error(&image.pixels, &truth.pixels, &truth.std_error);
-                if index == 0 && args.error_figure.is_some() {
-                    let label = format!("{} (n = {n}): RMSE {:.4}", model.name(), e.rmse_without_noise);
-                    figure.push((label, heat_map(&image.pixels, &truth.pixels)));
-                }
-                if let Some(dir) = &args.images {
-                    let name =
-                        if model.has_specular() { format!("{}-n{n}", model.name()) } else { model.name().to_owned() };
-                    images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
-                    images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
-                    write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
-                }
-                if !model.has_specular() {
-                    fixed.insert(model.name().to_owned(), e);
-                }
-                e
-            };
-            if index > 0 && !model.has_specular() {
-                // Reported once, at the first exponent (the JSON repeats it at every one).
-                table.insert(model.name().to_owned(), e);
-                continue;
-            }
-            println!(
-                "{:<14} {:>7} {:>10.5} {:>9.2} {:>+11.5} {:>10.5} {:>10.5}",
-                model.name(),
-                if model.has_specular() { n.to_string() } else { "-".to_owned() },
-                e.rmse,
-                e.psnr,
-                e.mean_difference,
-                e.reference_noise,
-                e.rmse_without_noise
-            );
-            table.insert(model.name().to_owned(), e);
+}
+
+/// One row of the table.
+fn print_row(model: Model, n: f32, e: &Error) {
+    println!(
+        "{:<14} {:>7} {:>10.5} {:>9.2} {:>+11.5} {:>10.5} {:>10.5}",
+        model.name(),
+        if model.has_specular() { n.to_string() } else { "-".to_owned() },
+        e.rmse,
+        e.psnr,
+        e.mean_difference,
+        e.reference_noise,
+        e.rmse_without_noise
+    );
+}
+
+/// The study's JSON: the first exponent's table under `models`, every exponent's under `exponents`.
+fn write_json(
+    path: &Path,
+    scene: &str,
+    adapter: &str,
+    (size, spp): ((u32, u32), u32),
+    by_exponent: &[(f32, BTreeMap<String, Error>)],
+) -> anyhow::Result<()> {
+    let json = serde_json::json!({
+        "scene": scene,
+        "size": [size.0, size.1],
+        "spp": spp,
+        "adapter": adapter,
+        "models": by_exponent[0].1,
+        "exponents": by_exponent
+            .iter()
+            .map(|(n, t)| serde_json::json!({"n": n, "models": t}))
+            .collect::<Vec<_>>(),
+    });
+    let text = serde_json::to_string_pretty(&json)?;
+    Ok(ambient_core::atomic::write(path, (text + "\n").as_bytes())?)
+}
+
+/// What one `compare` run renders and scores, with what it keeps so that nothing is rendered
+/// twice: the reference images by (ground-truth model, exponent where it matters), and the errors
+/// of the models that do not depend on `n`.
+struct Study<'a> {
+    args: &'a CompareArgs,
+    ground: &'a Ground,
+    gpu: &'a UploadedScene,
+    renderer: &'a ambient_render::renderer::Renderer,
+    size: (u32, u32),
+    truths: BTreeMap<(String, u32), ReferenceImage>,
+    fixed: BTreeMap<String, Error>,
+    /// The error figure's panels (the first exponent's).
+    figure: Vec<(String, Vec<[f32; 4]>)>,
+}
+
+impl<'a> Study<'a> {
+    fn new(
+        args: &'a CompareArgs,
+        ground: &'a Ground,
+        gpu: &'a UploadedScene,
+        renderer: &'a ambient_render::renderer::Renderer,
+        size: (u32, u32),
+    ) -> Self {
+        Study { args, ground, gpu, renderer, size, truths: BTreeMap::new(), fixed: BTreeMap::new(), figure: Vec::new() }
+    }
+
+    /// `model`'s error at exponent `n` (the `index`-th), rendering what is not kept yet and
+    /// writing the images and figure panels the options ask for.
+    fn score(&mut self, index: usize, n: f32, model: Model) -> anyhow::Result<Error> {
+        if let (false, Some(e)) = (model.has_specular(), self.fixed.get(model.name())) {
+            return Ok(*e);
         }
-        by_exponent.push((n, table));
+        let (args, size) = (self.args, self.size);
+        let view = ViewArgs { n, ..args.view.clone() };
+        let frame = view.frame(model, &self.gpu.mesh, size)?;
+        let image = self.gpu.render_supersampled(self.renderer, &frame, size, args.gpu_supersampling)?;
+        let truth_model = model.ground_truth();
+        let key = (truth_model.name().to_owned(), if model.has_specular() { n.to_bits() } else { 0 });
+        if !self.truths.contains_key(&key) {
+            let truth = self.ground.render(&view, truth_model, size, args.spp, args.seed)?;
+            self.truths.insert(key.clone(), truth);
+        }
+        let truth = &self.truths[&key];
+        let e = ambient_core::image_metrics::error(&image.pixels, &truth.pixels, &truth.std_error);
+        if index == 0 && args.error_figure.is_some() {
+            let label = format!("{} (n = {n}): RMSE {:.4}", model.name(), e.rmse_without_noise);
+            self.figure.push((label, heat_map(&image.pixels, &truth.pixels)));
+        }
+        if let Some(dir) = &args.images {
+            let name = if model.has_specular() { format!("{}-n{n}", model.name()) } else { model.name().to_owned() };
+            images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
+            images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
+            write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
+        }
+        if !model.has_specular() {
+            self.fixed.insert(model.name().to_owned(), e);
+        }
+        Ok(e)
     }
-    if let Some(path) = &args.error_figure {
-        let image = crate::cmd_render::labelled_panels(&figure, size)?;
-        images::save_png(path, &image)?;
-        status!("wrote {}", path.display());
-    }
-    if let Some(path) = &args.json {
-        let json = serde_json::json!({
-            "scene": ground.scene.source,
-            "size": [size.0, size.1],
-            "spp": args.spp,
-            "adapter": gpu.ctx.adapter_name(),
-            "models": by_exponent[0].1,
-            "exponents": by_exponent
-                .iter()
-                .map(|(n, t)| serde_json::json!({"n": n, "models": t}))
-                .collect::<Vec<_>>(),
-        });
-        let text = serde_json::to_string_pretty(&json)?;
-        ambient_core::atomic::write(path, (text + "\n").as_bytes())?;
-        status!("wrote {}", path.display());
-    }
-    Ok(())
 }
 
 /// |GPU − reference| as a heat map: black 0, white ≥ 0.1 (10% of a unit radiance), through red and yellow.

@@ -78,58 +78,6 @@ pub fn kind(path: &Path) -> anyhow::Result<Kind> {
     }
 }
 
-/// Error of an image against a reference, over the pixels either covers.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
-pub struct Error {
-    /// Root-mean-square difference of the RGB values.
-    pub rmse: f64,
-    /// `10 log10(peak² / MSE)` with `peak` the reference's largest value.
-    pub psnr: f64,
-    /// Mean signed difference (image − reference): the bias.
-    pub mean_difference: f64,
-    /// Root-mean-square standard error of the reference over the compared pixels: the part of the
-    /// RMSE that is the reference's Monte Carlo noise.
-    pub reference_noise: f64,
-    /// `√max(RMSE² − noise², 0)`: the RMSE with the reference's noise taken out (an unbiased
-    /// estimate of the RMSE against the noise-free integral).
-    pub rmse_without_noise: f64,
-    /// Pixels compared.
-    pub pixels: usize,
-}
-
-/// RMSE, PSNR and bias of `image` against `reference` (linear RGB), over the pixels where either has
-/// coverage (alpha > 0). The peak of the PSNR is the reference's largest channel value;
-/// `std_error` is the reference's per-pixel standard error.
-pub fn error(image: &[[f32; 4]], reference: &[[f32; 4]], std_error: &[f32]) -> Error {
-    let (mut sq, mut sum, mut count, mut noise) = (0.0f64, 0.0f64, 0usize, 0.0f64);
-    let mut peak = 0.0f64;
-    for ((a, b), s) in image.iter().zip(reference).zip(std_error) {
-        peak = peak.max(f64::from(b[0].max(b[1]).max(b[2])));
-        if a[3] <= 0.0 && b[3] <= 0.0 {
-            continue;
-        }
-        noise += f64::from(*s) * f64::from(*s);
-        for k in 0..3 {
-            let d = f64::from(a[k]) - f64::from(b[k]);
-            sq += d * d;
-            sum += d;
-        }
-        count += 1;
-    }
-    let n = (3 * count).max(1) as f64;
-    let mse = sq / n;
-    let psnr = if mse > 0.0 { 10.0 * (peak * peak / mse).log10() } else { f64::INFINITY };
-    let noise = noise / count.max(1) as f64;
-    Error {
-        rmse: mse.sqrt(),
-        psnr,
-        mean_difference: sum / n,
-        reference_noise: noise.sqrt(),
-        rmse_without_noise: (mse - noise).max(0.0).sqrt(),
-        pixels: count,
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -143,19 +91,5 @@ mod tests {
         assert!((srgb_encode(0.18) - 0.4613).abs() < 1e-4);
         assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
         assert!((srgb_encode(7.0) - 1.0).abs() < 1e-6, "values above 1 clamp");
-    }
-
-    /// A uniform offset d gives RMSE d, bias d and PSNR 20 log10(peak/d); uncovered pixels are ignored.
-    #[test]
-    fn error_of_a_known_offset() {
-        let reference = vec![[0.5, 0.5, 0.5, 1.0], [1.0, 1.0, 1.0, 1.0], [0.0, 0.0, 0.0, 0.0]];
-        let image: Vec<[f32; 4]> = reference.iter().map(|p| [p[0] + 0.25, p[1] + 0.25, p[2] + 0.25, p[3]]).collect();
-        let e = error(&image, &reference, &[0.1, 0.0, 0.0]);
-        assert_eq!(e.pixels, 2);
-        assert!((e.rmse - 0.25).abs() < 1e-9 && (e.mean_difference - 0.25).abs() < 1e-9);
-        assert!((e.psnr - 20.0 * (1.0f64 / 0.25).log10()).abs() < 1e-9);
-        // Noise: RMS of (0.1, 0) over the two compared pixels.
-        assert!((e.reference_noise - 0.005f64.sqrt()).abs() < 1e-6);
-        assert!((e.rmse_without_noise - (0.0625f64 - 0.005).sqrt()).abs() < 1e-6);
     }
 }

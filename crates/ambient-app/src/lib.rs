@@ -30,6 +30,8 @@ mod cmd_render;
 mod images;
 mod name_lists;
 mod npz;
+mod options;
+mod pipeline;
 mod value_lists;
 mod viewer;
 

@@ -10,7 +10,8 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use ambient_bake::{Bake, Scene};
+use ambient_bake::Bake;
+use ambient_scene::Scene;
 use anyhow::Context;
 use npyz::WriterBuilder as _;
 

@@ -5,8 +5,9 @@
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
 
-use ambient_bake::{BakeSettings, Scene, bake, shapes};
+use ambient_bake::{BakeSettings, bake};
 use ambient_core::surface::{AlphaMode, Filter, IDENTITY_TRANSFORM, Image, Sampler, SurfaceMaterial, TextureRef};
+use ambient_scene::{Scene, shapes};
 use glam::Vec3;
 
 fn scene(mode: AlphaMode) -> Scene {

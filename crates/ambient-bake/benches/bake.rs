@@ -17,8 +17,8 @@
 use std::time::Instant;
 
 use ambient_bake::sampling::{basis, cosine_dir, lattice};
-use ambient_bake::shapes;
 use ambient_bake::trace::{BuildQuality, Bundle, Tracer};
+use ambient_scene::shapes;
 use glam::Vec3A;
 use rayon::prelude::*;
 

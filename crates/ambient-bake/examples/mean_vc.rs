@@ -6,8 +6,8 @@ use std::path::PathBuf;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path: Option<PathBuf> = std::env::args().skip(1).find(|a| !a.starts_with('-')).map(PathBuf::from);
     let scene = match &path {
-        Some(p) => ambient_bake::load(p)?,
-        None => ambient_bake::scenes::default_scene()?,
+        Some(p) => ambient_scene::load(p)?,
+        None => ambient_scene::scenes::default_scene()?,
     };
     // Settings are checked once, where they enter; the bake takes only checked ones.
     let settings = ambient_bake::BakeSettings { rays: 64, ..Default::default() }.validate()?;

@@ -12,8 +12,8 @@
 use ambient_core::surface::AlphaMode;
 use glam::{DVec3, Vec3, Vec3A};
 
-use crate::scene::Scene;
 use crate::trace::{BuildQuality, Tracer};
+use ambient_scene::scene::Scene;
 
 /// Which triangles are alpha-tested, and the test.
 pub struct AlphaTest<'a> {
@@ -47,7 +47,7 @@ impl<'a> AlphaTest<'a> {
             return true;
         }
         let [ta, tb, tc] = self.scene.triangles[tri as usize].map(|i| self.scene.positions[i as usize].as_dvec3());
-        let (_, w1, w2) = crate::scene::barycentric(p, ta, tb, tc);
+        let (_, w1, w2) = ambient_scene::scene::barycentric(p, ta, tb, tc);
         let inst = &self.scene.instances[self.instance_of[tri as usize] as usize];
         let alpha = self.scene.albedo_at(inst, tri as usize, w1 as f32, w2 as f32)[3];
         alpha >= self.scene.material_of(inst).alpha_cutoff

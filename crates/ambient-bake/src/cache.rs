@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use xxhash_rust::xxh3::{Xxh3, xxh3_64};
 
 use crate::bake::{BakedVertex, ValidSettings};
-use crate::scene::Scene;
+use ambient_scene::scene::Scene;
 
 /// Bumped whenever the file layout or the bake's algorithm changes what a key maps to.
 pub const FORMAT_VERSION: u32 = 6;
@@ -177,7 +177,7 @@ pub fn read(path: &Path, key: u128, vertices: usize) -> Result<Vec<BakedVertex>,
     let expected = (vertices as u128) * RECORD as u128 + HEADER as u128 + 8;
     if u128::from(meta.len()) != expected {
         // Only the header is read: it tells a bake of another scene from a damaged file.
-        let head = crate::asset_files::read_regular(path, meta.len().min(HEADER as u64)).unwrap_or_default();
+        let head = ambient_scene::asset_files::read_regular(path, meta.len().min(HEADER as u64)).unwrap_or_default();
         if head.len() == HEADER && &head[..8] == MAGIC {
             let version = u32::from_le_bytes([head[8], head[9], head[10], head[11]]);
             let mut n = [0u8; 8];
@@ -198,8 +198,8 @@ pub fn read(path: &Path, key: u128, vertices: usize) -> Result<Vec<BakedVertex>,
             format!("{} bytes, a bake of {vertices} vertices has {expected} (truncated or padded)", meta.len()),
         ));
     }
-    let bytes = crate::asset_files::read_regular(path, meta.len()).map_err(|e| match e {
-        crate::asset_files::AssetFileError::Io { source, .. } => CacheError::Io(path.to_owned(), source),
+    let bytes = ambient_scene::asset_files::read_regular(path, meta.len()).map_err(|e| match e {
+        ambient_scene::asset_files::AssetFileError::Io { source, .. } => CacheError::Io(path.to_owned(), source),
         other => CacheError::Corrupt(path.to_owned(), other.to_string()),
     })?;
     decode(path, &bytes, key, vertices)
@@ -226,7 +226,7 @@ pub fn cache_path(dir: &Path, key: u128) -> PathBuf {
 }
 
 /// What [`bake_cached`] did.
-#[derive(Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum CacheOutcome {
     /// The cached bake was used.
     Hit(PathBuf),

@@ -36,8 +36,8 @@ use rayon::prelude::*;
 use crate::alpha::AlphaTest;
 use crate::bake::ValidSettings;
 use crate::sampling::{basis, cosine_dir, lobe_dir, uniform_dir};
-use crate::scene::{Scene, barycentric};
 use crate::trace::Tracer;
+use ambient_scene::scene::{Scene, barycentric};
 
 /// Settings of a reference render.
 #[derive(Clone, Copy, Debug, PartialEq)]

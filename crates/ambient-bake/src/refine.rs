@@ -15,7 +15,7 @@
 //! unchanged: the refined mesh draws the same surfaces with more vertices. A split edge is split in
 //! every triangle that has it — keyed by the exact positions of its ends, so also where two faces
 //! meet at a hard edge or a texture seam with vertices of their own, or two primitives touch — and
-//! the triangles are re-cut by [`crate::subdivide`]'s rule, so no T-junction opens a crack. New
+//! the triangles are re-cut by [`ambient_scene::subdivide`]'s rule, so no T-junction opens a crack. New
 //! vertices interpolate every attribute (normal, colour, texture coordinates). Each pass's result is
 //! cached under its own key, so a second run reads every pass back.
 
@@ -23,7 +23,7 @@ use std::collections::{HashMap, HashSet};
 
 use crate::bake::{Bake, BakeError, BakedVertex, Occluders, ValidSettings, bake_vertices};
 use crate::cache::{self, CacheOutcome};
-use crate::scene::Scene;
+use ambient_scene::scene::Scene;
 
 /// How far refinement goes.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,8 +144,8 @@ fn candidates(
 ) -> Candidates {
     // The robust extent: a stray vertex far away must not make every edge too short to split, and
     // the edges that reach it are not refined (their midpoints would be strays too).
-    let extent = crate::robust::Extent::of(&scene.positions);
-    let diagonal = extent.as_ref().map_or(0.0, |e| e.core.diagonal());
+    let extent = ambient_core::extent::Extent::of(&scene.positions);
+    let diagonal = extent.as_ref().map_or(0.0, |e| e.diagonal());
     let mut stray = vec![false; scene.vertex_count()];
     for &i in extent.as_ref().map_or(&[][..], |e| &e.outliers[..]) {
         stray[i as usize] = true;
@@ -190,7 +190,7 @@ fn split_edges(scene: &Scene, bake: &[BakedVertex], edges: &[Vec<(u32, u32)>]) -
         let v0 = inst.first_vertex as usize;
         carried.extend(bake[v0..v0 + inst.vertex_count as usize].iter().map(|b| Some(*b)));
         carried.extend(order.iter().map(|_| None));
-        let mut m = crate::subdivide::InstanceMesh::take(scene, inst);
+        let mut m = ambient_scene::subdivide::InstanceMesh::take(scene, inst);
         m.split_edges(order);
         m.put(&mut out, inst);
     }

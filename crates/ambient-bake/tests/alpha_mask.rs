@@ -5,8 +5,9 @@
 
 #![allow(clippy::unwrap_used)]
 
-use ambient_bake::{BakeSettings, Scene, bake};
+use ambient_bake::{BakeSettings, bake};
 use ambient_core::surface::{AlphaMode, Filter, IDENTITY_TRANSFORM, Image, Sampler, SurfaceMaterial, TextureRef, Wrap};
+use ambient_scene::Scene;
 use glam::Vec3;
 use std::f64::consts::PI;
 

@@ -11,8 +11,8 @@
 #![allow(clippy::unwrap_used)] // Test helpers, like the tests, fail loudly on unexpected errors.
 
 use ambient_bake::bake::{BakeSettings, bake};
-use ambient_bake::scene::Scene;
-use ambient_bake::shapes;
+use ambient_scene::scene::Scene;
+use ambient_scene::shapes;
 use glam::Vec3;
 
 const RAYS: u32 = 1024;

@@ -6,8 +6,8 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ambient_bake::bake::{BakeError, BakeSettings, Occluders, bake, bake_vertices};
-use ambient_bake::scene::Scene;
-use ambient_bake::{shapes, subdivide};
+use ambient_scene::scene::Scene;
+use ambient_scene::{shapes, subdivide};
 use glam::Vec3;
 
 fn scene() -> Scene {

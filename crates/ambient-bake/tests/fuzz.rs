@@ -7,8 +7,8 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
-use ambient_bake::gltf_write::{GltfBuilder, component};
-use ambient_bake::load_slice;
+use ambient_scene::gltf_write::{GltfBuilder, component};
+use ambient_scene::load_slice;
 use serde_json::{Value, json};
 
 /// Valid documents that together use every accessor path of the loader.
@@ -316,7 +316,7 @@ fn numeric_extremes_load_and_bake_in_bounded_time() {
         let run = catch_unwind(AssertUnwindSafe(|| {
             let scene = load_slice(&bytes, Path::new("fuzz.gltf"), None)?;
             let bake = ambient_bake::bake(&scene, &settings, &|_, _| true).map_err(|e| e.to_string());
-            Ok::<_, ambient_bake::SceneError>(bake)
+            Ok::<_, ambient_scene::SceneError>(bake)
         }));
         let took = start.elapsed();
         slowest = slowest.max(took);

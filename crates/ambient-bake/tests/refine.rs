@@ -8,9 +8,10 @@
 
 use std::collections::HashMap;
 
+use ambient_bake::BakeSettings;
 use ambient_bake::refine::{Refine, bake_refined};
 use ambient_bake::trace::{BuildQuality, Tracer};
-use ambient_bake::{BakeSettings, Scene, shapes};
+use ambient_scene::{Scene, shapes};
 use glam::{Vec3, Vec3A};
 
 fn scene() -> Scene {

@@ -6,11 +6,12 @@
 
 #![allow(clippy::unwrap_used)]
 
+use ambient_bake::BakeSettings;
 use ambient_bake::bake::{BakedVertex, Occluders, bake_vertices};
-use ambient_bake::{BakeSettings, Scene, shapes};
 use ambient_core::caps::caps_g;
 use ambient_core::cone::cone_g;
 use ambient_core::reference::lobe_fraction_where;
+use ambient_scene::{Scene, shapes};
 use glam::{DVec3, Vec3};
 use std::f64::consts::PI;
 

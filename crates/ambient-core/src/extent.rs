@@ -33,6 +33,17 @@ fn bounds(points: impl Iterator<Item = Vec3>) -> Option<(Vec3, Vec3)> {
 }
 
 impl Extent {
+    /// The length of the box's diagonal (computed in f64 where its square would overflow f32).
+    pub fn diagonal(&self) -> f32 {
+        let d = (self.max - self.min).length();
+        if d.is_finite() { d } else { (self.max.as_dvec3() - self.min.as_dvec3()).length() as f32 }
+    }
+
+    /// The box's centre.
+    pub fn center(&self) -> Vec3 {
+        0.5 * (self.min + self.max)
+    }
+
     /// The extent of `positions` (all finite), `None` when there are none.
     pub fn of(positions: &[Vec3]) -> Option<Extent> {
         let all = bounds(positions.iter().copied())?;
@@ -71,6 +82,17 @@ mod tests {
 
     fn grid(n: usize) -> Vec<Vec3> {
         (0..n * n).map(|k| Vec3::new((k % n) as f32, 0.1 * (k as f32).sin(), (k / n) as f32)).collect()
+    }
+
+    /// The diagonal and centre of a box; and of a box 2·10¹⁹ wide on each axis, whose squared
+    /// diagonal (1.2·10³⁹) overflows f32, the diagonal taken in f64.
+    #[test]
+    fn diagonal_and_centre() {
+        let e = Extent { min: Vec3::new(-1.0, 0.0, 2.0), max: Vec3::new(2.0, 4.0, 2.0), outliers: Vec::new() };
+        assert_eq!((e.diagonal(), e.center()), (5.0, Vec3::new(0.5, 2.0, 2.0)));
+        let huge = Extent { min: Vec3::splat(-1e19), max: Vec3::splat(1e19), outliers: Vec::new() };
+        let expected = (3.0f64.sqrt() * 2e19) as f32;
+        assert!((huge.diagonal() - expected).abs() <= expected * 1e-6, "{}", huge.diagonal());
     }
 
     #[test]

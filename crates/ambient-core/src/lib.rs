@@ -67,6 +67,7 @@ pub mod cone;
 pub mod cone_lut;
 pub mod eta;
 pub mod extent;
+pub mod image_metrics;
 pub mod lod;
 pub mod lut;
 pub mod lut_files;

@@ -1,5 +1,5 @@
 //! Level of detail over the same vertices: the contract between the LOD build
-//! (`ambient_bake::lod`) and the renderer, and the per-frame choice.
+//! (`ambient_scene::lod`) and the renderer, and the per-frame choice.
 //!
 //! A [`LodMesh`] is a hierarchy of small [`Cluster`]s of one surface each (a DAG in the manner of
 //! Nanite, built by meshoptimizer's `clusterlod`): the original triangles are clustered, clusters are

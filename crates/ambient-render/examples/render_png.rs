@@ -21,7 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     // The scene and its bake come from ambient-bake; the renderer never sees glTF.
-    let scene = ambient_bake::scenes::default_scene()?;
+    let scene = ambient_scene::scenes::default_scene()?;
     let settings = ambient_bake::BakeSettings { rays: 32, ..Default::default() }.validate()?;
     let bake = ambient_bake::bake(&scene, &settings, &|_, _| true)?;
     let vertices = renderer::interleave(&scene.positions, &scene.normals, &scene.albedo(), &scene.uvs, &bake.vertices);

@@ -86,7 +86,7 @@ pub struct GpuMesh {
     /// Whether the scene has an albedo of its own (materials, textures, vertex colours): what
     /// `--albedo` defaults to.
     pub has_albedo: bool,
-    /// The view the scene asks to be shown from (`ambient_bake::Scene::view`), if any.
+    /// The view the scene asks to be shown from (`ambient_scene::Scene::view`), if any.
     pub default_view: Option<ambient_core::camera::Camera>,
     /// Whether the vertices' colours are read (true for [`GpuMesh::new`], whose colour is the
     /// whole albedo; the scene's upload sets it when `COLOR_0` is not all white).
@@ -226,7 +226,7 @@ impl GpuMesh {
         })
     }
 
-    /// Uploads a mesh with levels of detail (`ambient_bake::lod`): the index buffer holds every level
+    /// Uploads a mesh with levels of detail (`ambient_scene::lod`): the index buffer holds every level
     /// of every cluster; a frame with a [`ambient_core::lod::LodView`] draws what
     /// [`LodMesh::select`] picks, one without draws every cluster's level 0 (the original
     /// triangles). The mesh must fit one buffer ([`MeshError::TooLargeForLod`] otherwise: the caller

@@ -184,6 +184,57 @@ pub struct Renderer {
     horizon: std::sync::Mutex<Option<(u32, [[f32; 4]; ambient_core::caps::HORIZON_VEC4S])>>,
 }
 
+/// Group 0: the globals (binding 0), the η table and its sampler (2, 3), the cone slice (5).
+fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let texture = |binding| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::FRAGMENT,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: true },
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("ambient globals"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+            texture(2),
+            wgpu::BindGroupLayoutEntry {
+                binding: 3,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            },
+            texture(5),
+        ],
+    })
+}
+
+/// "Over" blending: colour a·src + (1 − a)·dst; alpha (coverage) a + (1 − a)·dst.
+const OVER: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
 impl Renderer {
     /// Builds the pipelines for colour targets of `format` and uploads the η LUT and the cone LUT's
     /// slice (the shapes of both become pipeline constants).
@@ -200,48 +251,7 @@ impl Renderer {
             label: Some("ambient.wgsl"),
             source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source().into()),
         });
-        let uniform = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("ambient globals"),
-            entries: &[
-                uniform(0),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 5,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-            ],
-        });
+        let layout = globals_layout(device);
         let globals = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("globals"),
             size: std::mem::size_of::<Globals>() as u64,
@@ -312,6 +322,24 @@ impl Renderer {
         self.format != wgpu::TextureFormat::Rgba32Float || device.features().contains(wgpu::Features::FLOAT32_BLENDABLE)
     }
 
+    /// The shader module whose `fs_main` reads the locations `reads` ([`crate::varyings`]),
+    /// compiled once per set; every location is `self.module`'s.
+    fn module_reading(&self, device: &wgpu::Device, reads: u8) -> wgpu::ShaderModule {
+        if reads == crate::varyings::ALL {
+            return self.module.clone();
+        }
+        let mut modules = self.modules.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        modules
+            .entry(reads)
+            .or_insert_with(|| {
+                device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("ambient.wgsl"),
+                    source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source_reading(reads).into()),
+                })
+            })
+            .clone()
+    }
+
     fn build(
         &self,
         device: &wgpu::Device,
@@ -347,32 +375,14 @@ impl Renderer {
             (None, _) => ("fs_flat", vec![]),
         };
         // Only the constants the vertex stage uses (a stage is given no others).
-        let vs_constants: Vec<(&str, f64)> = constants
-            .iter()
-            .filter(|(k, _)| ["UV_SLOT", "MODEL", "VERTEX_COLOR", "ETA_FROM_FIT"].contains(k))
-            .copied()
-            .collect();
+        let vs_constants = config.as_ref().map_or_else(Vec::new, |c| c.vertex_constants().to_vec());
         // The model's pipelines get an `fs_main` that mentions only the locations it reads; one that
         // reads them all is `self.module`'s.
         let reads = match &config {
             Some(c) if !self.every_location => crate::varyings::fragment_reads(c),
             _ => crate::varyings::ALL,
         };
-        let module = match reads {
-            crate::varyings::ALL => self.module.clone(),
-            reads => {
-                let mut modules = self.modules.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-                modules
-                    .entry(reads)
-                    .or_insert_with(|| {
-                        device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                            label: Some("ambient.wgsl"),
-                            source: wgpu::ShaderSource::Wgsl(crate::shaders::ambient_source_reading(reads).into()),
-                        })
-                    })
-                    .clone()
-            }
-        };
+        let module = self.module_reading(device, reads);
         let mut depth = depth_state();
         if blend {
             // Blended surfaces are tested against the opaque depth but do not hide each other.
@@ -407,19 +417,7 @@ impl Renderer {
                 compilation_options: wgpu::PipelineCompilationOptions { constants: &constants, ..Default::default() },
                 targets: &[Some(wgpu::ColorTargetState {
                     format: self.format,
-                    // "Over": colour a·src + (1 − a)·dst; alpha (coverage) a + (1 − a)·dst.
-                    blend: blend.then_some(wgpu::BlendState {
-                        color: wgpu::BlendComponent {
-                            src_factor: wgpu::BlendFactor::SrcAlpha,
-                            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-                            operation: wgpu::BlendOperation::Add,
-                        },
-                        alpha: wgpu::BlendComponent {
-                            src_factor: wgpu::BlendFactor::One,
-                            dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
-                            operation: wgpu::BlendOperation::Add,
-                        },
-                    }),
+                    blend: blend.then_some(OVER),
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
             }),

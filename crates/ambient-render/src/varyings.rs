@@ -62,16 +62,31 @@ pub struct FragmentConfig {
 }
 
 impl FragmentConfig {
-    /// The pipeline constants of `shaders/ambient.wgsl` this describes, by name.
+    /// The pipeline constants of `shaders/ambient.wgsl` this describes, by name: the vertex
+    /// stage's ([`FragmentConfig::vertex_constants`]) and the fragment stage's own.
     pub fn constants(&self) -> [(&'static str, f64); 8] {
         let flag = |b: bool| f64::from(u8::from(b));
+        let [model, vertex_color, uv_slot, eta_from_fit] = self.vertex_constants();
         [
-            ("MODEL", f64::from(self.model.id())),
+            model,
+            vertex_color,
+            uv_slot,
+            eta_from_fit,
             ("USE_COLOR", flag(self.use_color)),
             ("ALPHA_MASK", flag(self.alpha_mask)),
             ("ALPHA_BLEND", flag(self.alpha_blend)),
-            ("VERTEX_COLOR", flag(self.vertex_color)),
             ("TEXTURED", flag(self.textured)),
+        ]
+    }
+
+    /// The constants the vertex stage reads too: both stages must agree where each model's
+    /// varyings travel (`MODEL`, `VERTEX_COLOR`, `UV_SLOT`) and whether the horizon expansion is
+    /// computed (`ETA_FROM_FIT`).
+    pub fn vertex_constants(&self) -> [(&'static str, f64); 4] {
+        let flag = |b: bool| f64::from(u8::from(b));
+        [
+            ("MODEL", f64::from(self.model.id())),
+            ("VERTEX_COLOR", flag(self.vertex_color)),
             ("UV_SLOT", f64::from(self.uv_slot)),
             ("ETA_FROM_FIT", flag(self.eta_from_fit)),
         ]

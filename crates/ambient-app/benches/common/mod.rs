@@ -2,10 +2,10 @@
 //! measured on, baked, as GPU vertices, and the framed camera every shader is drawn with.
 
 use ambient_bake::bake::{BakeSettings, bake};
-use ambient_bake::{Scene, shapes};
 use ambient_core::camera::{self, Camera};
 use ambient_core::models::{Material, Model};
 use ambient_render::renderer::{self, Frame, GpuVertex};
+use ambient_scene::{Scene, shapes};
 use glam::Vec3;
 
 /// The knot, its GPU vertices (32 rays per vertex: the frame time does not depend on the ray count).

@@ -6,11 +6,12 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
-use ambient_bake::bake::{BakeError, ValidSettings};
-use ambient_bake::{Bake, Scene};
+use ambient_bake::bake::BakeError;
+use ambient_bake::{Bake, BakeRequest};
+use ambient_scene::Scene;
 use winit::event_loop::EventLoopProxy;
 
-use crate::cmd_bake;
+use crate::pipeline;
 
 /// How a job ended.
 pub(super) enum Outcome {
@@ -46,9 +47,8 @@ pub(super) struct Wake;
 
 pub(super) fn start_job(
     path: Option<PathBuf>,
-    (settings, refine): (ValidSettings, Option<ambient_bake::refine::Refine>),
-    options: ambient_bake::LoadOptions,
-    (no_cache, use_stored): (bool, bool),
+    request: BakeRequest,
+    options: ambient_scene::LoadOptions,
     proxy: EventLoopProxy<Wake>,
 ) -> Job {
     let done = Arc::new(AtomicUsize::new(0));
@@ -61,7 +61,7 @@ pub(super) fn start_job(
         background_priority();
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1).max(1));
         let work = || -> anyhow::Result<Loaded> {
-            let scene = cmd_bake::load_scene(path.as_deref(), &settings, options)?;
+            let scene = pipeline::load_scene(path.as_deref(), &request.settings, options)?;
             t.store(scene.vertex_count(), Ordering::Relaxed);
             let last_wake = std::sync::Mutex::new(Instant::now());
             let progress = |done: usize, _total: usize| {
@@ -78,26 +78,9 @@ pub(super) fn start_job(
                 .num_threads(threads)
                 .start_handler(|_| background_priority())
                 .build()?;
-            if let (Some(stored), true) = (&scene.stored_bake, use_stored) {
-                let stats = ambient_bake::BakeStats {
-                    vertices: stored.vertices.len(),
-                    triangles: scene.triangles.len(),
-                    ..Default::default()
-                };
-                let bake = Bake { vertices: stored.vertices.clone(), stats };
-                let lod = pool.install(|| crate::cmd_render::build_lod(&scene, &bake));
-                return Ok(Loaded { scene, bake, path, lod });
-            }
-            let dir = ambient_bake::cache::cache_dir();
-            let (scene, bake) = pool.install(|| match refine {
-                Some(r) => {
-                    ambient_bake::refine::bake_refined(scene, &settings, &r, dir.as_deref(), !no_cache, &progress)
-                        .map(|(s, b, _, _)| (s, b))
-                }
-                None => ambient_bake::cache::bake_cached(&scene, &settings, dir.as_deref(), !no_cache, &progress)
-                    .map(|(b, _)| (scene, b)),
-            })?;
-            let lod = pool.install(|| crate::cmd_render::build_lod(&scene, &bake));
+            let done = pool.install(|| ambient_bake::bake_scene(scene, &request, &progress))?;
+            let (scene, bake) = (done.scene, done.bake);
+            let lod = pool.install(|| pipeline::build_lod(&scene, &bake));
             Ok(Loaded { scene, bake, path, lod })
         };
         let outcome = match work() {

@@ -24,7 +24,8 @@ use glam::Vec3;
 use winit::event::MouseButton;
 use winit::event_loop::{EventLoop, EventLoopProxy};
 
-use crate::cmd_bake::BakeArgs;
+use crate::options::{BakeArgs, LodMode, ViewArgs};
+use crate::pipeline;
 
 mod frame;
 mod gfx;
@@ -81,9 +82,9 @@ pub struct Args {
     pub cone_lut: Option<PathBuf>,
     /// Levels of detail at the start (the panel switches them): `auto` or `off` (every triangle).
     #[arg(long, value_name = "MODE", default_value = "auto")]
-    pub lod: crate::cmd_render::LodMode,
+    pub lod: LodMode,
     /// Window size in logical pixels.
-    #[arg(long, value_name = "WxH", value_parser = crate::cmd_render::parse_size, default_value = "1280x720")]
+    #[arg(long, value_name = "WxH", value_parser = crate::options::parse_size, default_value = "1280x720")]
     pub window: (u32, u32),
     #[command(flatten)]
     pub bake: BakeArgs,
@@ -152,8 +153,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !persist || args.bake.max_edge.is_some() {
         settings.max_edge = args.bake.max_edge;
     }
-    if !persist || args.lod != crate::cmd_render::LodMode::Auto {
-        settings.lod_off = args.lod == crate::cmd_render::LodMode::Off;
+    if !persist || args.lod != LodMode::Auto {
+        settings.lod_off = args.lod == LodMode::Off;
     }
     let model = args.model.or_else(|| Model::from_name(&settings.model)).unwrap_or(Model::Phong);
     let egui = egui::Context::default();
@@ -195,13 +196,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 fn no_display(args: &Args, why: &str) -> anyhow::Result<()> {
     eprintln!("no display server is reachable ({why}); rendering the view to a PNG instead");
     let out = args.screenshot.clone().unwrap_or_else(|| PathBuf::from("ambient-view.png"));
-    let (scene, bake) = crate::cmd_render::prepare(args.scene.as_deref(), &args.bake)?;
-    let gpu = crate::cmd_render::UploadedScene::new(&scene, &bake, args.lod)?;
+    let (scene, bake) = pipeline::prepare(args.scene.as_deref(), &args.bake)?;
+    let gpu = pipeline::UploadedScene::new(&scene, &bake, args.lod)?;
     let size = args.window;
     let model = args.model.unwrap_or(Model::Phong);
-    let view = crate::cmd_render::ViewArgs::defaults();
-    let view =
-        crate::cmd_render::ViewArgs { lut: args.lut.clone(), cone_lut: args.cone_lut.clone(), lod: args.lod, ..view };
+    let view = ViewArgs::defaults();
+    let view = ViewArgs { lut: args.lut.clone(), cone_lut: args.cone_lut.clone(), lod: args.lod, ..view };
     let image =
         gpu.render(&gpu.renderer(renderer::DISPLAY_FORMAT, &view)?, &view.frame(model, &gpu.mesh, size)?, size)?;
     crate::images::write_png(&out, size.0, size.1, &image.pixels)?;
@@ -230,14 +230,14 @@ impl App {
                 return;
             }
         };
-        let use_stored = !(rebake || self.args.bake.rebake);
-        self.job = Some(start_job(
-            path,
-            (settings, self.args.bake.refine()),
-            self.args.bake.load_options(),
-            (self.args.bake.no_cache, use_stored),
-            self.proxy.clone(),
-        ));
+        let request = ambient_bake::BakeRequest {
+            settings,
+            refine: self.args.bake.refine(),
+            cache_dir: ambient_bake::cache::cache_dir(),
+            reuse_cache: !self.args.bake.no_cache,
+            use_stored: !(rebake || self.args.bake.rebake),
+        };
+        self.job = Some(start_job(path, request, self.args.bake.load_options(), self.proxy.clone()));
     }
 
     /// Picks up a finished job.
@@ -250,7 +250,7 @@ impl App {
             Outcome::Loaded(loaded) => {
                 let Some(gfx) = &self.gfx else { return };
                 let loaded = *loaded;
-                match crate::cmd_render::upload_scene(
+                match pipeline::upload_scene(
                     &gfx.gpu.device,
                     &gfx.gpu.queue,
                     &loaded.scene,

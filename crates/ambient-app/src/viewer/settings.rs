@@ -58,7 +58,7 @@ pub(super) fn load_settings() -> Settings {
             log::warn!("{}: not a regular file of at most 1 MiB; using the default settings", path.display());
             return Settings::default();
         }
-        Ok(_) => ambient_bake::asset_files::read_whole(&path).map(|b| String::from_utf8_lossy(&b).into_owned()),
+        Ok(_) => ambient_scene::asset_files::read_whole(&path).map(|b| String::from_utf8_lossy(&b).into_owned()),
     };
     match text {
         Ok(text) => serde_json::from_str(&text).unwrap_or_else(|e| {

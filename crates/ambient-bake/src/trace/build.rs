@@ -178,7 +178,7 @@ const MAX_FAR: usize = 4096;
 
 /// A BVH over world-space triangles with occlusion queries.
 ///
-/// The normalised frame is that of the scene's robust extent ([`crate::robust::Extent`]), and the
+/// The normalised frame is that of the scene's robust extent ([`ambient_core::extent::Extent`]), and the
 /// triangles that touch a stray vertex far outside it (*far* triangles, at most [`MAX_FAR`]) are
 /// kept out of the BVH and tested against every ray by brute force: one such vertex would
 /// otherwise crush all real geometry into one cell of the BVH's spatial sort (a build hundreds of
@@ -213,10 +213,9 @@ impl Tracer {
     /// Builds with explicit obvhs parameters and box padding (`None`: obvhs's own medium build, unpadded).
     fn build(positions: &[Vec3], triangles: &[[u32; 3]], params: Option<(BvhBuildParams, f32)>) -> Self {
         let start = Instant::now();
-        let extent = crate::robust::Extent::of(positions);
-        let bounds = extent.as_ref().map(|e| e.core);
-        let center = bounds.map_or(Vec3::ZERO, |b| b.center());
-        let diag = bounds.map_or(0.0, |b| b.diagonal());
+        let extent = ambient_core::extent::Extent::of(positions);
+        let center = extent.as_ref().map_or(Vec3::ZERO, |e| e.center());
+        let diag = extent.as_ref().map_or(0.0, |e| e.diagonal());
         let scale = if diag.is_finite() && diag > 0.0 { 1.0 / diag } else { 1.0 };
         let local = |p: Vec3| Vec3A::from((p - center) * scale);
         let tri = |t: &[u32; 3]| Triangle {

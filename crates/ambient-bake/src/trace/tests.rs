@@ -130,7 +130,7 @@ fn safe_inverse4_is_obvhs_safe_inverse_bit_for_bit() {
 #[test]
 fn bundles_agree_with_single_rays_on_a_mesh() {
     use crate::sampling::{basis, cosine_dir, lattice};
-    let mesh = crate::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
+    let mesh = ambient_scene::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
     let tr = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
     let mut rng = fastrand::Rng::with_seed(11);
     let (mut rays, mut blocked) = (0u32, 0u32);
@@ -252,7 +252,7 @@ fn far_triangles_are_found_and_still_block() {
 fn filled_bundles_are_pushed_bundles() {
     use crate::sampling::{basis, cosine_dir, lattice};
     let mut rng = fastrand::Rng::with_seed(5);
-    let mesh = crate::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
+    let mesh = ambient_scene::shapes::torus_knot(2, 3, 1.0, 0.12, 200, 16);
     let tr = Tracer::new(&mesh.positions, &mesh.triangles, BuildQuality::High);
     for k in 0..300 {
         let i = rng.usize(..mesh.positions.len());

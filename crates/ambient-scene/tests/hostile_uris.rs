@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use ambient_bake::{LoadOptions, load, load_with};
+use ambient_scene::{LoadOptions, load, load_with};
 
 /// One triangle's positions (three VEC3 f32), the buffer every case points at.
 fn triangle_bytes() -> Vec<u8> {

@@ -1,13 +1,13 @@
-//! The level-of-detail build (`ambient_bake::lod`): every level indexes the same vertices, level 0
+//! The level-of-detail build (`ambient_scene::lod`): every level indexes the same vertices, level 0
 //! is the mesh, clusters at any mix of levels meet without cracks, the simplifier keeps the vertices
 //! that carry the bake's variation, and the cache refuses what it should.
 
 use std::collections::HashMap;
 
-use ambient_bake::lod::{self, LodInput};
-use ambient_bake::shapes;
 use ambient_core::baked::BakedVertex;
 use ambient_core::lod::{LodMesh, LodView};
+use ambient_scene::lod::{self, LodInput};
+use ambient_scene::shapes;
 use glam::Vec3;
 
 fn baked(n: usize, f: impl Fn(usize) -> f32) -> Vec<BakedVertex> {
@@ -56,7 +56,7 @@ fn torus(nu: u32, nv: u32) -> shapes::Mesh {
             m.triangles.extend([[a, c, b], [a, d, c]]);
         }
     }
-    m.normals = ambient_bake::scene::vertex_normals(&m.positions, &m.triangles);
+    m.normals = ambient_scene::scene::vertex_normals(&m.positions, &m.triangles);
     m
 }
 

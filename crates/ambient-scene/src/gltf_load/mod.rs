@@ -126,10 +126,11 @@ pub fn load_slice_with(
     // A bake stored in the file counts only when every instance carries one.
     if !stored.is_empty() && stored.iter().all(Option::is_some) {
         let vertices: Vec<ambient_core::baked::BakedVertex> = stored.into_iter().flatten().flatten().collect();
-        let settings = root.asset.extras.as_ref().and_then(|e| {
-            let v: serde_json::Value = serde_json::from_str(e.get()).ok()?;
-            Some(v.get("ambient_bake")?.clone())
-        });
+        let settings = root
+            .asset
+            .extras
+            .as_ref()
+            .and_then(|e| crate::stored::RecordedSettings::from_extras(&serde_json::from_str(e.get()).ok()?));
         if vertices.len() == scene.vertex_count() {
             scene.stored_bake = Some(crate::scene::StoredBake { vertices, settings });
         }
@@ -173,12 +174,13 @@ fn read_view(root: &json::Root, scene: &mut Scene) -> Option<ambient_core::camer
     }
 }
 
-/// A primitive's custom attributes (`_NAME`) by name without the underscore.
+/// A primitive's custom attributes (`_NAME`) by their names, underscore included.
 fn attr_custom(prim: &json::mesh::Primitive) -> HashMap<String, usize> {
     prim.attributes
         .iter()
         .filter_map(|(k, v)| match k {
-            Checked::Valid(Semantic::Extras(name)) => Some((name.clone(), v.value())),
+            // The crate strips the leading underscore of an application-specific name.
+            Checked::Valid(Semantic::Extras(name)) => Some((format!("_{name}"), v.value())),
             _ => None,
         })
         .collect()
@@ -312,6 +314,52 @@ impl Loader<'_> {
         Ok(())
     }
 
+    /// A primitive's two texture-coordinate sets as `(u0, v0, u1, v1)` per vertex (`None`: it has
+    /// neither), each checked against the vertex count and for finite values.
+    fn read_uvs(&mut self, attr: &dyn Fn(Semantic) -> Option<usize>, count: usize) -> Res<Option<Vec<[f32; 4]>>> {
+        let mut uv_sets = [None, None];
+        for (k, set) in uv_sets.iter_mut().enumerate() {
+            if let Some(a) = attr(Semantic::TexCoords(k as u32)) {
+                let (v, _) = self.read_accessor(a, &[2]).map_err(|m| malformed!("TEXCOORD_{k}: {m}"))?;
+                if v.len() != 2 * count {
+                    return Err(malformed!("TEXCOORD_{k} has {} elements but POSITION has {count}", v.len() / 2));
+                }
+                if v.iter().any(|c| !c.is_finite()) {
+                    return Err(malformed!("TEXCOORD_{k} has a value that is not finite"));
+                }
+                *set = Some(v);
+            }
+        }
+        Ok((uv_sets[0].is_some() || uv_sets[1].is_some()).then(|| {
+            let get = |k: usize, i: usize, c: usize| uv_sets[k].as_ref().map_or(0.0, |v| v[2 * i + c]);
+            (0..count).map(|i| [get(0, i, 0), get(0, i, 1), get(1, i, 0), get(1, i, 1)]).collect::<Vec<_>>()
+        }))
+    }
+
+    /// Refuses a scene past [`MAX_TRIANGLES`] or the memory budget once `count` more vertices and
+    /// `total` triangles in all are in: about 110 bytes a vertex (scene arrays, bake, GPU copy) and
+    /// 250 a triangle (indices, BVH, its triangle copies) through the bake and the upload.
+    fn check_size(&self, total: u64, count: usize) -> Res<()> {
+        if total > MAX_TRIANGLES {
+            return Err(malformed!("the scene expands to more than {MAX_TRIANGLES} triangles"));
+        }
+        let vertices = (self.scene.positions.len() + count) as u64;
+        let what = format!("the scene ({total} triangles, {vertices} vertices after instancing)");
+        ambient_core::budget::check(&what, vertices * 110 + total * 250).map_err(|e| malformed!("{e}"))
+    }
+
+    /// A primitive's base-colour factor (white without a material), checked for finite values.
+    fn base_color_factor(&self, prim: &json::mesh::Primitive) -> Res<[f32; 4]> {
+        let Some(m) = prim.material else { return Ok([1.0; 4]) };
+        let mat =
+            self.root.materials.get(m.value()).ok_or_else(|| malformed!("material {} does not exist", m.value()))?;
+        let f = mat.pbr_metallic_roughness.base_color_factor.0;
+        if !f.iter().all(|c| c.is_finite()) {
+            return Err(malformed!("material {}: base colour factor is not finite", m.value()));
+        }
+        Ok(f)
+    }
+
     fn add_mesh(&mut self, node: usize, mesh_index: usize, world: Mat4, total: &mut u64) -> Res<()> {
         let mesh =
             self.root.meshes.get(mesh_index).ok_or(malformed!("node {node}: mesh {mesh_index} does not exist"))?;
@@ -342,26 +390,7 @@ impl Loader<'_> {
                 Some(a) => Some(self.read_colors(a).map_err(|m| at(malformed!("COLOR_0: {m}")))?),
                 None => None,
             };
-            let mut uv_sets = [None, None];
-            for (k, set) in uv_sets.iter_mut().enumerate() {
-                if let Some(a) = attr(Semantic::TexCoords(k as u32)) {
-                    let (v, _) = self.read_accessor(a, &[2]).map_err(|m| at(malformed!("TEXCOORD_{k}: {m}")))?;
-                    if v.len() != 2 * count {
-                        return Err(at(malformed!(
-                            "TEXCOORD_{k} has {} elements but POSITION has {count}",
-                            v.len() / 2
-                        )));
-                    }
-                    if v.iter().any(|c| !c.is_finite()) {
-                        return Err(at(malformed!("TEXCOORD_{k} has a value that is not finite")));
-                    }
-                    *set = Some(v);
-                }
-            }
-            let uvs = (uv_sets[0].is_some() || uv_sets[1].is_some()).then(|| {
-                let get = |k: usize, i: usize, c: usize| uv_sets[k].as_ref().map_or(0.0, |v| v[2 * i + c]);
-                (0..count).map(|i| [get(0, i, 0), get(0, i, 1), get(1, i, 0), get(1, i, 1)]).collect::<Vec<_>>()
-            });
+            let uvs = self.read_uvs(&attr, count).map_err(at)?;
             for (what, len) in [("NORMAL", normals.as_ref().map(Vec::len)), ("COLOR_0", colors.as_ref().map(Vec::len))]
             {
                 if let Some(len) = len.filter(|&l| l != count) {
@@ -376,8 +405,6 @@ impl Loader<'_> {
             if let Some(&bad) = indices.iter().find(|&&i| i as usize >= count) {
                 return Err(at(malformed!("index {bad} is out of range for {count} vertices")));
             }
-            let mut triangles = assemble(mode, &indices);
-            let before = triangles.len();
             let world_pos: Vec<Vec3> = positions.iter().map(|p| world.transform_point3(Vec3::from(*p))).collect();
             // f32 world coordinates beyond this cannot hold the geometry (their spacing passes 1e11)
             // nor the camera and distance arithmetic built on them.
@@ -391,44 +418,14 @@ impl Loader<'_> {
                     world_pos[i].z
                 )));
             }
-            triangles.retain(|t| {
-                let [a, b, c] = t.map(|i| world_pos[i as usize]);
-                t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0
-            });
-            if triangles.len() < before {
-                self.scene.warn(at(malformed!("{} degenerate triangles skipped", before - triangles.len())).0);
-            }
-            if mirrored {
-                // A mirroring transform flips the handedness: swap two corners so front faces stay counter-clockwise.
-                for t in &mut triangles {
-                    t.swap(1, 2);
-                }
+            let (triangles, skipped) = surface_triangles(mode, &indices, &world_pos, mirrored);
+            if skipped > 0 {
+                self.scene.warn(at(malformed!("{skipped} degenerate triangles skipped")).0);
             }
             *total += triangles.len() as u64;
-            if *total > MAX_TRIANGLES {
-                return Err(malformed!("the scene expands to more than {MAX_TRIANGLES} triangles"));
-            }
-            // What the scene will take through the bake and the upload: about 110 bytes a vertex
-            // (scene arrays, bake, GPU copy) and 250 a triangle (indices, BVH, its triangle copies).
-            let vertices = (self.scene.positions.len() + count) as u64;
-            let what = format!("the scene ({} triangles, {vertices} vertices after instancing)", *total);
-            ambient_core::budget::check(&what, vertices * 110 + *total * 250).map_err(|e| malformed!("{e}"))?;
+            self.check_size(*total, count)?;
             let normals = normals.map(|ns| ns.iter().map(|n| normal_matrix * Vec3::from(*n)).collect());
-            let base_color = match prim.material {
-                Some(m) => {
-                    let mat = self
-                        .root
-                        .materials
-                        .get(m.value())
-                        .ok_or_else(|| at(malformed!("material {} does not exist", m.value())))?;
-                    let f = mat.pbr_metallic_roughness.base_color_factor.0;
-                    if !f.iter().all(|c| c.is_finite()) {
-                        return Err(at(malformed!("material {}: base colour factor is not finite", m.value())));
-                    }
-                    f
-                }
-                None => [1.0; 4],
-            };
+            let base_color = self.base_color_factor(prim).map_err(at)?;
             self.scene.push_instance_uv((node, mesh_index, pi), world_pos, normals, colors, uvs, triangles, base_color);
             self.stored.push(stored);
             if let Some(inst) = self.scene.instances.last_mut() {
@@ -450,6 +447,26 @@ fn assemble(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
         Mode::TriangleFan => (1..idx.len().saturating_sub(1)).map(|i| [idx[i], idx[i + 1], idx[0]]).collect(),
         _ => Vec::new(),
     }
+}
+
+/// The triangles of a primitive's `indices` in `mode`, without the degenerate ones (repeated
+/// corners, zero area in the world), wound counter-clockwise in the world where the transform
+/// mirrors; and how many were left out.
+fn surface_triangles(mode: Mode, indices: &[u32], world_pos: &[Vec3], mirrored: bool) -> (Vec<[u32; 3]>, usize) {
+    let mut triangles = assemble(mode, indices);
+    let before = triangles.len();
+    triangles.retain(|t| {
+        let [a, b, c] = t.map(|i| world_pos[i as usize]);
+        t[0] != t[1] && t[1] != t[2] && t[0] != t[2] && (b - a).cross(c - a).length_squared() > 0.0
+    });
+    if mirrored {
+        // A mirroring transform flips the handedness: swap two corners so front faces stay counter-clockwise.
+        for t in &mut triangles {
+            t.swap(1, 2);
+        }
+    }
+    let skipped = before - triangles.len();
+    (triangles, skipped)
 }
 
 /// The node's local transform: its matrix, else translation · rotation · scale.

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
-use ambient_bake::gltf_write::{GltfBuilder, component};
-use ambient_bake::{Scene, load, load_slice};
+use ambient_scene::gltf_write::{GltfBuilder, component};
+use ambient_scene::{Scene, load, load_slice};
 use glam::{Mat4, Quat, Vec3};
 use serde_json::json;
 
@@ -22,7 +22,7 @@ fn quad_builder(index_type: u32) -> GltfBuilder {
     b
 }
 
-fn load_bytes(bytes: &[u8]) -> Result<Scene, ambient_bake::SceneError> {
+fn load_bytes(bytes: &[u8]) -> Result<Scene, ambient_scene::SceneError> {
     load_slice(bytes, Path::new("test.gltf"), None)
 }
 

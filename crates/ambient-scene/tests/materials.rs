@@ -6,9 +6,9 @@
 
 use std::path::Path;
 
-use ambient_bake::gltf_write::{GltfBuilder, component};
-use ambient_bake::{Scene, load, load_slice};
 use ambient_core::surface::{AlphaMode, Filter, Wrap};
+use ambient_scene::gltf_write::{GltfBuilder, component};
+use ambient_scene::{Scene, load, load_slice};
 use base64::Engine as _;
 use serde_json::{Value, json};
 

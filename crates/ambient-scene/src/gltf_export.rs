@@ -4,15 +4,13 @@
 //! model — names, extras, extensions, materials, textures, samplers, animations, skins, cameras,
 //! scenes, the node hierarchy — passes through untouched. What changes:
 //!
-//! * every triangle primitive that was baked gets the vertex attributes `_AMBIENT_VU`,
-//!   `_AMBIENT_VC`, `_AMBIENT_COS_ALPHA`, `_AMBIENT_CAPS_MIX` (SCALAR float), `_AMBIENT_BENT` (VEC3
-//!   float, unit, in the mesh's own space), `_AMBIENT_CAP1` and `_AMBIENT_CAP2` (VEC4 float: unit
-//!   axis in the mesh's own space, cos aperture), the values of the CSV in accessor order, and a colour engines show without
-//!   custom code: `COLOR_0` (or the next free `COLOR_n`) = the grey `V_c` (or `V_u`);
+//! * every triangle primitive that was baked gets the vertex attributes of [`crate::stored`] — the
+//!   values of the CSV in accessor order — and a colour engines show without custom code: `COLOR_0` (or the next free `COLOR_n`) = the grey `V_c` (or `V_u`);
 //! * a mesh that several nodes use is copied, so that each instance carries its own bake;
 //! * all buffers become one (the `.glb`'s BIN chunk, or a sibling `.bin`), and images referenced by
 //!   URI are embedded in it as buffer views, so the output stands on its own wherever it is moved;
-//! * `asset.extras.ambient_bake` records the bake settings (the loader reads them back).
+//! * `asset.extras.ambient_bake` records the bake settings ([`RecordedSettings`]; the loader reads
+//!   them back).
 //!
 //! Subdivided vertices (`--max-edge`) are not written: the file's own vertices get their values.
 
@@ -23,8 +21,10 @@ use glam::{Mat3, Mat4, Vec3};
 use serde_json::{Value, json};
 
 use crate::asset_files::{self, LoadOptions};
-use crate::bake::{Bake, ValidSettings};
+use ambient_core::baked::BakedVertex;
+
 use crate::scene::Scene;
+use crate::stored::{self, RecordedSettings};
 
 /// Which value the colour attribute shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -103,57 +103,85 @@ fn mime_of(bytes: &[u8], name: &str) -> &'static str {
     }
 }
 
-/// Writes the glTF file `input` with `bake` of `scene` (loaded from it) to `out`. Returns warnings.
-pub fn export(
-    input: &Path,
-    options: LoadOptions,
-    scene: &Scene,
-    bake: &Bake,
-    settings: &ValidSettings,
-    out: &Path,
-    color: ColorMode,
-) -> Result<Vec<String>, ExportError> {
+/// What [`export`] writes: a scene's bake, the settings it was made with, and the colour shown.
+#[derive(Clone, Copy, Debug)]
+pub struct BakeToWrite<'a> {
+    /// The scene, loaded from the file written back.
+    pub scene: &'a Scene,
+    /// Its bake, one per scene vertex.
+    pub vertices: &'a [BakedVertex],
+    /// The settings the bake was made with.
+    pub settings: RecordedSettings,
+    /// The colour attribute.
+    pub color: ColorMode,
+}
+
+/// The glTF document [`export_bytes`] patches: its bytes, the name messages give it, the folder its
+/// URIs resolve against (`None`: external URIs are refused), and the loader's options.
+#[derive(Clone, Copy, Debug)]
+pub struct Source<'a> {
+    /// The file (or name) of the document.
+    pub name: &'a Path,
+    /// The document, `.gltf` JSON or `.glb`.
+    pub bytes: &'a [u8],
+    /// The folder its URIs resolve against.
+    pub base: Option<&'a Path>,
+    /// The loader's options (URI confinement).
+    pub options: LoadOptions,
+}
+
+/// Writes the glTF file `input` with the bake of the scene loaded from it to `out`. Returns warnings.
+pub fn export(input: &Path, options: LoadOptions, bake: &BakeToWrite, out: &Path) -> Result<Vec<String>, ExportError> {
     let bytes = asset_files::read_whole(input)
         .map_err(|e| ExportError::Input { path: input.to_owned(), message: e.to_string() })?;
     let base = input.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    export_bytes(input, &bytes, Some(base), options, scene, bake, settings, out, color)
+    export_bytes(&Source { name: input, bytes: &bytes, base: Some(base), options }, bake, out)
 }
 
-/// [`export`] of a document held in memory (`name` for messages; external URIs resolved against
-/// `base`, refused without one).
-#[allow(clippy::too_many_arguments)]
-pub fn export_bytes(
-    input: &Path,
-    bytes: &[u8],
-    base: Option<&Path>,
-    options: LoadOptions,
-    scene: &Scene,
-    bake: &Bake,
-    settings: &ValidSettings,
-    out: &Path,
-    color: ColorMode,
-) -> Result<Vec<String>, ExportError> {
+/// [`export`] of a document held in memory.
+pub fn export_bytes(source: &Source, bake: &BakeToWrite, out: &Path) -> Result<Vec<String>, ExportError> {
     let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let glb = match ext.as_deref() {
         Some("glb") => true,
         Some("gltf") => false,
         _ => return Err(ExportError::Extension(out.to_owned())),
     };
-    let bad = |message: String| ExportError::Input { path: input.to_owned(), message };
-    let (json_bytes, glb_bin) = if bytes.starts_with(b"glTF") {
-        let g = gltf::binary::Glb::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
+    let bad = |message: String| ExportError::Input { path: source.name.to_owned(), message };
+    let (json_bytes, glb_bin) = if source.bytes.starts_with(b"glTF") {
+        let g = gltf::binary::Glb::from_slice(source.bytes).map_err(|e| bad(e.to_string()))?;
         (g.json.into_owned(), g.bin.map(|b| b.into_owned()))
     } else {
-        (bytes.to_vec(), None)
+        (source.bytes.to_vec(), None)
     };
     let mut doc: Value = serde_json::from_slice(&json_bytes).map_err(|e| bad(e.to_string()))?;
-    let resolve = |uri: &str| match base {
-        Some(b) => asset_files::resolve_uri(b, uri, options).map_err(|e| e.to_string()),
-        None => Err(format!("external URI {uri:?} but no folder to resolve it")),
-    };
     let mut warnings = Vec::new();
+    let mut bin = merge_buffers(&mut doc, source, glb_bin).map_err(|p| bad(p.0))?;
+    embed_images(&mut doc, &mut bin, source, &mut warnings);
+    let mesh_of_node = one_mesh_per_instance(&mut doc, bake.scene, &mut warnings);
+    write_attributes(&mut doc, &mut bin, bake, &mesh_of_node);
+    doc["asset"]["extras"][stored::SETTINGS_KEY] = bake.settings.to_json();
+    write_document(doc, bin, out, glb).map_err(|e| match e {
+        WriteFailure::Json(e) => bad(e.to_string()),
+        WriteFailure::File(e) => ExportError::Write(e),
+    })?;
+    Ok(warnings)
+}
 
-    // One buffer: the input's buffers one after the other (8-aligned), their views moved along.
+/// What is wrong with the input document or a file it names: the message [`ExportError::Input`]
+/// carries.
+#[derive(Debug)]
+struct Problem(String);
+
+/// A URI of the document as a path, confined as the loader confines it.
+fn resolve(source: &Source, uri: &str) -> Result<PathBuf, Problem> {
+    match source.base {
+        Some(b) => asset_files::resolve_uri(b, uri, source.options).map_err(|e| Problem(e.to_string())),
+        None => Err(Problem(format!("external URI {uri:?} but no folder to resolve it"))),
+    }
+}
+
+/// One buffer: the input's buffers one after the other (8-aligned), their views moved along.
+fn merge_buffers(doc: &mut Value, source: &Source, glb_bin: Option<Vec<u8>>) -> Result<Vec<u8>, Problem> {
     let mut bin: Vec<u8> = Vec::new();
     let buffers = doc["buffers"].as_array().cloned().unwrap_or_default();
     let mut offsets = Vec::with_capacity(buffers.len());
@@ -162,11 +190,11 @@ pub fn export_bytes(
         let data = match b["uri"].as_str() {
             None => glb_bin.clone().unwrap_or_default(),
             Some(uri) if uri.starts_with("data:") => {
-                crate::gltf_load::decode_data_uri(uri).map_err(|e| bad(format!("buffer {i}: {e}")))?
+                crate::gltf_load::decode_data_uri(uri).map_err(|e| Problem(format!("buffer {i}: {e}")))?
             }
             Some(uri) => {
-                let path = resolve(uri).map_err(|e| bad(format!("buffer {i}: {e}")))?;
-                asset_files::read_regular(&path, len).map_err(|e| bad(format!("buffer {i}: {e}")))?
+                let path = resolve(source, uri).map_err(|e| Problem(format!("buffer {i}: {}", e.0)))?;
+                asset_files::read_regular(&path, len).map_err(|e| Problem(format!("buffer {i}: {e}")))?
             }
         };
         while !bin.len().is_multiple_of(8) {
@@ -183,20 +211,23 @@ pub fn export_bytes(
             v["byteOffset"] = json!(off);
         }
     }
+    Ok(bin)
+}
 
-    // Images by URI are embedded.
+/// Images by URI embedded as buffer views; one that cannot be read is a warning and keeps its URI.
+fn embed_images(doc: &mut Value, bin: &mut Vec<u8>, source: &Source, warnings: &mut Vec<String>) {
     let images = doc["images"].as_array().cloned().unwrap_or_default();
     for (i, img) in images.iter().enumerate() {
         let Some(uri) = img["uri"].as_str() else { continue };
         let data = if uri.starts_with("data:") {
             crate::gltf_load::decode_data_uri(uri).map_err(|e| e.to_string())
         } else {
-            resolve(uri).and_then(|p| asset_files::read_whole(&p).map_err(|e| e.to_string()))
+            resolve(source, uri).map_err(|e| e.0).and_then(|p| asset_files::read_whole(&p).map_err(|e| e.to_string()))
         };
         match data {
             Ok(data) => {
                 let mime = img["mimeType"].as_str().map_or_else(|| mime_of(&data, uri).to_owned(), str::to_owned);
-                let view = push_view(&mut doc, &mut bin, &data, None);
+                let view = push_view(doc, bin, &data, None);
                 let image = &mut doc["images"][i];
                 if let Some(o) = image.as_object_mut() {
                     o.remove("uri");
@@ -207,8 +238,11 @@ pub fn export_bytes(
             Err(e) => warnings.push(format!("image {i} ({uri}) was not embedded: {e}")),
         }
     }
+}
 
-    // Each instance its own mesh: the first node that uses a mesh keeps it, later ones get copies.
+/// Each instance its own mesh: the first node that uses a mesh keeps it, later ones get copies.
+/// Returns the mesh of each instance's node.
+fn one_mesh_per_instance(doc: &mut Value, scene: &Scene, warnings: &mut Vec<String>) -> HashMap<usize, usize> {
     let mut mesh_of_node: HashMap<usize, usize> = HashMap::new();
     let mut kept: HashMap<usize, usize> = HashMap::new();
     for inst in &scene.instances {
@@ -222,7 +256,7 @@ pub fn export_bytes(
             }
             Some(_) => {
                 let copy = doc["meshes"][inst.mesh].clone();
-                let m = push(&mut doc, "meshes", copy);
+                let m = push(doc, "meshes", copy);
                 doc["nodes"][inst.node]["mesh"] = json!(m);
                 m
             }
@@ -234,8 +268,13 @@ pub fn export_bytes(
             warnings.push(format!("node {}: skinned or morphed mesh {} baked in its rest pose", inst.node, inst.mesh));
         }
     }
+    mesh_of_node
+}
 
-    for inst in &scene.instances {
+/// The bake of every instance as the attributes of [`crate::stored`] on its primitive, directions
+/// back in the mesh's own space, and the colour `bake.color` asks for.
+fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh_of_node: &HashMap<usize, usize>) {
+    for inst in &bake.scene.instances {
         let Some(&m) = mesh_of_node.get(&inst.node) else { continue };
         let first = inst.first_vertex as usize;
         let count = inst.source_vertex_count as usize;
@@ -243,14 +282,12 @@ pub fn export_bytes(
         let world = Mat4::from_cols_array(&inst.world);
         // Normals map by the inverse transpose, so a world direction maps back by the transpose.
         let back = Mat3::from_mat4(world).transpose();
-        let vu: Vec<f32> = vs.iter().map(|v| v.v_u).collect();
-        let vc: Vec<f32> = vs.iter().map(|v| v.v_c).collect();
-        let ca: Vec<f32> = vs.iter().map(|v| v.cos_alpha).collect();
-        let mix: Vec<f32> = vs.iter().map(|v| v.mix).collect();
         let to_mesh = |d: [f32; 3]| {
             let b = Vec3::from(d);
             (back * b).try_normalize().unwrap_or(b).to_array()
         };
+        let scalar = |f: fn(&BakedVertex) -> f32| -> Vec<f32> { vs.iter().map(f).collect() };
+        let (vu, vc, ca, mix) = (scalar(|v| v.v_u), scalar(|v| v.v_c), scalar(|v| v.cos_alpha), scalar(|v| v.mix));
         let bent: Vec<f32> = vs.iter().flat_map(|v| to_mesh(v.bent)).collect();
         let cap = |k: usize| -> Vec<f32> {
             vs.iter()
@@ -260,43 +297,50 @@ pub fn export_bytes(
                 })
                 .collect()
         };
-        let a_vu = push_attribute(&mut doc, &mut bin, &vu, 1);
-        let a_vc = push_attribute(&mut doc, &mut bin, &vc, 1);
-        let a_ca = push_attribute(&mut doc, &mut bin, &ca, 1);
-        let a_mix = push_attribute(&mut doc, &mut bin, &mix, 1);
-        let a_b = push_attribute(&mut doc, &mut bin, &bent, 3);
-        let a_c1 = push_attribute(&mut doc, &mut bin, &cap(0), 4);
-        let a_c2 = push_attribute(&mut doc, &mut bin, &cap(1), 4);
-        let grey = match color {
+        // The buffer's layout: the scalars, the bent normal, the caps, then the colour.
+        let (a_vu, a_vc, a_ca) =
+            (push_attribute(doc, bin, &vu, 1), push_attribute(doc, bin, &vc, 1), push_attribute(doc, bin, &ca, 1));
+        let a_mix = push_attribute(doc, bin, &mix, 1);
+        let a_bent = push_attribute(doc, bin, &bent, 3);
+        let (a_c1, a_c2) = (push_attribute(doc, bin, &cap(0), 4), push_attribute(doc, bin, &cap(1), 4));
+        let written = [
+            (stored::VU, a_vu),
+            (stored::VC, a_vc),
+            (stored::COS_ALPHA, a_ca),
+            (stored::BENT, a_bent),
+            (stored::CAPS_MIX, a_mix),
+            (stored::CAP1, a_c1),
+            (stored::CAP2, a_c2),
+        ];
+        let grey = match bake.color {
             ColorMode::VC => Some(&vc),
             ColorMode::VU => Some(&vu),
             ColorMode::None => None,
         };
-        let a_col = grey.map(|g| {
+        let color = grey.map(|g| {
             let rgb: Vec<f32> = g.iter().flat_map(|v| [*v, *v, *v]).collect();
-            push_attribute(&mut doc, &mut bin, &rgb, 3)
+            push_attribute(doc, bin, &rgb, 3)
         });
         let attrs = &mut doc["meshes"][m]["primitives"][inst.primitive]["attributes"];
-        attrs["_AMBIENT_VU"] = json!(a_vu);
-        attrs["_AMBIENT_VC"] = json!(a_vc);
-        attrs["_AMBIENT_COS_ALPHA"] = json!(a_ca);
-        attrs["_AMBIENT_BENT"] = json!(a_b);
-        attrs["_AMBIENT_CAPS_MIX"] = json!(a_mix);
-        attrs["_AMBIENT_CAP1"] = json!(a_c1);
-        attrs["_AMBIENT_CAP2"] = json!(a_c2);
-        if let Some(a) = a_col {
+        for (name, accessor) in written {
+            attrs[name] = json!(accessor);
+        }
+        if let Some(a) = color {
             let k = (0..).find(|k| attrs.get(format!("COLOR_{k}")).is_none()).unwrap_or(0);
             attrs[format!("COLOR_{k}")] = json!(a);
         }
     }
+}
 
-    let s = **settings;
-    doc["asset"]["extras"]["ambient_bake"] = json!({
-        "rays": s.rays,
-        "max_distance": s.max_distance,
-        "offset": settings.resolved_offset(scene),
-        "max_edge": s.max_edge,
-    });
+/// Why [`write_document`] failed.
+enum WriteFailure {
+    Json(serde_json::Error),
+    File(ambient_core::atomic::WriteError),
+}
+
+/// The patched document and its one buffer written to `out`: a `.glb`, or a `.gltf` with the
+/// buffer beside it as `.bin`.
+fn write_document(mut doc: Value, mut bin: Vec<u8>, out: &Path, glb: bool) -> Result<(), WriteFailure> {
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
@@ -313,13 +357,12 @@ pub fn export_bytes(
         o.remove("buffers");
     }
     if glb {
-        let js = serde_json::to_vec(&doc).map_err(|e| bad(e.to_string()))?;
-        ambient_core::atomic::write(out, &crate::gltf_write::glb_container(js, bin))?;
+        let js = serde_json::to_vec(&doc).map_err(WriteFailure::Json)?;
+        ambient_core::atomic::write(out, &crate::gltf_write::glb_container(js, bin)).map_err(WriteFailure::File)
     } else {
-        ambient_core::atomic::write(&bin_path, &bin)?;
-        let mut js = serde_json::to_vec_pretty(&doc).map_err(|e| bad(e.to_string()))?;
+        ambient_core::atomic::write(&bin_path, &bin).map_err(WriteFailure::File)?;
+        let mut js = serde_json::to_vec_pretty(&doc).map_err(WriteFailure::Json)?;
         js.push(b'\n');
-        ambient_core::atomic::write(out, &js)?;
+        ambient_core::atomic::write(out, &js).map_err(WriteFailure::File)
     }
-    Ok(warnings)
 }

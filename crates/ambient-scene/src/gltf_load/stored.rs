@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use glam::{Mat3, Vec3};
 
 use super::loader::{Loader, Malformed, Res};
+use crate::stored;
 
 impl Loader<'_> {
     /// The bake a file written by `ambient bake --gltf-out` carries: the four `_AMBIENT_*`
@@ -20,7 +21,7 @@ impl Loader<'_> {
         count: usize,
         normal_matrix: Mat3,
     ) -> Res<Option<Vec<ambient_core::baked::BakedVertex>>> {
-        let names = ["AMBIENT_VU", "AMBIENT_VC", "AMBIENT_BENT", "AMBIENT_COS_ALPHA"];
+        let names = stored::CONE;
         let found: Vec<usize> = names.iter().filter_map(|n| custom.get(*n).copied()).collect();
         if found.is_empty() {
             return Ok(None);
@@ -30,10 +31,10 @@ impl Loader<'_> {
             return Ok(None);
         }
         let values = |i: usize, dims: usize, what: &str| -> Res<Vec<f32>> {
-            let (v, _) = self.read_accessor(i, &[dims]).map_err(|m| malformed!("_{what}: {m}"))?;
+            let (v, _) = self.read_accessor(i, &[dims]).map_err(|m| malformed!("{what}: {m}"))?;
             if v.len() != count * dims || v.iter().any(|x| !x.is_finite()) {
                 return Err(malformed!(
-                    "_{what}: {} finite values needed (POSITION has {count}), not {}",
+                    "{what}: {} finite values needed (POSITION has {count}), not {}",
                     count * dims,
                     v.len()
                 ));
@@ -43,14 +44,14 @@ impl Loader<'_> {
         let scalar = |i: usize, what: &str, max: f32| -> Res<Vec<f32>> {
             let v = values(i, 1, what)?;
             if v.iter().any(|x| !(0.0..=max).contains(x)) {
-                return Err(malformed!("_{what}: each value must lie in [0, {max}]"));
+                return Err(malformed!("{what}: each value must lie in [0, {max}]"));
             }
             Ok(v)
         };
         let (vu, vc) = (scalar(found[0], names[0], 1.0)?, scalar(found[1], names[1], 1.0)?);
         let ca = scalar(found[3], names[3], 1.0)?;
-        let bent = values(found[2], 3, "AMBIENT_BENT")?;
-        let caps_names = ["AMBIENT_CAP1", "AMBIENT_CAP2", "AMBIENT_CAPS_MIX"];
+        let bent = values(found[2], 3, stored::BENT)?;
+        let caps_names = stored::CAPS;
         let caps_found: Vec<usize> = caps_names.iter().filter_map(|n| custom.get(*n).copied()).collect();
         let caps = if caps_found.len() == caps_names.len() {
             let (c1, c2) = (values(caps_found[0], 4, caps_names[0])?, values(caps_found[1], 4, caps_names[1])?);

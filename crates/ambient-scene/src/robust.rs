@@ -1,26 +1,11 @@
-//! The scene's robust extent ([`ambient_core::extent`]) as [`Bounds`], and the warning that names
-//! stray vertices.
+//! The warning that names a scene's stray vertices: those its robust extent
+//! ([`ambient_core::extent::Extent`], the one extent type) leaves out.
 
 pub use ambient_core::extent::OUTLIER_FACTOR;
 
-use crate::scene::{Bounds, Scene};
+use ambient_core::extent::Extent;
 
-/// The extent of a scene without its outliers.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Extent {
-    /// The bounds of the vertices that are not outliers.
-    pub core: Bounds,
-    /// The outliers' indices, ascending.
-    pub outliers: Vec<u32>,
-}
-
-impl Extent {
-    /// The extent of `positions` (all finite), `None` when there are none.
-    pub fn of(positions: &[glam::Vec3]) -> Option<Extent> {
-        let e = ambient_core::extent::Extent::of(positions)?;
-        Some(Extent { core: Bounds { min: e.min, max: e.max }, outliers: e.outliers })
-    }
-}
+use crate::scene::Scene;
 
 /// Names the vertices that lie far outside the rest of the scene ([`crate::robust`]): almost always
 /// a broken file. They are kept (they still occlude), but scale-dependent defaults ignore them.

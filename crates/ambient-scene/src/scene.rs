@@ -70,7 +70,7 @@ pub struct StoredBake {
     /// Per vertex, in scene order; bent normals in world space.
     pub vertices: Vec<ambient_core::baked::BakedVertex>,
     /// The settings it was made with (`asset.extras.ambient_bake`), when recorded.
-    pub settings: Option<serde_json::Value>,
+    pub settings: Option<crate::stored::RecordedSettings>,
 }
 
 /// An axis-aligned bounding box.
@@ -374,7 +374,7 @@ impl Scene {
 }
 
 /// Barycentric weights of `p` (assumed in the plane of the triangle) by sub-triangle areas.
-pub(crate) fn barycentric(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
+pub fn barycentric(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> (f64, f64, f64) {
     let (e0, e1, e2) = (b - a, c - a, p - a);
     let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
     let (d20, d21) = (e2.dot(e0), e2.dot(e1));

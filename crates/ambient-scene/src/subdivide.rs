@@ -93,8 +93,8 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
 }
 
 /// One primitive instance's vertices and triangles (indices local to it), taken out of a scene to be
-/// refined and put back: what subdivision and [`crate::refine`] share.
-pub(crate) struct InstanceMesh {
+/// refined and put back: what subdivision and `ambient_bake::refine` share.
+pub struct InstanceMesh {
     /// Positions.
     pub positions: Vec<Vec3>,
     normals: Vec<Vec3>,
@@ -106,7 +106,7 @@ pub(crate) struct InstanceMesh {
 
 impl InstanceMesh {
     /// A copy of `inst`'s part of `scene`.
-    pub(crate) fn take(scene: &Scene, inst: &PrimitiveInstance) -> Self {
+    pub fn take(scene: &Scene, inst: &PrimitiveInstance) -> Self {
         let v0 = inst.first_vertex as usize;
         let range = v0..v0 + inst.vertex_count as usize;
         let t0 = inst.first_triangle as usize;
@@ -125,7 +125,7 @@ impl InstanceMesh {
     /// Adds the midpoint of each edge `(a, b)` of `edges` (smaller index first, each once) —
     /// numbered in that order after the existing vertices, every attribute interpolated — and
     /// re-cuts the triangles around them, keeping the winding: no T-junction is left.
-    pub(crate) fn split_edges(&mut self, edges: &[(u32, u32)]) {
+    pub fn split_edges(&mut self, edges: &[(u32, u32)]) {
         let mut mids: HashMap<(u32, u32), u32> = HashMap::with_capacity(edges.len());
         for &(a, b) in edges {
             mids.insert((a, b), self.positions.len() as u32);
@@ -147,7 +147,7 @@ impl InstanceMesh {
     }
 
     /// Appends this mesh to `out` as `inst` (its ids, transform, material and source vertex count).
-    pub(crate) fn put(self, out: &mut Scene, inst: &PrimitiveInstance) {
+    pub fn put(self, out: &mut Scene, inst: &PrimitiveInstance) {
         let ids = (inst.node, inst.mesh, inst.primitive);
         let m = self;
         out.push_instance_uv(
