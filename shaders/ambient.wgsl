@@ -110,80 +110,55 @@ struct VertexIn {
     @location(7) cap2: vec4<f32>,
 };
 
-// The varyings packed four to a location (world + V_u, normal + V_c, bent + cos α): on llvmpipe the
-// cost over the flat shader is mostly per-triangle setup, which grows with the locations a fragment
-// shader reads (docs/notebook/renderer.md#packing).
-struct VertexOut {
-    @builtin(position) clip: vec4<f32>,
-    @location(0) world_vu: vec4<f32>,
-    @location(1) normal_vc: vec4<f32>,
-    @location(2) color: vec4<f32>,
-    @location(3) bent_ca: vec4<f32>,
-    // The base-colour texture's coordinate, transformed (affine, so exact per vertex).
-    @location(4) uv: vec2<f32>,
-    // The second cap (axis, aperture α₂) for phong-caps, the mix s in .w for the caps-mix view.
-    @location(5) cap2: vec4<f32>,
-    // (n+1)η — phong-caps' g_h, and η of phong, phong-lagarde and the eta view under ETA_FROM_FIT —
-    // as the vertex's second-order expansion of the horizon fit, (a₀, a₁, a₂) in powers of the fit's
-    // variable t, and the fit's 1/X in .w.
-    @location(6) horizon: vec4<f32>,
-};
+// `VertexOut` and the accessors of its values by name (`v_c(f)`, `put_v_c(&out, x)`) are generated
+// from crates/ambient-render/src/varyings.rs (VARYINGS), the one description of which value
+// travels in which location for which model: several values share a location across models (on
+// llvmpipe the cost over the flat shader is mostly per-triangle setup, which grows with the
+// locations a fragment shader reads: docs/notebook/renderer.md#packing), never within one.
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
     var out: VertexOut;
     out.clip = globals.view_proj * vec4<f32>(v.position, 1.0);
-    out.world_vu = vec4<f32>(v.position, v.visibility.x);
-    out.normal_vc = vec4<f32>(v.normal, v.visibility.y);
-    out.color = v.color;
-    out.bent_ca = vec4<f32>(v.bent, v.visibility.z);
-    let coords = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
-    let uv = vec2<f32>(dot(surface.row0.xyz, vec3<f32>(coords, 1.0)), dot(surface.row1.xyz, vec3<f32>(coords, 1.0)));
-    out.uv = uv;
-    out.cap2 = vec4<f32>(v.cap2.xyz, v.visibility.w);
+    // What every model writes first; a model's own values below replace what shares their place.
+    put_world(&out, v.position);
+    put_normal(&out, v.normal);
+    put_vertex_color(&out, v.color);
+    put_v_u(&out, v.visibility.x);
+    put_v_c(&out, v.visibility.y);
+    put_bent(&out, v.bent);
+    put_cos_alpha(&out, v.visibility.z);
+    put_caps_mix(&out, v.visibility.w);
     if MODEL == MODEL_PHONG_CAPS {
-        // phong-caps reads neither V_u nor the bent normal: their locations carry the mix s and
-        // cap 1 (axis, aperture as an angle, computed per vertex rather than per fragment), and
-        // cap 2 rides in the colour's location where the mesh has no vertex colours (each location
-        // a fragment reads costs setup on llvmpipe).
-        out.world_vu.w = v.visibility.w;
-        // The caps' axes are mirrored about the vertex normal here, not per fragment: a mirror
-        // image is linear in the axis, and the interpolated images differ from the images of the
-        // interpolated axes only where the normal turns within a triangle (second order); on a
-        // convex surface (axis = normal) both are the normal itself.
-        out.bent_ca = vec4<f32>(reflect(-v.cap1.xyz, v.normal), acos(clamp(v.cap1.w, 0.0, 1.0)));
-        out.cap2 = vec4<f32>(reflect(-v.cap2.xyz, v.normal), acos(clamp(v.cap2.w, 0.0, 1.0)));
-        if !VERTEX_COLOR {
-            out.color = out.cap2;
-        }
+        // The caps' axes are mirrored about the vertex normal here, not per fragment, and their
+        // apertures turned into angles: a mirror image is linear in the axis, and the interpolated
+        // images differ from the images of the interpolated axes only where the normal turns within
+        // a triangle (second order); on a convex surface (axis = normal) both are the normal itself.
+        put_cap1(&out, vec4<f32>(reflect(-v.cap1.xyz, v.normal), acos(clamp(v.cap1.w, 0.0, 1.0))));
+        put_cap2(&out, vec4<f32>(reflect(-v.cap2.xyz, v.normal), acos(clamp(v.cap2.w, 0.0, 1.0))));
     }
     if MODEL == MODEL_PHONG_CONE {
-        // phong-cone reads neither V_u nor, with its cone mirrored here, the normal: the mirrored
-        // axis and the aperture as an angle take the bent normal's location, V_c takes V_u's, and
-        // its fragments read two locations, as the lit baseline's do
-        // (docs/notebook/renderer.md#only-the-locations-a-model-reads). The mirror image of the
-        // interpolated axis and the interpolated mirror images differ only where the normal turns
-        // within a triangle, as for phong-caps.
-        out.bent_ca = vec4<f32>(reflect(-v.bent, v.normal), acos(clamp(v.visibility.z, 0.0, 1.0)));
-        out.world_vu.w = v.visibility.y;
+        // phong-cone's cone mirrored here as phong-caps' caps are, so that its fragments read two
+        // locations, as the lit baseline's do
+        // (docs/notebook/renderer.md#only-the-locations-a-model-reads).
+        put_cone(&out, vec4<f32>(reflect(-v.bent, v.normal), acos(clamp(v.visibility.z, 0.0, 1.0))));
     }
     if MODEL == MODEL_PHONG_LAGARDE {
-        // Lagarde's factor (N·V + V_c)^k − 1 + V_c at the vertex's own N·V, interpolated in V_u's
-        // place, which the model does not read: its fragments then compute no power, and the
-        // images' error against the ground truth is unchanged
-        // (docs/notebook/renderer.md#lagardes-factor-per-vertex). The factor is a heuristic of N·V and V_c, both smooth over
-        // a triangle, with an exponent k = 2^(−16r−1) ≤ ½ that flattens its dependence on N·V.
-        out.world_vu.w = lagarde_specular_occlusion(dot(normalize(v.normal), normalize(globals.eye - v.position)), v.visibility.y, phong_roughness(globals.n));
+        // Lagarde's factor (N·V + V_c)^k − 1 + V_c at the vertex's own N·V: its fragments then
+        // compute no power, and the images' error against the ground truth is unchanged
+        // (docs/notebook/renderer.md#lagardes-factor-per-vertex). The factor is a heuristic of N·V
+        // and V_c, both smooth over a triangle, with an exponent k = 2^(−16r−1) ≤ ½ that flattens
+        // its dependence on N·V.
+        put_lagarde(&out, lagarde_specular_occlusion(dot(normalize(v.normal), normalize(globals.eye - v.position)), v.visibility.y, phong_roughness(globals.n)));
     }
     if MODEL == MODEL_LAMBERT_CONE {
         // lambert-cone's illuminance E depends only on the vertex's own normal and cone: evaluated
-        // here and interpolated in V_c's place, which the model does not read, so that its fragments
-        // read one value, as lambert's do, instead of an acos, an atan2 and two square roots
-        // (docs/notebook/renderer.md#lambert-cone-per-vertex). E of the
+        // here, so that its fragments read one value, as lambert's do, instead of an acos, an atan2
+        // and two square roots (docs/notebook/renderer.md#lambert-cone-per-vertex). E of the
         // interpolated inputs and the interpolated E differ at second order where the normal or the
         // cone turns within a triangle. The bake's bent normal is a unit vector (the normal where
         // no ray is unblocked).
-        out.normal_vc.w = lambert_cone(dot(normalize(v.normal), normalize(v.bent)), v.visibility.z);
+        put_cone_e(&out, lambert_cone(dot(normalize(v.normal), normalize(v.bent)), v.visibility.z));
     }
     if MODEL == MODEL_PHONG_CAPS || (ETA_FROM_FIT && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_ETA)) {
         // (n+1)η per vertex, interpolated as an expansion and evaluated per fragment at the
@@ -191,15 +166,11 @@ fn vs_main(v: VertexIn) -> VertexOut {
         // uniform loads, each with a bounds check on llvmpipe
         // (docs/notebook/renderer.md#the-horizon-term-per-vertex).
         let inv_x = globals.horizon[3].x;
-        out.horizon = vec4<f32>(horizon_expansion(horizon_t(dot(v.normal, normalize(globals.eye - v.position)), inv_x)), inv_x);
+        put_horizon(&out, vec4<f32>(horizon_expansion(horizon_t(dot(v.normal, normalize(globals.eye - v.position)), inv_x)), inv_x));
     }
-    if UV_SLOT == 1u {
-        out.world_vu = vec4<f32>(uv, 0.0, out.world_vu.w);
-    } else if UV_SLOT == 2u {
-        out.normal_vc = vec4<f32>(uv, 0.0, out.normal_vc.w);
-    } else if UV_SLOT == 3u {
-        out.bent_ca = vec4<f32>(uv, 0.0, out.bent_ca.w);
-    }
+    // Last: the texture coordinate takes the xy of a location the model does not read (UV_SLOT).
+    let coords = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
+    put_uv(&out, vec2<f32>(dot(surface.row0.xyz, vec3<f32>(coords, 1.0)), dot(surface.row1.xyz, vec3<f32>(coords, 1.0))));
     return out;
 }
 
@@ -220,24 +191,14 @@ fn finish(value: vec3<f32>, debug: bool, alpha: f32) -> vec4<f32> {
     return vec4<f32>(clamp(value * globals.exposure, vec3<f32>(0.0), vec3<f32>(1.0)), alpha);
 }
 
-// The texture coordinate, from the location UV_SLOT put it in.
-fn texcoord(f: VertexOut) -> vec2<f32> {
-    switch UV_SLOT {
-        case 1u: { return f.world_vu.xy; }
-        case 2u: { return f.normal_vc.xy; }
-        case 3u: { return f.bent_ca.xy; }
-        default: { return f.uv; }
-    }
-}
-
 // The surface's linear RGBA albedo: base-colour factor × vertex colour × texture.
 fn base_color(f: VertexOut) -> vec4<f32> {
     var c = surface.factor;
     if VERTEX_COLOR {
-        c = c * f.color;
+        c = c * vertex_color(f);
     }
     if TEXTURED {
-        c = c * textureSample(base_color_texture, base_color_sampler, texcoord(f));
+        c = c * textureSample(base_color_texture, base_color_sampler, uv(f));
     }
     return c;
 }
@@ -249,14 +210,14 @@ fn base_color(f: VertexOut) -> vec4<f32> {
 // most of what the models cost over the lit baseline
 // (docs/notebook/renderer.md#only-the-locations-a-model-reads).
 fn shade_fragment(f: VertexOut) -> vec4<f32> {
-    let normal = normalize(f.normal_vc.xyz);
-    let view = normalize(globals.eye - f.world_vu.xyz);
+    let normal = normalize(normal(f));
+    let view = normalize(globals.eye - world(f));
     var s: Surface;
     s.n_dot_v = dot(normal, view);
-    s.v_u = f.world_vu.w;
-    s.v_c = f.normal_vc.w;
-    s.cos_alpha = f.bent_ca.w;
-    s.bent = normalize(f.bent_ca.xyz);
+    s.v_u = v_u(f);
+    s.v_c = v_c(f);
+    s.cos_alpha = cos_alpha(f);
+    s.bent = normalize(bent(f));
     var base = vec4<f32>(1.0);
     if USE_COLOR || ALPHA_MASK || ALPHA_BLEND || MODEL == MODEL_ALBEDO {
         base = base_color(f);
@@ -274,26 +235,27 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
             eta = eta_lut_eta_v(lut, lut_sampler, view_angle(s.n_dot_v), globals.eta_v, globals.n, lut_params());
         }
     }
-    var cone_s = 0.0;
+    // The model's occlusion term, what `shade` takes beside η: the unblocked lobe's S for the cone
+    // models, lambert-cone's illuminance E, Lagarde's factor.
+    var occlusion = 0.0;
     if MODEL == MODEL_PHONG_CONE {
         // The unblocked cone mirrored about N (in vs_main): axis B′ = 2N(N·B) − B, interpolated,
-        // so cos δ = V·B′/|B′|; the aperture arrives as an angle, V_c in world_vu.w.
-        cone_s = mirrored_cap_g(view, f.bent_ca) / (globals.n + 1.0);
-        s.v_c = f.world_vu.w;
+        // so cos δ = V·B′/|B′|; the aperture arrives as an angle.
+        occlusion = mirrored_cap_g(view, cone(f)) / (globals.n + 1.0);
     }
     if MODEL == MODEL_PHONG_CAPS {
-        cone_s = two_caps(f, s, view);
+        occlusion = two_caps(f, s, view);
     }
     if MODEL == MODEL_LAMBERT_CONE {
-        cone_s = f.normal_vc.w;
+        occlusion = cone_e(f);
     }
     if MODEL == MODEL_PHONG_LAGARDE {
-        cone_s = f.world_vu.w;
+        occlusion = lagarde(f);
     }
     if MODEL == MODEL_CAPS_MIX {
-        s.v_u = f.cap2.w;
+        s.v_u = caps_mix(f);
     }
-    return finish(shade(MODEL, s, m, eta, cone_s), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
+    return finish(shade(MODEL, s, m, eta, occlusion), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
 }
 
 // The horizon fit's variable t = 2q − 1 = 1 − 2√(1 − N·V/X) (ambient_core::caps::HorizonFit::t).
@@ -319,8 +281,9 @@ fn horizon_expansion(t0: f32) -> vec3<f32> {
 
 // (n+1)η at the fragment's N·V from the vertex's expansion of the horizon fit (vs_main).
 fn horizon_eta(f: VertexOut, n_dot_v: f32) -> f32 {
-    let t = horizon_t(n_dot_v, f.horizon.w);
-    return (f.horizon.z * t + f.horizon.y) * t + f.horizon.x;
+    let h = horizon(f);
+    let t = horizon_t(n_dot_v, h.w);
+    return (h.z * t + h.y) * t + h.x;
 }
 
 // (n+1)·S of the Phong lobe around V over a cap mirrored about N in vs_main: `cap` is the
@@ -334,14 +297,10 @@ fn mirrored_cap_g(view: vec3<f32>, cap: vec4<f32>) -> f32 {
 // clamp(w₁ g₁ + w₂ g₂ + w_h (n+1)η, 0, (n+1)η) / (n + 1), g_k the lobe over cap k mirrored about N.
 // The apertures arrive as angles, (n+1)η as each vertex's expansion of the horizon fit (vs_main).
 fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>) -> f32 {
-    var cap2 = f.cap2;
-    if !VERTEX_COLOR {
-        cap2 = f.color;
-    }
-    let mix_s = clamp(f.world_vu.w, 0.0, 2.0);
+    let mix_s = clamp(caps_mix(f), 0.0, 2.0);
     let w1 = min(mix_s, 1.0);
-    let g1 = mirrored_cap_g(view, f.bent_ca);
-    let g2 = mirrored_cap_g(view, cap2);
+    let g1 = mirrored_cap_g(view, cap1(f));
+    let g2 = mirrored_cap_g(view, cap2(f));
     let gh = horizon_eta(f, s.n_dot_v);
     return clamp(w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh, 0.0, gh) / (globals.n + 1.0);
 }
@@ -350,8 +309,8 @@ fn two_caps(f: VertexOut, s: Surface, view: vec3<f32>) -> f32 {
 // position and normal, normalised per pixel, N·V — and a constant ambient term k_a · 2π i_a.
 @fragment
 fn fs_lit(f: VertexOut) -> @location(0) vec4<f32> {
-    let normal = normalize(f.normal_vc.xyz);
-    let view = normalize(globals.eye - f.world_vu.xyz);
+    let normal = normalize(normal(f));
+    let view = normalize(globals.eye - world(f));
     let n_dot_v = clamp(dot(normal, view), 0.0, 1.0);
     let ambient = globals.k_a * 2.0 * PI * globals.i_a;
     return finish(vec3<f32>(ambient * (0.5 + 0.5 * n_dot_v)), false, 1.0);

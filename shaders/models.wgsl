@@ -92,18 +92,18 @@ fn view_angle(n_dot_v: f32) -> f32 {
     return acos(clamp(n_dot_v, 0.0, 1.0));
 }
 
-// Every model and debug view; `eta` is η(θ, n) and `cone_s` is the specular term over the cone
-// (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this fragment, lambert-cone's
-// illuminance E, or phong-lagarde's specular occlusion.
-fn shade(model: u32, s: Surface, m: Material, eta: f32, cone_s: f32) -> vec3<f32> {
+// Every model and debug view; `eta` is η(θ, n) and `occlusion` the model's occlusion term: the
+// specular term over the cone (phong-cone: S(δ, α, n)) or the two caps (phong-caps) for this
+// fragment, lambert-cone's illuminance E, or phong-lagarde's specular occlusion factor.
+fn shade(model: u32, s: Surface, m: Material, eta: f32, occlusion: f32) -> vec3<f32> {
     switch model {
         case MODEL_TRADITIONAL: { return model_traditional(s, m); }
         case MODEL_LAMBERT: { return model_lambert(s, m); }
         case MODEL_PHONG: { return model_phong(s, m, eta); }
-        case MODEL_PHONG_CONE: { return model_phong_cone(s, m, cone_s); }
-        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m, cone_s); }
-        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta, cone_s); }
-        case MODEL_PHONG_CAPS: { return model_phong_cone(s, m, cone_s); }
+        case MODEL_PHONG_CONE: { return model_phong_cone(s, m, occlusion); }
+        case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m, occlusion); }
+        case MODEL_PHONG_LAGARDE: { return model_phong_lagarde(s, m, eta, occlusion); }
+        case MODEL_PHONG_CAPS: { return model_phong_cone(s, m, occlusion); }
         case MODEL_V_U: { return vec3<f32>(s.v_u); }
         case MODEL_V_C: { return vec3<f32>(s.v_c); }
         case MODEL_BENT_NORMAL: { return 0.5 * (s.bent + 1.0); }

@@ -75,19 +75,6 @@ impl Globals {
     ];
 }
 
-/// Where the texture coordinate travels for `model` (`UV_SLOT` in `shaders/ambient.wgsl`): the xy
-/// of a location the model does not read — the world position (1) for the models that need no view
-/// direction, the normal (2) for Lambert, which reads only `V_c`, the bent normal (3) for the
-/// models without the cone — else its own (0).
-pub fn uv_slot(model: Model) -> u32 {
-    match model {
-        Model::Traditional | Model::LambertCone => 1,
-        Model::Lambert => 2,
-        Model::Phong | Model::PhongLagarde => 3,
-        _ => 0,
-    }
-}
-
 /// The depth test every scene pass uses: [`DEPTH_FORMAT`], nearer wins, depth written.
 pub fn depth_state() -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
@@ -359,7 +346,7 @@ impl Renderer {
                 alpha_blend: blend,
                 vertex_color: vertex_colors,
                 textured: faces.textured,
-                uv_slot: uv_slot(model),
+                uv_slot: crate::varyings::uv_slot(model),
                 eta_from_fit: self.eta_from_fit,
             }),
             Shading::Flat | Shading::Lit => None,

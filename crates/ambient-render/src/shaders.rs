@@ -30,6 +30,7 @@ pub fn ambient_source_reading(reads: u8) -> String {
         CONE_LUT,
         MODELS,
         AMBIENT,
+        &crate::varyings::layout_source(),
         &crate::varyings::fragment_entry(reads),
     ])
 }

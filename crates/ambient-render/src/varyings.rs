@@ -1,43 +1,220 @@
-//! Which of the vertex stage's locations a pipeline's fragment stage reads, and the fragment entry
-//! point that declares only those.
+//! The varyings: what the vertex stage hands each model's fragment stage, by name, and where each
+//! travels — written once, in [`VARYINGS`], and generated from there into the shader's
+//! `VertexOut` (locations `l0`…`l6`), its accessors (`NAME(f)` to read, `put_NAME(&out, x)` to
+//! write, per model and pipeline constant), and [`fragment_reads`], the locations a pipeline's
+//! fragment stage reads.
+//!
+//! A location carries different values for different models (each location a fragment shader
+//! reads costs per-triangle set-up on lavapipe, so a model's values are packed into few of them),
+//! but a model reads each value by its name: `V_c` is `v_c(f)` whether it rides in `l1.w` or, for
+//! `phong-cone`, in `l0.w`. A test checks that no two values a pipeline reads share a component.
 //!
 //! lavapipe sets up the interpolation of every location a fragment shader mentions, even where the
 //! mention sits in code the pipeline's override constants make dead (measured: a dead branch
 //! reading the unused locations took `lambert` from 0.87× to 1.07–1.13× the lit baseline at
 //! 320×180, where per-pixel work is small). `shade_fragment` in `shaders/ambient.wgsl` serves every
-//! model and reads whatever any of them reads, so its entry point `fs_main` is generated per
-//! pipeline: a `FragmentIn` struct with only the locations [`fragment_reads`] names, copied into a
-//! zeroed `VertexOut` for `shade_fragment`. Whatever a model does not read arrives as zero, which
-//! it never looks at: [`fragment_reads`] mirrors `shade_fragment`'s branches, and
-//! `tests/varyings_gpu.rs` guards it, drawing every model and debug view with textured, alpha-tested,
-//! blended and plain materials, with and without vertex colours, both with these entry points and
-//! with one that declares all seven locations, on vertices that differ in every attribute (a
-//! location left out changes the image: leaving out `phong-caps`' colour location without vertex
-//! colours moved pixels by 0.16).
+//! model, so its entry point `fs_main` is generated per pipeline: a `FragmentIn` struct with only the
+//! locations [`fragment_reads`] names, copied into a zeroed `VertexOut` for `shade_fragment`.
+//! `tests/varyings_gpu.rs` guards it, drawing every model and debug view with textured,
+//! alpha-tested, blended and plain materials, with and without vertex colours, both with these
+//! entry points and with one that declares every location, on vertices that differ in every
+//! attribute (a location left out changes the image).
 
 use ambient_core::models::Model;
+use ambient_core::models::Model::*;
 
-/// The vertex stage's varyings after the position: (location, name, WGSL type), as in `VertexOut`.
+/// The vertex stage's locations after the position: (location, name, WGSL type) of `VertexOut`.
 pub const LOCATIONS: [(u32, &str, &str); 7] = [
-    (0, "world_vu", "vec4<f32>"),
-    (1, "normal_vc", "vec4<f32>"),
-    (2, "color", "vec4<f32>"),
-    (3, "bent_ca", "vec4<f32>"),
-    (4, "uv", "vec2<f32>"),
-    (5, "cap2", "vec4<f32>"),
-    (6, "horizon", "vec4<f32>"),
+    (0, "l0", "vec4<f32>"),
+    (1, "l1", "vec4<f32>"),
+    (2, "l2", "vec4<f32>"),
+    (3, "l3", "vec4<f32>"),
+    (4, "l4", "vec2<f32>"),
+    (5, "l5", "vec4<f32>"),
+    (6, "l6", "vec4<f32>"),
 ];
 
 /// Every location: what `fs_main` of [`crate::shaders::ambient_source`] declares.
 pub const ALL: u8 = 0x7F;
 
-const WORLD: u8 = 1 << 0;
-const NORMAL: u8 = 1 << 1;
-const COLOR: u8 = 1 << 2;
-const BENT: u8 = 1 << 3;
-const UV: u8 = 1 << 4;
-const CAP2: u8 = 1 << 5;
-const HORIZON: u8 = 1 << 6;
+/// A condition on the pipeline constants besides the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum When {
+    /// Always.
+    Always,
+    /// `VERTEX_COLOR`.
+    VertexColor,
+    /// Not `VERTEX_COLOR`.
+    NoVertexColor,
+    /// `ETA_FROM_FIT`.
+    EtaFromFit,
+    /// `TEXTURED`.
+    Textured,
+    /// `UV_SLOT == k`.
+    UvSlot(u32),
+}
+
+/// Where a value travels for the models listed (none: every model) when `when` holds: location
+/// `location`, components `components` (`"w"`, `"xy"`, `"xyz"`, `"xyzw"`).
+#[derive(Clone, Copy, Debug)]
+pub struct Route {
+    /// The models it applies to; empty: every model.
+    pub models: &'static [Model],
+    /// The condition besides the model.
+    pub when: When,
+    /// The location.
+    pub location: u32,
+    /// The components it takes.
+    pub components: &'static str,
+}
+
+/// Who reads a value.
+#[derive(Clone, Copy, Debug)]
+pub enum Readers {
+    /// These models, each group when its condition holds.
+    Models(&'static [(&'static [Model], When)]),
+    /// Every pipeline that uses the albedo (`USE_COLOR`, `ALPHA_MASK`, `ALPHA_BLEND` or the albedo
+    /// view), when the condition holds.
+    Albedo(When),
+}
+
+/// A named value of the vertex stage's output.
+#[derive(Clone, Copy, Debug)]
+pub struct Varying {
+    /// Its name in the shader: `NAME(f)` reads it, `put_NAME(&out, x)` writes it.
+    pub name: &'static str,
+    /// What it is.
+    pub doc: &'static str,
+    /// Who reads it.
+    pub read_by: Readers,
+    /// Where it travels: the first route that applies.
+    pub routes: &'static [Route],
+}
+
+const fn route(models: &'static [Model], when: When, location: u32, components: &'static str) -> Route {
+    Route { models, when, location, components }
+}
+
+/// Every model.
+const EVERY: &[Model] = &[];
+
+/// The vertex stage's output, by name: the one description of the layout. Values every model
+/// writes come first (`world`, `normal`, `color`): the vertex stage writes in this order, so a
+/// model's own values, written later, replace whatever shares their components.
+pub const VARYINGS: &[Varying] = &[
+    Varying {
+        name: "world",
+        doc: "the world position",
+        read_by: Readers::Models(&[(&[Phong, PhongLagarde, Eta, PhongCone, PhongCaps, NDotV], When::Always)]),
+        routes: &[route(EVERY, When::Always, 0, "xyz")],
+    },
+    Varying {
+        name: "normal",
+        doc: "the vertex normal",
+        read_by: Readers::Models(&[(&[Phong, PhongLagarde, Eta, PhongCaps, NDotV], When::Always)]),
+        routes: &[route(EVERY, When::Always, 1, "xyz")],
+    },
+    Varying {
+        name: "vertex_color",
+        doc: "the vertex colour (COLOR_0)",
+        read_by: Readers::Albedo(When::VertexColor),
+        routes: &[route(EVERY, When::VertexColor, 2, "xyzw")],
+    },
+    Varying {
+        name: "v_u",
+        doc: "V_u",
+        read_by: Readers::Models(&[(&[Traditional, VU], When::Always)]),
+        routes: &[route(&[Traditional, VU], When::Always, 0, "w")],
+    },
+    Varying {
+        name: "v_c",
+        doc: "V_c",
+        read_by: Readers::Models(&[(&[Lambert, VC, Phong, PhongLagarde, PhongCone, PhongCaps], When::Always)]),
+        routes: &[
+            route(&[PhongCone], When::Always, 0, "w"),
+            route(&[Lambert, VC, Phong, PhongLagarde, PhongCaps], When::Always, 1, "w"),
+        ],
+    },
+    Varying {
+        name: "bent",
+        doc: "the bent normal",
+        read_by: Readers::Models(&[(&[BentNormal], When::Always)]),
+        routes: &[route(&[BentNormal], When::Always, 3, "xyz")],
+    },
+    Varying {
+        name: "cos_alpha",
+        doc: "the cosine of the unblocked cone's aperture",
+        read_by: Readers::Models(&[(&[Aperture], When::Always)]),
+        routes: &[route(&[Aperture], When::Always, 3, "w")],
+    },
+    Varying {
+        name: "cone_e",
+        doc: "lambert-cone's illuminance of the unblocked cone, per vertex",
+        read_by: Readers::Models(&[(&[LambertCone], When::Always)]),
+        routes: &[route(&[LambertCone], When::Always, 1, "w")],
+    },
+    Varying {
+        name: "lagarde",
+        doc: "Lagarde's specular occlusion factor, per vertex",
+        read_by: Readers::Models(&[(&[PhongLagarde], When::Always)]),
+        routes: &[route(&[PhongLagarde], When::Always, 0, "w")],
+    },
+    Varying {
+        name: "cone",
+        doc: "phong-cone's unblocked cone mirrored about the normal: axis, aperture as an angle",
+        read_by: Readers::Models(&[(&[PhongCone], When::Always)]),
+        routes: &[route(&[PhongCone], When::Always, 3, "xyzw")],
+    },
+    Varying {
+        name: "caps_mix",
+        doc: "the two-cap model's mix s",
+        read_by: Readers::Models(&[(&[PhongCaps, CapsMix], When::Always)]),
+        routes: &[route(&[PhongCaps], When::Always, 0, "w"), route(&[CapsMix], When::Always, 5, "w")],
+    },
+    Varying {
+        name: "cap1",
+        doc: "the two-cap model's first cap mirrored about the normal: axis, aperture as an angle",
+        read_by: Readers::Models(&[(&[PhongCaps], When::Always)]),
+        routes: &[route(&[PhongCaps], When::Always, 3, "xyzw")],
+    },
+    Varying {
+        name: "cap2",
+        doc: "its second cap (in the vertex colour's location where the mesh has none)",
+        read_by: Readers::Models(&[(&[PhongCaps], When::Always)]),
+        routes: &[
+            route(&[PhongCaps], When::VertexColor, 5, "xyzw"),
+            route(&[PhongCaps], When::NoVertexColor, 2, "xyzw"),
+        ],
+    },
+    Varying {
+        name: "horizon",
+        doc: "the horizon fit's second-order expansion at the vertex: (a0, a1, a2) in powers of t, and 1/X",
+        read_by: Readers::Models(&[(&[PhongCaps], When::Always), (&[Phong, PhongLagarde, Eta], When::EtaFromFit)]),
+        routes: &[route(EVERY, When::Always, 6, "xyzw")],
+    },
+    Varying {
+        name: "uv",
+        doc: "the base-colour texture's coordinate, transformed (in a location the model does not read: UV_SLOT)",
+        read_by: Readers::Albedo(When::Textured),
+        routes: &[
+            route(EVERY, When::UvSlot(1), 0, "xy"),
+            route(EVERY, When::UvSlot(2), 1, "xy"),
+            route(EVERY, When::UvSlot(3), 3, "xy"),
+            route(EVERY, When::Always, 4, "xy"),
+        ],
+    },
+];
+
+/// Where the texture coordinate travels for `model` (`UV_SLOT`): the xy of a location the model
+/// does not read (1: `l0`, 2: `l1`, 3: `l3`), else its own (0: `l4`).
+pub fn uv_slot(model: Model) -> u32 {
+    match model {
+        Traditional | LambertCone => 1,
+        Lambert => 2,
+        Phong | PhongLagarde => 3,
+        _ => 0,
+    }
+}
 
 /// What decides a fragment stage's reads besides the model: the pipeline constants of
 /// `shaders/ambient.wgsl` that `shade_fragment` branches on.
@@ -93,41 +270,121 @@ impl FragmentConfig {
     }
 }
 
-/// The locations (bit `k`: location `k`) that `shade_fragment` reads under `c`, branch by branch.
-pub fn fragment_reads(c: &FragmentConfig) -> u8 {
-    let view_and_normal = WORLD | NORMAL;
-    let mut reads = match c.model {
-        // V_u in world_vu.w; V_c (lambert-cone: its illuminance E) in normal_vc.w.
-        Model::Traditional | Model::VU => WORLD,
-        Model::Lambert | Model::LambertCone | Model::VC => NORMAL,
-        // N·V, V_c, and η from the horizon expansion or from the table at N·V; phong-lagarde's
-        // factor from the vertex stage in world_vu.w.
-        Model::Phong | Model::PhongLagarde | Model::Eta => view_and_normal | if c.eta_from_fit { HORIZON } else { 0 },
-        // The view, the mirrored cone (bent_ca) and V_c (world_vu.w): vs_main mirrors the cone.
-        Model::PhongCone => WORLD | BENT,
-        // Cap 1 in bent_ca, the mix in world_vu.w, cap 2 in cap2 (in the colour's location
-        // without vertex colours), g_h from the horizon expansion.
-        Model::PhongCaps => view_and_normal | BENT | HORIZON | if c.vertex_color { CAP2 } else { COLOR },
-        Model::BentNormal | Model::Aperture => BENT,
-        Model::NDotV => view_and_normal,
-        Model::Albedo => 0,
-        // The mix s in cap2.w.
-        Model::CapsMix => CAP2,
-    };
-    if c.use_color || c.alpha_mask || c.alpha_blend || c.model == Model::Albedo {
-        if c.vertex_color {
-            reads |= COLOR;
-        }
-        if c.textured {
-            reads |= match c.uv_slot {
-                1 => WORLD,
-                2 => NORMAL,
-                3 => BENT,
-                _ => UV,
-            };
+impl When {
+    /// Whether the condition holds under `c`.
+    fn holds(self, c: &FragmentConfig) -> bool {
+        match self {
+            When::Always => true,
+            When::VertexColor => c.vertex_color,
+            When::NoVertexColor => !c.vertex_color,
+            When::EtaFromFit => c.eta_from_fit,
+            When::Textured => c.textured,
+            When::UvSlot(k) => c.uv_slot == k,
         }
     }
-    reads
+
+    /// The condition in WGSL.
+    fn wgsl(self) -> String {
+        match self {
+            When::Always => "true".to_owned(),
+            When::VertexColor => "VERTEX_COLOR".to_owned(),
+            When::NoVertexColor => "!VERTEX_COLOR".to_owned(),
+            When::EtaFromFit => "ETA_FROM_FIT".to_owned(),
+            When::Textured => "TEXTURED".to_owned(),
+            When::UvSlot(k) => format!("UV_SLOT == {k}u"),
+        }
+    }
+}
+
+impl Route {
+    /// Whether the route applies under `c`.
+    fn applies(&self, c: &FragmentConfig) -> bool {
+        (self.models.is_empty() || self.models.contains(&c.model)) && self.when.holds(c)
+    }
+
+    /// The route's condition in WGSL.
+    fn wgsl_condition(&self) -> String {
+        let models: Vec<String> = self.models.iter().map(|m| format!("MODEL == {}", m.wgsl_name())).collect();
+        match (models.is_empty(), self.when) {
+            (true, w) => w.wgsl(),
+            (false, When::Always) => format!("({})", models.join(" || ")),
+            (false, w) => format!("({}) && {}", models.join(" || "), w.wgsl()),
+        }
+    }
+}
+
+impl Varying {
+    /// The WGSL type of the value.
+    fn wgsl_type(&self) -> &'static str {
+        match self.routes[0].components.len() {
+            1 => "f32",
+            2 => "vec2<f32>",
+            3 => "vec3<f32>",
+            _ => "vec4<f32>",
+        }
+    }
+
+    /// Whether the fragment stage reads it under `c`.
+    pub fn read_under(&self, c: &FragmentConfig) -> bool {
+        match self.read_by {
+            Readers::Models(groups) => groups.iter().any(|(models, when)| models.contains(&c.model) && when.holds(c)),
+            Readers::Albedo(when) => {
+                (c.use_color || c.alpha_mask || c.alpha_blend || c.model == Albedo) && when.holds(c)
+            }
+        }
+    }
+
+    /// The route it takes under `c`, if any.
+    pub fn route_under(&self, c: &FragmentConfig) -> Option<&Route> {
+        self.routes.iter().find(|r| r.applies(c))
+    }
+}
+
+/// The locations (bit `k`: location `k`) whose values the fragment stage reads under `c`.
+pub fn fragment_reads(c: &FragmentConfig) -> u8 {
+    VARYINGS
+        .iter()
+        .filter(|v| v.read_under(c))
+        .filter_map(|v| v.route_under(c))
+        .fold(0, |reads, r| reads | 1 << r.location)
+}
+
+/// The WGSL of `VertexOut` and of every varying's accessors, generated from [`LOCATIONS`] and
+/// [`VARYINGS`]: `NAME(f)` reads the value where the pipeline's constants route it (zero where
+/// they route it nowhere), `put_NAME(&out, x)` writes it there (nothing where nowhere).
+pub fn layout_source() -> String {
+    let mut s = String::from(
+        "// Generated from crates/ambient-render/src/varyings.rs (VARYINGS): the vertex stage's output and\n\
+         // each model's values by name.\nstruct VertexOut {\n    @builtin(position) clip: vec4<f32>,\n",
+    );
+    for &(location, name, ty) in &LOCATIONS {
+        s.push_str(&format!("    @location({location}) {name}: {ty},\n"));
+    }
+    s.push_str("};\n");
+    for v in VARYINGS {
+        let ty = v.wgsl_type();
+        let mut get = format!("\n// {}.\nfn {}(f: VertexOut) -> {ty} {{\n", v.doc, v.name);
+        let mut put = format!("fn put_{}(out: ptr<function, VertexOut>, x: {ty}) {{\n", v.name);
+        for r in v.routes {
+            let field = LOCATIONS[r.location as usize].1;
+            let cond = r.wgsl_condition();
+            get.push_str(&format!("    if {cond} {{\n        return f.{field}.{};\n    }}\n", r.components));
+            let full = if LOCATIONS[r.location as usize].2 == "vec2<f32>" { "xy" } else { "xyzw" };
+            let store = match (r.components, full) {
+                (c, f) if c == f => format!("(*out).{field} = x;"),
+                ("w", _) => format!("(*out).{field}.w = x;"),
+                ("xyz", _) => format!("(*out).{field} = vec4<f32>(x, (*out).{field}.w);"),
+                ("xy", _) => format!("(*out).{field} = vec4<f32>(x, (*out).{field}.zw);"),
+                (c, _) => panic!("{}: components {c} have no store", v.name),
+            };
+            put.push_str(&format!("    if {cond} {{\n        {store}\n        return;\n    }}\n"));
+        }
+        get.push_str(&format!("    return {ty}();\n}}\n"));
+        put.push_str("}\n");
+        s.push_str(&get);
+        s.push_str(&put);
+    }
+    s
 }
 
 /// The WGSL of `fs_main` reading the locations `reads`: appended to the rest of
@@ -171,6 +428,11 @@ mod tests {
         })
     }
 
+    /// The configurations a renderer builds: the texture coordinate where [`uv_slot`] puts it.
+    fn built() -> impl Iterator<Item = FragmentConfig> {
+        configs().filter(|c| c.uv_slot == uv_slot(c.model))
+    }
+
     /// Every generated entry point is valid WGSL with the rest of the module, for every read set
     /// any configuration produces.
     #[test]
@@ -190,21 +452,48 @@ mod tests {
         }
     }
 
-    /// Every location `shade_fragment` mentions is read under some configuration, and the table's
-    /// entries for a few plain configurations are what the models' formulas take (`models.wgsl`).
-    /// The guard of the whole table is the GPU test `tests/varyings_gpu.rs`, which compares images.
+    /// No two values a pipeline reads share a component of a location, and each has a route: every
+    /// value arrives as written. (A value written but not read may be overwritten.)
     #[test]
-    fn the_table_covers_the_sources_mentions() {
-        let source = crate::shaders::AMBIENT;
-        let body = &source[source.find("fn shade_fragment").expect("shade_fragment")..];
-        for &(location, name, _) in &LOCATIONS {
-            if body.contains(&format!("f.{name}")) {
-                assert!(
-                    configs().any(|c| fragment_reads(&c) & (1 << location) != 0),
-                    "f.{name} is read in the source but by no configuration"
-                );
+    fn the_values_a_pipeline_reads_never_share_a_component() {
+        for c in built() {
+            let mut taken: Vec<(u32, char, &str)> = Vec::new();
+            for v in VARYINGS.iter().filter(|v| v.read_under(&c)) {
+                let r = v.route_under(&c).unwrap_or_else(|| panic!("{c:?}: {} is read but has no route", v.name));
+                for comp in r.components.chars() {
+                    if let Some((_, _, other)) = taken.iter().find(|(l, k, _)| *l == r.location && *k == comp) {
+                        panic!("{c:?}: {} and {other} share l{}.{comp}", v.name, r.location);
+                    }
+                    taken.push((r.location, comp, v.name));
+                }
             }
         }
+    }
+
+    /// The shader reads and writes the values by their names only: `shaders/ambient.wgsl` never
+    /// names a location itself outside `fs_lit`, whose lit baseline reads the position and normal
+    /// every model writes; and every name it reads is in the table.
+    #[test]
+    fn the_shader_names_values_not_locations() {
+        let source = crate::shaders::AMBIENT;
+        let before_lit = &source[..source.find("fn fs_lit").expect("fs_lit")];
+        for &(_, field, _) in &LOCATIONS {
+            assert!(!before_lit.contains(&format!(".{field}")), "ambient.wgsl names {field} directly");
+        }
+        for v in VARYINGS {
+            assert!(
+                source.contains(&format!("{}(f", v.name)) || source.contains(&format!("put_{}(", v.name)),
+                "{} is in the table but the shader neither reads nor writes it",
+                v.name
+            );
+        }
+    }
+
+    /// The table's reads for a few plain configurations are what the models' formulas take
+    /// (`models.wgsl`). The guard of the whole table is the GPU test `tests/varyings_gpu.rs`, which
+    /// compares images.
+    #[test]
+    fn the_table_gives_each_model_its_locations() {
         let plain = |model| FragmentConfig {
             model,
             use_color: false,
@@ -212,20 +501,16 @@ mod tests {
             alpha_blend: false,
             vertex_color: false,
             textured: false,
-            uv_slot: 0,
+            uv_slot: uv_slot(model),
             eta_from_fit: true,
         };
-        assert_eq!(fragment_reads(&plain(Model::Traditional)), WORLD, "V_u");
-        assert_eq!(fragment_reads(&plain(Model::Lambert)), NORMAL, "V_c");
-        assert_eq!(fragment_reads(&plain(Model::Phong)), WORLD | NORMAL | HORIZON, "N·V, V_c, η");
-        assert_eq!(fragment_reads(&plain(Model::PhongCone)), WORLD | BENT, "the view, the mirrored cone, V_c");
-        assert_eq!(
-            fragment_reads(&plain(Model::PhongCaps)),
-            WORLD | NORMAL | BENT | COLOR | HORIZON,
-            "cap 2 in the colour's location without vertex colours"
-        );
-        let textured =
-            FragmentConfig { use_color: true, vertex_color: true, textured: true, uv_slot: 2, ..plain(Model::Lambert) };
-        assert_eq!(fragment_reads(&textured), NORMAL | COLOR, "the coordinate in normal_vc.xy");
+        let bits = |ls: &[u32]| ls.iter().fold(0u8, |b, l| b | 1 << l);
+        assert_eq!(fragment_reads(&plain(Traditional)), bits(&[0]), "V_u");
+        assert_eq!(fragment_reads(&plain(Lambert)), bits(&[1]), "V_c");
+        assert_eq!(fragment_reads(&plain(Phong)), bits(&[0, 1, 6]), "N·V, V_c, η");
+        assert_eq!(fragment_reads(&plain(PhongCone)), bits(&[0, 3]), "the view, the mirrored cone, V_c");
+        assert_eq!(fragment_reads(&plain(PhongCaps)), bits(&[0, 1, 2, 3, 6]), "cap 2 in the colour's location");
+        let textured = FragmentConfig { use_color: true, vertex_color: true, textured: true, ..plain(Lambert) };
+        assert_eq!(fragment_reads(&textured), bits(&[1, 2]), "the coordinate in l1.xy");
     }
 }
