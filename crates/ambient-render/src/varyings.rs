@@ -10,9 +10,9 @@
 //! `phong-cone`, in `l0.w`. A test checks that no two values a pipeline reads share a component.
 //!
 //! lavapipe sets up the interpolation of every location a fragment shader mentions, even where the
-//! mention sits in code the pipeline's override constants make dead (measured: a dead branch
-//! reading the unused locations took `lambert` from 0.87× to 1.07–1.13× the lit baseline at
-//! 320×180, where per-pixel work is small). `shade_fragment` in `shaders/ambient.wgsl` serves every
+//! mention sits in code the pipeline's override constants make dead, and that set-up is
+//! per triangle, whatever the pixels (docs/notebook/renderer.md#only-the-locations-a-model-reads).
+//! `shade_fragment` in `shaders/ambient.wgsl` serves every
 //! model, so its entry point `fs_main` is generated per pipeline: a `FragmentIn` struct with only the
 //! locations [`fragment_reads`] names, copied into a zeroed `VertexOut` for `shade_fragment`.
 //! `tests/varyings_gpu.rs` guards it, drawing every model and debug view with textured,

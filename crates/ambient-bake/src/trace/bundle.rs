@@ -57,6 +57,8 @@ impl Tracer {
 
     /// [`Tracer::occluded_bundle`] on the regrouped rays (bit `k`: grouped ray `k`), with the lane
     /// tests of `simd` ([`Lanes`]: the portable ones, or a wide build's).
+    /// One function, not split into steps: it is the bake's inner loop, and the walk's state (the
+    /// stacks, the live set) lives across the loop over a node's children.
     #[inline(always)]
     pub(super) fn occluded_grouped<L: Lanes>(&self, simd: L, g: &Grouped, tmax: f32, near: f32) -> Mask {
         let bundle = &g.rays;

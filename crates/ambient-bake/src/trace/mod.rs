@@ -24,8 +24,8 @@
 //!
 //! What the work costs was measured with cachegrind (instructions, simulated branch mispredictions,
 //! misses of a 2 MiB L2; the portable build only, since valgrind hides AVX-512) on a sample of the
-//! benchmark's knot, and in time by A/B runs paired in one process, because whole runs on the shared
-//! 2-core machines vary by ±30%: `docs/performance.md` has the numbers.
+//! benchmark's knot, and in time by A/B runs paired in one process, because whole runs on shared
+//! machines vary more than the changes measured: `docs/performance.md` has the method and numbers.
 //!
 //! The module is a chain: each file uses only those before it — `rays` (the near-hit rule's
 //! distances, the bundle and its quads, the triangle rules), `build` (the [`Tracer`] and its BVH),
