@@ -305,3 +305,71 @@ fn a_baked_file_renders_from_its_own_bake() {
     let (_, log) = render(&out, &["--rebake"], "rebaked.png");
     assert!(!log.contains("using the bake stored"), "{log}");
 }
+
+/// Every accessor a document holds is referenced: by a primitive's attributes, its indices or its
+/// targets, a skin, an animation sampler, or a sparse accessor's index or value view (none here).
+fn unreferenced_accessors(doc: &Value) -> Vec<usize> {
+    let mut used = std::collections::BTreeSet::new();
+    for mesh in doc["meshes"].as_array().into_iter().flatten() {
+        for prim in mesh["primitives"].as_array().into_iter().flatten() {
+            used.extend(prim["attributes"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()));
+            used.extend(prim["indices"].as_u64());
+        }
+    }
+    for anim in doc["animations"].as_array().into_iter().flatten() {
+        for s in anim["samplers"].as_array().into_iter().flatten() {
+            used.extend(s["input"].as_u64().into_iter().chain(s["output"].as_u64()));
+        }
+    }
+    let n = doc["accessors"].as_array().map_or(0, Vec::len);
+    (0..n).filter(|k| !used.contains(&(*k as u64))).collect()
+}
+
+/// A file this program wrote renders as its source did, the albedo included (the bake's grey
+/// `COLOR_0` is for engines, not the surface's colour), and re-baking it replaces its bake: the
+/// same attributes, the grey in the same `COLOR_n`, no accessor left unused.
+#[test]
+fn a_baked_file_renders_as_its_source_and_a_rebake_replaces_its_bake() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let input = write_asset(dir.path());
+    let (out, again) = (dir.path().join("baked.glb"), dir.path().join("rebaked.glb"));
+    let bake = |from: &Path, to: &Path| {
+        let o = ambient(
+            &cache,
+            &["bake", from.to_str().unwrap(), "--rays", "32", "--refine", "off", "--gltf-out", to.to_str().unwrap()],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    bake(&input, &out);
+    bake(&out, &again);
+    let (first, _) = read_glb(&out);
+    let (second, _) = read_glb(&again);
+    for doc in [&first, &second] {
+        assert_eq!(unreferenced_accessors(doc), Vec::<usize>::new(), "unused accessors");
+        // The cube had no colour: the grey is its COLOR_0, marked; the floor keeps its own COLOR_0.
+        let cube = &doc["meshes"][1]["primitives"][0];
+        assert!(cube["attributes"].get("COLOR_1").is_none(), "{cube}");
+        assert_eq!(cube["extras"]["ambient_bake_color"], "COLOR_0", "{cube}");
+        let floor = &doc["meshes"][0]["primitives"][0];
+        assert!(floor["attributes"].get("COLOR_2").is_none(), "{floor}");
+        assert_eq!(floor["extras"]["ambient_bake_color"], "COLOR_1", "{floor}");
+    }
+    assert_eq!(first["accessors"].as_array().map(Vec::len), second["accessors"].as_array().map(Vec::len));
+    assert_eq!(first["meshes"], second["meshes"], "a re-bake changes which attributes a primitive has");
+    // The albedo: the loader leaves the grey out.
+    let source = ambient_scene::load(&input).unwrap();
+    let baked = ambient_scene::load(&out).unwrap();
+    assert_eq!(source.colors, baked.colors, "the bake's grey became the surface's colour");
+    if !common::gpu_available() {
+        return;
+    }
+    let render = |scene: &Path, name: &str| {
+        let png = dir.path().join(name);
+        let args = ["render", scene.to_str().unwrap(), "--model", "lambert", "--size", "96x64", "--rays", "32"];
+        let o = ambient(&cache, &[&args[..], &["--refine", "off", "--out", png.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(&png).unwrap().to_rgb8()
+    };
+    assert!(render(&input, "source.png") == render(&out, "baked.png"), "the baked file renders otherwise");
+}

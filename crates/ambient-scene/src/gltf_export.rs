@@ -79,8 +79,10 @@ fn push(doc: &mut Value, key: &str, item: Value) -> usize {
     })
 }
 
-/// A float vertex attribute accessor of `dims` components over `values`.
-fn push_attribute(doc: &mut Value, bin: &mut Vec<u8>, values: &[f32], dims: usize) -> usize {
+/// A float vertex attribute accessor of `dims` components over `values`: at index `reuse` where
+/// given (the accessor of the attribute it replaces, so that a re-bake leaves none unused), else
+/// appended.
+fn push_attribute(doc: &mut Value, bin: &mut Vec<u8>, values: &[f32], dims: usize, reuse: Option<usize>) -> usize {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
     let view = push_view(doc, bin, &bytes, Some(34962));
     let ty = match dims {
@@ -88,7 +90,38 @@ fn push_attribute(doc: &mut Value, bin: &mut Vec<u8>, values: &[f32], dims: usiz
         4 => "VEC4",
         _ => "SCALAR",
     };
-    push(doc, "accessors", json!({"bufferView": view, "componentType": 5126, "count": values.len() / dims, "type": ty}))
+    let accessor = json!({"bufferView": view, "componentType": 5126, "count": values.len() / dims, "type": ty});
+    match reuse.filter(|&k| doc["accessors"].get(k).is_some()) {
+        Some(k) => {
+            doc["accessors"][k] = accessor;
+            k
+        }
+        None => push(doc, "accessors", accessor),
+    }
+}
+
+/// What a primitive carried of an earlier bake (a file this program wrote), taken off it: the
+/// accessor of each `_AMBIENT_*` attribute, and the grey colour's attribute and accessor.
+struct Earlier {
+    accessors: HashMap<&'static str, usize>,
+    grey: Option<(String, usize)>,
+}
+
+/// Takes an earlier bake's attributes off `attrs` and its colour marker off `extras`.
+fn take_earlier(attrs: &mut Value, extras: &mut Value) -> Earlier {
+    let mut accessors = HashMap::new();
+    let Some(map) = attrs.as_object_mut() else { return Earlier { accessors, grey: None } };
+    for name in stored::ALL {
+        if let Some(k) = map.remove(name).and_then(|v| v.as_u64()) {
+            accessors.insert(name, k as usize);
+        }
+    }
+    let marked = extras.as_object_mut().and_then(|e| e.remove(stored::COLOR_KEY));
+    let grey = marked.and_then(|n| n.as_str().map(str::to_owned)).and_then(|n| {
+        let k = map.remove(&n)?.as_u64()?;
+        Some((n, k as usize))
+    });
+    Earlier { accessors, grey }
 }
 
 /// The MIME type of an image by its bytes (PNG, JPEG, KTX2, WebP) or, failing that, its name.
@@ -297,12 +330,19 @@ fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh
                 })
                 .collect()
         };
+        // A re-bake replaces: the earlier bake's attributes come off, their accessors are reused.
+        let prim = &mut doc["meshes"][m]["primitives"][inst.primitive];
+        let mut extras = prim.get("extras").cloned().unwrap_or(Value::Null);
+        let earlier = take_earlier(&mut prim["attributes"], &mut extras);
+        let old = |name: &str| earlier.accessors.get(name).copied();
         // The buffer's layout: the scalars, the bent normal, the caps, then the colour.
-        let (a_vu, a_vc, a_ca) =
-            (push_attribute(doc, bin, &vu, 1), push_attribute(doc, bin, &vc, 1), push_attribute(doc, bin, &ca, 1));
-        let a_mix = push_attribute(doc, bin, &mix, 1);
-        let a_bent = push_attribute(doc, bin, &bent, 3);
-        let (a_c1, a_c2) = (push_attribute(doc, bin, &cap(0), 4), push_attribute(doc, bin, &cap(1), 4));
+        let a_vu = push_attribute(doc, bin, &vu, 1, old(stored::VU));
+        let a_vc = push_attribute(doc, bin, &vc, 1, old(stored::VC));
+        let a_ca = push_attribute(doc, bin, &ca, 1, old(stored::COS_ALPHA));
+        let a_mix = push_attribute(doc, bin, &mix, 1, old(stored::CAPS_MIX));
+        let a_bent = push_attribute(doc, bin, &bent, 3, old(stored::BENT));
+        let a_c1 = push_attribute(doc, bin, &cap(0), 4, old(stored::CAP1));
+        let a_c2 = push_attribute(doc, bin, &cap(1), 4, old(stored::CAP2));
         let written = [
             (stored::VU, a_vu),
             (stored::VC, a_vc),
@@ -319,15 +359,28 @@ fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh
         };
         let color = grey.map(|g| {
             let rgb: Vec<f32> = g.iter().flat_map(|v| [*v, *v, *v]).collect();
-            push_attribute(doc, bin, &rgb, 3)
+            push_attribute(doc, bin, &rgb, 3, earlier.grey.as_ref().map(|g| g.1))
         });
-        let attrs = &mut doc["meshes"][m]["primitives"][inst.primitive]["attributes"];
+        let prim = &mut doc["meshes"][m]["primitives"][inst.primitive];
         for (name, accessor) in written {
-            attrs[name] = json!(accessor);
+            prim["attributes"][name] = json!(accessor);
         }
         if let Some(a) = color {
-            let k = (0..).find(|k| attrs.get(format!("COLOR_{k}")).is_none()).unwrap_or(0);
-            attrs[format!("COLOR_{k}")] = json!(a);
+            // The earlier grey's name where there was one, else the first free COLOR_n.
+            let name = earlier.grey.as_ref().map(|g| g.0.clone()).unwrap_or_else(|| {
+                let k = (0..).find(|k| prim["attributes"].get(format!("COLOR_{k}")).is_none()).unwrap_or(0);
+                format!("COLOR_{k}")
+            });
+            prim["attributes"][&name] = json!(a);
+            // Extras that are not an object (glTF allows any value) cannot carry the marker.
+            if extras.is_null() || extras.is_object() {
+                extras[stored::COLOR_KEY] = json!(name);
+            }
+        }
+        if extras.as_object().is_some_and(|e| !e.is_empty()) {
+            prim["extras"] = extras;
+        } else if let Some(p) = prim.as_object_mut() {
+            p.remove("extras");
         }
     }
 }

@@ -7,6 +7,8 @@
 //!   aperture). The cone's four ([`CONE`]) make a stored bake; the caps' three ([`CAPS`]) add the
 //!   two-cap model's fit.
 //! * `asset.extras.`[`SETTINGS_KEY`]: the settings the bake was made with ([`RecordedSettings`]).
+//! * A primitive's `extras.`[`COLOR_KEY`]: which `COLOR_n` holds the bake's grey, for engines
+//!   to show; not the surface's colour.
 
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +34,10 @@ pub const CAPS: [&str; 3] = [CAP1, CAP2, CAPS_MIX];
 pub const ALL: [&str; 7] = [VU, VC, BENT, COS_ALPHA, CAP1, CAP2, CAPS_MIX];
 /// The key under `asset.extras` that holds the [`RecordedSettings`].
 pub const SETTINGS_KEY: &str = "ambient_bake";
+/// The key under a primitive's `extras` that names the colour attribute the bake's grey was
+/// written to (`"COLOR_0"`, …): the loader leaves it out of the albedo, so that the file renders as
+/// its source did, and a re-bake replaces it.
+pub const COLOR_KEY: &str = "ambient_bake_color";
 
 /// The settings a stored bake was made with, as the file records them: the offset resolved
 /// against the scene it was baked on. What settings record and whether given settings would make

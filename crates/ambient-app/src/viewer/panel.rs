@@ -54,7 +54,9 @@ impl App {
         ui.checkbox(&mut s.lod_off, "every triangle (levels of detail off)");
         ui.separator();
         ui.label("Bake");
-        ui.add(egui::Slider::new(&mut s.rays, 2..=4096).logarithmic(true).text("rays"));
+        // The bake's own range, so that the panel never changes `--rays` on its own: a slider
+        // clamps its value to its range.
+        ui.add(egui::Slider::new(&mut s.rays, 2..=ambient_bake::bake::MAX_RAYS).logarithmic(true).text("rays"));
         optional_value(ui, "max distance", &mut s.max_distance, 1.0, 0.01);
         optional_value(ui, "subdivide to edge", &mut s.max_edge, 0.1, 0.005);
         match &self.job {

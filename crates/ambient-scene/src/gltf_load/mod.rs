@@ -386,9 +386,17 @@ impl Loader<'_> {
                 Some(a) => Some(self.read_vec(a, 3).map_err(|m| at(malformed!("NORMAL: {m}")))?),
                 None => None,
             };
+            // A baked file's grey (`ambient bake --gltf-out`) is for engines to show, not the
+            // surface's colour: the file renders as its source did.
+            let bake_grey = prim.extras.as_ref().and_then(|e| {
+                let v: serde_json::Value = serde_json::from_str(e.get()).ok()?;
+                v.get(crate::stored::COLOR_KEY)?.as_str().map(str::to_owned)
+            });
             let colors = match attr(Semantic::Colors(0)) {
-                Some(a) => Some(self.read_colors(a).map_err(|m| at(malformed!("COLOR_0: {m}")))?),
-                None => None,
+                Some(a) if bake_grey.as_deref() != Some("COLOR_0") => {
+                    Some(self.read_colors(a).map_err(|m| at(malformed!("COLOR_0: {m}")))?)
+                }
+                _ => None,
             };
             let uvs = self.read_uvs(&attr, count).map_err(at)?;
             for (what, len) in [("NORMAL", normals.as_ref().map(Vec::len)), ("COLOR_0", colors.as_ref().map(Vec::len))]
