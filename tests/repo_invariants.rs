@@ -139,19 +139,7 @@ fn every_cited_document_exists() {
                 }
                 let cited = PathBuf::from(word);
                 let beside = p.parent().map_or(cited.clone(), |d| d.join(&cited));
-                let ok = [beside, cited.clone()].iter().any(|c| {
-                    let norm: PathBuf = c.components().fold(PathBuf::new(), |mut acc, comp| {
-                        match comp {
-                            std::path::Component::ParentDir => {
-                                acc.pop();
-                            }
-                            std::path::Component::CurDir => {}
-                            other => acc.push(other),
-                        }
-                        acc
-                    });
-                    files.contains(&norm)
-                });
+                let ok = [beside, cited.clone()].iter().any(|c| files.contains(&normalised(c)));
                 if !ok {
                     missing.push(format!("{}:{}: {word}", p.display(), i + 1));
                 }

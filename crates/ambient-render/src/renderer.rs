@@ -173,38 +173,10 @@ pub struct Renderer {
 
 /// Group 0: the globals (binding 0), the η table and its sampler (2, 3), the cone slice (5).
 fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let texture = |binding| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::FRAGMENT,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable: true },
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
-        },
-        count: None,
-    };
+    use crate::surfaces::{sampler_entry, texture_entry, uniform_entry};
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ambient globals"),
-        entries: &[
-            wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            },
-            texture(2),
-            wgpu::BindGroupLayoutEntry {
-                binding: 3,
-                visibility: wgpu::ShaderStages::FRAGMENT,
-                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                count: None,
-            },
-            texture(5),
-        ],
+        entries: &[uniform_entry(0), texture_entry(2), sampler_entry(3), texture_entry(5)],
     })
 }
 
