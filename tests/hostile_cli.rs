@@ -200,3 +200,30 @@ fn oversized_images_plots_windows_and_subdivisions_are_refused() {
     refused(&run(&cache, &["compare", "--spp", "0"], SECOND), "spp");
     refused(&run(&cache, &["eta", "--theta", "0:90:0.0001", "--n", "0:1000:0.01"], SECOND), "pairs");
 }
+
+/// A mostly degenerate mesh — 30 000 vertices on the origin and one real triangle — renders, framed
+/// from its bounding box (it was refused with "the eye and the target must differ", though no
+/// camera option was given: the robust extent had taken the real triangle's corners for strays).
+#[test]
+fn a_mostly_degenerate_mesh_renders() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut positions = vec![Vec3::ZERO; 30_000];
+    positions.extend([Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::ZERO]);
+    let normals = vec![Vec3::Z; positions.len()];
+    let mesh = shapes::Mesh { positions, normals, triangles: vec![[0, 1, 2], [30_000, 30_001, 30_002]] };
+    let mut b = GltfBuilder::default();
+    b.add_mesh(&mesh, "mostly degenerate", None);
+    let scene = dir.path().join("degenerate.glb");
+    std::fs::write(&scene, b.to_glb()).unwrap();
+    let png = dir.path().join("degenerate.png");
+    let o = run(
+        &dir.path().join("cache"),
+        &["render", scene.to_str().unwrap(), "--rays", "8", "--size", "64x64", "--out", png.to_str().unwrap()],
+        SECOND,
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(png.exists());
+}

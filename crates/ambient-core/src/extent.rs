@@ -61,8 +61,13 @@ impl Extent {
         let mut sorted = dist.clone();
         let k = (sorted.len() * 99) / 100;
         let r99 = *sorted.select_nth_unstable_by(k, f64::total_cmp).1;
-        // A scene whose vertices nearly all coincide has no scale to compare with.
-        let threshold = OUTLIER_FACTOR * r99.max(f64::MIN_POSITIVE);
+        // A scene whose vertices nearly all coincide (99 % on one point) has no scale to compare
+        // with: every other vertex would be an outlier, and the extent a point that no camera can
+        // frame. Its extent is its bounding box.
+        if r99 == 0.0 {
+            return Some(Extent { min: all.0, max: all.1, outliers: Vec::new() });
+        }
+        let threshold = OUTLIER_FACTOR * r99;
         let outliers: Vec<u32> = (0..positions.len() as u32).filter(|&i| dist[i as usize] > threshold).collect();
         if outliers.is_empty() {
             return Some(Extent { min: all.0, max: all.1, outliers });
@@ -82,6 +87,17 @@ mod tests {
 
     fn grid(n: usize) -> Vec<Vec3> {
         (0..n * n).map(|k| Vec3::new((k % n) as f32, 0.1 * (k as f32).sin(), (k / n) as f32)).collect()
+    }
+
+    /// Nearly all vertices on one point (a mostly degenerate mesh): no scale, so no outliers, and
+    /// the extent is the bounding box of all of them, which a camera can frame.
+    #[test]
+    fn vertices_nearly_all_on_one_point_keep_the_bounding_box() {
+        let mut p = vec![Vec3::ZERO; 30_000];
+        p.extend([Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.0, 0.0, 2.0)]);
+        let e = Extent::of(&p).expect("extent");
+        assert!(e.outliers.is_empty(), "{:?}", &e.outliers);
+        assert_eq!((e.min, e.max), (Vec3::ZERO, Vec3::new(1.0, 1.0, 2.0)));
     }
 
     /// The diagonal and centre of a box; and of a box 2·10¹⁹ wide on each axis, whose squared
