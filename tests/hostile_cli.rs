@@ -227,3 +227,23 @@ fn a_mostly_degenerate_mesh_renders() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(png.exists());
 }
+
+/// A memory limit in the environment that does not parse is refused by name, as the option's is:
+/// ignored, it left the work unbounded without a word.
+#[test]
+fn a_garbage_memory_limit_in_the_environment_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["eta", "--theta", "0", "--n", "1"])
+        .env("AMBIENT_CACHE_DIR", dir.path())
+        .env("AMBIENT_MEMORY_LIMIT", "garbage")
+        .output()
+        .expect("run ambient");
+    refused(&o, "AMBIENT_MEMORY_LIMIT 'garbage'");
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["eta", "--theta", "0", "--n", "1"])
+        .env("AMBIENT_MEMORY_LIMIT", "2G")
+        .output()
+        .expect("run ambient");
+    assert!(o.status.success(), "{}", text(&o));
+}

@@ -95,7 +95,20 @@ pub fn main() -> std::process::ExitCode {
     let tuned = ambient_render::allocator::tune_for_software_rendering();
     let cli = Cli::parse();
     QUIET.store(cli.quiet, Ordering::Relaxed);
-    if let Some(limit) = cli.memory_limit {
+    // The limit: --memory-limit, else $AMBIENT_MEMORY_LIMIT; one that does not parse is refused,
+    // not ignored (ignoring it would leave the work unbounded).
+    let limit = match (cli.memory_limit, std::env::var("AMBIENT_MEMORY_LIMIT")) {
+        (Some(l), _) => Some(l),
+        (None, Ok(v)) => match parse_memory(&v) {
+            Ok(l) => Some(l),
+            Err(e) => {
+                eprintln!("error: $AMBIENT_MEMORY_LIMIT {e}");
+                return std::process::ExitCode::FAILURE;
+            }
+        },
+        (None, Err(_)) => None,
+    };
+    if let Some(limit) = limit {
         ambient_core::budget::set_limit(limit);
     }
     let level = match (cli.quiet, cli.verbose) {
