@@ -193,6 +193,10 @@ fn oversized_images_plots_windows_and_subdivisions_are_refused() {
     }
     refused(&run(&cache, &["plot-eta", "--width", "100000", "--height", "100000"], SECOND), "16384");
     refused(&run(&cache, &["view", "--window", "100000x100", "--frames", "1"], SECOND), "16384");
+    // No frame, no scene: a screenshot of it was written all the same.
+    let shot = dir.path().join("shot.png");
+    refused(&run(&cache, &["view", "--frames", "0", "--screenshot", shot.to_str().unwrap()], SECOND), "--frames");
+    assert!(!shot.exists());
     refused(&run(&cache, &["render", "--size", "0x10", "--out", out.to_str().unwrap()], SECOND), "1 to 16384");
     refused(&run(&cache, &["bake", "--max-edge", "0.0005", "--rays", "8"], SECOND), "vertices");
     refused(&run(&cache, &["--memory-limit", "64M", "bake", "--max-edge", "0.01", "--rays", "8"], SECOND), "memory");
