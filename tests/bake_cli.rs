@@ -428,3 +428,43 @@ fn outputs_that_would_replace_the_input_or_each_other_are_refused() {
     assert!(!o.status.success() && text(&o).contains("name the same file"), "{}", text(&o));
     assert!(!gltf.exists() && !bin.exists());
 }
+
+/// Outputs are all or nothing: where one cannot be written (`--gltf-out` names a folder), no other
+/// is — not the CSV given before it, not the `.bin` beside the `.gltf` (which kept its old bytes) —
+/// and no "wrote" is said; where all can, all are.
+#[test]
+fn a_bake_whose_outputs_cannot_all_be_written_writes_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write_scene(dir.path());
+    let (csv, npz, gltf, bin) =
+        (dir.path().join("a.csv"), dir.path().join("a.npz"), dir.path().join("x.gltf"), dir.path().join("x.bin"));
+    std::fs::create_dir(&gltf).unwrap();
+    std::fs::write(&bin, b"old").unwrap();
+    let args = |g: &Path| {
+        [
+            "bake",
+            scene.to_str().unwrap(),
+            "--rays",
+            "8",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--npz",
+            npz.to_str().unwrap(),
+            "--gltf-out",
+            g.to_str().unwrap(),
+        ]
+        .map(str::to_owned)
+    };
+    let a = args(&gltf);
+    let o = ambient(dir.path(), &a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!o.status.success() && !text(&o).contains("wrote"), "{}", text(&o));
+    assert!(!csv.exists() && !npz.exists(), "an output was written though another failed");
+    assert_eq!(std::fs::read(&bin).unwrap(), b"old", "x.bin was replaced beside a failed x.gltf");
+    let good = dir.path().join("y.gltf");
+    let a = args(&good);
+    let o = ambient(dir.path(), &a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", text(&o));
+    for p in [&csv, &npz, &good, &good.with_extension("bin")] {
+        assert!(p.is_file() && text(&o).contains(&format!("wrote {}", p.display())), "{}: {}", p.display(), text(&o));
+    }
+}

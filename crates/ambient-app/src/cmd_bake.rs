@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use ambient_bake::Bake;
 use ambient_bake::bake::histogram;
 use ambient_bake::cache;
+use ambient_core::atomic::Batch;
 use ambient_scene::Scene;
 use ambient_scene::gltf_export::{self, ColorMode};
 use ambient_scene::stored::RecordedSettings;
@@ -64,48 +65,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     check_destinations(args)?;
     let scene = pipeline::load_scene(args.scene.as_deref(), &settings, args.bake.load_options())?;
     let (scene, bake) = pipeline::bake(scene, &request)?;
+    // Every output staged first, then all written together: a command whose outputs cannot all be
+    // written changes none of them.
+    let mut batch = Batch::default();
     if let Some(out) = &args.out {
         let k = cache::key(&scene, &settings);
-        cache::write(out, k, settings.rays, &bake.vertices)?;
-        status!("wrote {}", out.display());
+        batch.add(out, &cache::encode(k, settings.rays, &bake.vertices))?;
     }
     if let Some(csv) = &args.csv {
-        write_csv(csv, &scene, &bake).with_context(|| format!("writing {}", csv.display()))?;
-        status!("wrote {}", csv.display());
+        batch.add_with(csv, |w| write_rows(w, &scene, &bake))?;
     }
     if let Some(out) = &args.gltf_out {
-        let color = match args.gltf_color {
-            GltfColor::VC => ColorMode::VC,
-            GltfColor::VU => ColorMode::VU,
-            GltfColor::None => ColorMode::None,
-        };
-        let options = args.bake.load_options();
-        let what = gltf_export::BakeToWrite {
-            scene: &scene,
-            vertices: &bake.vertices,
-            settings: RecordedSettings::of(&settings, &scene),
-            color,
-        };
-        let warnings = match args.scene.as_deref() {
-            Some(input) => gltf_export::export(input, options, &what, out)?,
-            None => {
-                let source = gltf_export::Source {
-                    name: Path::new("default scene (airliner)"),
-                    bytes: ambient_scene::scenes::DEFAULT_GLB,
-                    base: None,
-                    options,
-                };
-                gltf_export::export_bytes(&source, &what, out)?
-            }
-        };
-        for w in warnings {
-            log::warn!("{}: {w}", out.display());
-        }
-        status!("wrote {}", out.display());
+        stage_gltf(args, &scene, &bake, out, &mut batch)?;
     }
     if let Some(npz) = &args.npz {
-        crate::npz::write(npz, &scene, &bake).with_context(|| format!("writing {}", npz.display()))?;
-        status!("wrote {}", npz.display());
+        let bytes = crate::npz::archive(&scene, &bake).with_context(|| format!("writing {}", npz.display()))?;
+        batch.add(npz, &bytes)?;
+    }
+    for path in batch.commit()? {
+        status!("wrote {}", path.display());
     }
     if args.stats {
         print!("{}", stats(&scene, &bake));
@@ -162,13 +140,42 @@ fn resolved(path: &Path) -> std::path::PathBuf {
     }
 }
 
+/// Stages `--gltf-out`: the input scene's file (or the embedded scene) with the bake.
+fn stage_gltf(args: &Args, scene: &Scene, bake: &Bake, out: &Path, batch: &mut Batch) -> anyhow::Result<()> {
+    let settings = args.bake.settings()?;
+    let color = match args.gltf_color {
+        GltfColor::VC => ColorMode::VC,
+        GltfColor::VU => ColorMode::VU,
+        GltfColor::None => ColorMode::None,
+    };
+    let options = args.bake.load_options();
+    let what = gltf_export::BakeToWrite {
+        scene,
+        vertices: &bake.vertices,
+        settings: RecordedSettings::of(&settings, scene),
+        color,
+    };
+    let warnings = match args.scene.as_deref() {
+        Some(input) => gltf_export::export(input, options, &what, out, batch)?,
+        None => {
+            let source = gltf_export::Source {
+                name: Path::new("default scene (airliner)"),
+                bytes: ambient_scene::scenes::DEFAULT_GLB,
+                base: None,
+                options,
+            };
+            gltf_export::export_bytes(&source, &what, out, batch)?
+        }
+    };
+    for w in warnings {
+        log::warn!("{}: {w}", out.display());
+    }
+    Ok(())
+}
+
 /// The CSV header (the column order is part of the interface).
 pub const CSV_HEADER: &str =
     "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix";
-
-fn write_csv(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
-    Ok(ambient_core::atomic::write_with(path, |w| write_rows(w, scene, bake))?)
-}
 
 fn write_rows(w: &mut dyn std::io::Write, scene: &Scene, bake: &Bake) -> std::io::Result<()> {
     writeln!(w, "{CSV_HEADER}")?;

@@ -8,15 +8,14 @@
 //! `zip` crate in memory and written atomically.
 
 use std::io::Cursor;
-use std::path::Path;
 
 use ambient_bake::Bake;
 use ambient_scene::Scene;
 use anyhow::Context;
 use npyz::WriterBuilder as _;
 
-/// Writes the archive.
-pub fn write(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
+/// The archive's bytes.
+pub fn archive(scene: &Scene, bake: &Bake) -> anyhow::Result<Vec<u8>> {
     // The rows in CSV order.
     let mut rows: Vec<(usize, [u32; 4])> = Vec::with_capacity(scene.vertex_count());
     for inst in &scene.instances {
@@ -55,6 +54,5 @@ pub fn write(path: &Path, scene: &Scene, bake: &Bake) -> anyhow::Result<()> {
         w.extend(id(k))?;
         w.finish()?;
     }
-    let bytes = zip.finish().context("finishing the archive")?.into_inner();
-    Ok(ambient_core::atomic::write(path, &bytes)?)
+    Ok(zip.finish().context("finishing the archive")?.into_inner())
 }

@@ -4,6 +4,10 @@
 //! was — no empty or truncated file — and is reported as an error; nothing can claim to have written
 //! a file that is not complete on disk.
 //!
+//! Several files written together go through a [`Batch`]: each is staged as a complete temporary
+//! file beside its target first, and only when every one is staged are they renamed over their
+//! targets, so that a command whose outputs cannot all be written changes none of them.
+//!
 //! The target may be a symbolic link to a regular file (the link is kept and its target replaced);
 //! a target that exists but is not a regular file (a folder, a device such as `/dev/full`, a FIFO)
 //! is refused rather than replaced.
@@ -28,6 +32,53 @@ pub fn write(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
 
 /// Writes what `fill` writes to `path` atomically, creating its folder.
 pub fn write_with(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), WriteError> {
+    let (tmp, target) = stage(path, fill)?;
+    tmp.persist(&target).map_err(|e| WriteError { path: path.to_owned(), source: e.error })?;
+    Ok(())
+}
+
+/// Files written together or not at all: [`Batch::add`] stages each as a complete temporary file
+/// beside its target (nothing is replaced yet), [`Batch::commit`] renames them all over their
+/// targets. Dropped without a commit, or after a failed stage, it leaves every target as it was.
+#[derive(Default)]
+pub struct Batch {
+    staged: Vec<(tempfile::NamedTempFile, PathBuf, PathBuf)>,
+}
+
+impl Batch {
+    /// Stages `contents` for `path`.
+    pub fn add(&mut self, path: &Path, contents: &[u8]) -> Result<(), WriteError> {
+        self.add_with(path, |w| w.write_all(contents))
+    }
+
+    /// Stages what `fill` writes for `path`.
+    pub fn add_with(
+        &mut self,
+        path: &Path,
+        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<(), WriteError> {
+        let (tmp, target) = stage(path, fill)?;
+        self.staged.push((tmp, target, path.to_owned()));
+        Ok(())
+    }
+
+    /// Renames every staged file over its target, in the order they were added; returns the paths
+    /// as given. (Only a rename can fail here — after every file was complete on disk.)
+    pub fn commit(self) -> Result<Vec<PathBuf>, WriteError> {
+        let mut written = Vec::with_capacity(self.staged.len());
+        for (tmp, target, path) in self.staged {
+            tmp.persist(&target).map_err(|e| WriteError { path: path.clone(), source: e.error })?;
+            written.push(path);
+        }
+        Ok(written)
+    }
+}
+
+/// The complete, synced temporary file for `path` and the target it will replace.
+fn stage(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(tempfile::NamedTempFile, PathBuf), WriteError> {
     let err = |source| WriteError { path: path.to_owned(), source };
     let target = resolve_target(path).map_err(err)?;
     let dir = match target.parent() {
@@ -52,8 +103,7 @@ pub fn write_with(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Res
         w.flush().map_err(err)?;
     }
     tmp.as_file().sync_all().map_err(err)?;
-    tmp.persist(&target).map_err(|e| err(e.error))?;
-    Ok(())
+    Ok((tmp, target))
 }
 
 /// Where the bytes go: `path` itself, or the regular file a symbolic link at `path` points to. An
@@ -99,6 +149,29 @@ mod tests {
     }
 
     /// A failing writer leaves the old contents (or no file) and no temporary file.
+    /// A batch whose second file cannot be staged (its target is a folder) changes neither file;
+    /// committed, it writes both.
+    #[test]
+    fn a_batch_is_written_whole_or_not_at_all() {
+        let dir = tempfile::tempdir().expect("dir");
+        let (a, folder) = (dir.path().join("a.txt"), dir.path().join("b.txt"));
+        std::fs::write(&a, b"old").expect("a");
+        std::fs::create_dir(&folder).expect("folder");
+        let mut batch = Batch::default();
+        batch.add(&a, b"new").expect("a stages");
+        assert!(batch.add(&folder, b"new").is_err(), "a folder is not replaced");
+        drop(batch);
+        assert_eq!(std::fs::read(&a).expect("a"), b"old");
+        let names = || std::fs::read_dir(dir.path()).expect("list").count();
+        assert_eq!(names(), 2, "a temporary file was left behind");
+        let b = dir.path().join("c.txt");
+        let mut batch = Batch::default();
+        batch.add(&a, b"new").expect("a");
+        batch.add(&b, b"also").expect("c");
+        assert_eq!(batch.commit().expect("commit"), vec![a.clone(), b.clone()]);
+        assert_eq!((std::fs::read(&a).expect("a"), std::fs::read(&b).expect("c")), (b"new".to_vec(), b"also".to_vec()));
+    }
+
     #[test]
     fn a_failed_write_changes_nothing() {
         let dir = tempfile::tempdir().expect("tempdir");

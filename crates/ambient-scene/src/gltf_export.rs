@@ -21,6 +21,7 @@ use glam::{Mat3, Mat4, Vec3};
 use serde_json::{Value, json};
 
 use crate::asset_files::{self, LoadOptions};
+use ambient_core::atomic::Batch;
 use ambient_core::baked::BakedVertex;
 
 use crate::scene::Scene;
@@ -163,16 +164,28 @@ pub struct Source<'a> {
     pub options: LoadOptions,
 }
 
-/// Writes the glTF file `input` with the bake of the scene loaded from it to `out`. Returns warnings.
-pub fn export(input: &Path, options: LoadOptions, bake: &BakeToWrite, out: &Path) -> Result<Vec<String>, ExportError> {
+/// Stages in `batch` the glTF file `input` with the bake of the scene loaded from it as `out` (and
+/// its `.bin` beside a `.gltf`): nothing is written until the batch is committed. Returns warnings.
+pub fn export(
+    input: &Path,
+    options: LoadOptions,
+    bake: &BakeToWrite,
+    out: &Path,
+    batch: &mut Batch,
+) -> Result<Vec<String>, ExportError> {
     let bytes = asset_files::read_whole(input)
         .map_err(|e| ExportError::Input { path: input.to_owned(), message: e.to_string() })?;
     let base = input.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    export_bytes(&Source { name: input, bytes: &bytes, base: Some(base), options }, bake, out)
+    export_bytes(&Source { name: input, bytes: &bytes, base: Some(base), options }, bake, out, batch)
 }
 
 /// [`export`] of a document held in memory.
-pub fn export_bytes(source: &Source, bake: &BakeToWrite, out: &Path) -> Result<Vec<String>, ExportError> {
+pub fn export_bytes(
+    source: &Source,
+    bake: &BakeToWrite,
+    out: &Path,
+    batch: &mut Batch,
+) -> Result<Vec<String>, ExportError> {
     let ext = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let glb = match ext.as_deref() {
         Some("glb") => true,
@@ -193,7 +206,7 @@ pub fn export_bytes(source: &Source, bake: &BakeToWrite, out: &Path) -> Result<V
     let mesh_of_node = one_mesh_per_instance(&mut doc, bake.scene, &mut warnings);
     write_attributes(&mut doc, &mut bin, bake, &mesh_of_node);
     doc["asset"]["extras"][stored::SETTINGS_KEY] = bake.settings.to_json();
-    write_document(doc, bin, out, glb).map_err(|e| match e {
+    write_document(doc, bin, out, glb, batch).map_err(|e| match e {
         WriteFailure::Json(e) => bad(e.to_string()),
         WriteFailure::File(e) => ExportError::Write(e),
     })?;
@@ -391,9 +404,15 @@ enum WriteFailure {
     File(ambient_core::atomic::WriteError),
 }
 
-/// The patched document and its one buffer written to `out`: a `.glb`, or a `.gltf` with the
-/// buffer beside it as `.bin`.
-fn write_document(mut doc: Value, mut bin: Vec<u8>, out: &Path, glb: bool) -> Result<(), WriteFailure> {
+/// The patched document and its one buffer staged for `out`: a `.glb`, or a `.gltf` with the
+/// buffer beside it as `.bin` (the two staged together: neither replaced unless both can be).
+fn write_document(
+    mut doc: Value,
+    mut bin: Vec<u8>,
+    out: &Path,
+    glb: bool,
+    batch: &mut Batch,
+) -> Result<(), WriteFailure> {
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
@@ -411,11 +430,11 @@ fn write_document(mut doc: Value, mut bin: Vec<u8>, out: &Path, glb: bool) -> Re
     }
     if glb {
         let js = serde_json::to_vec(&doc).map_err(WriteFailure::Json)?;
-        ambient_core::atomic::write(out, &crate::gltf_write::glb_container(js, bin)).map_err(WriteFailure::File)
+        batch.add(out, &crate::gltf_write::glb_container(js, bin)).map_err(WriteFailure::File)
     } else {
-        ambient_core::atomic::write(&bin_path, &bin).map_err(WriteFailure::File)?;
         let mut js = serde_json::to_vec_pretty(&doc).map_err(WriteFailure::Json)?;
         js.push(b'\n');
-        ambient_core::atomic::write(out, &js).map_err(WriteFailure::File)
+        batch.add(out, &js).map_err(WriteFailure::File)?;
+        batch.add(&bin_path, &bin).map_err(WriteFailure::File)
     }
 }
