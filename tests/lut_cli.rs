@@ -267,3 +267,25 @@ fn render_uses_generated_tables() {
     refused(&["render", "--rays", "8", "--lut", &cone_d, "--out", &out], "eta_lut.json");
     refused(&["render", "--rays", "8", "--cone-lut", &eta_d, "--out", &out], "cone_lut.json");
 }
+
+/// A table's files are a set, written together or not at all: a bad `--header` is refused before
+/// any work, and a header that cannot be written (a folder) leaves the folder's earlier files as
+/// they were, with no new one beside them.
+#[test]
+fn a_lut_whose_files_cannot_all_be_written_writes_none() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("tables");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("eta_lut.ktx2"), b"old").unwrap();
+    let small = ["lut", "--width", "16", "--height", "8", "--out", out.to_str().unwrap()];
+    let bad = ambient(&[&small[..], &["--header", dir.path().join("t.txt").to_str().unwrap()]].concat());
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("--header writes a .h"));
+    let folder = dir.path().join("t.h");
+    std::fs::create_dir(&folder).unwrap();
+    let o = ambient(&[&small[..], &["--header", folder.to_str().unwrap()]].concat());
+    assert!(!o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(out.join("eta_lut.ktx2")).unwrap(), b"old", "an earlier file was replaced");
+    let names: Vec<String> =
+        std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names, ["eta_lut.ktx2"], "files beside the earlier set");
+}

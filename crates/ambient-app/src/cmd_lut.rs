@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use ambient_core::atomic::Batch;
 use ambient_core::cone_lut::{self, AlphaMapping, ConeLut, ConeLutSpec, DeltaMapping};
 use ambient_core::lut::{EtaLut, LutSpec, MEASURED_FILTERS, NMapping, StorageFormat, ThetaMapping};
 use ambient_core::lut_files;
@@ -71,26 +72,23 @@ pub struct Args {
 /// The engine formats beside the three table files: `BASE.ktx2`, `BASE.dds` (R16 float; 3D when
 /// `size.depth > 1`) and, when asked, the source-code header.
 fn engine_files(
+    batch: &mut Batch,
     out: &Path,
     base: &str,
     size: Extent3,
     values: &[f32],
     header: Option<&Path>,
     constants: &[(&str, f64, &str)],
-) -> anyhow::Result<Vec<PathBuf>> {
+) -> anyhow::Result<()> {
     let ktx2 = out.join(format!("{base}.ktx2"));
     let dds = out.join(format!("{base}.dds"));
-    texture_files::write_ktx2(&ktx2, size, values)?;
-    texture_files::write_dds(&dds, size, values)?;
-    let mut paths = vec![ktx2, dds];
+    batch.add(&ktx2, &texture_files::ktx2_bytes(size, values))?;
+    batch.add(&dds, &texture_files::dds_bytes(&dds, size, values)?)?;
     if let Some(h) = header {
-        if !h.extension().is_some_and(|e| e == "h" || e == "wgsl") {
-            anyhow::bail!("{}: --header writes a .h (C) or .wgsl file", h.display());
-        }
-        texture_files::write_source(h, base, size, values, constants)?;
-        paths.push(h.to_owned());
+        let lang = if h.extension().is_some_and(|e| e == "wgsl") { "wgsl" } else { "h" };
+        batch.add(h, texture_files::source(lang, base, size, values, constants).as_bytes())?;
     }
-    Ok(paths)
+    Ok(())
 }
 
 impl Args {
@@ -128,18 +126,25 @@ impl Args {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let written = match args.kind {
-        Kind::Eta => run_eta(args)?,
-        Kind::Cone => run_cone(args)?,
-    };
-    for p in written {
+    // Every destination checked before any work, and the set written together or not at all.
+    if let Some(h) = &args.header
+        && !h.extension().is_some_and(|e| e == "h" || e == "wgsl")
+    {
+        anyhow::bail!("{}: --header writes a .h (C) or .wgsl file", h.display());
+    }
+    let mut batch = Batch::default();
+    match args.kind {
+        Kind::Eta => run_eta(args, &mut batch)?,
+        Kind::Cone => run_cone(args, &mut batch)?,
+    }
+    for p in batch.commit()? {
         status!("wrote {}", p.display());
     }
     Ok(())
 }
 
-/// Writes the cone table (or prints the sweep); returns the files written.
-fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
+/// Stages the cone table's files in `batch` (or prints the sweep).
+fn run_cone(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     let spec = args.cone_spec();
     spec.validate()?;
     if args.sweep {
@@ -166,14 +171,13 @@ fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
                 );
             }
         }
-        return Ok(Vec::new());
+        return Ok(());
     }
     let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = cone_lut::generate_with_metadata(spec)?;
-    let mut paths: Vec<PathBuf> = cone_lut::write(out, &lut, &meta)
-        .with_context(|| format!("writing the cone LUT into {}", out.display()))?
-        .into();
+    cone_lut::write_into(batch, out, &lut, &meta)
+        .with_context(|| format!("writing the cone LUT into {}", out.display()))?;
     let constants = [
         ("delta_mapping", f64::from(spec.delta_mapping.shader_id()), "first axis: d = delta - alpha, mapping id"),
         ("alpha_mapping", f64::from(spec.alpha_mapping.shader_id()), "second axis: alpha, mapping id"),
@@ -182,7 +186,7 @@ fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
         ("n_max", spec.n_max, "exponent of the last layer"),
     ];
     let size = Extent3 { width: spec.width, height: spec.height, depth: spec.depth };
-    paths.extend(engine_files(out, "cone_lut", size, &lut.values, args.header.as_deref(), &constants)?);
+    engine_files(batch, out, "cone_lut", size, &lut.values, args.header.as_deref(), &constants)?;
     println!(
         "cone LUT {}x{}x{} ({:?}, delta-mapping {}, alpha-mapping {}, n-mapping {}, n in [{}, {}]) in {:.1?}",
         spec.width,
@@ -209,11 +213,11 @@ fn run_cone(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
             e.points
         );
     }
-    Ok(paths)
+    Ok(())
 }
 
-/// Writes the η table (or prints the sweep); returns the files written.
-fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
+/// Stages the η table's files in `batch` (or prints the sweep).
+fn run_eta(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     let spec = args.spec();
     spec.validate()?;
     if args.sweep {
@@ -241,13 +245,13 @@ fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
                 );
             }
         }
-        return Ok(Vec::new());
+        return Ok(());
     }
     let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = lut_files::generate_with_metadata(spec)?;
-    let mut paths: Vec<PathBuf> =
-        lut_files::write(out, &lut, &meta).with_context(|| format!("writing the LUT into {}", out.display()))?.into();
+    lut_files::write_into(batch, out, &lut, &meta)
+        .with_context(|| format!("writing the LUT into {}", out.display()))?;
     let constants = [
         ("theta_mapping", f64::from(spec.theta_mapping.shader_id()), "column mapping id (eta_lut.json: theta_mapping)"),
         ("n_mapping", f64::from(spec.n_mapping.shader_id()), "row mapping id (eta_lut.json: n_mapping)"),
@@ -255,7 +259,7 @@ fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
         ("n_max", spec.n_max, "exponent of the last row"),
     ];
     let size = Extent3 { width: spec.width, height: spec.height, depth: 1 };
-    paths.extend(engine_files(out, "eta_lut", size, &lut.values, args.header.as_deref(), &constants)?);
+    engine_files(batch, out, "eta_lut", size, &lut.values, args.header.as_deref(), &constants)?;
     println!(
         "η LUT {}x{} ({:?}, theta-mapping {}, n-mapping {}, n in [{}, {}]) in {:.1?}",
         spec.width,
@@ -273,5 +277,5 @@ fn run_eta(args: &Args) -> anyhow::Result<Vec<PathBuf>> {
             e.filter, e.max_abs_error, e.max_at_theta_deg, e.max_at_n, e.rms_abs_error, e.points
         );
     }
-    Ok(paths)
+    Ok(())
 }

@@ -444,9 +444,22 @@ pub fn generate_with_metadata(spec: ConeLutSpec) -> Result<(ConeLut, ConeLutMeta
 
 /// Write the three files into `dir` (created if missing); the EXR stacks the layers.
 pub fn write(dir: &Path, lut: &ConeLut, meta: &ConeLutMetadata) -> Result<[PathBuf; 3], LutFileError> {
+    let mut batch = crate::atomic::Batch::default();
+    let paths = write_into(&mut batch, dir, lut, meta)?;
+    batch.commit().map_err(|e| LutFileError::Io { path: e.path, source: e.source })?;
+    Ok(paths)
+}
+
+/// [`write`] staged in `batch`: nothing is written until it is committed.
+pub fn write_into(
+    batch: &mut crate::atomic::Batch,
+    dir: &Path,
+    lut: &ConeLut,
+    meta: &ConeLutMetadata,
+) -> Result<[PathBuf; 3], LutFileError> {
     let s = lut.spec;
     let size = (s.width as usize, (s.height * s.depth) as usize);
-    lut_files::write_files(dir, BASE_NAME, size, &lut.values, s.format, meta)
+    lut_files::stage_files(batch, dir, BASE_NAME, size, &lut.values, s.format, meta)
 }
 
 /// Parse metadata text (`path` names the source in errors) and check it is consistent.

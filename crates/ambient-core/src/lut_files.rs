@@ -145,16 +145,30 @@ impl LutMetadata {
     }
 }
 
-/// Write the three files into `dir` (created if missing). Returns their paths.
+/// Write the three files into `dir` (created if missing), together or not at all. Returns their paths.
 pub fn write(dir: &Path, lut: &EtaLut, meta: &LutMetadata) -> Result<[PathBuf; 3], LutFileError> {
-    let s = lut.spec;
-    write_files(dir, BASE_NAME, (s.width as usize, s.height as usize), &lut.values, s.format, meta)
+    let mut batch = crate::atomic::Batch::default();
+    let paths = write_into(&mut batch, dir, lut, meta)?;
+    batch.commit().map_err(|e| LutFileError::Io { path: e.path, source: e.source })?;
+    Ok(paths)
 }
 
-/// Write a table's three files into `dir` (created if missing): `values` as an EXR of `size`
-/// (width × height, row 0 first) in `format` and as raw little-endian f32, and `meta` as
-/// pretty-printed JSON. Returns their paths.
-pub fn write_files<M: Serialize>(
+/// [`write`] staged in `batch`: nothing is written until it is committed.
+pub fn write_into(
+    batch: &mut crate::atomic::Batch,
+    dir: &Path,
+    lut: &EtaLut,
+    meta: &LutMetadata,
+) -> Result<[PathBuf; 3], LutFileError> {
+    let s = lut.spec;
+    stage_files(batch, dir, BASE_NAME, (s.width as usize, s.height as usize), &lut.values, s.format, meta)
+}
+
+/// Stage a table's three files for `dir` in `batch`: `values` as an EXR of `size` (width ×
+/// height, row 0 first) in `format` and as raw little-endian f32, and `meta` as pretty-printed
+/// JSON. Returns their paths.
+pub fn stage_files<M: Serialize>(
+    batch: &mut crate::atomic::Batch,
     dir: &Path,
     base: &str,
     size: (usize, usize),
@@ -162,17 +176,15 @@ pub fn write_files<M: Serialize>(
     format: StorageFormat,
     meta: &M,
 ) -> Result<[PathBuf; 3], LutFileError> {
-    std::fs::create_dir_all(dir).map_err(|source| LutFileError::Io { path: dir.to_owned(), source })?;
     let [exr_path, f32_path, json_path] = paths_named(dir, base);
-    write_exr_r(&exr_path, size.0, size.1, values, format)?;
+    let io = |e: crate::atomic::WriteError| LutFileError::Io { path: e.path, source: e.source };
+    batch.add(&exr_path, &exr_r_bytes(&exr_path, size.0, size.1, values, format)?).map_err(io)?;
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    crate::atomic::write(&f32_path, &bytes)
-        .map_err(|e| LutFileError::Io { path: f32_path.clone(), source: e.source })?;
+    batch.add(&f32_path, &bytes).map_err(io)?;
     let mut json = serde_json::to_string_pretty(meta)
         .map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
     json.push('\n');
-    crate::atomic::write(&json_path, json.as_bytes())
-        .map_err(|e| LutFileError::Io { path: json_path.clone(), source: e.source })?;
+    batch.add(&json_path, json.as_bytes()).map_err(io)?;
     Ok([exr_path, f32_path, json_path])
 }
 
@@ -206,6 +218,18 @@ pub fn write_exr_r(
     values: &[f32],
     format: StorageFormat,
 ) -> Result<(), LutFileError> {
+    let bytes = exr_r_bytes(path, width, height, values, format)?;
+    crate::atomic::write(path, &bytes).map_err(|e| LutFileError::Io { path: path.to_owned(), source: e.source })
+}
+
+/// The bytes of [`write_exr_r`]'s file (`path` names it in errors).
+fn exr_r_bytes(
+    path: &Path,
+    width: usize,
+    height: usize,
+    values: &[f32],
+    format: StorageFormat,
+) -> Result<Vec<u8>, LutFileError> {
     use exr::prelude::*;
     let at = |p: Vec2<usize>| values[p.y() * width + p.x()];
     // Encoded in memory, then written atomically: a failed write leaves no partial file.
@@ -225,8 +249,7 @@ pub fn write_exr_r(
         .to_buffered(&mut bytes),
     };
     result.map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })?;
-    crate::atomic::write(path, bytes.get_ref())
-        .map_err(|e| LutFileError::Io { path: path.to_owned(), source: e.source })
+    Ok(bytes.into_inner())
 }
 
 /// Read the `R` channel of an EXR written by [`write`] as f32, row-major, row 0 first.
