@@ -120,6 +120,15 @@ fn special_files_as_buffers_cache_entries_and_outputs() {
     assert!(Command::new("mkfifo").arg(&entry).status().unwrap().success(), "mkfifo");
     let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8"], SECOND);
     assert!(o.status.success() && text(&o).contains("not a regular file"), "{}", text(&o));
+    // A link in place of a cache entry: replaced by the entry, never written through.
+    let outside = dir.path().join("outside.bake");
+    std::fs::write(&outside, b"outside").unwrap();
+    std::fs::remove_file(&entry).unwrap();
+    std::os::unix::fs::symlink(&outside, &entry).unwrap();
+    let o = run(&cache, &["bake", scene.to_str().unwrap(), "--rays", "8", "--no-cache"], SECOND);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(std::fs::read(&outside).unwrap(), b"outside", "the cache wrote through a link");
+    assert!(std::fs::symlink_metadata(&entry).unwrap().is_file(), "the link was not replaced");
 
     // Outputs onto a device: refused, exit 1, no "wrote", the device untouched.
     let full = dir.path().join("full.csv");

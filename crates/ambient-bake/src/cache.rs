@@ -207,7 +207,8 @@ pub fn read(path: &Path, key: u128, vertices: usize) -> Result<Vec<BakedVertex>,
 
 /// Writes a bake file atomically (a temporary file in the same folder, then a rename), creating the folder.
 pub fn write(path: &Path, key: u128, rays: u32, vertices: &[BakedVertex]) -> Result<(), CacheError> {
-    ambient_core::atomic::write(path, &encode(key, rays, vertices))
+    // A link planted in the cache folder is replaced, never written through.
+    ambient_core::atomic::replace(path, &encode(key, rays, vertices))
         .map_err(|e| CacheError::Io(path.to_owned(), e.source))
 }
 

@@ -30,6 +30,23 @@ pub fn write(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
     write_with(path, |w| w.write_all(contents))
 }
 
+/// [`write`] for files the program owns (cache entries): a symbolic link at `path` is replaced by
+/// the file, never followed — a link planted in the cache cannot make a write land outside it.
+pub fn replace(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
+    let err = |source| WriteError { path: path.to_owned(), source };
+    let is_link = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink());
+    if is_link {
+        // Staged beside the link, then renamed over it: rename(2) replaces the link itself.
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let mut tmp = tempfile::Builder::new().prefix(".ambient-").suffix(".tmp").tempfile_in(dir).map_err(err)?;
+        tmp.as_file_mut().write_all(contents).map_err(err)?;
+        tmp.as_file().sync_all().map_err(err)?;
+        tmp.persist(path).map_err(|e| err(e.error))?;
+        return Ok(());
+    }
+    write(path, contents)
+}
+
 /// Writes what `fill` writes to `path` atomically, creating its folder.
 pub fn write_with(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), WriteError> {
     let (tmp, target) = stage(path, fill)?;
@@ -170,6 +187,20 @@ mod tests {
         batch.add(&b, b"also").expect("c");
         assert_eq!(batch.commit().expect("commit"), vec![a.clone(), b.clone()]);
         assert_eq!((std::fs::read(&a).expect("a"), std::fs::read(&b).expect("c")), (b"new".to_vec(), b"also".to_vec()));
+    }
+
+    /// A cache entry that is a link is replaced by the file; the link's target is untouched.
+    #[cfg(unix)]
+    #[test]
+    fn replace_replaces_a_link_instead_of_following_it() {
+        let dir = tempfile::tempdir().expect("dir");
+        let (outside, entry) = (dir.path().join("outside.txt"), dir.path().join("entry"));
+        std::fs::write(&outside, b"outside").expect("outside");
+        std::os::unix::fs::symlink(&outside, &entry).expect("link");
+        replace(&entry, b"entry").expect("replace");
+        assert_eq!(std::fs::read(&outside).expect("outside"), b"outside");
+        assert!(std::fs::symlink_metadata(&entry).expect("entry").is_file());
+        assert_eq!(std::fs::read(&entry).expect("entry"), b"entry");
     }
 
     #[test]

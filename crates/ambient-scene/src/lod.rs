@@ -345,7 +345,7 @@ pub fn build_cached(input: &LodInput, dir: Option<&Path>) -> LodMesh {
     }
     let mesh = build(input);
     if let Some(path) = &path
-        && let Err(e) = ambient_core::atomic::write(path, &encode(key, &mesh))
+        && let Err(e) = ambient_core::atomic::replace(path, &encode(key, &mesh))
     {
         log::warn!("could not cache the levels of detail: {}", LodCacheError::Io(path.clone(), e.source));
     }
