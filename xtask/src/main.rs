@@ -103,11 +103,13 @@ fn main() -> anyhow::Result<()> {
                 }
                 println!("assets/eta_lut.* and assets/cone_lut.* are fresh");
             } else {
+                // Both tables staged, then written together: a failure leaves the committed ones.
+                let mut batch = ambient_core::atomic::Batch::default();
                 let (lut, meta) = lut_files::generate_with_metadata(spec)?;
-                let paths = lut_files::write(&dir, &lut, &meta).context("writing assets/eta_lut.*")?;
+                lut_files::write(&mut batch, &dir, &lut, &meta).context("writing assets/eta_lut.*")?;
                 let (cone, cone_meta) = cone_lut::generate_with_metadata(ConeLutSpec::default())?;
-                let cone_paths = cone_lut::write(&dir, &cone, &cone_meta).context("writing assets/cone_lut.*")?;
-                for p in paths.iter().chain(&cone_paths) {
+                cone_lut::write(&mut batch, &dir, &cone, &cone_meta).context("writing assets/cone_lut.*")?;
+                for p in batch.commit()? {
                     println!("wrote {}", p.display());
                 }
             }

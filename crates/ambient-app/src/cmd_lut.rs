@@ -176,8 +176,7 @@ fn run_cone(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = cone_lut::generate_with_metadata(spec)?;
-    cone_lut::write_into(batch, out, &lut, &meta)
-        .with_context(|| format!("writing the cone LUT into {}", out.display()))?;
+    cone_lut::write(batch, out, &lut, &meta).with_context(|| format!("writing the cone LUT into {}", out.display()))?;
     let constants = [
         ("delta_mapping", f64::from(spec.delta_mapping.shader_id()), "first axis: d = delta - alpha, mapping id"),
         ("alpha_mapping", f64::from(spec.alpha_mapping.shader_id()), "second axis: alpha, mapping id"),
@@ -250,8 +249,7 @@ fn run_eta(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     let out = args.out()?;
     let start = Instant::now();
     let (lut, meta) = lut_files::generate_with_metadata(spec)?;
-    lut_files::write_into(batch, out, &lut, &meta)
-        .with_context(|| format!("writing the LUT into {}", out.display()))?;
+    lut_files::write(batch, out, &lut, &meta).with_context(|| format!("writing the LUT into {}", out.display()))?;
     let constants = [
         ("theta_mapping", f64::from(spec.theta_mapping.shader_id()), "column mapping id (eta_lut.json: theta_mapping)"),
         ("n_mapping", f64::from(spec.n_mapping.shader_id()), "row mapping id (eta_lut.json: n_mapping)"),

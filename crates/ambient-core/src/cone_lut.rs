@@ -442,16 +442,9 @@ pub fn generate_with_metadata(spec: ConeLutSpec) -> Result<(ConeLut, ConeLutMeta
     Ok((lut, meta))
 }
 
-/// Write the three files into `dir` (created if missing); the EXR stacks the layers.
-pub fn write(dir: &Path, lut: &ConeLut, meta: &ConeLutMetadata) -> Result<[PathBuf; 3], LutFileError> {
-    let mut batch = crate::atomic::Batch::default();
-    let paths = write_into(&mut batch, dir, lut, meta)?;
-    batch.commit().map_err(|e| LutFileError::Io { path: e.path, source: e.source })?;
-    Ok(paths)
-}
-
-/// [`write`] staged in `batch`: nothing is written until it is committed.
-pub fn write_into(
+/// Stage the three files for `dir` in `batch` (the EXR stacks the layers): nothing is written
+/// until the batch is committed, and then all together. Returns their paths.
+pub fn write(
     batch: &mut crate::atomic::Batch,
     dir: &Path,
     lut: &ConeLut,

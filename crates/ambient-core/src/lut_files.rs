@@ -145,16 +145,9 @@ impl LutMetadata {
     }
 }
 
-/// Write the three files into `dir` (created if missing), together or not at all. Returns their paths.
-pub fn write(dir: &Path, lut: &EtaLut, meta: &LutMetadata) -> Result<[PathBuf; 3], LutFileError> {
-    let mut batch = crate::atomic::Batch::default();
-    let paths = write_into(&mut batch, dir, lut, meta)?;
-    batch.commit().map_err(|e| LutFileError::Io { path: e.path, source: e.source })?;
-    Ok(paths)
-}
-
-/// [`write`] staged in `batch`: nothing is written until it is committed.
-pub fn write_into(
+/// Stage the three files for `dir` in `batch`: nothing is written until the batch is committed,
+/// and then all together. Returns their paths.
+pub fn write(
     batch: &mut crate::atomic::Batch,
     dir: &Path,
     lut: &EtaLut,
