@@ -179,7 +179,7 @@ fn anchors_of(text: &str) -> BTreeSet<String> {
     found
 }
 
-/// Every `FILE.md#anchor` a tracked file cites (a link, or a code comment pointing into the
+/// Every `name.md#anchor` a tracked file cites (a link, or a code comment pointing into the
 /// notebook) names an anchor that file defines, so that citations survive the documents' edits.
 #[test]
 fn every_cited_anchor_exists() {
