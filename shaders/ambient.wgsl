@@ -32,6 +32,10 @@ override UV_SLOT: u32 = 0u;
 // matches within both their errors; a table of the user's own (--lut) is sampled as given.
 override ETA_FROM_FIT: bool = true;
 
+// An environment map lights the scene (docs/design.md §7): the diffuse models read its irradiance
+// map (env_map) and its SH coefficients (Globals.env_sh) instead of i_a.
+override ENV: bool = false;
+
 // The tables' shapes (EtaLutSpec, ConeLutSpec), fixed for the renderer's life and set as pipeline
 // constants: on llvmpipe every uniform a fragment reads is a load per fragment, with a bounds check
 // (docs/notebook/renderer.md#fewer-loads-per-fragment), and constants also fold the mapping switches away.
@@ -74,6 +78,11 @@ struct Globals {
     // (n+1)η of the current n against N·V (ambient_core::caps::HorizonFit): the coefficients of
     // t⁰ … t¹¹ four to a vec4, then 1/X in horizon[3].x.
     horizon: array<vec4<f32>, 4>,
+    // The environment turned by its rotation, times its intensity: SH coefficients L_lm (rgb),
+    // the mean radiance (rgb), then (rotation / 2π, intensity, 0, 0).
+    env_sh: array<vec4<f32>, 16>,
+    env_mean: vec4<f32>,
+    env_params: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -81,6 +90,9 @@ struct Globals {
 @group(0) @binding(3) var lut_sampler: sampler;
 // The cone LUT at this frame's exponent (the renderer's ConeSlice).
 @group(0) @binding(5) var cone_slice: texture_2d<f32>;
+// The environment's irradiance map, unrotated (equirectangular; u repeats, v clamps).
+@group(0) @binding(6) var env_map: texture_2d<f32>;
+@group(0) @binding(7) var env_sampler: sampler;
 
 // One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour factor, the
 // texture's transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff). Whether it has a
@@ -108,7 +120,31 @@ struct VertexIn {
     // The two-cap model's caps: (axis, cos aperture) each.
     @location(6) cap1: vec4<f32>,
     @location(7) cap2: vec4<f32>,
+    // The blocked light's sixteen SH coefficients B_lm, four to a location.
+    @location(8) sh0: vec4<f32>,
+    @location(9) sh1: vec4<f32>,
+    @location(10) sh2: vec4<f32>,
+    @location(11) sh3: vec4<f32>,
 };
+
+// The environment's irradiance at the unit normal `n`: the irradiance map read at n's direction
+// in the turned map (u + rotation / 2π), times the intensity.
+fn env_irradiance(n: vec3<f32>) -> vec3<f32> {
+    let u = 0.5 + atan2(n.z, n.x) / (2.0 * PI) + globals.env_params.x;
+    let v = acos(clamp(n.y, -1.0, 1.0)) / PI;
+    return textureSampleLevel(env_map, env_sampler, vec2<f32>(u, v), 0.0).rgb * globals.env_params.y;
+}
+
+// The irradiance the vertex's blocked directions would have received: π Σ B_lm L_lm.
+fn env_blocked_irradiance(v: VertexIn) -> vec3<f32> {
+    let b = array<vec4<f32>, 4>(v.sh0, v.sh1, v.sh2, v.sh3);
+    var e = vec3<f32>(0.0);
+    for (var k = 0; k < 4; k++) {
+        e += b[k].x * globals.env_sh[4 * k].xyz + b[k].y * globals.env_sh[4 * k + 1].xyz
+            + b[k].z * globals.env_sh[4 * k + 2].xyz + b[k].w * globals.env_sh[4 * k + 3].xyz;
+    }
+    return PI * e;
+}
 
 // `VertexOut` and the accessors of its values by name (`v_c(f)`, `put_v_c(&out, x)`) are generated
 // from crates/ambient-render/src/varyings.rs (VARYINGS), the one description of which value
@@ -159,6 +195,15 @@ fn vs_main(v: VertexIn) -> VertexOut {
         // cone turns within a triangle. The bake's bent normal is a unit vector (the normal where
         // no ray is unblocked).
         put_cone_e(&out, lambert_cone(dot(normalize(v.normal), normalize(v.bent)), v.visibility.z));
+    }
+    if ENV && MODEL == MODEL_LAMBERT {
+        // Linear in B_lm, so the sum per vertex interpolates exactly as the coefficients would.
+        put_env_blocked(&out, env_blocked_irradiance(v));
+    }
+    if ENV && MODEL == MODEL_LAMBERT_CONE {
+        // The cone's share of the cosine integral times the irradiance around its axis (§7).
+        let b = normalize(v.bent);
+        put_env_cone(&out, env_irradiance(b) * lambert_cone(dot(normalize(v.normal), b), v.visibility.z));
     }
     if MODEL == MODEL_PHONG_CAPS || (ETA_FROM_FIT && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_ETA)) {
         // (n+1)η per vertex, interpolated as an expansion and evaluated per fragment at the
@@ -254,6 +299,20 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
     }
     if MODEL == MODEL_CAPS_MIX {
         s.v_u = caps_mix(f);
+    }
+    if ENV && MODEL == MODEL_LAMBERT {
+        let e = max(env_irradiance(normal) - env_blocked(f), vec3<f32>(0.0));
+        return finish(s.albedo * m.k_d * e, false, select(1.0, base.a, ALPHA_BLEND));
+    }
+    if ENV && MODEL == MODEL_LAMBERT_AO {
+        return finish(s.albedo * m.k_d * env_irradiance(normal) * s.v_c, false, select(1.0, base.a, ALPHA_BLEND));
+    }
+    if ENV && MODEL == MODEL_LAMBERT_CONE {
+        return finish(s.albedo * m.k_d * env_cone(f), false, select(1.0, base.a, ALPHA_BLEND));
+    }
+    if ENV && MODEL == MODEL_TRADITIONAL {
+        let e = 2.0 * PI * globals.env_mean.rgb * s.v_u;
+        return finish(s.albedo * m.k_a * e, false, select(1.0, base.a, ALPHA_BLEND));
     }
     return finish(shade(MODEL, s, m, eta, occlusion), MODEL >= MODEL_V_U, select(1.0, base.a, ALPHA_BLEND));
 }

@@ -99,6 +99,8 @@ fn shade(model: u32, s: Surface, m: Material, eta: f32, occlusion: f32) -> vec3<
     switch model {
         case MODEL_TRADITIONAL: { return model_traditional(s, m); }
         case MODEL_LAMBERT: { return model_lambert(s, m); }
+        // Under the uniform sky the irradiance is π i_a everywhere, and lambert-ao is lambert.
+        case MODEL_LAMBERT_AO: { return model_lambert(s, m); }
         case MODEL_PHONG: { return model_phong(s, m, eta); }
         case MODEL_PHONG_CONE: { return model_phong_cone(s, m, occlusion); }
         case MODEL_LAMBERT_CONE: { return model_lambert_cone(s, m, occlusion); }

@@ -10,8 +10,11 @@ use ambient_scene::gltf_write::GltfBuilder;
 use ambient_scene::shapes;
 use glam::{DVec3, Vec3};
 
-const HEADER: &str =
-    "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix";
+const HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix,\
+     sh0,sh1,sh2,sh3,sh4,sh5,sh6,sh7,sh8,sh9,sh10,sh11,sh12,sh13,sh14,sh15";
+
+/// The transfer's coefficients per row.
+const SH: usize = ambient_core::sh::COEFFICIENTS;
 
 fn ambient(cache: &Path, args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_ambient"))
@@ -51,6 +54,7 @@ struct Row {
     cos_alpha: f64,
     caps: [(DVec3, f64); 2],
     mix: f64,
+    blocked_sh: [f64; SH],
 }
 
 fn parse_csv(path: &Path) -> Vec<Row> {
@@ -60,7 +64,7 @@ fn parse_csv(path: &Path) -> Vec<Row> {
     lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 25, "{l}");
+            assert_eq!(f.len(), 25 + SH, "{l}");
             let x = |i: usize| f[i].parse::<f64>().unwrap();
             Row {
                 node: f[0].parse().unwrap(),
@@ -72,6 +76,7 @@ fn parse_csv(path: &Path) -> Vec<Row> {
                 cos_alpha: x(15),
                 caps: [0, 4].map(|k| (DVec3::new(x(16 + k), x(17 + k), x(18 + k)), x(19 + k))),
                 mix: x(24),
+                blocked_sh: std::array::from_fn(|k| x(25 + k)),
             }
         })
         .collect()
@@ -94,9 +99,19 @@ fn hit(o: DVec3, d: DVec3, tri: [DVec3; 3], tmin: f64) -> bool {
 }
 
 /// Independent estimate at `p` with normal `n`: iid uniform hemisphere rays, brute force against
-/// the original (unsubdivided) triangles. Returns (V_u, se, V_c, se).
-fn reference(p: DVec3, n: DVec3, tris: &[[DVec3; 3]], rays: usize, rng: &mut fastrand::Rng) -> (f64, f64, f64, f64) {
+/// the original (unsubdivided) triangles. Returns (V_u, se, V_c, se) and the blocked transfer
+/// `B_lm = (1/π) ∫_blocked (N·ω) Y_lm dω` with its standard errors (estimator `2 (N·ω) Y_lm(ω)` per
+/// blocked uniform ray).
+#[allow(clippy::type_complexity)]
+fn reference(
+    p: DVec3,
+    n: DVec3,
+    tris: &[[DVec3; 3]],
+    rays: usize,
+    rng: &mut fastrand::Rng,
+) -> ((f64, f64, f64, f64), ([f64; SH], [f64; SH])) {
     let (mut su, mut sc, mut sc2) = (0.0, 0.0, 0.0);
+    let (mut sb, mut sb2) = ([0.0f64; SH], [0.0f64; SH]);
     for _ in 0..rays {
         // Uniform direction on the sphere by rejection, folded into the upper hemisphere.
         let d = loop {
@@ -113,12 +128,20 @@ fn reference(p: DVec3, n: DVec3, tris: &[[DVec3; 3]], rays: usize, rng: &mut fas
             let c = 2.0 * d.dot(n);
             sc += c;
             sc2 += c * c;
+        } else {
+            for (k, y) in ambient_core::sh::basis(d).into_iter().enumerate() {
+                let e = 2.0 * d.dot(n) * y;
+                sb[k] += e;
+                sb2[k] += e * e;
+            }
         }
     }
     let r = rays as f64;
     let vu = su / r;
     let vc = sc / r;
-    (vu, (vu * (1.0 - vu) / r).sqrt(), vc, ((sc2 / r - vc * vc) / r).sqrt())
+    let b = sb.map(|v| v / r);
+    let se_b = std::array::from_fn(|k| ((sb2[k] / r - b[k] * b[k]) / r).max(0.0).sqrt());
+    ((vu, (vu * (1.0 - vu) / r).sqrt(), vc, ((sc2 / r - vc * vc) / r).sqrt()), (b, se_b))
 }
 
 #[test]
@@ -148,9 +171,10 @@ fn csv_agrees_with_an_independent_monte_carlo_reference_without_bias() {
     let step = candidates.len() / 80;
     let mut rng = fastrand::Rng::with_seed(11);
     let (mut du, mut dc) = (Vec::new(), Vec::new());
+    let mut db: Vec<Vec<f64>> = vec![Vec::new(); SH];
     let mut occluded = 0;
     for r in candidates.iter().step_by(step) {
-        let (vu, se_u, vc, se_c) = reference(r.p, r.n, &tris, 20_000, &mut rng);
+        let ((vu, se_u, vc, se_c), (b, se_b)) = reference(r.p, r.n, &tris, 20_000, &mut rng);
         // The bake's own standard error under iid sampling, 512 rays per estimator.
         let se_bu = (r.v_u * (1.0 - r.v_u) / 512.0).sqrt();
         let se_bc = (r.v_c * (1.0 - r.v_c) / 512.0).sqrt();
@@ -171,12 +195,30 @@ fn csv_agrees_with_an_independent_monte_carlo_reference_without_bias() {
             assert!((r.caps[0].0 - r.b).length() < 1e-5 && (r.caps[0].1 - r.cos_alpha).abs() < 1e-6);
             assert!((r.caps[1].1 - r.v_u).abs() < 1e-6, "occluder aperture at {}", r.p);
         }
+        // The transfer: the bake's 1024 rays have about √(20000/1024) ≈ 4.4× the reference's
+        // standard error (the same per-ray spread or less: the bake's cosine half samples where
+        // the cosine weights), so each coefficient within 4 combined standard errors.
+        for k in 0..SH {
+            let se = se_b[k] * (1.0f64 + 20_000.0 / 1024.0).sqrt();
+            let d = r.blocked_sh[k] - b[k];
+            assert!(
+                d.abs() <= 4.0 * se + 1e-3,
+                "B_{k} at {}: bake {} vs reference {} ± {}",
+                r.p,
+                r.blocked_sh[k],
+                b[k],
+                se_b[k]
+            );
+            db[k].push(d);
+        }
         du.push(r.v_u - vu);
         dc.push(r.v_c - vc);
         occluded += (vu < 0.95) as usize;
     }
     assert!(occluded > 10, "only {occluded} checked vertices see the cube: the comparison would be vacuous");
-    for (name, d) in [("V_u", &du), ("V_c", &dc)] {
+    let names: Vec<String> = (0..SH).map(|k| format!("B_{k}")).collect();
+    let transfer = names.iter().zip(&db).map(|(n, d)| (n.as_str(), d));
+    for (name, d) in [("V_u", &du), ("V_c", &dc)].into_iter().chain(transfer) {
         let n = d.len() as f64;
         let mean = d.iter().sum::<f64>() / n;
         let sd = (d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
@@ -361,13 +403,14 @@ fn npz_is_read_by_numpy_and_equals_the_csv() {
 import sys, csv, numpy as np
 z = np.load(sys.argv[1])
 want = {"position": ("<f4", 2), "normal": ("<f4", 2), "bent": ("<f4", 2), "v_u": ("<f4", 1), "v_c": ("<f4", 1),
-        "cos_alpha": ("<f4", 1), "cap1": ("<f4", 2), "cap2": ("<f4", 2), "mix": ("<f4", 1), "node": ("<u4", 1), "mesh": ("<u4", 1), "primitive": ("<u4", 1), "vertex": ("<u4", 1)}
+        "cos_alpha": ("<f4", 1), "cap1": ("<f4", 2), "cap2": ("<f4", 2), "mix": ("<f4", 1), "blocked_sh": ("<f4", 2), "node": ("<u4", 1), "mesh": ("<u4", 1), "primitive": ("<u4", 1), "vertex": ("<u4", 1)}
 assert sorted(z.files) == sorted(want), z.files
 rows = list(csv.DictReader(open(sys.argv[2])))
 for k, (dtype, dims) in want.items():
     assert z[k].dtype.str == dtype and z[k].ndim == dims and z[k].shape[0] == len(rows), (k, z[k].dtype, z[k].shape)
 cols = {"position": ("px", "py", "pz"), "normal": ("nx", "ny", "nz"), "bent": ("bx", "by", "bz"),
-        "cap1": ("c1x", "c1y", "c1z", "c1_cos"), "cap2": ("c2x", "c2y", "c2z", "c2_cos")}
+        "cap1": ("c1x", "c1y", "c1z", "c1_cos"), "cap2": ("c2x", "c2y", "c2z", "c2_cos"),
+        "blocked_sh": tuple(f"sh{k}" for k in range(16))}
 for i, r in enumerate(rows):
     for k, names in cols.items():
         assert all(np.float32(r[c]) == z[k][i][j] for j, c in enumerate(names)), (i, k)

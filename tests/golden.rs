@@ -84,6 +84,10 @@ fn every_model_and_debug_view_matches_its_reference() {
     let mut cases: Vec<(String, Vec<&str>)> =
         Model::ALL.iter().map(|m| (m.name().to_owned(), vec!["--model", m.name(), "--lod", "auto"])).collect();
     cases.push(("phong-lod-off".into(), vec!["--model", "phong"]));
+    // The diffuse models under the built-in sky, turned.
+    for model in ["lambert", "lambert-ao"] {
+        cases.push((format!("{model}-env"), vec!["--model", model, "--env", "built-in", "--env-rotation", "30"]));
+    }
     for (name, args) in &cases {
         let out = work.path().join(format!("{name}.png"));
         render(cache.path(), &out, args);

@@ -260,3 +260,57 @@ fn a_garbage_memory_limit_in_the_environment_is_refused() {
         .expect("run ambient");
     assert!(o.status.success(), "{}", text(&o));
 }
+
+/// Bad environment maps (`--env`) are refused by name before anything is baked: a missing file, a
+/// folder, bytes of neither format, a truncated Radiance file, a map that is not 2:1, a NaN texel in
+/// an OpenEXR file, a map past `--memory-limit`; negative texels are set to zero with a warning.
+#[test]
+fn bad_environment_maps_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let hdr = |name: &str, w: usize, h: usize| {
+        let path = d.join(name);
+        let pixels = vec![image::Rgb([0.5f32, 0.5, 0.5]); w * h];
+        image::codecs::hdr::HdrEncoder::new(std::fs::File::create(&path).unwrap()).encode(&pixels, w, h).unwrap();
+        path
+    };
+    let exr = |name: &str, value: f32| {
+        let path = d.join(name);
+        exr::prelude::write_rgb_file(&path, 8, 4, |x, y| {
+            if (x, y) == (3, 2) { (value, 0.5f32, 0.5f32) } else { (0.5, 0.5, 0.5) }
+        })
+        .unwrap();
+        path
+    };
+    let out = d.join("out.png");
+    let render = |env: &Path, extra: &[&str]| {
+        let mut args = vec!["render", "--env", env.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend_from_slice(if extra.contains(&"--model") { &[] } else { &["--model", "lambert"] });
+        args.extend_from_slice(extra);
+        run(d, &args, SECOND)
+    };
+    refused(&render(&d.join("missing.hdr"), &[]), "missing.hdr");
+    refused(&render(d, &[]), "not a regular file");
+    let junk = d.join("junk.hdr");
+    std::fs::write(&junk, b"P6 not a radiance file").unwrap();
+    refused(&render(&junk, &[]), "not a Radiance .hdr or OpenEXR");
+    let good = hdr("good.hdr", 64, 32);
+    let cut = d.join("cut.hdr");
+    let bytes = std::fs::read(&good).unwrap();
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    refused(&render(&cut, &[]), "cut.hdr");
+    refused(&render(&hdr("square.hdr", 16, 16), &[]), "twice as wide as it is high, this one is 16x16");
+    refused(&render(&exr("nan.exr", f32::NAN), &[]), "texel (3, 2) is not a finite radiance");
+    refused(&render(&exr("inf.exr", f32::INFINITY), &[]), "inf.exr: texel (3, 2)");
+    refused(&render(&hdr("big.hdr", 512, 256), &["--memory-limit", "1M"]), "big.hdr");
+    refused(&render(&good, &["--env-rotation", "nan"]), "--env-rotation");
+    refused(&render(&good, &["--env-intensity", "-1"]), "--env-intensity");
+    refused(&render(&good, &["--model", "phong"]), "not lit by an environment yet");
+    // Negative texels: a warning, and the image is written.
+    if !common::gpu_available() {
+        return;
+    }
+    let o = render(&exr("negative.exr", -2.0), &["--size", "64x36"]);
+    let t = text(&o);
+    assert!(o.status.success() && t.contains("negative.exr: 1 negative texel values set to 0"), "{t}");
+}

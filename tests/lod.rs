@@ -141,6 +141,7 @@ fn cluster_culling_changes_no_pixel() {
             exposure: 1.0,
             use_color: false,
             lod: Some(-1.0),
+            environment: None,
         };
         let a = readback::render_image(device, queue, &r, &with, &frame, size, None).unwrap();
         let bimg =

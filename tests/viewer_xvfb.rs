@@ -96,14 +96,16 @@ fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
             .env("XDG_CONFIG_HOME", dir.path().join("config"))
             .env("RUST_LOG", "warn"))
     };
-    let headless = |model: &str, [_, _, w, h]: [u32; 4]| {
-        let out = dir.path().join(format!("{model}-headless.png"));
+    let headless_with = |model: &str, [_, _, w, h]: [u32; 4], extra: &[&str]| {
+        let out = dir.path().join(format!("{model}-{}-headless.png", extra.len()));
         run(Command::new(bin)
             .args(["render", "--model", model, "--size", &format!("{w}x{h}"), "--out"])
             .arg(&out)
+            .args(extra)
             .env("AMBIENT_CACHE_DIR", dir.path()));
         image::open(&out).unwrap().to_rgb8()
     };
+    let headless = |model: &str, r: [u32; 4]| headless_with(model, r, &[]);
 
     let shot_a = dir.path().join("lambert.png");
     let out = viewer(&["--model", "lambert"], &shot_a);
@@ -127,6 +129,17 @@ fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
     let (_, change) = compare(&shot_b, r, &lambert);
     eprintln!("lambert → phong changes the region by {change:.2} levels on average");
     assert!(change > 5.0, "the model switch did not change the image (mean |Δ| {change:.3} levels)");
+    // Under the built-in sky, turned: the viewer draws what `render --env` draws, and not what it
+    // draws under the uniform sky.
+    let sky = ["--env", "built-in", "--env-rotation", "120"];
+    let shot_c = dir.path().join("sky.png");
+    viewer(&[&["--model", "lambert"][..], &sky].concat(), &shot_c);
+    let shot_c = image::open(&shot_c).unwrap().to_rgb8();
+    let (outliers, mean) = compare(&shot_c, r, &headless_with("lambert", r, &sky));
+    eprintln!("viewer vs headless lambert under the built-in sky: {outliers} beyond 2 levels, mean |Δ| {mean:.3}");
+    assert!(outliers <= allowed, "under the sky {outliers} pixels differ from the headless render");
+    let (_, change) = compare(&shot_c, r, &lambert);
+    assert!(change > 5.0, "the sky did not change the image (mean |Δ| {change:.3} levels)");
     // The panel is in the screenshot: its left strip is not the black of an empty view.
     let panel_mean = (0..r[0]).map(|i| f64::from(shot_a.get_pixel(i, 270)[0])).sum::<f64>() / f64::from(r[0]);
     assert!(panel_mean > 10.0, "no panel in the screenshot");

@@ -50,6 +50,8 @@ pub struct Ground {
     scene: Scene,
     tracer: Tracer,
     settings: ValidSettings,
+    /// The environment of `--env`, read on first use.
+    env: std::sync::OnceLock<Option<std::sync::Arc<reference::EnvReference>>>,
 }
 
 impl Ground {
@@ -59,7 +61,23 @@ impl Ground {
         let scene = pipeline::load_scene(scene, &settings, bake.load_options())?;
         scene.validate().map_err(|e| anyhow!("{}: {e}", scene.source))?;
         let tracer = Tracer::new(&scene.positions, &scene.triangles, BuildQuality::High);
-        Ok(Ground { scene, tracer, settings })
+        Ok(Ground { scene, tracer, settings, env: Default::default() })
+    }
+
+    /// The environment `view` names, read once.
+    fn environment(&self, view: &ViewArgs) -> anyhow::Result<Option<std::sync::Arc<reference::EnvReference>>> {
+        if let Some(env) = self.env.get() {
+            return Ok(env.clone());
+        }
+        let env = match (view.load_environment()?, view.env_light()?) {
+            (Some(map), Some(light)) => Some(std::sync::Arc::new(reference::EnvReference::new(
+                map.clone(),
+                f64::from(light.rotation_deg),
+                f64::from(light.intensity),
+            ))),
+            _ => None,
+        };
+        Ok(self.env.get_or_init(|| env).clone())
     }
 
     /// Renders `model`.
@@ -82,7 +100,12 @@ impl Ground {
             model,
             &view.material()?,
             &self.settings,
-            &ReferenceSettings { spp, use_color: view.use_albedo(self.scene.has_albedo()), seed },
+            &ReferenceSettings {
+                spp,
+                use_color: view.use_albedo(self.scene.has_albedo()),
+                seed,
+                env: self.environment(view)?,
+            },
         )?;
         let secs = start.elapsed().as_secs_f64();
         log::info!(
@@ -98,6 +121,7 @@ impl Ground {
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let kind = images::kind(&args.out)?;
+    args.view.load_environment()?;
     let ground = Ground::new(args.scene.as_deref(), &args.bake)?;
     let size = args.view.size.unwrap_or(DEFAULT_SIZE);
     let image = ground.render(&args.view, args.model, size, args.spp, args.seed)?;
@@ -176,6 +200,7 @@ pub enum Terms {
 pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     let (args, exponents) = restricted(args)?;
     let args = &args;
+    args.view.load_environment()?;
     let size = args.view.size.unwrap_or(DEFAULT_SIZE);
     args.view.material()?;
     // The device first: without one, say so before baking.
@@ -233,6 +258,20 @@ fn restricted(args: &CompareArgs) -> anyhow::Result<(CompareArgs, Vec<f32>)> {
             }
         }
         Terms::Diffuse => view.ks = 0.0,
+    }
+    if view.env.is_some() {
+        // The specular models are not lit by an environment yet (crate::options::refuse_under_env).
+        let left_out: Vec<&str> = models.iter().filter(|m| m.has_specular()).map(|m| m.name()).collect();
+        models.retain(|m| !m.has_specular());
+        if models.is_empty() {
+            bail!("--env: none of --models is lit by an environment yet (the diffuse models and v-u, v-c are)");
+        }
+        if !left_out.is_empty() {
+            log::warn!(
+                "--env: {} left out (the specular models are not lit by an environment yet)",
+                left_out.join(", ")
+            );
+        }
     }
     let args = CompareArgs { models, view, ..args.clone() };
     let exponents = if args.exponents.is_empty() { vec![args.view.n] } else { args.exponents.clone() };

@@ -31,6 +31,9 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let kind = images::kind(&args.out)?;
     args.view.material()?;
+    if args.view.load_environment()?.is_some() {
+        crate::options::refuse_under_env(args.model)?;
+    }
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
@@ -72,6 +75,9 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
         bail!("{}: figure3 writes a .png", args.out.display());
     }
     args.view.material()?;
+    if args.view.env.is_some() {
+        bail!("figure3 shows the paper's three models under its uniform sky; --env is not taken here");
+    }
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
@@ -88,6 +94,38 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
             _ => format!("{}: + k_s·2π·i_a·η(θ, n) (k_s = {}, n = {})", model.title(), m.k_s, m.n),
         };
         panels.push((label, image.pixels));
+    }
+    let image = labelled_panels(&panels, (w, h))?;
+    images::save_png(&args.out, &image)?;
+    status!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// The sky figure: `lambert` under the uniform sky, then `lambert` and `lambert-ao` under the map
+/// of `--env` (default: the built-in sky).
+pub fn run_figure_sky(args: &FigureArgs) -> anyhow::Result<()> {
+    if images::kind(&args.out)? != images::Kind::Png {
+        bail!("{}: figure-sky writes a .png", args.out.display());
+    }
+    let mut view = args.view.clone();
+    view.env.get_or_insert_with(|| PathBuf::from(crate::options::BUILT_IN_SKY));
+    view.material()?;
+    let sky = view.load_environment()?.map(|e| e.name.clone()).unwrap_or_default();
+    let ctx = GpuContext::headless()?;
+    let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
+    let gpu = UploadedScene::with_context(ctx, &scene, &bake, view.lod)?;
+    let renderer = gpu.renderer(renderer::DISPLAY_FORMAT, &view)?;
+    let (w, h) = view.size.unwrap_or((640, 480));
+    let mut panels = Vec::new();
+    for (model, lit) in [(Model::Lambert, false), (Model::Lambert, true), (Model::LambertAo, true)] {
+        let mut frame = view.frame(model, &gpu.mesh, (w, h))?;
+        let label = if lit {
+            format!("{}, {sky}", model.title())
+        } else {
+            frame.environment = None;
+            format!("{}, uniform sky i_a = {}", model.title(), view.ia)
+        };
+        panels.push((label, gpu.render(&renderer, &frame, (w, h))?.pixels));
     }
     let image = labelled_panels(&panels, (w, h))?;
     images::save_png(&args.out, &image)?;

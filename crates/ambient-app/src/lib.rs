@@ -75,6 +75,9 @@ enum Command {
     Render(cmd_render::Args),
     /// The paper's Fig. 3: the same view in the three models side by side, labelled.
     Figure3(cmd_render::FigureArgs),
+    /// The scene in `lambert` under the uniform sky, and in `lambert` and `lambert-ao` under an
+    /// environment map (default: the built-in sky), side by side, labelled.
+    FigureSky(cmd_render::FigureArgs),
     /// Render the ground truth on the CPU: the exact ambient integral per pixel by Monte Carlo.
     Reference(cmd_reference::Args),
     /// Render each model on the GPU and the ground truth on the CPU; report RMSE and PSNR.
@@ -137,6 +140,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::View(args) => viewer::run(&args),
         Command::Render(args) => cmd_render::run(&args),
         Command::Figure3(args) => cmd_render::run_figure(&args),
+        Command::FigureSky(args) => cmd_render::run_figure_sky(&args),
         Command::Reference(args) => cmd_reference::run(&args),
         Command::Compare(args) => cmd_reference::run_compare(&args),
         Command::Bake(args) => cmd_bake::run(&args),

@@ -29,7 +29,8 @@ pub fn archive(scene: &Scene, bake: &Bake) -> anyhow::Result<Vec<u8>> {
     let scalar = |f: &dyn Fn(usize) -> f32| rows.iter().map(|(i, _)| f(*i)).collect::<Vec<f32>>();
     let id = |k: usize| rows.iter().map(|(_, ids)| ids[k]).collect::<Vec<u32>>();
     let vec4 = |f: &dyn Fn(usize) -> [f32; 4]| rows.iter().flat_map(|(i, _)| f(*i)).collect::<Vec<f32>>();
-    let floats: [(&str, Vec<f32>, &[u64]); 9] = [
+    let sh = rows.iter().flat_map(|(i, _)| bake.vertices[*i].blocked_sh).collect::<Vec<f32>>();
+    let floats: [(&str, Vec<f32>, &[u64]); 10] = [
         ("position", vec3(&|i| scene.positions[i].to_array()), &[n, 3]),
         ("normal", vec3(&|i| scene.normals[i].to_array()), &[n, 3]),
         ("v_u", scalar(&|i| bake.vertices[i].v_u), &[n]),
@@ -39,6 +40,7 @@ pub fn archive(scene: &Scene, bake: &Bake) -> anyhow::Result<Vec<u8>> {
         ("cap1", vec4(&|i| bake.vertices[i].caps[0]), &[n, 4]),
         ("cap2", vec4(&|i| bake.vertices[i].caps[1]), &[n, 4]),
         ("mix", scalar(&|i| bake.vertices[i].mix), &[n]),
+        ("blocked_sh", sh, &[n, ambient_core::sh::COEFFICIENTS as u64]),
     ];
     let mut zip = zip::ZipWriter::new(Cursor::new(Vec::new()));
     let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use ambient_bake::BakeRequest;
 use ambient_core::camera::{self, Camera};
 use ambient_core::models::{Material, Model};
-use ambient_render::renderer::{Frame, GpuMesh};
+use ambient_render::renderer::{EnvLight, Frame, GpuMesh};
 use ambient_scene::LoadOptions;
 use ambient_scene::settings::{BakeSettings, ValidSettings};
 use anyhow::{Context, bail};
@@ -97,6 +97,23 @@ pub struct ViewArgs {
     /// The CPU reference always uses the full mesh.
     #[arg(long, value_name = "MODE", default_value = "off")]
     pub lod: LodMode,
+    /// Light the scene with an environment map (Radiance .hdr or OpenEXR, linear,
+    /// equirectangular 2:1; `built-in`: the sky written in code that the viewer starts with; a
+    /// file of that name is `./built-in`) instead of the uniform sky i_a: a direction (x, y, z) reads the image at
+    /// u = 0.5 + atan2(z, x)/2π, row acos(y)/π from the top (the image centre faces +X). The
+    /// diffuse models (lambert, lambert-ao, lambert-cone, traditional) and the debug views render
+    /// under it; the specular models do not yet and are refused.
+    #[arg(long, value_name = "FILE")]
+    pub env: Option<PathBuf>,
+    /// Turn the environment by DEG about +Y by the right-hand rule (+X towards −Z).
+    #[arg(long, value_name = "DEG", default_value_t = 0.0, allow_hyphen_values = true)]
+    pub env_rotation: f32,
+    /// Scale the environment's radiance.
+    #[arg(long, value_name = "X", default_value_t = 1.0, allow_hyphen_values = true)]
+    pub env_intensity: f32,
+    /// The map of `--env` once read (shared by the clones of these options).
+    #[arg(skip)]
+    pub loaded_env: std::sync::Arc<std::sync::OnceLock<ambient_core::environment::Environment>>,
 }
 
 /// Levels of detail (`--lod`): the headless commands default to [`LodMode::Off`], the viewer to
@@ -172,10 +189,40 @@ impl ViewArgs {
         Ok(cam)
     }
 
+    /// How `--env` lights a frame (`None` without `--env`), its rotation and intensity checked.
+    pub fn env_light(&self) -> anyhow::Result<Option<EnvLight>> {
+        if self.env.is_none() {
+            return Ok(None);
+        }
+        if !self.env_rotation.is_finite() {
+            bail!("--env-rotation {}: must be finite", self.env_rotation);
+        }
+        if !(self.env_intensity.is_finite() && self.env_intensity >= 0.0) {
+            bail!("--env-intensity {}: must be finite and >= 0", self.env_intensity);
+        }
+        Ok(Some(EnvLight { rotation_deg: self.env_rotation.rem_euclid(360.0), intensity: self.env_intensity }))
+    }
+
+    /// The map `--env` names, read and checked once (`None` without `--env`); its warnings are
+    /// logged. The commands call it before they bake, so that a bad file is named at once.
+    pub fn load_environment(&self) -> anyhow::Result<Option<&ambient_core::environment::Environment>> {
+        let Some(path) = &self.env else { return Ok(None) };
+        self.env_light()?;
+        if let Some(env) = self.loaded_env.get() {
+            return Ok(Some(env));
+        }
+        let env = read_environment(path)?;
+        Ok(Some(self.loaded_env.get_or_init(|| env)))
+    }
+
     /// A frame of `model` for `mesh`.
     pub fn frame(&self, model: Model, mesh: &GpuMesh, size: (u32, u32)) -> anyhow::Result<Frame> {
         if !(self.exposure.is_finite() && self.exposure >= 0.0) {
             bail!("--exposure {}: must be finite and >= 0", self.exposure);
+        }
+        let environment = self.env_light()?;
+        if environment.is_some() {
+            refuse_under_env(model)?;
         }
         let camera = self.camera(mesh.bounds, mesh.default_view, size)?;
         Ok(Frame {
@@ -186,8 +233,37 @@ impl ViewArgs {
             exposure: self.exposure,
             use_color: self.use_albedo(mesh.has_albedo),
             lod: self.lod.threshold(),
+            environment,
         })
     }
+}
+
+/// The name of the built-in sky (`--env built-in`, the viewer's panel).
+pub const BUILT_IN_SKY: &str = "built-in";
+
+/// The map at `path`, or the built-in sky for [`BUILT_IN_SKY`]; its warnings logged.
+pub fn read_environment(path: &std::path::Path) -> anyhow::Result<ambient_core::environment::Environment> {
+    if path.as_os_str() == BUILT_IN_SKY {
+        return Ok(ambient_core::environment::procedural_sky(256));
+    }
+    let (env, warnings) = ambient_scene::environment_file::load(path)?;
+    for w in warnings {
+        log::warn!("{w}");
+    }
+    Ok(env)
+}
+
+/// The models an environment lights: the diffuse ones and the debug views. The specular models'
+/// lobes under an environment are not built yet; they are refused, never drawn with the uniform
+/// sky's specular under an environment's diffuse.
+pub fn refuse_under_env(model: Model) -> anyhow::Result<()> {
+    if model.has_specular() {
+        bail!(
+            "--model {model} with --env: the specular models are not lit by an environment yet; use lambert, \
+             lambert-ao, lambert-cone or traditional (or a debug view)"
+        );
+    }
+    Ok(())
 }
 
 /// The bake options, shared by every subcommand that bakes.

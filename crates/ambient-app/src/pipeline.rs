@@ -195,10 +195,15 @@ impl UploadedScene {
         Ok(UploadedScene { ctx, mesh })
     }
 
-    /// A renderer for `format` with the tables `view` names (the embedded ones by default).
+    /// A renderer for `format` with the tables `view` names (the embedded ones by default) and the
+    /// environment map of `--env`.
     pub fn renderer(&self, format: wgpu::TextureFormat, view: &ViewArgs) -> anyhow::Result<Renderer> {
         let luts = ambient_render::default_lut::load_with(view.lut.as_deref(), view.cone_lut.as_deref())?;
-        Ok(Renderer::new(&self.ctx.device, &self.ctx.queue, &luts, format)?)
+        let mut renderer = Renderer::new(&self.ctx.device, &self.ctx.queue, &luts, format)?;
+        if let Some(env) = view.load_environment()? {
+            renderer.set_environment(&self.ctx.device, &self.ctx.queue, Some(env));
+        }
+        Ok(renderer)
     }
 
     /// Renders `frame` at `factor`² samples per pixel (an ordered grid: the image rendered `factor`

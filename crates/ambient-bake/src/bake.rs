@@ -10,7 +10,11 @@
 //! * `cos α = 1 − V_u`, so that the cap `C(B, α)` has the solid angle of `Π`. (Other tools use
 //!   `√(1 − V_c)`; this one does not.)
 //! * the two-cap specular model's caps and mix are fitted to the same unblocked directions
-//!   ([`crate::specular_fit`]).
+//!   ([`crate::specular_fit`]);
+//! * the blocked light's transfer `B_lm = (1/π) ∫_{H∖Π} (N·ω) Y_lm(ω) dω` (docs/design.md §7) uses
+//!   all `K` rays with the same balance-heuristic weights, summed over the blocked ones: exactly
+//!   zero where nothing is blocked, so an environment lights an open surface by its irradiance
+//!   map alone.
 //!
 //! A vertex whose directions are all blocked has no mean unblocked direction; its `B` is `N`.
 //!
@@ -209,9 +213,11 @@ fn trace_vertices(
         }
         // The unblocked directions of one vertex, for the two-cap fit (reused across the chunk).
         let mut free = Vec::with_capacity((kc + ku) as usize);
+        // And the blocked ones, for the transfer.
+        let mut shut = Vec::with_capacity((kc + ku) as usize);
         for (v, &i) in out.iter_mut().zip(ids) {
             let at = (scene.positions[i as usize], scene.normals[i as usize]);
-            *v = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, (kc, ku), &mut free);
+            *v = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, (kc, ku), (&mut free, &mut shut));
         }
         let d = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
         if !progress(d, n) {
@@ -269,7 +275,7 @@ fn bake_vertex(
     offset: f32,
     tmax: f32,
     (kc, ku): (u32, u32),
-    free: &mut Vec<(Vec3, f32)>,
+    (free, shut): (&mut Vec<(Vec3, f32)>, &mut Vec<[f32; 4]>),
 ) -> BakedVertex {
     let (t, b) = basis(n);
     let normal = Vec3A::from(n);
@@ -282,9 +288,13 @@ fn bake_vertex(
     let mut batch = [[0.0f32; 3]; BUNDLE];
     let mut bent = DVec3::ZERO;
     free.clear();
+    shut.clear();
     // Balance-heuristic weight of an unblocked direction at cos θ = z for the bent-normal sum.
     let (wz, w1) = (kc as f32 / std::f32::consts::PI, ku as f32 / std::f32::consts::TAU);
     let weight = |z: f32| 1.0 / (wz * z + w1);
+    // The blocked direction `d` (world) at cos θ = z adds c z Y(d) / π to the transfer: kept with
+    // its weight, and projected four at a time at the end ([`project_blocked`]).
+    let mut block = |d: Vec3A, z: f32| shut.push([d.x, d.y, d.z, weight(z) * z / std::f32::consts::PI]);
     let mut estimate = |k: u32, salt: u64, density: Density, bent: &mut DVec3, free: &mut Vec<_>| {
         let mut walk = LatticeWalk::new(k, shift(mix(index.wrapping_mul(2).wrapping_add(salt))));
         let mut count = 0u32;
@@ -298,6 +308,12 @@ fn bake_vertex(
             bundle.fill(origin, [tw, bw, normal], &batch[..m]);
             let blocked = tracer.occluded_bundle(&bundle, tmax, near);
             let all = first_rays(m);
+            let mut shut = all & blocked;
+            while shut != 0 {
+                let i = shut.trailing_zeros() as usize;
+                shut &= shut - 1;
+                block(bundle.direction(i), batch[i][2]);
+            }
             let mut open = all & !blocked;
             while open != 0 {
                 let i = open.trailing_zeros() as usize;
@@ -307,7 +323,9 @@ fn bake_vertex(
                     let s = tracer.scale();
                     c.blocks(p + n * (offset / s), Vec3::from(d), tmax / s, near / s)
                 };
-                if !cutouts.is_some_and(cut) {
+                if cutouts.is_some_and(cut) {
+                    block(d, batch[i][2]);
+                } else {
                     count += 1;
                     let local = Vec3::from_array(batch[i]);
                     let c = weight(local.z);
@@ -337,7 +355,43 @@ fn bake_vertex(
         cos_alpha: (1.0 - v_u) as f32,
         caps,
         mix: fitted.mix,
+        blocked_sh: project_blocked(shut),
     }
+}
+
+/// `Σ_i c_i Y(d_i)` over the blocked rays `(d_i, c_i)`, four rays a lane group: the sixteen basis
+/// functions of [`ambient_core::sh`] in closed form and f32 on `Vec4`s (the core's recurrence in
+/// f64 is what the test compares with), in a fixed order: deterministic.
+fn project_blocked(shut: &[[f32; 4]]) -> [f32; ambient_core::sh::COEFFICIENTS] {
+    use glam::Vec4;
+    let mut acc = [Vec4::ZERO; ambient_core::sh::COEFFICIENTS];
+    for quad in shut.chunks(4) {
+        let lane = |k: usize| Vec4::from_array(std::array::from_fn(|j| quad.get(j).map_or(0.0, |r| r[k])));
+        let (x, y, z, c) = (lane(0), lane(1), lane(2), lane(3));
+        let (zz, xx, yy) = (z * z, x * x, y * y);
+        let values = [
+            Vec4::splat(0.282_094_8),
+            0.488_602_5 * y,
+            0.488_602_5 * z,
+            0.488_602_5 * x,
+            1.092_548_4 * x * y,
+            1.092_548_4 * y * z,
+            0.315_391_57 * (3.0 * zz - 1.0),
+            1.092_548_4 * x * z,
+            0.546_274_2 * (xx - yy),
+            0.590_043_6 * y * (3.0 * xx - yy),
+            2.890_611_4 * x * y * z,
+            0.457_045_8 * y * (5.0 * zz - 1.0),
+            0.373_176_33 * z * (5.0 * zz - 3.0),
+            0.457_045_8 * x * (5.0 * zz - 1.0),
+            1.445_305_7 * z * (xx - yy),
+            0.590_043_6 * x * (xx - 3.0 * yy),
+        ];
+        for (a, v) in acc.iter_mut().zip(values) {
+            *a += v * c;
+        }
+    }
+    acc.map(|a| (a.x + a.y) + (a.z + a.w))
 }
 
 /// Counts of `values` in `bins` equal bins over `[0, 1]` (1 falls in the last bin).
@@ -376,6 +430,29 @@ mod tests {
         // Random pairs in a cube of side 5 are 2.6 apart on average; 10 000 points along a Morton
         // curve, about 5 / 10 000^(1/3) ≈ 0.23 (a few times that where the curve jumps).
         assert!(along < given / 4.0, "mean step {along} along the curve against {given}");
+    }
+
+    /// Against the core's recurrence in f64: 37 rays (a partial last quad), weights in [0, 1).
+    #[test]
+    fn the_lane_projection_is_the_scalar_sum() {
+        let mut rng = fastrand::Rng::with_seed(9);
+        let rays: Vec<[f32; 4]> = (0..37)
+            .map(|_| {
+                let d = Vec3::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+                [d.x, d.y, d.z, rng.f32()]
+            })
+            .collect();
+        let lanes = project_blocked(&rays);
+        let mut scalar = [0.0f64; ambient_core::sh::COEFFICIENTS];
+        for r in &rays {
+            let y = ambient_core::sh::basis(DVec3::new(f64::from(r[0]), f64::from(r[1]), f64::from(r[2])));
+            for (s, v) in scalar.iter_mut().zip(y) {
+                *s += f64::from(r[3]) * v;
+            }
+        }
+        for (a, b) in lanes.iter().zip(scalar) {
+            assert!((f64::from(*a) - b).abs() < 1e-5, "{a} against {b}");
+        }
     }
 
     #[test]

@@ -9,7 +9,7 @@
 //! | 16 | key: XXH3-128 of the scene geometry and the resolved bake settings ([`key`]) |
 //! | 4 | rays per vertex |
 //! | 8 | vertex count `n` |
-//! | 60 n | `n` × [`BakedVertex`] (`v_u, v_c, bx, by, bz, cos α`, then per cap `ax, ay, az, cos α_k`, then `s`, as f32) |
+//! | 124 n | `n` × [`BakedVertex`] (`v_u, v_c, bx, by, bz, cos α`, then per cap `ax, ay, az, cos α_k`, then `s`, then the sixteen `B_lm`, as f32) |
 //! | 8 | XXH3-64 of everything before |
 //!
 //! A file that is short, long, fails its checksum, or whose key or vertex count do not match the scene
@@ -23,7 +23,7 @@ use crate::bake::{BakedVertex, ValidSettings};
 use ambient_scene::scene::Scene;
 
 /// Bumped whenever the file layout or the bake's algorithm changes what a key maps to.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 const MAGIC: &[u8; 8] = b"AMBBAKE\0";
 const HEADER: usize = 8 + 4 + 16 + 4 + 8;
 const RECORD: usize = std::mem::size_of::<BakedVertex>();
@@ -150,6 +150,7 @@ pub fn decode(path: &Path, bytes: &[u8], key: u128, vertices: usize) -> Result<V
                 cos_alpha: f(o + 20),
                 caps: [0, 1].map(|k| std::array::from_fn(|j| f(o + 24 + 16 * k + 4 * j))),
                 mix: f(o + 56),
+                blocked_sh: std::array::from_fn(|k| f(o + 60 + 4 * k)),
             }
         })
         .collect();
@@ -158,6 +159,8 @@ pub fn decode(path: &Path, bytes: &[u8], key: u128, vertices: usize) -> Result<V
         !vals.iter().all(|x| (0.0..=1.0).contains(x))
             || !(0.0..=2.0).contains(&v.mix)
             || !v.bent.iter().chain(&v.caps[0][..3]).chain(&v.caps[1][..3]).all(|x| x.is_finite())
+            // The estimate (1/π) Σ c_i z_i |Y_lm(ω_i)| is at most (K / K_c) max |Y_lm| < 2.
+            || !v.blocked_sh.iter().all(|x| x.abs() <= 2.0)
     }) {
         return Err(corrupt(format!("vertex {i} holds values out of range")));
     }
@@ -300,6 +303,7 @@ mod tests {
                     cos_alpha: 1.0 - x,
                     caps: [[0.0, 1.0, 0.0, 1.0 - x], [0.0, 0.0, 1.0, x]],
                     mix: 2.0 * x,
+                    blocked_sh: std::array::from_fn(|k| x * 0.1 * k as f32 - 0.3),
                 }
             })
             .collect()

@@ -21,6 +21,18 @@
 //! rays pass through cut-away texels too ([`crate::alpha`]); every other surface blocks them from
 //! either side.
 //!
+//! Under an environment map ([`EnvReference`], docs/design.md §7) the uniform `i_a` becomes the
+//! map's radiance `L(ω)`, looked up bilinearly in the turned map:
+//!
+//! * Lambert's `k_d ∫_Π L(ω) (N·ω) dω` takes two directions per sample, one cosine-distributed and
+//!   one drawn from the map in proportion to its luminance ([`ambient_core::environment::Sampler`]),
+//!   combined by the balance heuristic: each unblocked direction above the surface adds
+//!   `L(ω)(N·ω) / (p_cos(ω) + p_env(ω))`;
+//! * Phong's specular `k_s ∫_Π L(ω) max(R_a·V, 0)^n dω` keeps the lobe's sampling, the estimator
+//!   `(2π/(n+1)) L(ω) · 1{L ∈ H(N), unblocked}`;
+//! * the traditional term's `i_a` is the map's mean radiance (what a constant ambient term of the
+//!   map is), `k_a · 2π L̄ · V_u`.
+//!
 //! A pixel's value is the mean over its samples (a missed primary ray contributes 0, like the GPU's
 //! clear colour) and its coverage the fraction of samples that hit. Samples come from a
 //! PCG-family generator seeded by the pixel index and the seed: deterministic, independent of the
@@ -29,6 +41,7 @@
 use std::f64::consts::PI;
 
 use ambient_core::camera::Camera;
+use ambient_core::environment::{Environment, Sampler, rotate_y};
 use ambient_core::models::{Material, Model};
 use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
@@ -39,8 +52,47 @@ use crate::sampling::{basis, cosine_dir, lobe_dir, uniform_dir};
 use crate::trace::Tracer;
 use ambient_scene::scene::{Scene, barycentric};
 
+/// An environment map as the reference reads it: the map, its importance sampler, its rotation
+/// about +Y (radians) and intensity.
+#[derive(Clone, Debug)]
+pub struct EnvReference {
+    env: Environment,
+    sampler: Option<Sampler>,
+    rotation: f64,
+    intensity: f64,
+    mean: DVec3,
+}
+
+impl EnvReference {
+    /// The map turned by `rotation_deg` about +Y and scaled by `intensity`.
+    pub fn new(env: Environment, rotation_deg: f64, intensity: f64) -> EnvReference {
+        let sampler = Sampler::new(&env);
+        let m = env.mean();
+        let mean = DVec3::new(f64::from(m[0]), f64::from(m[1]), f64::from(m[2])) * intensity;
+        EnvReference { env, sampler, rotation: rotation_deg.to_radians(), intensity, mean }
+    }
+
+    /// The radiance arriving from world direction `d`.
+    fn radiance(&self, d: DVec3) -> DVec3 {
+        self.env.radiance(d, self.rotation) * self.intensity
+    }
+
+    /// A world direction drawn from the turned map (`None`: a black map) and its density.
+    fn sample(&self, u: (f64, f64)) -> Option<(DVec3, f64)> {
+        self.sampler.as_ref().map(|s| {
+            let (d, p) = s.sample(u);
+            (rotate_y(d, self.rotation), p)
+        })
+    }
+
+    /// The density of drawing world direction `d` by [`EnvReference::sample`].
+    fn pdf(&self, d: DVec3) -> f64 {
+        self.sampler.as_ref().map_or(0.0, |s| s.pdf(rotate_y(d, -self.rotation)))
+    }
+}
+
 /// Settings of a reference render.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct ReferenceSettings {
     /// Samples per pixel (each: one primary ray, one or two secondary rays).
     pub spp: u32,
@@ -48,16 +100,18 @@ pub struct ReferenceSettings {
     pub use_color: bool,
     /// Seed of the sample sequence.
     pub seed: u64,
+    /// The environment map in place of the uniform `i_a` (`None`: the uniform sky).
+    pub env: Option<std::sync::Arc<EnvReference>>,
 }
 
 impl Default for ReferenceSettings {
     fn default() -> Self {
-        ReferenceSettings { spp: 256, use_color: false, seed: 0 }
+        ReferenceSettings { spp: 256, use_color: false, seed: 0, env: None }
     }
 }
 
 /// A reference image: per pixel the mean radiance (RGB), the coverage and the standard error of
-/// the mean of the radiance's luminance-free grey value (the estimator's spread / √spp).
+/// the mean (the estimator's spread / √spp, over the channels).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceImage {
     /// Width in pixels.
@@ -66,8 +120,8 @@ pub struct ReferenceImage {
     pub height: u32,
     /// Row-major, row 0 at the top: `[r, g, b, coverage]`.
     pub pixels: Vec<[f32; 4]>,
-    /// Standard error of each pixel's mean (of the red channel, which equals the grey value when
-    /// vertex colours are off).
+    /// Standard error of each pixel's mean: the root of the three channels' mean variance of the
+    /// mean (one channel's where the image is grey).
     pub std_error: Vec<f32>,
     /// Rays cast (primary and secondary).
     pub rays: u64,
@@ -187,7 +241,7 @@ impl Context<'_> {
         for j in 0..self.width {
             let index = u64::from(i) * u64::from(self.width) + u64::from(j);
             let mut rng = fastrand::Rng::with_seed(splitmix(index ^ splitmix(self.settings.seed)));
-            let (mut sum, mut sum_sq, mut coverage) = (DVec3::ZERO, 0.0f64, 0.0f64);
+            let (mut sum, mut sum_sq, mut coverage) = (DVec3::ZERO, DVec3::ZERO, 0.0f64);
             for _ in 0..self.settings.spp {
                 let (x, y) = (f64::from(j) + rng.f64(), f64::from(i) + rng.f64());
                 let (origin, dir) = self.camera.ray(x, y, self.width, self.height);
@@ -202,11 +256,17 @@ impl Context<'_> {
                 }
                 coverage += covered;
                 sum += value;
-                sum_sq += value.x * value.x;
+                sum_sq += value * value;
             }
             let k = f64::from(self.settings.spp);
             let mean = sum / k;
-            let var = if k > 1.0 { ((sum_sq - k * mean.x * mean.x) / (k - 1.0)).max(0.0) } else { 0.0 };
+            // The channels' mean variance: what an RMSE over the three channels sees of the noise
+            // (coloured where the light or the albedo is; the same as one channel's where grey).
+            let var = if k > 1.0 {
+                ((sum_sq - mean * mean * k) / (k - 1.0)).max(DVec3::ZERO).element_sum() / 3.0
+            } else {
+                0.0
+            };
             pixels.push([mean.x as f32, mean.y as f32, mean.z as f32, (coverage / k) as f32]);
             errors.push((var / k).sqrt() as f32);
         }
@@ -264,6 +324,9 @@ impl Context<'_> {
         let to_world = |d: DVec3| t.as_dvec3() * d.x + b.as_dvec3() * d.y + normal * d.z;
         let unblocked = |d: DVec3| self.unblocked(p.position, normal, d);
         let u2 = |rng: &mut fastrand::Rng| (rng.f64(), rng.f64());
+        if let Some(env) = &self.settings.env {
+            return self.shade_env(env, p, primary, rng);
+        }
         match self.model {
             Model::Traditional | Model::VU => {
                 let v = f64::from(u8::from(unblocked(to_world(uniform_dir(u2(rng))))));
@@ -286,6 +349,59 @@ impl Context<'_> {
                 let l = lobe_dir(mirror, n, u2(rng));
                 let specular = if l.dot(normal) > 0.0 && unblocked(l) { k_s * i_a * 2.0 * PI / (n + 1.0) } else { 0.0 };
                 (p.albedo * diffuse + DVec3::splat(specular), 2)
+            }
+        }
+    }
+
+    /// [`Context::shade`] under an environment map (the module's documentation).
+    fn shade_env(&self, env: &EnvReference, p: &SurfacePoint, primary: DVec3, rng: &mut fastrand::Rng) -> (DVec3, u64) {
+        let m = self.material;
+        let (k_a, k_d, k_s, n) = (f64::from(m.k_a), f64::from(m.k_d), f64::from(m.k_s), f64::from(m.n));
+        let normal = p.normal;
+        let (t, b) = basis(normal.as_vec3());
+        let to_world = |d: DVec3| t.as_dvec3() * d.x + b.as_dvec3() * d.y + normal * d.z;
+        let unblocked = |d: DVec3| self.unblocked(p.position, normal, d);
+        let u2 = |rng: &mut fastrand::Rng| (rng.f64(), rng.f64());
+        match self.model {
+            Model::VU | Model::VC | Model::Traditional => {
+                let d = if self.model == Model::VC { cosine_dir(u2(rng)) } else { uniform_dir(u2(rng)) };
+                let v = f64::from(u8::from(unblocked(to_world(d))));
+                let value = match self.model {
+                    Model::Traditional => p.albedo * env.mean * (k_a * 2.0 * PI * v),
+                    _ => DVec3::splat(v),
+                };
+                (value, 1)
+            }
+            _ => {
+                // Two directions, one of each density, by the balance heuristic.
+                let mut e = DVec3::ZERO;
+                let mut rays = 0;
+                let from_cosine = to_world(cosine_dir(u2(rng)));
+                let from_map = env.sample(u2(rng)).map(|(d, _)| d);
+                for d in std::iter::once(from_cosine).chain(from_map) {
+                    let c = d.dot(normal);
+                    if c <= 0.0 {
+                        continue;
+                    }
+                    rays += 1;
+                    if unblocked(d) {
+                        e += env.radiance(d) * (c / (c / PI + env.pdf(d)));
+                    }
+                }
+                let mut value = p.albedo * e * k_d;
+                if self.model == Model::Phong {
+                    let mut view = -primary;
+                    if view.dot(normal) < 0.0 {
+                        view = (view - normal * view.dot(normal)).try_normalize().unwrap_or(view);
+                    }
+                    let mirror = (normal * (2.0 * normal.dot(view)) - view).normalize();
+                    let l = lobe_dir(mirror, n, u2(rng));
+                    rays += 1;
+                    if l.dot(normal) > 0.0 && unblocked(l) {
+                        value += env.radiance(l) * (k_s * 2.0 * PI / (n + 1.0));
+                    }
+                }
+                (value, rays)
             }
         }
     }

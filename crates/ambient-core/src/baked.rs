@@ -3,8 +3,8 @@
 //! field by field — so a change of the layout is a compile error on both sides, not a silent
 //! reinterpretation of positional floats.
 
-/// The baked data of one vertex (docs/design.md §1, §5). `#[repr(C)]` and plain `f32`s: fifteen
-/// floats, the cache file's record.
+/// The baked data of one vertex (docs/design.md §1, §5, §7). `#[repr(C)]` and plain `f32`s:
+/// thirty-one floats, the cache file's record.
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct BakedVertex {
@@ -22,17 +22,22 @@ pub struct BakedVertex {
     /// The two-cap model's mix `s ∈ [0, 2]`, which sets the caps' weights
     /// ([`crate::caps::weights`]).
     pub mix: f32,
+    /// The blocked light's transfer in the sixteen SH functions of [`crate::sh`] (world axes):
+    /// `B_lm = (1/π) ∫_{H(N)∖Π} (N·ω) Y_lm(ω) dω`, zero where nothing is blocked. Under an
+    /// environment with coefficients `L_lm` the blocked irradiance is `π Σ B_lm L_lm`; the PRT
+    /// transfer of the unblocked light is `A_l Y_lm(N)/π − B_lm`.
+    pub blocked_sh: [f32; crate::sh::COEFFICIENTS],
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// Fifteen tightly packed floats in the order the cache file documents.
+    /// Thirty-one tightly packed floats in the order the cache file documents.
     #[test]
-    fn layout_is_fifteen_floats_in_order() {
+    fn layout_is_thirty_one_floats_in_order() {
         use std::mem::offset_of;
-        assert_eq!(std::mem::size_of::<BakedVertex>(), 60);
+        assert_eq!(std::mem::size_of::<BakedVertex>(), 124);
         assert_eq!(
             [
                 offset_of!(BakedVertex, v_u),
@@ -40,9 +45,10 @@ mod tests {
                 offset_of!(BakedVertex, bent),
                 offset_of!(BakedVertex, cos_alpha),
                 offset_of!(BakedVertex, caps),
-                offset_of!(BakedVertex, mix)
+                offset_of!(BakedVertex, mix),
+                offset_of!(BakedVertex, blocked_sh)
             ],
-            [0, 4, 8, 20, 24, 56]
+            [0, 4, 8, 20, 24, 56, 60]
         );
     }
 }

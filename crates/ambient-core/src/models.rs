@@ -58,6 +58,10 @@ pub enum Model {
     /// two unblocked caps — chosen and weighted at bake time ([`crate::caps`]). The recommended
     /// specular model.
     PhongCaps = 6,
+    /// The industry's baseline (docs/design.md §7): the unoccluded irradiance at `N` times `V_c`
+    /// ("ambient occlusion" multiplying an irradiance map, as engines do). Under the uniform sky it
+    /// is [`Model::Lambert`]; under an environment it ignores where the blocked light came from.
+    LambertAo = 7,
     /// Debug: `V_u` as grey.
     VU = 16,
     /// Debug: `V_c` as grey.
@@ -79,10 +83,11 @@ pub enum Model {
 
 impl Model {
     /// Every model and debug view, in the order the CLI and the viewer list them.
-    pub const ALL: [Model; 15] = [
+    pub const ALL: [Model; 16] = [
         Model::Traditional,
         Model::Lambert,
         Model::LambertCone,
+        Model::LambertAo,
         Model::Phong,
         Model::PhongLagarde,
         Model::PhongCone,
@@ -98,10 +103,11 @@ impl Model {
     ];
 
     /// The reflection models (not the debug views): the paper's three and the cone models.
-    pub const REFLECTION: [Model; 7] = [
+    pub const REFLECTION: [Model; 8] = [
         Model::Traditional,
         Model::Lambert,
         Model::LambertCone,
+        Model::LambertAo,
         Model::Phong,
         Model::PhongLagarde,
         Model::PhongCone,
@@ -115,7 +121,7 @@ impl Model {
     /// the cone and heuristic variants approximate the same integral as the paper's model.
     pub fn ground_truth(self) -> Model {
         match self {
-            Model::LambertCone => Model::Lambert,
+            Model::LambertCone | Model::LambertAo => Model::Lambert,
             Model::PhongCone | Model::PhongLagarde | Model::PhongCaps => Model::Phong,
             m => m,
         }
@@ -140,6 +146,7 @@ impl Model {
             Model::Phong => "phong",
             Model::PhongCone => "phong-cone",
             Model::LambertCone => "lambert-cone",
+            Model::LambertAo => "lambert-ao",
             Model::PhongLagarde => "phong-lagarde",
             Model::PhongCaps => "phong-caps",
             Model::VU => "v-u",
@@ -161,6 +168,7 @@ impl Model {
             Model::Phong => "Generalised Phong",
             Model::PhongCone => "Phong, specular over the cone",
             Model::LambertCone => "Lambert from the cone",
+            Model::LambertAo => "Irradiance × V_c (the industry's AO)",
             Model::PhongLagarde => "Phong × Lagarde occlusion",
             Model::PhongCaps => "Phong, specular over two caps",
             Model::VU => "V_u (unoccluded fraction)",
@@ -175,10 +183,11 @@ impl Model {
     }
 
     /// Every [`Model::name`], in the order of [`Model::ALL`] (a test keeps them in step).
-    pub const NAMES: [&'static str; 15] = [
+    pub const NAMES: [&'static str; 16] = [
         "traditional",
         "lambert",
         "lambert-cone",
+        "lambert-ao",
         "phong",
         "phong-lagarde",
         "phong-cone",

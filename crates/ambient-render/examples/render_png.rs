@@ -38,6 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         exposure: 1.0,
         use_color: false,
         lod: None,
+        environment: None,
     };
     let image = ambient_render::readback::render_image(&ctx.device, &ctx.queue, &r, &mesh, &frame, size, None)?;
     let rgb: Vec<u8> =

@@ -18,6 +18,8 @@
 
 pub mod allocator;
 pub mod default_lut;
+pub mod environment;
+pub mod globals;
 pub mod gpu;
 pub mod lut_texture;
 pub mod mesh;

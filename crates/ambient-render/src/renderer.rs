@@ -6,15 +6,17 @@
 //! by the hardware; what the window and the `.png` show) and the linear target [`LINEAR_FORMAT`]
 //! (radiance as is, before exposure: what the `.exr` holds and what `compare` measures).
 
-use std::mem::offset_of;
-
 use ambient_core::camera::Camera;
 pub use ambient_core::lod::LodView;
 use ambient_core::models::{Material, Model};
 
 pub use crate::mesh::{GpuMesh, GpuVertex, MeshError, interleave};
 
+pub use crate::environment::EnvLight;
+pub use crate::globals::Globals;
+
 use crate::default_lut::Luts;
+use crate::environment::{EnvUniforms, GpuEnvironment};
 use crate::lut_texture::{ConeSlice, EtaLutTexture, LutUploadError};
 use crate::surfaces::{Faces, GpuSurfaces};
 
@@ -24,56 +26,6 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 /// The offscreen display format (what a `.png` is read back from).
 pub const DISPLAY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
-
-/// The uniform block mirrored by `Globals` in `shaders/ambient.wgsl`. The model, the colour
-/// switch and the output kind are not here: they specialise the pipeline ([`Shading`]).
-#[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct Globals {
-    /// World → clip.
-    pub view_proj: [[f32; 4]; 4],
-    /// Eye position.
-    pub eye: [f32; 3],
-    /// Display scale of the radiance (display targets only).
-    pub exposure: f32,
-    /// Ambient radiance.
-    pub i_a: f32,
-    /// Ambient coefficient.
-    pub k_a: f32,
-    /// Diffuse coefficient.
-    pub k_d: f32,
-    /// Specular coefficient.
-    pub k_s: f32,
-    /// Phong exponent.
-    pub n: f32,
-    /// The η LUT's v texture coordinate of `n` (computed by [`Renderer::globals`]).
-    pub eta_v: f32,
-    /// Padding.
-    pub _pad2: [u32; 2],
-    /// Colour of the flat pipeline.
-    pub flat_color: [f32; 4],
-    /// `(n+1)·η` of the current `n` against `N·V`, for `phong-caps`
-    /// ([`ambient_core::caps::HorizonFit::packed`]).
-    pub horizon: [[f32; 4]; ambient_core::caps::HORIZON_VEC4S],
-}
-
-impl Globals {
-    /// Field names and byte offsets, compared with the WGSL struct in a test.
-    pub const FIELD_OFFSETS: [(&'static str, usize); 12] = [
-        ("view_proj", offset_of!(Self, view_proj)),
-        ("eye", offset_of!(Self, eye)),
-        ("exposure", offset_of!(Self, exposure)),
-        ("i_a", offset_of!(Self, i_a)),
-        ("k_a", offset_of!(Self, k_a)),
-        ("k_d", offset_of!(Self, k_d)),
-        ("k_s", offset_of!(Self, k_s)),
-        ("n", offset_of!(Self, n)),
-        ("eta_v", offset_of!(Self, eta_v)),
-        ("_pad2", offset_of!(Self, _pad2)),
-        ("flat_color", offset_of!(Self, flat_color)),
-        ("horizon", offset_of!(Self, horizon)),
-    ];
-}
 
 /// The depth test every scene pass uses: [`DEPTH_FORMAT`], nearer wins, depth written.
 pub fn depth_state() -> wgpu::DepthStencilState {
@@ -103,6 +55,9 @@ pub struct Frame {
     pub use_color: bool,
     /// Levels of detail: the projected error allowed in pixels (`None`: every triangle, unculled).
     pub lod: Option<f32>,
+    /// The environment map's rotation and intensity (`None`: the uniform sky `i_a`). The map is
+    /// the renderer's ([`Renderer::set_environment`]).
+    pub environment: Option<EnvLight>,
 }
 
 impl Frame {
@@ -117,7 +72,7 @@ impl Frame {
 
     /// The pipeline this frame is drawn with.
     pub fn shading(&self) -> Shading {
-        Shading::Model { model: self.model, use_color: self.use_color }
+        Shading::Model { model: self.model, use_color: self.use_color, env: self.environment.is_some() }
     }
 }
 
@@ -131,6 +86,8 @@ pub enum Shading {
         model: Model,
         /// Multiply by the vertex colour.
         use_color: bool,
+        /// Lit by the renderer's environment map (`ENV`).
+        env: bool,
     },
     /// `fs_flat`: one flat colour (the benchmark's baseline).
     Flat,
@@ -153,7 +110,10 @@ pub struct Renderer {
     pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces, bool), wgpu::RenderPipeline>>,
     /// The surface of meshes uploaded without materials.
     plain: GpuSurfaces,
+    group_layout: wgpu::BindGroupLayout,
     bind_group: wgpu::BindGroup,
+    /// The environment map (a black stand-in until [`Renderer::set_environment`]).
+    environment: GpuEnvironment,
     globals: wgpu::Buffer,
     /// The uploaded η LUT.
     pub lut: EtaLutTexture,
@@ -171,12 +131,37 @@ pub struct Renderer {
     horizon: std::sync::Mutex<Option<(u32, [[f32; 4]; ambient_core::caps::HORIZON_VEC4S])>>,
 }
 
-/// Group 0: the globals (binding 0), the η table and its sampler (2, 3), the cone slice (5).
+/// Group 0: the globals (binding 0), the η table and its sampler (2, 3), the cone slice (5), the
+/// environment's irradiance map and its sampler (6, 7).
 fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     use crate::surfaces::{sampler_entry, texture_entry, uniform_entry};
+    let [env_map, env_sampler] = crate::environment::layout_entries();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ambient globals"),
-        entries: &[uniform_entry(0), texture_entry(2), sampler_entry(3), texture_entry(5)],
+        entries: &[uniform_entry(0), texture_entry(2), sampler_entry(3), texture_entry(5), env_map, env_sampler],
+    })
+}
+
+/// Group 0's bind group ([`globals_layout`]).
+fn globals_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    globals: &wgpu::Buffer,
+    (lut, cone_slice): (&EtaLutTexture, &ConeSlice),
+    env: &GpuEnvironment,
+) -> wgpu::BindGroup {
+    use wgpu::BindingResource::{Sampler, TextureView};
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("ambient globals"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() },
+            wgpu::BindGroupEntry { binding: 2, resource: TextureView(&lut.view) },
+            wgpu::BindGroupEntry { binding: 3, resource: Sampler(&lut.sampler) },
+            wgpu::BindGroupEntry { binding: 5, resource: TextureView(&cone_slice.view) },
+            wgpu::BindGroupEntry { binding: 6, resource: TextureView(&env.view) },
+            wgpu::BindGroupEntry { binding: 7, resource: Sampler(&env.sampler) },
+        ],
     })
 }
 
@@ -217,16 +202,8 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("ambient globals"),
-            layout: &layout,
-            entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: globals.as_entire_binding() },
-                wgpu::BindGroupEntry { binding: 2, resource: wgpu::BindingResource::TextureView(&lut.view) },
-                wgpu::BindGroupEntry { binding: 3, resource: wgpu::BindingResource::Sampler(&lut.sampler) },
-                wgpu::BindGroupEntry { binding: 5, resource: wgpu::BindingResource::TextureView(&cone_slice.view) },
-            ],
-        });
+        let environment = GpuEnvironment::new(device, queue, None);
+        let bind_group = globals_group(device, &layout, &globals, (&lut, &cone_slice), &environment);
         let surface_layout = crate::surfaces::layout(device);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ambient"),
@@ -240,7 +217,9 @@ impl Renderer {
             layout: pipeline_layout,
             pipelines: Default::default(),
             plain: GpuSurfaces::plain(device, queue),
+            group_layout: layout,
             bind_group,
+            environment,
             globals,
             lut,
             lut_spec: lut_data.spec,
@@ -252,6 +231,24 @@ impl Renderer {
             eta_from_fit: crate::default_lut::load().is_ok_and(|(embedded, _)| embedded == *lut_data),
             horizon: Default::default(),
         })
+    }
+
+    /// Sets the environment map frames with [`Frame::environment`] are lit by (`None`: none; such
+    /// frames are then lit by a black sky). Its irradiance map is computed here, once.
+    pub fn set_environment(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        env: Option<&ambient_core::environment::Environment>,
+    ) {
+        self.environment = GpuEnvironment::new(device, queue, env);
+        let tables = (&self.lut, &self.cone_slice);
+        self.bind_group = globals_group(device, &self.group_layout, &self.globals, tables, &self.environment);
+    }
+
+    /// Whether an environment map is set.
+    pub fn has_environment(&self) -> bool {
+        self.environment.is_some()
     }
 
     /// The pipeline for `shading` of surfaces drawn as `faces` (with or without vertex colours),
@@ -311,15 +308,16 @@ impl Renderer {
         // A model's pipeline: its constants and the locations its `fs_main` reads both come from
         // one description of the fragment stage (crate::varyings).
         let config = match shading {
-            Shading::Model { model, use_color } => Some(crate::varyings::FragmentConfig {
+            Shading::Model { model, use_color, env } => Some(crate::varyings::FragmentConfig {
                 model,
                 use_color,
                 alpha_mask: faces.mask,
                 alpha_blend: blend,
                 vertex_color: vertex_colors,
                 textured: faces.textured,
-                uv_slot: crate::varyings::uv_slot(model),
+                uv_slot: crate::varyings::uv_slot(model, env),
                 eta_from_fit: self.eta_from_fit,
+                env,
             }),
             Shading::Flat | Shading::Lit => None,
         };
@@ -413,6 +411,7 @@ impl Renderer {
         let aspect = width as f32 / height.max(1) as f32;
         let m = frame.material;
         let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(m.n));
+        let env = frame.environment.map_or(EnvUniforms::NONE, |l| self.environment.uniforms(&l));
         Globals {
             view_proj: frame.camera.view_proj(aspect, frame.clip.0, frame.clip.1).to_cols_array_2d(),
             eye: frame.camera.eye.to_array(),
@@ -426,6 +425,9 @@ impl Renderer {
             _pad2: [0; 2],
             flat_color: [0.5, 0.5, 0.5, 1.0],
             horizon: self.horizon(m.n),
+            env_sh: env.sh,
+            env_mean: env.mean,
+            env_params: env.params,
         }
     }
 

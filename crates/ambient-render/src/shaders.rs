@@ -122,7 +122,8 @@ mod tests {
                         naga::TypeInner::Scalar(_) => 1,
                         _ => 0,
                     };
-                    inputs.push((location, format!("Float32x{width}")));
+                    // wgpu names a one-component float `Float32`.
+                    inputs.push((location, if width == 1 { "Float32".to_owned() } else { format!("Float32x{width}") }));
                 }
             }
         }

@@ -52,6 +52,8 @@ pub enum When {
     Textured,
     /// `UV_SLOT == k`.
     UvSlot(u32),
+    /// `ENV`: lit by an environment map.
+    Env,
 }
 
 /// Where a value travels for the models listed (none: every model) when `when` holds: location
@@ -111,7 +113,10 @@ pub const VARYINGS: &[Varying] = &[
     Varying {
         name: "normal",
         doc: "the vertex normal",
-        read_by: Readers::Models(&[(&[Phong, PhongLagarde, Eta, PhongCaps, NDotV], When::Always)]),
+        read_by: Readers::Models(&[
+            (&[Phong, PhongLagarde, Eta, PhongCaps, NDotV], When::Always),
+            (&[Lambert, LambertAo], When::Env),
+        ]),
         routes: &[route(EVERY, When::Always, 1, "xyz")],
     },
     Varying {
@@ -129,10 +134,13 @@ pub const VARYINGS: &[Varying] = &[
     Varying {
         name: "v_c",
         doc: "V_c",
-        read_by: Readers::Models(&[(&[Lambert, VC, Phong, PhongLagarde, PhongCone, PhongCaps], When::Always)]),
+        read_by: Readers::Models(&[(
+            &[Lambert, LambertAo, VC, Phong, PhongLagarde, PhongCone, PhongCaps],
+            When::Always,
+        )]),
         routes: &[
             route(&[PhongCone], When::Always, 0, "w"),
-            route(&[Lambert, VC, Phong, PhongLagarde, PhongCaps], When::Always, 1, "w"),
+            route(&[Lambert, LambertAo, VC, Phong, PhongLagarde, PhongCaps], When::Always, 1, "w"),
         ],
     },
     Varying {
@@ -152,6 +160,18 @@ pub const VARYINGS: &[Varying] = &[
         doc: "lambert-cone's illuminance of the unblocked cone, per vertex",
         read_by: Readers::Models(&[(&[LambertCone], When::Always)]),
         routes: &[route(&[LambertCone], When::Always, 1, "w")],
+    },
+    Varying {
+        name: "env_blocked",
+        doc: "lambert's blocked irradiance under the environment, π Σ B_lm L_lm, per vertex",
+        read_by: Readers::Models(&[(&[Lambert], When::Env)]),
+        routes: &[route(&[Lambert], When::Env, 3, "xyz")],
+    },
+    Varying {
+        name: "env_cone",
+        doc: "lambert-cone's irradiance under the environment: the irradiance at B times the cone's E, per vertex",
+        read_by: Readers::Models(&[(&[LambertCone], When::Env)]),
+        routes: &[route(&[LambertCone], When::Env, 3, "xyz")],
     },
     Varying {
         name: "lagarde",
@@ -205,12 +225,14 @@ pub const VARYINGS: &[Varying] = &[
     },
 ];
 
-/// Where the texture coordinate travels for `model` (`UV_SLOT`): the xy of a location the model
-/// does not read (1: `l0`, 2: `l1`, 3: `l3`), else its own (0: `l4`).
-pub fn uv_slot(model: Model) -> u32 {
+/// Where the texture coordinate travels for `model` (`UV_SLOT`), lit by an environment or not
+/// (`env`): the xy of a location the model does not read (1: `l0`, 2: `l1`, 3: `l3`), else its
+/// own (0: `l4`).
+pub fn uv_slot(model: Model, env: bool) -> u32 {
     match model {
         Traditional | LambertCone => 1,
-        Lambert => 2,
+        Lambert | LambertAo if env => 1,
+        Lambert | LambertAo => 2,
         Phong | PhongLagarde => 3,
         _ => 0,
     }
@@ -236,19 +258,22 @@ pub struct FragmentConfig {
     pub uv_slot: u32,
     /// `ETA_FROM_FIT`.
     pub eta_from_fit: bool,
+    /// `ENV`.
+    pub env: bool,
 }
 
 impl FragmentConfig {
     /// The pipeline constants of `shaders/ambient.wgsl` this describes, by name: the vertex
     /// stage's ([`FragmentConfig::vertex_constants`]) and the fragment stage's own.
-    pub fn constants(&self) -> [(&'static str, f64); 8] {
+    pub fn constants(&self) -> [(&'static str, f64); 9] {
         let flag = |b: bool| f64::from(u8::from(b));
-        let [model, vertex_color, uv_slot, eta_from_fit] = self.vertex_constants();
+        let [model, vertex_color, uv_slot, eta_from_fit, env] = self.vertex_constants();
         [
             model,
             vertex_color,
             uv_slot,
             eta_from_fit,
+            env,
             ("USE_COLOR", flag(self.use_color)),
             ("ALPHA_MASK", flag(self.alpha_mask)),
             ("ALPHA_BLEND", flag(self.alpha_blend)),
@@ -258,14 +283,15 @@ impl FragmentConfig {
 
     /// The constants the vertex stage reads too: both stages must agree where each model's
     /// varyings travel (`MODEL`, `VERTEX_COLOR`, `UV_SLOT`) and whether the horizon expansion is
-    /// computed (`ETA_FROM_FIT`).
-    pub fn vertex_constants(&self) -> [(&'static str, f64); 4] {
+    /// computed (`ETA_FROM_FIT`), and whether an environment lights the scene (`ENV`).
+    pub fn vertex_constants(&self) -> [(&'static str, f64); 5] {
         let flag = |b: bool| f64::from(u8::from(b));
         [
             ("MODEL", f64::from(self.model.id())),
             ("VERTEX_COLOR", flag(self.vertex_color)),
             ("UV_SLOT", f64::from(self.uv_slot)),
             ("ETA_FROM_FIT", flag(self.eta_from_fit)),
+            ("ENV", flag(self.env)),
         ]
     }
 }
@@ -280,6 +306,7 @@ impl When {
             When::EtaFromFit => c.eta_from_fit,
             When::Textured => c.textured,
             When::UvSlot(k) => c.uv_slot == k,
+            When::Env => c.env,
         }
     }
 
@@ -292,6 +319,7 @@ impl When {
             When::EtaFromFit => "ETA_FROM_FIT".to_owned(),
             When::Textured => "TEXTURED".to_owned(),
             When::UvSlot(k) => format!("UV_SLOT == {k}u"),
+            When::Env => "ENV".to_owned(),
         }
     }
 }
@@ -413,7 +441,7 @@ mod tests {
 
     fn configs() -> impl Iterator<Item = FragmentConfig> {
         Model::ALL.into_iter().flat_map(|model| {
-            (0..64u32).flat_map(move |bits| {
+            (0..128u32).flat_map(move |bits| {
                 (0..4u32).map(move |uv_slot| FragmentConfig {
                     model,
                     use_color: bits & 1 != 0,
@@ -423,6 +451,7 @@ mod tests {
                     textured: bits & 16 != 0,
                     uv_slot,
                     eta_from_fit: bits & 32 != 0,
+                    env: bits & 64 != 0,
                 })
             })
         })
@@ -430,7 +459,7 @@ mod tests {
 
     /// The configurations a renderer builds: the texture coordinate where [`uv_slot`] puts it.
     fn built() -> impl Iterator<Item = FragmentConfig> {
-        configs().filter(|c| c.uv_slot == uv_slot(c.model))
+        configs().filter(|c| c.uv_slot == uv_slot(c.model, c.env))
     }
 
     /// Every generated entry point is valid WGSL with the rest of the module, for every read set
@@ -501,8 +530,9 @@ mod tests {
             alpha_blend: false,
             vertex_color: false,
             textured: false,
-            uv_slot: uv_slot(model),
+            uv_slot: uv_slot(model, false),
             eta_from_fit: true,
+            env: false,
         };
         let bits = |ls: &[u32]| ls.iter().fold(0u8, |b, l| b | 1 << l);
         assert_eq!(fragment_reads(&plain(Traditional)), bits(&[0]), "V_u");
@@ -512,5 +542,9 @@ mod tests {
         assert_eq!(fragment_reads(&plain(PhongCaps)), bits(&[0, 1, 2, 3, 6]), "cap 2 in the colour's location");
         let textured = FragmentConfig { use_color: true, vertex_color: true, textured: true, ..plain(Lambert) };
         assert_eq!(fragment_reads(&textured), bits(&[1, 2]), "the coordinate in l1.xy");
+        let env = |model| FragmentConfig { env: true, uv_slot: uv_slot(model, true), ..plain(model) };
+        assert_eq!(fragment_reads(&env(Lambert)), bits(&[1, 3]), "the normal, the blocked irradiance");
+        assert_eq!(fragment_reads(&env(LambertAo)), bits(&[1]), "the normal, V_c");
+        assert_eq!(fragment_reads(&env(LambertCone)), bits(&[1, 3]), "E of the cone (unused), the cone's irradiance");
     }
 }

@@ -30,6 +30,7 @@ fn quad(beta: f64, alpha: f64) -> (Vec<GpuVertex>, Vec<[u32; 3]>) {
             visibility: [0.9, 0.8, alpha.cos() as f32, 1.0],
             uv: [0.0; 4],
             caps: [[0.0, 1.0, 0.0, 0.0]; 2],
+            ..Default::default()
         })
         .to_vec();
     (vertices, vec![[0, 2, 1], [1, 2, 3]])
@@ -58,6 +59,7 @@ fn lambert_cone_renders_the_closed_form_in_every_regime() {
             exposure: 1.0,
             use_color: false,
             lod: None,
+            environment: None,
         };
         let image = readback::render_image(&ctx.device, &ctx.queue, &r, &mesh, &frame, (64, 48), None).expect("render");
         let covered: Vec<f32> = image.pixels.iter().filter(|p| p[3] > 0.0).map(|p| p[0]).collect();

@@ -28,6 +28,7 @@ fn mesh() -> (Vec<GpuVertex>, Vec<[u32; 3]>) {
                 visibility: [vis, vis * vis, 1.0 - vis, 2.0 * vis],
                 uv: [0.0; 4],
                 caps: [[0.0, 1.0, 0.0, 1.0 - vis], [0.0, 1.0, 0.0, vis]],
+                ..Default::default()
             });
         }
     }
@@ -57,6 +58,7 @@ fn render(device: &wgpu::Device, queue: &wgpu::Queue, model: Model) -> (Vec<[f32
         exposure: 1.0,
         use_color: false,
         lod: None,
+        environment: None,
     };
     let image = readback::render_image(device, queue, &r, &mesh, &frame, size, None).expect("render");
     (image.pixels, mesh.chunk_count())

@@ -41,6 +41,12 @@ fn grid(vertex_colors: bool) -> (Vec<GpuVertex>, Vec<[u32; 3]>) {
                 visibility: [wobble(1.5), wobble(2.2), wobble(3.1) * 0.9, 2.0 * wobble(0.7)],
                 uv: [x * 2.0, z * 2.0, z, x],
                 caps: [[n.x, n.y, n.z, wobble(1.1)], [cap2.x, cap2.y, cap2.z, wobble(2.9)]],
+                sh: [
+                    [0.3 * wobble(0.4), 0.1 * wobble(1.9), -0.1 * wobble(2.3), 0.05],
+                    [0.02, -0.03, 0.04 * wobble(3.3), 0.01],
+                    [-0.02 * wobble(1.2), 0.01, 0.02 * wobble(0.9), -0.01],
+                    [0.01 * wobble(2.1), -0.02, 0.0, 0.015],
+                ],
             });
         }
     }
@@ -93,10 +99,22 @@ fn surfaces(device: &wgpu::Device, queue: &wgpu::Queue) -> GpuSurfaces {
 fn pruned_fragment_stages_draw_what_the_full_one_draws() {
     let Some(ctx) = common::device_or_skip() else { return };
     let luts = ambient_render::default_lut::load_all().expect("luts");
-    let pruned = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).expect("renderer");
-    let full = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT)
+    let mut pruned = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).expect("renderer");
+    let mut full = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT)
         .expect("renderer")
         .reading_every_location();
+    // The diffuse models under an environment read other values (the irradiance map at the
+    // normal, the blocked irradiance, the cone's irradiance): drawn lit by one too.
+    let sky = ambient_core::environment::procedural_sky(32);
+    for r in [&mut pruned, &mut full] {
+        r.set_environment(&ctx.device, &ctx.queue, Some(&sky));
+    }
+    let lit = renderer::EnvLight { rotation_deg: 70.0, intensity: 0.8 };
+    let cases: Vec<(Model, Option<renderer::EnvLight>)> = Model::ALL
+        .into_iter()
+        .map(|m| (m, None))
+        .chain(Model::ALL.into_iter().filter(|m| !m.has_specular()).map(|m| (m, Some(lit))))
+        .collect();
     let material = Material { i_a: 0.25, k_a: 0.5, k_d: 0.6, k_s: 1.0, n: 10.0 };
     let mut compared = 0;
     for vertex_colors in [true, false] {
@@ -107,7 +125,7 @@ fn pruned_fragment_stages_draw_what_the_full_one_draws() {
             GpuMesh::with_surfaces(&ctx.device, &v, &t, &surface_of, surfaces(&ctx.device, &ctx.queue)).expect("mesh");
         mesh.vertex_colors = vertex_colors;
         let cam = Camera::frame(mesh.bounds.0, mesh.bounds.1, camera::default_view_direction(), 40.0, 1.3);
-        for model in Model::ALL {
+        for &(model, environment) in &cases {
             for use_color in [false, true] {
                 let frame = Frame {
                     camera: cam,
@@ -117,6 +135,7 @@ fn pruned_fragment_stages_draw_what_the_full_one_draws() {
                     exposure: 1.5,
                     use_color,
                     lod: None,
+                    environment,
                 };
                 let render = |r: &Renderer| {
                     readback::render_image(&ctx.device, &ctx.queue, r, &mesh, &frame, (96, 64), None).expect("render")
@@ -133,11 +152,11 @@ fn pruned_fragment_stages_draw_what_the_full_one_draws() {
                     .fold(0.0f32, f32::max);
                 assert!(
                     worst == 0.0,
-                    "{model:?}, colour {use_color}, vertex colours {vertex_colors}: worst difference {worst}"
+                    "{model:?}, colour {use_color}, vertex colours {vertex_colors}, {environment:?}: worst difference {worst}"
                 );
                 compared += 1;
             }
         }
     }
-    assert_eq!(compared, 2 * 2 * Model::ALL.len());
+    assert_eq!(compared, 2 * 2 * cases.len());
 }

@@ -343,12 +343,16 @@ fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh
                 })
                 .collect()
         };
+        // The transfer stays in world axes (crate::stored).
+        let sh = |range: std::ops::Range<usize>| -> Vec<f32> {
+            vs.iter().flat_map(|v| v.blocked_sh[range.clone()].to_vec()).collect()
+        };
         // A re-bake replaces: the earlier bake's attributes come off, their accessors are reused.
         let prim = &mut doc["meshes"][m]["primitives"][inst.primitive];
         let mut extras = prim.get("extras").cloned().unwrap_or(Value::Null);
         let earlier = take_earlier(&mut prim["attributes"], &mut extras);
         let old = |name: &str| earlier.accessors.get(name).copied();
-        // The buffer's layout: the scalars, the bent normal, the caps, then the colour.
+        // The buffer's layout: the scalars, the bent normal, the caps, the transfer, then the colour.
         let a_vu = push_attribute(doc, bin, &vu, 1, old(stored::VU));
         let a_vc = push_attribute(doc, bin, &vc, 1, old(stored::VC));
         let a_ca = push_attribute(doc, bin, &ca, 1, old(stored::COS_ALPHA));
@@ -356,6 +360,7 @@ fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh
         let a_bent = push_attribute(doc, bin, &bent, 3, old(stored::BENT));
         let a_c1 = push_attribute(doc, bin, &cap(0), 4, old(stored::CAP1));
         let a_c2 = push_attribute(doc, bin, &cap(1), 4, old(stored::CAP2));
+        let a_sh = [0, 1, 2, 3].map(|k| push_attribute(doc, bin, &sh(4 * k..4 * k + 4), 4, old(stored::TRANSFER[k])));
         let written = [
             (stored::VU, a_vu),
             (stored::VC, a_vc),
@@ -364,6 +369,10 @@ fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh
             (stored::CAPS_MIX, a_mix),
             (stored::CAP1, a_c1),
             (stored::CAP2, a_c2),
+            (stored::SH0, a_sh[0]),
+            (stored::SH1, a_sh[1]),
+            (stored::SH2, a_sh[2]),
+            (stored::SH3, a_sh[3]),
         ];
         let grey = match bake.color {
             ColorMode::VC => Some(&vc),

@@ -18,6 +18,7 @@
 
 pub mod airliner;
 pub mod asset_files;
+pub mod environment_file;
 pub mod gltf_export;
 pub mod gltf_load;
 pub mod gltf_write;

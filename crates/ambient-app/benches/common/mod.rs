@@ -31,6 +31,7 @@ pub fn frame(bounds: (Vec3, Vec3), size: (u32, u32), model: Model) -> Frame {
         exposure: 1.0,
         use_color: false,
         lod: None,
+        environment: None,
     }
 }
 

@@ -33,6 +33,7 @@ impl App {
         self.scripted_events();
         let ui = self.run_ui(gfx);
         self.apply(&ui.actions);
+        self.sync_sky(gfx);
         let Some(frame) = acquire(gfx) else { return Ok(()) };
         let view = frame.texture.create_view(&Default::default());
         let mut encoder = gfx.gpu.device.create_command_encoder(&Default::default());
@@ -136,6 +137,7 @@ impl App {
                     exposure: self.settings.exposure,
                     use_color: mesh.has_albedo && !self.settings.white_albedo,
                     lod: (!self.settings.lod_off).then_some(ambient_core::lod::DEFAULT_THRESHOLD_PX),
+                    environment: self.env_light(),
                 };
                 let globals = gfx.renderer.globals(&f, self.region[2] as u32, self.region[3] as u32);
                 let lod = f.lod_view(&globals, self.region[3] as u32);

@@ -83,6 +83,16 @@ pub struct Args {
     /// Levels of detail at the start (the panel switches them): `auto` or `off` (every triangle).
     #[arg(long, value_name = "MODE", default_value = "auto")]
     pub lod: LodMode,
+    /// Light the scene with this environment map (.hdr or .exr; `built-in`: the sky written in
+    /// code) instead of the uniform sky; the panel switches it.
+    #[arg(long, value_name = "FILE")]
+    pub env: Option<PathBuf>,
+    /// The environment's rotation about +Y in degrees.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub env_rotation: Option<f32>,
+    /// The environment's intensity.
+    #[arg(long, value_name = "X")]
+    pub env_intensity: Option<f32>,
     /// Window size in logical pixels.
     #[arg(long, value_name = "WxH", value_parser = crate::options::parse_size, default_value = "1280x720")]
     pub window: (u32, u32),
@@ -116,6 +126,12 @@ struct App {
     scene_label: String,
     scene_path: Option<PathBuf>,
     path_field: String,
+    /// The panel's environment-map path field.
+    sky_field: String,
+    /// The sky the renderer holds now ([`Settings::sky`] once loaded).
+    sky_shown: String,
+    /// The map of `--env`, read before the window opened, until it is uploaded.
+    preloaded_sky: Option<(String, ambient_core::environment::Environment)>,
     job: Option<Job>,
     error: Option<String>,
     status: String,
@@ -156,7 +172,21 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if !persist || args.lod != LodMode::Auto {
         settings.lod_off = args.lod == LodMode::Off;
     }
+    if !persist || args.env.is_some() {
+        settings.sky = args.env.as_ref().map_or(settings::UNIFORM.into(), |p| p.display().to_string());
+    }
+    if let Some(r) = args.env_rotation.or((!persist).then_some(0.0)) {
+        settings.env_rotation = r;
+    }
+    if let Some(k) = args.env_intensity.or((!persist).then_some(1.0)) {
+        settings.env_intensity = k;
+    }
     let model = args.model.or_else(|| Model::from_name(&settings.model)).unwrap_or(Model::Phong);
+    // The map of --env is read now, so that a bad file ends the command before a window opens.
+    let preloaded_sky = match &args.env {
+        Some(p) => Some((p.display().to_string(), crate::options::read_environment(p)?)),
+        None => None,
+    };
     let egui = egui::Context::default();
     install_fonts(&egui);
     let mut app = App {
@@ -171,6 +201,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         scene_label: "loading…".into(),
         scene_path: None,
         path_field: args.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+        sky_field: args.env.as_ref().map(|p| p.display().to_string()).unwrap_or_default(),
+        sky_shown: settings::UNIFORM.into(),
+        preloaded_sky,
         job: None,
         error: None,
         status: String::new(),
@@ -238,6 +271,39 @@ impl App {
             use_stored: !(rebake || self.args.bake.rebake),
         };
         self.job = Some(start_job(path, request, self.args.bake.load_options(), self.proxy.clone()));
+    }
+
+    /// Uploads the sky the settings ask for when it is not the one shown: an unreadable map is an
+    /// error in the panel, and the sky falls back to the uniform one.
+    pub(super) fn sync_sky(&mut self, gfx: &mut Gfx) {
+        if self.settings.sky == self.sky_shown {
+            return;
+        }
+        let sky = self.settings.sky.clone();
+        let env = match self.preloaded_sky.take() {
+            _ if sky == settings::UNIFORM => Ok(None),
+            Some((name, env)) if name == sky => Ok(Some(env)),
+            _ => crate::options::read_environment(std::path::Path::new(&sky)).map(Some),
+        };
+        match env {
+            Ok(env) => {
+                gfx.renderer.set_environment(&gfx.gpu.device, &gfx.gpu.queue, env.as_ref());
+                self.sky_shown = sky;
+            }
+            Err(e) => {
+                self.error = Some(format!("{e:#}"));
+                self.settings.sky = self.sky_shown.clone();
+            }
+        }
+    }
+
+    /// How the sky lights a frame of the current model: `None` under the uniform sky, and for the
+    /// specular models, which are not lit by a map yet (the panel says so).
+    pub(super) fn env_light(&self) -> Option<renderer::EnvLight> {
+        (self.sky_shown != settings::UNIFORM && !self.model.has_specular()).then_some(renderer::EnvLight {
+            rotation_deg: self.settings.env_rotation,
+            intensity: self.settings.env_intensity,
+        })
     }
 
     /// Picks up a finished job.

@@ -53,6 +53,9 @@ impl App {
         ui.checkbox(&mut s.white_albedo, "white albedo (ignore the materials)");
         ui.checkbox(&mut s.lod_off, "every triangle (levels of detail off)");
         ui.separator();
+        self.sky_panel(ui);
+        let s = &mut self.settings;
+        ui.separator();
         ui.label("Bake");
         // The bake's own range, so that the panel never changes `--rays` on its own: a slider
         // clamps its value to its range.
@@ -106,6 +109,41 @@ impl App {
         }
         ui.label(egui::RichText::new(&self.status).small());
         ui.label(egui::RichText::new("drag: orbit · right/middle drag: pan · wheel: zoom · Esc: quit").small());
+    }
+}
+
+impl App {
+    /// The sky: uniform, the built-in map or a map from a file (or dropped on the window), its
+    /// rotation and intensity.
+    fn sky_panel(&mut self, ui: &mut egui::Ui) {
+        use super::settings::UNIFORM;
+        use crate::options::BUILT_IN_SKY;
+        let s = &mut self.settings;
+        ui.horizontal(|ui| {
+            ui.label("Sky");
+            ui.radio_value(&mut s.sky, UNIFORM.to_owned(), "uniform (i_a)");
+            ui.radio_value(&mut s.sky, BUILT_IN_SKY.to_owned(), "built-in");
+            if s.sky != UNIFORM && s.sky != BUILT_IN_SKY {
+                ui.label(egui::RichText::new("map").small()).on_hover_text(s.sky.as_str());
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut self.sky_field).hint_text(".hdr / .exr").desired_width(200.0));
+            if ui.button("Open sky").clicked() && !self.sky_field.trim().is_empty() {
+                s.sky = self.sky_field.trim().to_owned();
+            }
+        });
+        if s.sky != UNIFORM {
+            ui.add(egui::Slider::new(&mut s.env_rotation, 0.0..=360.0).text("rotation °"));
+            ui.add(egui::Slider::new(&mut s.env_intensity, 0.0..=8.0).text("intensity"));
+            if self.model.has_specular() {
+                ui.label(
+                    egui::RichText::new("specular models: lit by the uniform sky (not yet by a map)")
+                        .small()
+                        .color(egui::Color32::from_rgb(220, 160, 60)),
+                );
+            }
+        }
     }
 }
 

@@ -22,7 +22,16 @@ pub(super) struct Settings {
     pub(super) rays: u32,
     pub(super) max_distance: Option<f32>,
     pub(super) max_edge: Option<f32>,
+    /// The sky: `uniform` (i_a), `built-in` or an environment map's path.
+    pub(super) sky: String,
+    /// The environment's rotation about +Y in degrees.
+    pub(super) env_rotation: f32,
+    /// The environment's intensity.
+    pub(super) env_intensity: f32,
 }
+
+/// [`Settings::sky`] for the uniform sky.
+pub(super) const UNIFORM: &str = "uniform";
 
 impl Default for Settings {
     fn default() -> Self {
@@ -40,6 +49,9 @@ impl Default for Settings {
             rays: BakeSettings::default().rays,
             max_distance: None,
             max_edge: None,
+            sky: UNIFORM.into(),
+            env_rotation: 0.0,
+            env_intensity: 1.0,
         }
     }
 }

@@ -83,8 +83,15 @@ impl ApplicationHandler<Wake> for App {
             WindowEvent::Resized(size) => gfx.resize(size.width, size.height),
             WindowEvent::RedrawRequested => self.redraw(event_loop),
             WindowEvent::DroppedFile(path) => {
-                self.path_field = path.display().to_string();
-                self.start(Some(path), false);
+                let ext = path.extension().map(|e| e.to_ascii_lowercase());
+                if ext.as_ref().is_some_and(|e| e == "hdr" || e == "exr") {
+                    // An environment map: the sky, not a scene.
+                    self.sky_field = path.display().to_string();
+                    self.settings.sky = self.sky_field.clone();
+                } else {
+                    self.path_field = path.display().to_string();
+                    self.start(Some(path), false);
+                }
             }
             WindowEvent::KeyboardInput { event, .. } if !consumed && event.state == ElementState::Pressed => {
                 if let Some(o) = &mut self.orbit {

@@ -30,6 +30,16 @@ impl Loader<'_> {
             self.scene.warn("some but not all _AMBIENT_* attributes are present; the stored bake is ignored".into());
             return Ok(None);
         }
+        // The transfer (world axes, crate::stored): all three or the stored bake is ignored, so
+        // that an environment never lights it as if nothing blocked.
+        let sh_found: Vec<usize> = stored::TRANSFER.iter().filter_map(|n| custom.get(*n).copied()).collect();
+        if sh_found.len() != stored::TRANSFER.len() {
+            self.scene.warn(format!(
+                "the stored bake has no complete {} (written before the environment transfer existed): it is baked afresh",
+                stored::TRANSFER.join("/")
+            ));
+            return Ok(None);
+        }
         let values = |i: usize, dims: usize, what: &str| -> Res<Vec<f32>> {
             let (v, _) = self.read_accessor(i, &[dims]).map_err(|m| malformed!("{what}: {m}"))?;
             if v.len() != count * dims || v.iter().any(|x| !x.is_finite()) {
@@ -51,6 +61,12 @@ impl Loader<'_> {
         let (vu, vc) = (scalar(found[0], names[0], 1.0)?, scalar(found[1], names[1], 1.0)?);
         let ca = scalar(found[3], names[3], 1.0)?;
         let bent = values(found[2], 3, stored::BENT)?;
+        let sh = [0, 1, 2, 3].map(|k| values(sh_found[k], 4, stored::TRANSFER[k]));
+        let [sh0, sh1, sh2, sh3] = sh;
+        let sh = [sh0?, sh1?, sh2?, sh3?];
+        if sh.iter().flatten().any(|x| x.abs() > 2.0) {
+            return Err(malformed!("{}: each coefficient must lie in [-2, 2]", stored::TRANSFER.join("/")));
+        }
         let caps_names = stored::CAPS;
         let caps_found: Vec<usize> = caps_names.iter().filter_map(|n| custom.get(*n).copied()).collect();
         let caps = if caps_found.len() == caps_names.len() {
@@ -92,6 +108,7 @@ impl Loader<'_> {
                         cos_alpha: ca[i],
                         caps,
                         mix,
+                        blocked_sh: std::array::from_fn(|k| sh[k / 4][4 * i + k % 4]),
                     }
                 })
                 .collect(),
