@@ -4,9 +4,13 @@ colour (factor × texture, as Blender's glTF importer wires it; a MASK material'
 become holes), the world a uniform white sky of radiance 1, no bounces (but through holes), so each
 pixel is albedo · V_c. Linear EXR out, box filter of one pixel.
 
-    blender -b -P scripts/cycles_lambert.py -- IN.gltf OUT.exr W H SPP EYE_X,Y,Z TARGET_X,Y,Z FOV_DEG
+    blender -b -P scripts/cycles_lambert.py -- IN.gltf OUT.exr W H SPP EYE_X,Y,Z TARGET_X,Y,Z FOV_DEG [ENV ROTATION_DEG]
 
-EYE and TARGET are in glTF coordinates (Y up); FOV is vertical. Debian's Blender 3.4 needs
+EYE and TARGET are in glTF coordinates (Y up); FOV is vertical. With ENV (an equirectangular .hdr
+or .exr) the world is that map in place of the white sky, turned by ROTATION_DEG about glTF +Y by
+the right-hand rule (+X towards −Z), as `ambient render --env ENV --env-rotation ROTATION_DEG`
+reads it: Blender's Mapping node turns the lookup vector, so the content turns by the opposite
+angle, and the rotation is set to −ROTATION_DEG about Blender's Z (glTF's +Y). Debian's Blender 3.4 needs
 `numpy.bool = bool` before its glTF importer runs.
 """
 import sys
@@ -23,6 +27,8 @@ src, out, w, h, spp = argv[0], argv[1], int(argv[2]), int(argv[3]), int(argv[4])
 eye = [float(v) for v in argv[5].split(",")]
 target = [float(v) for v in argv[6].split(",")]
 fov = float(argv[7])
+env = argv[8] if len(argv) > 8 else None
+rotation = float(argv[9]) if len(argv) > 9 else 0.0
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
 bpy.ops.import_scene.gltf(filepath=src)
@@ -93,6 +99,17 @@ world.use_nodes = True
 bg = world.node_tree.nodes["Background"]
 bg.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
 bg.inputs["Strength"].default_value = 1.0
+if env is not None:
+    tree = world.node_tree
+    coords = tree.nodes.new("ShaderNodeTexCoord")
+    mapping = tree.nodes.new("ShaderNodeMapping")
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, -rotation * 3.141592653589793 / 180.0)
+    texture = tree.nodes.new("ShaderNodeTexEnvironment")
+    texture.image = bpy.data.images.load(env)
+    texture.interpolation = "Linear"
+    tree.links.new(coords.outputs["Generated"], mapping.inputs["Vector"])
+    tree.links.new(mapping.outputs["Vector"], texture.inputs["Vector"])
+    tree.links.new(texture.outputs["Color"], bg.inputs["Color"])
 scene.world = world
 
 cam_data = bpy.data.cameras.new("camera")

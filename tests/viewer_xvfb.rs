@@ -133,7 +133,9 @@ fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
     // draws under the uniform sky.
     let sky = ["--env", "built-in", "--env-rotation", "120"];
     let shot_c = dir.path().join("sky.png");
-    viewer(&[&["--model", "lambert"][..], &sky].concat(), &shot_c);
+    // Every triangle on both sides: the irradiance read at each fragment's normal shows what the
+    // levels of detail move more than the uniform sky's V_c does.
+    viewer(&[&["--model", "lambert", "--lod", "off"][..], &sky].concat(), &shot_c);
     let shot_c = image::open(&shot_c).unwrap().to_rgb8();
     let (outliers, mean) = compare(&shot_c, r, &headless_with("lambert", r, &sky));
     eprintln!("viewer vs headless lambert under the built-in sky: {outliers} beyond 2 levels, mean |Δ| {mean:.3}");

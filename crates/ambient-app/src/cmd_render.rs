@@ -102,7 +102,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
 }
 
 /// The sky figure: `lambert` under the uniform sky, then `lambert` and `lambert-ao` under the map
-/// of `--env` (default: the built-in sky).
+/// of `--env` (default: the built-in sky) scaled to the mean radiance `i_a`.
 pub fn run_figure_sky(args: &FigureArgs) -> anyhow::Result<()> {
     if images::kind(&args.out)? != images::Kind::Png {
         bail!("{}: figure-sky writes a .png", args.out.display());
@@ -110,7 +110,15 @@ pub fn run_figure_sky(args: &FigureArgs) -> anyhow::Result<()> {
     let mut view = args.view.clone();
     view.env.get_or_insert_with(|| PathBuf::from(crate::options::BUILT_IN_SKY));
     view.material()?;
-    let sky = view.load_environment()?.map(|e| e.name.clone()).unwrap_or_default();
+    // The map scaled so that its mean radiance is i_a: the three panels get the same light in all.
+    let (sky, mean) = match view.load_environment()? {
+        Some(e) => (e.name.clone(), e.mean()),
+        None => (String::new(), [1.0; 3]),
+    };
+    let luminance = 0.2126 * mean[0] + 0.7152 * mean[1] + 0.0722 * mean[2];
+    if luminance > 0.0 {
+        view.env_intensity *= view.ia / luminance;
+    }
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
     let gpu = UploadedScene::with_context(ctx, &scene, &bake, view.lod)?;
@@ -120,7 +128,7 @@ pub fn run_figure_sky(args: &FigureArgs) -> anyhow::Result<()> {
     for (model, lit) in [(Model::Lambert, false), (Model::Lambert, true), (Model::LambertAo, true)] {
         let mut frame = view.frame(model, &gpu.mesh, (w, h))?;
         let label = if lit {
-            format!("{}, {sky}", model.title())
+            format!("{}, {sky} (mean i_a)", model.title())
         } else {
             frame.environment = None;
             format!("{}, uniform sky i_a = {}", model.title(), view.ia)

@@ -74,6 +74,10 @@ pub struct Args {
     /// time while a bake runs.
     #[arg(long, value_name = "K", requires = "frames")]
     pub rebake_at: Option<u32>,
+    /// With --frames: turn the sky by DEG every frame (to measure the frame time while the
+    /// environment rotates).
+    #[arg(long, value_name = "DEG", requires = "frames", allow_hyphen_values = true)]
+    pub spin_env: Option<f32>,
     /// Render with the η table generated into DIR (`ambient lut --out DIR`).
     #[arg(long, value_name = "DIR")]
     pub lut: Option<PathBuf>,

@@ -22,8 +22,11 @@ impl App {
         self.last_frame = Some(now);
     }
 
-    /// `--rebake-at K` and `--switch-model-at K:M`, at frame K.
+    /// `--rebake-at K` and `--switch-model-at K:M`, at frame K; `--spin-env` every frame.
     pub(super) fn scripted_events(&mut self) {
+        if let Some(step) = self.args.spin_env.filter(|s| s.is_finite()) {
+            self.settings.env_rotation = (self.settings.env_rotation + step).rem_euclid(360.0);
+        }
         if self.args.rebake_at == Some(self.frames_ready) && self.job.is_none() && self.mesh.is_some() {
             self.args.bake.no_cache = true;
             self.start(self.scene_path.clone(), true);
