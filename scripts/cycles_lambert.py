@@ -72,6 +72,24 @@ for mat in bpy.data.materials:
     # Single-sided or not, Cycles shades both sides; the renderer culls back faces, which a
     # closed asset never shows.
 
+# A primitive without a material has glTF's default one (base colour 1): white, not Blender's grey.
+white = None
+for obj in bpy.data.objects:
+    if obj.type == "MESH" and not any(slot.material for slot in obj.material_slots):
+        if white is None:
+            white = bpy.data.materials.new("gltf default")
+            white.use_nodes = True
+            nodes = white.node_tree.nodes
+            for n in list(nodes):
+                if n.type != "OUTPUT_MATERIAL":
+                    nodes.remove(n)
+            diffuse = nodes.new("ShaderNodeBsdfDiffuse")
+            diffuse.inputs["Color"].default_value = (1.0, 1.0, 1.0, 1.0)
+            output = next(n for n in nodes if n.type == "OUTPUT_MATERIAL")
+            white.node_tree.links.new(diffuse.outputs["BSDF"], output.inputs["Surface"])
+        obj.data.materials.clear()
+        obj.data.materials.append(white)
+
 scene = bpy.context.scene
 scene.render.engine = "CYCLES"
 scene.cycles.device = "CPU"

@@ -78,8 +78,8 @@ struct Globals {
     // (n+1)η of the current n against N·V (ambient_core::caps::HorizonFit): the coefficients of
     // t⁰ … t¹¹ four to a vec4, then 1/X in horizon[3].x.
     horizon: array<vec4<f32>, 4>,
-    // The environment turned by its rotation, times its intensity: SH coefficients L_lm (rgb),
-    // the mean radiance (rgb), then (rotation / 2π, intensity, 0, 0).
+    // The environment turned by its rotation D, times its intensity: SH coefficients L_lm (rgb),
+    // the mean radiance (rgb), then (cos D, sin D, intensity, 0).
     env_sh: array<vec4<f32>, 16>,
     env_mean: vec4<f32>,
     env_params: vec4<f32>,
@@ -90,8 +90,8 @@ struct Globals {
 @group(0) @binding(3) var lut_sampler: sampler;
 // The cone LUT at this frame's exponent (the renderer's ConeSlice).
 @group(0) @binding(5) var cone_slice: texture_2d<f32>;
-// The environment's irradiance map, unrotated (equirectangular; u repeats, v clamps).
-@group(0) @binding(6) var env_map: texture_2d<f32>;
+// The environment's irradiance map, unrotated, as a cube map.
+@group(0) @binding(6) var env_map: texture_cube<f32>;
 @group(0) @binding(7) var env_sampler: sampler;
 
 // One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour factor, the
@@ -127,12 +127,13 @@ struct VertexIn {
     @location(11) sh3: vec4<f32>,
 };
 
-// The environment's irradiance at the unit normal `n`: the irradiance map read at n's direction
-// in the turned map (u + rotation / 2π), times the intensity.
+// The environment's irradiance at the unit normal `n`: the unrotated irradiance map read at n
+// turned back by the rotation D (−D about +Y), times the intensity.
 fn env_irradiance(n: vec3<f32>) -> vec3<f32> {
-    let u = 0.5 + atan2(n.z, n.x) / (2.0 * PI) + globals.env_params.x;
-    let v = acos(clamp(n.y, -1.0, 1.0)) / PI;
-    return textureSampleLevel(env_map, env_sampler, vec2<f32>(u, v), 0.0).rgb * globals.env_params.y;
+    let c = globals.env_params.x;
+    let s = globals.env_params.y;
+    let back = vec3<f32>(c * n.x - s * n.z, n.y, s * n.x + c * n.z);
+    return textureSampleLevel(env_map, env_sampler, back, 0.0).rgb * globals.env_params.z;
 }
 
 // The irradiance the vertex's blocked directions would have received: π Σ B_lm L_lm.

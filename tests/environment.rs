@@ -51,9 +51,9 @@ fn write_environment(path: &Path, h: u32, f: impl Fn(DVec3) -> [f32; 3]) -> Vec<
 /// and `N` the analytic normal where the pixel's ray meets the sphere.
 ///
 /// Tolerance: ≥ 40 dB (peak: the brightest exact pixel) over the pixels the sphere covers in full,
-/// the bound the renderer's irradiance map is designed for (its 64 rows interpolated, within
-/// 3·10⁻⁴ of the peak away from the patch's terminator; half floats, 5·10⁻⁴; the mesh's
-/// interpolated normals against the analytic ones). And the patch lights the side it faces: with
+/// the bound the renderer's irradiance map is designed for (its cube of 32² texels a face
+/// interpolated, within about 3·10⁻⁴ of the peak away from the patch's terminator; half floats,
+/// 5·10⁻⁴; the mesh's interpolated normals against the analytic ones; 70.2 dB measured). And the patch lights the side it faces: with
 /// rotation 0 the +Z side is over 1.5× brighter than the +X side, with rotation 90 the +X side over
 /// 1.5× the +Z side (both sides see the sky and part of the patch: 2.0× measured).
 #[test]
@@ -182,8 +182,8 @@ fn lambert_under_an_environment_is_the_exact_irradiance_of_a_convex_sphere() {
 /// (docs/design.md §7: the irradiance map is read at `u + D/2π`, the SH coefficients projected from
 /// the turned map, the bake's transfer in world axes): two boxes on a floor, the light mostly from
 /// one patch, so that the occluded part matters. The two bakes see the same geometry in different
-/// frames, so they differ by their Monte Carlo noise only (2048 rays a vertex): at least 35 dB
-/// between the images. The test can fail: the turn's opposite sign (`−D` for the map) leaves the
+/// frames, so they differ by their Monte Carlo noise only (2048 rays a vertex): at least 42 dB
+/// between the images (46.8 measured). The test can fail: the turn's opposite sign (`−D` for the map) leaves the
 /// images under 25 dB apart.
 #[test]
 fn turning_the_environment_is_turning_the_scene_and_the_camera() {
@@ -268,6 +268,6 @@ fn turning_the_environment_is_turning_the_scene_and_the_camera() {
     };
     let (same, opposite) = (psnr(&a, &b), psnr(&wrong, &b));
     eprintln!("turned map against turned scene: {same:.1} dB; the opposite turn: {opposite:.1} dB");
-    assert!(same >= 35.0, "turning the map is not turning the scene: {same:.1} dB");
+    assert!(same >= 42.0, "turning the map is not turning the scene: {same:.1} dB");
     assert!(opposite < 25.0, "the opposite turn is indistinguishable ({opposite:.1} dB): the test cannot fail");
 }

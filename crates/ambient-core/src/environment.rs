@@ -10,9 +10,10 @@
 //! What the renderers take from a map, each computed once per map here on the CPU:
 //!
 //! * the **irradiance map** `E(N) = ∫ L(ω) max(N·ω, 0) dω`, by direct summation over a box-filtered
-//!   copy of the map ([`Environment::irradiance_map`]): exact up to the copy's texels, unlike nine
-//!   spherical-harmonic coefficients, which reach 35–43 dB on a convex sphere under real maps. A
-//!   rotation about +Y commutes with the convolution, so rotating is a shift of `u`;
+//!   copy of the map ([`Environment::irradiance_cube`], [`Environment::irradiance_map`]): exact up
+//!   to the copy's texels, unlike nine spherical-harmonic coefficients, which reach 35–43 dB on a
+//!   convex sphere under real maps. A rotation about +Y commutes with the convolution, so rotating
+//!   is a turn of the lookup direction;
 //! * the **SH coefficients** of the rotated map ([`Environment::sh`]), which the bake's blocked-light
 //!   transfer multiplies; recomputed per rotation from a small copy (microseconds);
 //! * an **importance sampler** for the ground truth ([`Sampler`]).
@@ -197,6 +198,24 @@ impl Environment {
     /// `2h × h` equirectangular grid (`h` = [`IRRADIANCE_HEIGHT`]), summed over the map's copy
     /// [`IRRADIANCE_SOURCE_HEIGHT`] high. Read it at `u + rotation/2π` for the rotated map.
     pub fn irradiance_map(&self) -> (u32, u32, Vec<Rgb>) {
+        let h = IRRADIANCE_HEIGHT;
+        let w = 2 * h;
+        let normals: Vec<Vec3> = (0..w * h).map(|k| texel_direction(k % w, k / w, w, h).as_vec3()).collect();
+        (w, h, self.irradiance_at(&normals))
+    }
+
+    /// The irradiance of the unrotated map at the cube map's texel centres, face after face in
+    /// the order +X, −X, +Y, −Y, +Z, −Z, `size × size` each, row-major from the top
+    /// ([`cube_direction`]): what the renderer samples with the normal turned by the rotation.
+    pub fn irradiance_cube(&self, size: u32) -> Vec<Rgb> {
+        let n = size * size;
+        let normals: Vec<Vec3> =
+            (0..6 * n).map(|k| cube_direction(k / n, (k % n) % size, (k % n) / size, size).as_vec3()).collect();
+        self.irradiance_at(&normals)
+    }
+
+    /// The irradiance of the unrotated map at each unit normal of `normals`.
+    pub fn irradiance_at(&self, normals: &[Vec3]) -> Vec<Rgb> {
         let source = self.downsampled(IRRADIANCE_SOURCE_HEIGHT);
         let weighted: Vec<(Vec3, Vec3)> = source
             .texels
@@ -209,12 +228,9 @@ impl Environment {
                 (texel_direction(i, j, source.width, source.height).as_vec3(), Vec3::from_array(*t) * omega)
             })
             .collect();
-        let h = IRRADIANCE_HEIGHT;
-        let w = 2 * h;
-        let texels = (0..w * h)
-            .into_par_iter()
-            .map(|k| {
-                let n = texel_direction(k % w, k / w, w, h).as_vec3();
+        normals
+            .par_iter()
+            .map(|&n| {
                 // f64 partial sums per row of the source would cost more than they gain: 32k terms
                 // of f32 products summed in f32 lose about 10⁻⁵ relative.
                 let mut e = Vec3::ZERO;
@@ -223,8 +239,7 @@ impl Environment {
                 }
                 e.to_array()
             })
-            .collect();
-        (w, h, texels)
+            .collect()
     }
 
     /// The map turned by `rotation` radians about +Y, projected onto the sixteen SH functions
@@ -283,6 +298,24 @@ pub fn texel_direction(i: u32, j: u32, w: u32, h: u32) -> DVec3 {
     let theta = (f64::from(j) + 0.5) / f64::from(h) * std::f64::consts::PI;
     let phi = (u - 0.5) * std::f64::consts::TAU;
     DVec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin())
+}
+
+/// The direction of texel `(i, j)`'s centre on face `face` (+X, −X, +Y, −Y, +Z, −Z) of a cube
+/// map `size` texels a side, as Vulkan and WebGPU select cube faces: with `s, t ∈ (−1, 1)` the
+/// texel's coordinates across the face (rightwards, downwards), +X is `(1, −t, −s)`, −X
+/// `(−1, −t, s)`, +Y `(s, 1, t)`, −Y `(s, −1, −t)`, +Z `(s, −t, 1)`, −Z `(−s, −t, −1)`.
+pub fn cube_direction(face: u32, i: u32, j: u32, size: u32) -> DVec3 {
+    let s = 2.0 * (f64::from(i) + 0.5) / f64::from(size) - 1.0;
+    let t = 2.0 * (f64::from(j) + 0.5) / f64::from(size) - 1.0;
+    let d = match face {
+        0 => DVec3::new(1.0, -t, -s),
+        1 => DVec3::new(-1.0, -t, s),
+        2 => DVec3::new(s, 1.0, t),
+        3 => DVec3::new(s, -1.0, -t),
+        4 => DVec3::new(s, -t, 1.0),
+        _ => DVec3::new(-s, -t, -1.0),
+    };
+    d.normalize()
 }
 
 /// The solid angle of one texel of row `j` in a map `h` rows high: `(2π/2h)(cos θ₀ − cos θ₁)`.

@@ -1,8 +1,9 @@
-//! An environment map on the GPU (docs/design.md §7): its irradiance map as an `Rgba16Float`
-//! texture (computed once per map on the CPU, [`Environment::irradiance_map`]; half floats keep
-//! 11 bits, 5·10⁻⁴ relative, and are filterable on every device), the sampler that wraps `u` and
-//! clamps `v`, and the map's SH coefficients for the rotation drawn last (recomputed only when the
-//! rotation changes: rotating costs no upload and no re-bake).
+//! An environment map on the GPU (docs/design.md §7): its irradiance map as an `Rgba16Float` cube
+//! texture (computed once per map on the CPU, [`Environment::irradiance_cube`]; half floats keep
+//! 11 bits, 5·10⁻⁴ relative, and are filterable on every device; a cube map is read with the
+//! normal itself, where an equirectangular one costs an `atan2` and an `acos` per fragment), its
+//! sampler, and the map's SH coefficients for the rotation drawn last (recomputed only when the
+//! rotation changes: rotating costs no upload and no re-bake; the lookup turns the normal).
 
 use ambient_core::environment::{Environment, Rgb};
 use ambient_core::sh::COEFFICIENTS;
@@ -31,7 +32,7 @@ pub struct EnvUniforms {
     pub sh: [[f32; 4]; COEFFICIENTS],
     /// The mean radiance × intensity (rgb, w unused).
     pub mean: [f32; 4],
-    /// `(rotation / 2π, intensity, 0, 0)`.
+    /// `(cos D, sin D, intensity, 0)` of the rotation `D`.
     pub params: [f32; 4],
 }
 
@@ -55,12 +56,16 @@ pub struct GpuEnvironment {
 /// The SH projection's copy: 64 rows (what [`Environment::sh`] sums over).
 const SH_HEIGHT: u32 = 64;
 
+/// Texels a side of the irradiance cube: 32 (2.8° at a face's centre, as fine as the 128 × 64
+/// equirectangular grid; the cosine convolution is smooth, tested against the exact irradiance).
+pub const CUBE_SIZE: u32 = 32;
+
 impl GpuEnvironment {
     /// Uploads `env`'s irradiance map (`None`: the black stand-in).
     pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, env: Option<&Environment>) -> GpuEnvironment {
-        let (w, h, texels) = match env {
-            Some(e) => e.irradiance_map(),
-            None => (1, 1, vec![[0.0; 3]]),
+        let (size, texels) = match env {
+            Some(e) => (CUBE_SIZE, e.irradiance_cube(CUBE_SIZE)),
+            None => (1, vec![[0.0; 3]; 6]),
         };
         let data: Vec<u16> =
             texels.iter().flat_map(|t| [t[0], t[1], t[2], 1.0]).map(|x| half::f16::from_f32(x).to_bits()).collect();
@@ -68,7 +73,7 @@ impl GpuEnvironment {
             queue,
             &wgpu::TextureDescriptor {
                 label: Some("environment irradiance"),
-                size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+                size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 6 },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -81,14 +86,17 @@ impl GpuEnvironment {
         );
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("environment"),
-            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
             address_mode_v: wgpu::AddressMode::ClampToEdge,
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
         GpuEnvironment {
-            view: texture.create_view(&Default::default()),
+            view: texture.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::Cube),
+                ..Default::default()
+            }),
             sampler,
             source: env.map(|e| (e.downsampled(SH_HEIGHT), e.mean())),
             last: Default::default(),
@@ -116,11 +124,11 @@ impl GpuEnvironment {
             }
         };
         let k = light.intensity;
-        let turn = (rotation / std::f64::consts::TAU).rem_euclid(1.0) as f32;
+        let (sin, cos) = rotation.sin_cos();
         EnvUniforms {
             sh: sh.map(|c| [c[0] * k, c[1] * k, c[2] * k, 0.0]),
             mean: [mean[0] * k, mean[1] * k, mean[2] * k, 0.0],
-            params: [turn, k, 0.0, 0.0],
+            params: [cos as f32, sin as f32, k, 0.0],
         }
     }
 }
@@ -135,7 +143,7 @@ pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
             visibility: both,
             ty: wgpu::BindingType::Texture {
                 sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
+                view_dimension: wgpu::TextureViewDimension::Cube,
                 multisampled: false,
             },
             count: None,

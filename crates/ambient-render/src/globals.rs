@@ -37,7 +37,7 @@ pub struct Globals {
     pub env_sh: [[f32; 4]; ambient_core::sh::COEFFICIENTS],
     /// Its mean radiance.
     pub env_mean: [f32; 4],
-    /// `(rotation / 2π, intensity, 0, 0)`.
+    /// `(cos D, sin D, intensity, 0)` of the rotation `D`.
     pub env_params: [f32; 4],
 }
 
