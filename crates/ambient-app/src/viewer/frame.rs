@@ -15,6 +15,9 @@ use super::panel::Actions;
 use super::screenshot::{copy_frame, save_frame, screenshot_path};
 use super::{App, PANEL_WIDTH};
 
+/// How often a panel that changes every frame is drawn again.
+const PANEL_REFRESH: Duration = Duration::from_millis(100);
+
 /// What the panel produced this frame.
 struct UiFrame {
     actions: Actions,
@@ -52,7 +55,7 @@ impl App {
         for id in self.pending_free.drain(..) {
             gfx.egui_renderer.free_texture(&id);
         }
-        if self.args.frames.is_some() || self.job.is_some() || ui.repaint.is_zero() {
+        if self.args.frames.is_some() || self.job.is_some() || ui.repaint.is_zero() || self.panel_stale {
             gfx.window.request_redraw();
         }
         Ok(())
@@ -194,7 +197,17 @@ impl App {
         let jobs = self.egui.tessellate(ui.shapes.clone(), ppp);
         let panel_px = self.region[0].round() as u32;
         let key = ui_key(&jobs, [gfx.config.width, gfx.config.height]);
-        let cached = gfx.panel_cache.as_ref().is_some_and(|c| c.key == key) && !ui.textures_changed;
+        // A panel that changes every frame (a slider being dragged, the sky spinning) is drawn again
+        // at most every PANEL_REFRESH: drawing it costs more than the scene's frame on lavapipe.
+        // The last scripted frame and a screenshot always show it as it is.
+        let last = self.args.frames.is_some_and(|n| self.frames_ready + 1 >= n);
+        let must = ui.textures_changed || ui.actions.screenshot || last;
+        let (same, recent) = gfx
+            .panel_cache
+            .as_ref()
+            .map_or((false, false), |c| (c.key == key, c.drawn.is_some_and(|t| t.elapsed() < PANEL_REFRESH)));
+        let cached = !must && (same || recent);
+        self.panel_stale = cached && !same;
         let extra = if cached {
             Vec::new()
         } else {
@@ -229,6 +242,7 @@ impl App {
             drop(pass);
             if let Some(c) = &mut gfx.panel_cache {
                 c.key = key;
+                c.drawn = Some(std::time::Instant::now());
             }
             extra
         };

@@ -31,6 +31,8 @@ pub(super) struct PanelCache {
     pub(super) view: wgpu::TextureView,
     /// [`ui_key`] of what it holds.
     pub(super) key: u64,
+    /// When it was last drawn.
+    pub(super) drawn: Option<std::time::Instant>,
 }
 
 impl PanelCache {
@@ -46,7 +48,7 @@ impl PanelCache {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        PanelCache { texture, view, key: 0 }
+        PanelCache { texture, view, key: 0, drawn: None }
     }
 }
 

@@ -153,6 +153,9 @@ struct App {
     shown_ms: f32,
     shown_at: Option<Instant>,
     baking_times: Vec<f32>,
+    /// The panel on screen is older than what it would show now (drawn again within
+    /// `frame::PANEL_REFRESH`).
+    panel_stale: bool,
 }
 
 /// Runs the viewer; without a display, renders the default view to a PNG instead.
@@ -224,6 +227,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         shown_ms: 0.0,
         shown_at: None,
         baking_times: Vec::new(),
+        panel_stale: false,
     };
     event_loop.run_app(&mut app).context("running the window's event loop")?;
     app.exit.unwrap_or(Ok(()))
