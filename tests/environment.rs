@@ -43,6 +43,17 @@ fn write_environment(path: &Path, h: u32, f: impl Fn(DVec3) -> [f32; 3]) -> Vec<
         .collect()
 }
 
+/// `ambient render SCENE --model lambert --env ENV --env-rotation DEG --kd 1/π --ka 0 --ks 0`
+/// with `view`'s options, to `out` (cached in `dir`).
+fn render_lambert(dir: &Path, scene: &Path, env: &Path, rotation: f64, view: &[&str], out: &Path) {
+    let rotation = rotation.to_string();
+    let mut args = vec!["render", scene.to_str().unwrap(), "--model", "lambert", "--env", env.to_str().unwrap()];
+    args.extend(["--env-rotation", &rotation, "--kd", "0.3183099", "--ka", "0", "--ks", "0"]);
+    args.extend_from_slice(view);
+    args.extend(["--out", out.to_str().unwrap()]);
+    common::ambient(dir, &args);
+}
+
 /// `lambert` under an environment on a white convex sphere against its exact irradiance, and the
 /// convention: a map with a soft gradient and a bright patch towards +Z (the hard case for a
 /// spherical-harmonic approximation), at rotations 0° and 90°, `k_d = 1/π` so that the image is
@@ -82,38 +93,8 @@ fn lambert_under_an_environment_is_the_exact_irradiance_of_a_convex_sphere() {
     let (w, h) = (96u32, 96u32);
     for rotation in [0.0f64, 90.0] {
         let out = dir.path().join(format!("lambert-{rotation}.exr"));
-        let rot = rotation.to_string();
-        common::ambient(
-            dir.path(),
-            &[
-                "render",
-                sphere.to_str().unwrap(),
-                "--model",
-                "lambert",
-                "--env",
-                env.to_str().unwrap(),
-                "--env-rotation",
-                &rot,
-                "--kd",
-                "0.3183099",
-                "--ka",
-                "0",
-                "--ks",
-                "0",
-                "--albedo",
-                "white",
-                "--eye",
-                "2.2,3,2.2",
-                "--target",
-                "0,0,0",
-                "--fov",
-                "40",
-                "--size",
-                "96x96",
-                "--out",
-                out.to_str().unwrap(),
-            ],
-        );
+        let view = ["--albedo", "white", "--eye", "2.2,3,2.2", "--target", "0,0,0", "--fov", "40", "--size", "96x96"];
+        render_lambert(dir.path(), &sphere, &env, rotation, &view, &out);
         let (_, _, gpu) = common::read_exr(&out);
         let turn = |d: DVec3| {
             let (s, c) = rotation.to_radians().sin_cos();
@@ -220,32 +201,9 @@ fn turning_the_environment_is_turning_the_scene_and_the_camera() {
     let v3 = |v: Vec3| format!("{},{},{}", v.x, v.y, v.z);
     let render = |scene: &Path, rotation: f32, eye: Vec3, target: Vec3, name: &str| {
         let out = dir.path().join(name);
-        let (rot, eye, target) = (rotation.to_string(), v3(eye), v3(target));
-        common::ambient(
-            dir.path(),
-            &[
-                "render",
-                scene.to_str().unwrap(),
-                "--model",
-                "lambert",
-                "--env",
-                env.to_str().unwrap(),
-                "--env-rotation",
-                &rot,
-                "--kd",
-                "0.3183099",
-                "--rays",
-                "2048",
-                "--eye",
-                &eye,
-                "--target",
-                &target,
-                "--size",
-                "128x96",
-                "--out",
-                out.to_str().unwrap(),
-            ],
-        );
+        let (eye, target) = (v3(eye), v3(target));
+        let view = ["--rays", "2048", "--eye", &eye, "--target", &target, "--size", "128x96"];
+        render_lambert(dir.path(), scene, &env, f64::from(rotation), &view, &out);
         common::read_exr(&out).2
     };
     let a = render(&upright, d, eye, target, "a.exr");
