@@ -306,6 +306,9 @@ fn bad_environment_maps_are_refused_by_name() {
     refused(&render(&good, &["--env-rotation", "nan"]), "--env-rotation");
     refused(&render(&good, &["--env-intensity", "-1"]), "--env-intensity");
     refused(&render(&good, &["--model", "phong"]), "not lit by an environment yet");
+    // The viewer checks its own environment options before it opens a window.
+    refused(&run(d, &["view", "--frames", "1", "--env-intensity", "-1"], SECOND), "--env-intensity");
+    refused(&run(d, &["view", "--frames", "1", "--env", junk.to_str().unwrap()], SECOND), "junk.hdr");
     // Negative texels: a warning, and the image is written.
     if !common::gpu_available() {
         return;

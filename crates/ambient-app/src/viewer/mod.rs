@@ -95,7 +95,7 @@ pub struct Args {
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub env_rotation: Option<f32>,
     /// The environment's intensity.
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
     pub env_intensity: Option<f32>,
     /// Window size in logical pixels.
     #[arg(long, value_name = "WxH", value_parser = crate::options::parse_size, default_value = "1280x720")]
@@ -160,6 +160,17 @@ struct App {
 
 /// Runs the viewer; without a display, renders the default view to a PNG instead.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    if let Some(r) = args.env_rotation.filter(|r| !r.is_finite()) {
+        anyhow::bail!("--env-rotation {r}: must be finite");
+    }
+    if let Some(k) = args.env_intensity.filter(|k| !(k.is_finite() && *k >= 0.0)) {
+        anyhow::bail!("--env-intensity {k}: must be finite and >= 0");
+    }
+    // The map of --env is read now, so that a bad file ends the command before a window opens.
+    let preloaded_sky = match &args.env {
+        Some(p) => Some((p.display().to_string(), crate::options::read_environment(p)?)),
+        None => None,
+    };
     let event_loop = match EventLoop::<Wake>::with_user_event().build() {
         Ok(l) => l,
         Err(e) => return no_display(args, &e.to_string()),
@@ -189,11 +200,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         settings.env_intensity = k;
     }
     let model = args.model.or_else(|| Model::from_name(&settings.model)).unwrap_or(Model::Phong);
-    // The map of --env is read now, so that a bad file ends the command before a window opens.
-    let preloaded_sky = match &args.env {
-        Some(p) => Some((p.display().to_string(), crate::options::read_environment(p)?)),
-        None => None,
-    };
     let egui = egui::Context::default();
     install_fonts(&egui);
     let mut app = App {
