@@ -340,12 +340,7 @@ impl Context<'_> {
             }
             _ => {
                 let diffuse = k_d * PI * i_a * f64::from(u8::from(unblocked(to_world(cosine_dir(u2(rng))))));
-                // θ is clamped to 90° where the interpolated normal faces away from the eye, as in the shader.
-                let mut view = -primary;
-                if view.dot(normal) < 0.0 {
-                    view = (view - normal * view.dot(normal)).try_normalize().unwrap_or(view);
-                }
-                let mirror = (normal * (2.0 * normal.dot(view)) - view).normalize();
+                let mirror = mirrored_view(primary, normal);
                 let l = lobe_dir(mirror, n, u2(rng));
                 let specular = if l.dot(normal) > 0.0 && unblocked(l) { k_s * i_a * 2.0 * PI / (n + 1.0) } else { 0.0 };
                 (p.albedo * diffuse + DVec3::splat(specular), 2)
@@ -390,11 +385,7 @@ impl Context<'_> {
                 }
                 let mut value = p.albedo * e * k_d;
                 if self.model == Model::Phong {
-                    let mut view = -primary;
-                    if view.dot(normal) < 0.0 {
-                        view = (view - normal * view.dot(normal)).try_normalize().unwrap_or(view);
-                    }
-                    let mirror = (normal * (2.0 * normal.dot(view)) - view).normalize();
+                    let mirror = mirrored_view(primary, normal);
                     let l = lobe_dir(mirror, n, u2(rng));
                     rays += 1;
                     if l.dot(normal) > 0.0 && unblocked(l) {
@@ -421,6 +412,16 @@ impl Context<'_> {
             }
         }
     }
+}
+
+/// The view direction `−primary` mirrored about `normal`, `R_V = 2N(N·V) − V`; θ is clamped to 90°
+/// where the interpolated normal faces away from the eye, as in the shader.
+fn mirrored_view(primary: DVec3, normal: DVec3) -> DVec3 {
+    let mut view = -primary;
+    if view.dot(normal) < 0.0 {
+        view = (view - normal * view.dot(normal)).try_normalize().unwrap_or(view);
+    }
+    (normal * (2.0 * normal.dot(view)) - view).normalize()
 }
 
 /// The splitmix64 finaliser.

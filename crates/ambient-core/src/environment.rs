@@ -245,7 +245,15 @@ impl Environment {
     /// The map turned by `rotation` radians about +Y, projected onto the sixteen SH functions
     /// ([`crate::sh`]), per channel: `L_lm = ∫ L(R⁻¹ω) Y_lm(ω) dω`, summed over a copy 64 texels high.
     pub fn sh(&self, rotation: f64) -> [Rgb; COEFFICIENTS] {
-        let source = self.downsampled(SH_SOURCE_HEIGHT);
+        // A map already this small is read as it is (the renderer keeps such a copy, and
+        // re-projects it at every new rotation): no copy of it per call.
+        let small;
+        let source = if self.height <= SH_SOURCE_HEIGHT {
+            self
+        } else {
+            small = self.downsampled(SH_SOURCE_HEIGHT);
+            &small
+        };
         let mut c = [[0.0f64; 3]; COEFFICIENTS];
         for j in 0..source.height {
             let omega = row_solid_angle(j, source.height);
