@@ -317,3 +317,56 @@ fn bad_environment_maps_are_refused_by_name() {
     let t = text(&o);
     assert!(o.status.success() && t.contains("negative.exr: 1 negative texel values set to 0"), "{t}");
 }
+
+/// A part moved far from the rest of the scene is refused naming its node (it baked for minutes,
+/// every vertex unoccluded), one moved moderately far is baked with a warning, and a scene of one
+/// triangle repeated 10⁵ times by its index buffer and 3·10⁴ times by nodes ends promptly in `bake`
+/// and `render` (the BVH build had been quadratic in the copies: > 60 s).
+#[test]
+fn far_parts_are_named_and_repeated_triangles_end_promptly() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let knot = shapes::torus_knot(2, 3, 1.0, 0.25, 100, 12);
+    for (offset, refuses) in [(2f32.powi(31), true), (400.0, false)] {
+        let mut b = GltfBuilder::default();
+        b.add_mesh(&shapes::plane(Vec3::new(0.0, -1.5, 0.0), 4.0, 8), "floor", None);
+        let n = b.add_mesh(&knot, "knot", None);
+        let moved = b.json["nodes"].as_array().unwrap().len();
+        let mesh = b.json["nodes"][n]["mesh"].clone();
+        b.json["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(json!({"mesh": mesh, "name": "moved", "translation": [offset, 0.0, 0.0]}));
+        b.json["scenes"][0]["nodes"].as_array_mut().unwrap().push(json!(moved));
+        let path = dir.path().join(format!("far{offset}.glb"));
+        std::fs::write(&path, b.to_glb()).unwrap();
+        let o = run(&cache, &["bake", path.to_str().unwrap(), "--rays", "2", "--no-cache", "--refine", "off"], SECOND);
+        let named = format!("node {moved} (\"moved\")");
+        if refuses {
+            refused(&o, &named);
+        } else {
+            assert!(o.status.success() && text(&o).contains(&named) && text(&o).contains("away"), "{}", text(&o));
+        }
+    }
+
+    let corners = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+    let mesh = shapes::Mesh { normals: vec![Vec3::Z; 3], positions: corners, triangles: vec![[0, 1, 2]; 100_000] };
+    let mut b = GltfBuilder::default();
+    let n = b.add_mesh(&mesh, "repeated", None);
+    let one = b.add_mesh(&shapes::Mesh { triangles: vec![[0, 1, 2]], ..mesh.clone() }, "once", None);
+    let once = b.json["nodes"][one].clone();
+    let first = b.json["nodes"].as_array().unwrap().len();
+    b.json["nodes"].as_array_mut().unwrap().extend(std::iter::repeat_n(once, 30_000));
+    b.json["scenes"][0]["nodes"] = json!([n].into_iter().chain(first..first + 30_000).collect::<Vec<_>>());
+    let path = dir.path().join("repeated.glb");
+    std::fs::write(&path, b.to_glb()).unwrap();
+    let o = run(&cache, &["bake", path.to_str().unwrap(), "--rays", "8", "--stats"], SECOND);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("triangles     130000"), "{}", text(&o));
+    if common::gpu_available() {
+        let png = dir.path().join("repeated.png");
+        let args = ["render", path.to_str().unwrap(), "--rays", "8", "--size", "64x64", "--out", png.to_str().unwrap()];
+        let o = run(&cache, &args, SECOND);
+        assert!(o.status.success() && png.exists(), "{}", text(&o));
+    }
+}

@@ -289,3 +289,30 @@ fn a_lut_whose_files_cannot_all_be_written_writes_none() {
         std::fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert_eq!(names, ["eta_lut.ktx2"], "files beside the earlier set");
 }
+
+/// Tables too large for the memory limit or for an hour's work are refused before any work, by
+/// their estimate, and write nothing (a 2048³ cone table needs about 800 GiB and 200 h; an 8192²
+/// η table 26 GiB and hours, neither had been refused nor shown progress).
+#[test]
+fn tables_past_the_memory_limit_or_an_hour_are_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("lut");
+    let o = out.to_str().unwrap();
+    let refused = |args: &[&str], says: &str| {
+        let start = std::time::Instant::now();
+        let r = ambient(args);
+        let err = String::from_utf8_lossy(&r.stderr).to_string();
+        assert!(!r.status.success() && err.contains(says) && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(start.elapsed().as_secs() < 20, "{args:?} took {:?} to refuse", start.elapsed());
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    };
+    refused(
+        &["--memory-limit", "1G", "lut", "--out", o, "--width", "8192", "--height", "8192"],
+        "the η table 8192x8192",
+    );
+    refused(&["--memory-limit", "64M", "lut", "--out", o, "--width", "1024", "--height", "1024"], "memory");
+    let cone = ["lut", "--kind", "cone", "--out", o, "--width", "2048", "--height", "2048", "--depth", "2048"];
+    refused(&cone, "memory");
+    refused(&[&["--memory-limit", "2T"][..], &cone].concat(), "at most 60 min");
+    refused(&[&["--memory-limit", "2T", "lut", "--sweep", "--kind", "cone"][..], &cone[3..]].concat(), "a sweep");
+}

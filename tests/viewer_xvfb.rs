@@ -192,3 +192,38 @@ fn without_a_display_the_viewer_writes_a_png() {
     let png = image::open(dir.path().join("ambient-view.png")).unwrap().to_rgb8();
     assert_eq!(png.dimensions(), (1280, 720));
 }
+
+/// A window larger than the display (9000×100 on a 1280×800 screen): the display would resize it
+/// on every frame, and the surface would never match it. The viewer clamps the request with a
+/// warning and a scripted run ends with its screenshot (it had spun for ever, drawing nothing).
+#[test]
+fn an_oversized_window_is_clamped_and_the_run_ends() {
+    let Some(x) = xvfb() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("wide.png");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["view", "--frames", "2", "--rays", "16", "--window", "9000x100", "--screenshot"])
+        .arg(&shot)
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/sphere.glb"))
+        .env("DISPLAY", &x.display)
+        .env("AMBIENT_CACHE_DIR", dir.path())
+        .env("XDG_CONFIG_HOME", dir.path().join("config"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > std::time::Duration::from_secs(120) {
+            let _ = child.kill();
+            panic!("the viewer with --window 9000x100 --frames 2 did not end within 120 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("larger than the display"), "{err}");
+    let png = image::open(&shot).unwrap().to_rgb8();
+    assert_eq!(png.dimensions(), (1280, 100), "the window is clamped to the display's width");
+}

@@ -8,6 +8,7 @@ use ambient_core::atomic::Batch;
 use ambient_core::cone_lut::{self, AlphaMapping, ConeLut, ConeLutSpec, DeltaMapping};
 use ambient_core::lut::{EtaLut, LutSpec, MEASURED_FILTERS, NMapping, StorageFormat, ThetaMapping};
 use ambient_core::lut_files;
+use ambient_core::lut_work;
 use ambient_core::texture_files::{self, Extent3};
 use anyhow::Context;
 
@@ -148,6 +149,10 @@ fn run_cone(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     let spec = args.cone_spec();
     spec.validate()?;
     if args.sweep {
+        let one = lut_work::cone(&spec);
+        let combos = (DeltaMapping::ALL.len() * AlphaMapping::ALL.len()) as u64;
+        let what = format!("a sweep of the cone table {}x{}x{}", spec.width, spec.height, spec.depth);
+        let _progress = afford(&what, lut_work::Work { evaluations: one.evaluations * combos, ..one })?;
         println!(
             "{}x{}x{} {:?}, n in [{}, {}] ({} mapping): max |error| of (n+1)*S as sampled (8-bit weights)",
             spec.width, spec.height, spec.depth, spec.format, spec.n_min, spec.n_max, spec.n_mapping
@@ -175,6 +180,8 @@ fn run_cone(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     }
     let out = args.out()?;
     let start = Instant::now();
+    let _progress =
+        afford(&format!("the cone table {}x{}x{}", spec.width, spec.height, spec.depth), lut_work::cone(&spec))?;
     let (lut, meta) = cone_lut::generate_with_metadata(spec)?;
     cone_lut::write(batch, out, &lut, &meta).with_context(|| format!("writing the cone LUT into {}", out.display()))?;
     let constants = [
@@ -220,6 +227,10 @@ fn run_eta(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     let spec = args.spec();
     spec.validate()?;
     if args.sweep {
+        let one = lut_work::eta(&spec);
+        let combos = (ThetaMapping::ALL.len() * NMapping::ALL.len()) as u64;
+        let what = format!("a sweep of the η table {}x{}", spec.width, spec.height);
+        let _progress = afford(&what, lut_work::Work { evaluations: one.evaluations * combos, ..one })?;
         println!(
             "{}x{} {:?}, n in [{}, {}]: max |error| of (n+1)*eta as sampled",
             spec.width, spec.height, spec.format, spec.n_min, spec.n_max
@@ -248,6 +259,7 @@ fn run_eta(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
     }
     let out = args.out()?;
     let start = Instant::now();
+    let _progress = afford(&format!("the η table {}x{}", spec.width, spec.height), lut_work::eta(&spec))?;
     let (lut, meta) = lut_files::generate_with_metadata(spec)?;
     lut_files::write(batch, out, &lut, &meta).with_context(|| format!("writing the LUT into {}", out.display()))?;
     let constants = [
@@ -276,4 +288,65 @@ fn run_eta(args: &Args, batch: &mut Batch) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// Longest a table may take by its estimate ([`lut_work::Work::seconds`]): a side of 4096 would
+/// take hours. Past it the command is refused, naming the estimate.
+const MAX_SECONDS: f64 = 3600.0;
+
+/// Refuses a table whose memory passes `--memory-limit` or whose estimated time passes
+/// [`MAX_SECONDS`]; for one estimated at over ten seconds, prints the estimate and returns a
+/// progress line that reports the evaluations done every two seconds until it is dropped.
+fn afford(what: &str, work: lut_work::Work) -> anyhow::Result<Option<Progress>> {
+    ambient_core::budget::check(&format!("{what} and its error measurement"), work.bytes)?;
+    let seconds = work.seconds(rayon::current_num_threads());
+    anyhow::ensure!(
+        seconds <= MAX_SECONDS,
+        "{what}: about {:.1} h on this machine ({} evaluations at {:.1} µs each); at most {:.0} min — choose \
+         smaller --width/--height/--depth",
+        seconds / 3600.0,
+        work.evaluations,
+        work.seconds_each * 1e6,
+        MAX_SECONDS / 60.0
+    );
+    if seconds < 10.0 {
+        return Ok(None);
+    }
+    eprintln!("{what}: about {seconds:.0} s ({} evaluations)", work.evaluations);
+    Ok(Some(Progress::start(what.to_owned(), work.evaluations)))
+}
+
+/// A thread that prints the evaluations done (`lut_work::evaluated`) every two seconds.
+struct Progress {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Progress {
+    fn start(what: String, total: u64) -> Progress {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = stop.clone();
+        let first = lut_work::evaluated();
+        let thread = std::thread::spawn(move || {
+            let mut last = Instant::now();
+            while !flag.load(std::sync::atomic::Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+                if last.elapsed().as_secs_f32() >= 2.0 {
+                    last = Instant::now();
+                    let done = lut_work::evaluated() - first;
+                    eprintln!("{what}: {:.0}% ({done} of {total} evaluations)", 100.0 * done as f64 / total as f64);
+                }
+            }
+        });
+        Progress { stop, thread: Some(thread) }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }

@@ -102,23 +102,29 @@ pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
     renderer::interleave(&scene.positions, &scene.normals, &scene.colors, &scene.uvs, &bake.vertices)
 }
 
-/// The triangles' surfaces (materials; the default material after the scene's own).
-fn surfaces_of(scene: &Scene) -> Vec<u32> {
+/// The triangles to draw (`Scene::drawn_triangles`: repeats left out) and their surfaces
+/// (materials; the default material after the scene's own).
+fn drawn(scene: &Scene) -> (Vec<[u32; 3]>, Vec<u32>) {
     let default = scene.materials.len() as u32;
     let per_instance: Vec<u32> = scene.instances.iter().map(|i| i.material.unwrap_or(default)).collect();
-    scene.triangle_instances().iter().map(|&i| per_instance[i as usize]).collect()
+    let keep = scene.drawn_triangles();
+    let instance_of = scene.triangle_instances();
+    (0..scene.triangles.len())
+        .filter(|&t| keep[t])
+        .map(|t| (scene.triangles[t], per_instance[instance_of[t] as usize]))
+        .unzip()
 }
 
 /// The levels of detail of a baked scene: built once and cached beside the bakes
 /// (`ambient_scene::lod`).
 pub fn build_lod(scene: &Scene, bake: &Bake) -> LodMesh {
-    let surface_of = surfaces_of(scene);
+    let (triangles, surface_of) = drawn(scene);
     let input = ambient_scene::lod::LodInput {
         positions: &scene.positions,
         normals: &scene.normals,
         uvs: &scene.uvs,
         baked: &bake.vertices,
-        triangles: &scene.triangles,
+        triangles: &triangles,
         surface_of: &surface_of,
     };
     let started = std::time::Instant::now();
@@ -150,9 +156,9 @@ pub fn upload_scene(
             &ambient_core::surface::SurfaceMaterial::default(),
         )
     };
-    let surface_of = surfaces_of(scene);
+    let (triangles, surface_of) = drawn(scene);
     let vertices = gpu_vertices(scene, bake);
-    let plain = || GpuMesh::with_surfaces(device, &vertices, &scene.triangles, &surface_of, surfaces());
+    let plain = || GpuMesh::with_surfaces(device, &vertices, &triangles, &surface_of, surfaces());
     let mut mesh = match lod {
         Some(levels) => match GpuMesh::with_lod(device, &vertices, levels, surfaces()) {
             Err(renderer::MeshError::TooLargeForLod(v, i)) => {

@@ -12,7 +12,7 @@
 use ambient_core::surface::AlphaMode;
 use glam::{DVec3, Vec3, Vec3A};
 
-use crate::trace::{BuildQuality, Tracer};
+use crate::trace::Tracer;
 use ambient_scene::scene::Scene;
 
 /// Which triangles are alpha-tested, and the test.
@@ -76,7 +76,15 @@ impl<'a> Cutouts<'a> {
                 opaque.push(*t);
             }
         }
-        let tracer = Tracer::new(&scene.positions, &masked, BuildQuality::High);
+        // Copies of a triangle are one occluder only where they cut the same texels away.
+        let cut = |k: usize| {
+            let tri = ids[k] as usize;
+            let inst = &scene.instances[test.instance_of[tri] as usize];
+            let mut words = vec![inst.material.unwrap_or(u32::MAX)];
+            words.extend(scene.triangles[tri].iter().flat_map(|&v| scene.uvs[v as usize].map(f32::to_bits)));
+            xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&words))
+        };
+        let tracer = Tracer::new_keyed(&scene.positions, &masked, cut);
         (opaque.into(), Some(Cutouts { test, tracer, ids }))
     }
 

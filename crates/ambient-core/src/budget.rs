@@ -67,8 +67,14 @@ pub fn parse_size(text: &str) -> Option<u64> {
     (v.is_finite() && v > 0.0 && v * (scale as f64) < 1.8e19).then_some((v * scale as f64) as u64)
 }
 
-/// The machine's physical memory (Linux: `MemTotal` of `/proc/meminfo`).
+/// The machine's physical memory (Linux: `MemTotal` of `/proc/meminfo`), read once: a check per
+/// node of a file with 10⁶ nodes had read it 10⁶ times (30 s).
 fn physical_memory() -> Option<u64> {
+    static MEMORY: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+    *MEMORY.get_or_init(read_physical_memory)
+}
+
+fn read_physical_memory() -> Option<u64> {
     let text = std::fs::read_to_string("/proc/meminfo").ok()?;
     let line = text.lines().find(|l| l.starts_with("MemTotal:"))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;

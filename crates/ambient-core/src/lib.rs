@@ -72,6 +72,7 @@ pub mod image_metrics;
 pub mod lod;
 pub mod lut;
 pub mod lut_files;
+pub mod lut_work;
 pub mod models;
 pub mod reference;
 pub mod sh;

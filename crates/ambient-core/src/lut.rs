@@ -291,6 +291,7 @@ impl EtaLut {
             .into_par_iter()
             .flat_map_iter(|i| {
                 let n = spec.row_n(i);
+                crate::lut_work::done(u64::from(spec.width));
                 (0..spec.width).map(move |j| spec.format.round(eta::g(spec.column_theta(j), n)))
             })
             .collect();
@@ -339,7 +340,13 @@ impl EtaLut {
         let spec = self.spec;
         let thetas: Vec<f64> = axis(spec.width).into_iter().map(|p| spec.theta_mapping.theta(p)).collect();
         let ns: Vec<f64> = axis(spec.height).into_iter().map(|p| spec.n_mapping.n(p, spec.n_min, spec.n_max)).collect();
-        let exact: Vec<f64> = ns.par_iter().flat_map_iter(|&n| thetas.iter().map(move |&t| eta::g(t, n))).collect();
+        let exact: Vec<f64> = ns
+            .par_iter()
+            .flat_map_iter(|&n| {
+                crate::lut_work::done(thetas.len() as u64);
+                thetas.iter().map(move |&t| eta::g(t, n))
+            })
+            .collect();
         filters
             .iter()
             .map(|&filter| {

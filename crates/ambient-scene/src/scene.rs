@@ -194,6 +194,46 @@ impl Scene {
         })
     }
 
+    /// Which triangles a rasteriser must draw: all but the repeats of an earlier triangle with
+    /// the same corners (in the same order) and the same material, opaque or alpha-tested with the
+    /// same texture coordinates at its corners. A repeat lies at exactly the depth of its first
+    /// copy, which is drawn before it and wins the depth test, so leaving it out changes no pixel;
+    /// drawn, 10⁵ copies of one triangle took a render 20 s. Blended triangles are all drawn.
+    pub fn drawn_triangles(&self) -> Vec<bool> {
+        let instance_of = self.triangle_instances();
+        let mut seen: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
+        // The material, then per corner its position and (alpha-tested only) texture coordinates.
+        let content = |t: usize| -> Option<[u32; 22]> {
+            let inst = &self.instances[instance_of[t] as usize];
+            let material = self.material_of(inst);
+            if material.alpha_mode == AlphaMode::Blend {
+                return None;
+            }
+            let mut words = [0u32; 22];
+            words[0] = inst.material.unwrap_or(u32::MAX);
+            for (k, &v) in self.triangles[t].iter().enumerate() {
+                let corner = &mut words[1 + 7 * k..8 + 7 * k];
+                corner[..3].copy_from_slice(&self.positions[v as usize].to_array().map(f32::to_bits));
+                if material.alpha_mode == AlphaMode::Mask {
+                    corner[3..].copy_from_slice(&self.uvs[v as usize].map(f32::to_bits));
+                }
+            }
+            Some(words)
+        };
+        (0..self.triangles.len())
+            .map(|t| {
+                let Some(words) = content(t) else { return true };
+                match seen.entry(xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&words))) {
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        e.insert(t as u32);
+                        true
+                    }
+                    std::collections::hash_map::Entry::Occupied(e) => content(*e.get() as usize) != Some(words),
+                }
+            })
+            .collect()
+    }
+
     /// The instance each triangle belongs to.
     pub fn triangle_instances(&self) -> Vec<u32> {
         let mut out = vec![0u32; self.triangles.len()];
@@ -471,5 +511,31 @@ mod tests {
         let mut bad = s.clone();
         bad.positions[1].x = f32::NAN;
         assert!(bad.validate().is_err());
+    }
+
+    /// Repeats are left out of drawing (by index and by copied corners), but not a copy with the
+    /// other winding, a blended one, or an alpha-tested one whose texture coordinates differ.
+    #[test]
+    fn drawn_triangles_leave_out_only_repeats_that_cannot_show() {
+        let corners = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let uv = |u: f32| Some(vec![[u, 0.0, 0.0, 0.0]; 3]);
+        let mut s = Scene::default();
+        s.push_instance((0, 0, 0), corners.clone(), None, None, vec![[0, 1, 2], [0, 1, 2], [0, 2, 1]], [1.0; 4]);
+        s.push_instance((1, 0, 0), corners.clone(), None, None, vec![[0, 1, 2]], [1.0; 4]);
+        for (mode, u) in [
+            (AlphaMode::Blend, 0.0),
+            (AlphaMode::Blend, 0.0),
+            (AlphaMode::Mask, 0.0),
+            (AlphaMode::Mask, 0.5),
+            (AlphaMode::Mask, 0.0),
+        ] {
+            let m = s.materials.iter().position(|m| m.alpha_mode == mode).unwrap_or_else(|| {
+                s.materials.push(SurfaceMaterial { alpha_mode: mode, ..SurfaceMaterial::default() });
+                s.materials.len() - 1
+            });
+            s.push_instance_uv((2, 0, 0), corners.clone(), None, None, uv(u), vec![[0, 1, 2]], [1.0; 4]);
+            s.instances.last_mut().unwrap().material = Some(m as u32);
+        }
+        assert_eq!(s.drawn_triangles(), [true, false, true, false, true, true, true, true, false]);
     }
 }

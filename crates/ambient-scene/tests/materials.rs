@@ -181,3 +181,39 @@ fn specular_glossiness_diffuse_is_the_base_colour() {
     assert_eq!(s.materials[0].base_color, [0.5, 0.5, 0.5, 1.0], "the metallic-roughness colour stays");
     assert!(s.warnings.iter().any(|w| w.contains("KHR_materials_pbrSpecularGlossiness")), "{:?}", s.warnings);
 }
+
+/// Many images that name one file are decoded once (5000 materials over one PNG had decoded it
+/// 5000 times, 1.7 GB), and a 16-bit image is budgeted at its own depth: a 256² RGBA16 PNG (512 KiB
+/// decoded, plus its 256 KiB RGBA8 copy) is refused under a budget its 8-bit size would fit.
+#[test]
+fn images_are_decoded_once_per_source_and_budgeted_at_their_depth() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("one.png"), png(&[10, 20, 30, 255].repeat(4), 2, 2)).unwrap();
+    let mut b = textured(json!({"index": 0}), json!([]), json!([{}]), json!({}));
+    b.json["images"] = json!(vec![json!({"uri": "one.png"}); 50]);
+    b.json["textures"] = json!((0..50).map(|i| json!({"source": i, "sampler": 0})).collect::<Vec<_>>());
+    let material = b.json["materials"][0].clone();
+    b.json["materials"] = json!(
+        (0..50)
+            .map(|i| {
+                let mut m = material.clone();
+                m["pbrMetallicRoughness"]["baseColorTexture"]["index"] = json!(i);
+                m
+            })
+            .collect::<Vec<_>>()
+    );
+    let s = load_bytes(&b.to_gltf_embedded(), Some(dir.path()));
+    assert_eq!(s.images.len(), 1, "one decode for fifty images of one file");
+
+    let deep = image::ImageBuffer::<image::Rgba<u16>, _>::from_pixel(256, 256, image::Rgba([1000, 2000, 3000, 65535]));
+    deep.save(dir.path().join("deep.png")).unwrap();
+    let b = textured(json!({"index": 0}), json!([{"uri": "deep.png"}]), json!([{}]), json!({}));
+    let path = dir.path().join("deep.gltf");
+    std::fs::write(&path, b.to_gltf_embedded()).unwrap();
+    ambient_core::budget::set_limit(600 << 10);
+    let s = load(&path);
+    ambient_core::budget::set_limit(0);
+    let s = s.unwrap();
+    assert!(s.materials[0].texture.is_none(), "refused by the budget");
+    assert!(s.warnings.iter().any(|w| w.contains("deep.png") && w.contains("memory")), "{:?}", s.warnings);
+}

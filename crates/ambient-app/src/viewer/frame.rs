@@ -37,7 +37,8 @@ impl App {
         let ui = self.run_ui(gfx);
         self.apply(&ui.actions);
         self.sync_sky(gfx);
-        let Some(frame) = acquire(gfx) else { return Ok(()) };
+        let Some(frame) = acquire(gfx) else { return self.skipped_frame(gfx) };
+        self.skipped_frames = 0;
         let view = frame.texture.create_view(&Default::default());
         let mut encoder = gfx.gpu.device.create_command_encoder(&Default::default());
         self.draw_scene(gfx, &mut encoder, &view);
@@ -283,6 +284,21 @@ impl App {
         Some((path, copy_frame(&gfx.gpu.device, encoder, frame)))
     }
 
+    /// A frame the surface could not give. A scripted run keeps trying, and ends with an error
+    /// after `MAX_SKIPPED` tries in a row rather than wait for ever.
+    fn skipped_frame(&mut self, gfx: &Gfx) -> anyhow::Result<()> {
+        self.skipped_frames += 1;
+        if self.args.frames.is_some() {
+            anyhow::ensure!(
+                self.skipped_frames < MAX_SKIPPED,
+                "the window's surface gave no image to draw into in {MAX_SKIPPED} tries in a row (the display \
+                 keeps resizing or hiding the window); try a smaller --window"
+            );
+            gfx.window.request_redraw();
+        }
+        Ok(())
+    }
+
     /// Writes a captured frame. A failure ends a scripted run; interactively it shows in the panel.
     fn save_screenshot(&mut self, gfx: &Gfx, path: &std::path::Path, readback: &Readback) -> anyhow::Result<()> {
         match save_frame(&gfx.gpu.device, readback, (gfx.config.width, gfx.config.height), gfx.config.format, path) {
@@ -297,14 +313,22 @@ impl App {
     }
 }
 
+/// Tries in a row without a swapchain image after which a scripted run gives up.
+const MAX_SKIPPED: u32 = 300;
+
 /// The swapchain image to draw into, or `None` when this frame is skipped (the surface was
 /// reconfigured, or the window is minimized or covered).
 fn acquire(gfx: &mut Gfx) -> Option<wgpu::SurfaceTexture> {
     match gfx.surface.get_current_texture() {
         wgpu::CurrentSurfaceTexture::Success(f) => Some(f),
         wgpu::CurrentSurfaceTexture::Suboptimal(f) => {
-            drop(f);
             let size = gfx.window.inner_size();
+            if !gfx.would_change(size.width, size.height) {
+                // The surface is as close to the window as the device allows (a window larger
+                // than its texture limit): draw into it rather than reconfigure for ever.
+                return Some(f);
+            }
+            drop(f);
             gfx.resize(size.width, size.height);
             None
         }

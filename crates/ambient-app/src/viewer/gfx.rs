@@ -95,6 +95,7 @@ impl Gfx {
         size: (u32, u32),
         luts: &ambient_render::default_lut::Luts,
     ) -> anyhow::Result<Gfx> {
+        let size = fit_window(size, event_loop.primary_monitor().map(|m| m.size().to_logical::<u32>(m.scale_factor())));
         let window = Arc::new(
             event_loop
                 .create_window(
@@ -165,18 +166,50 @@ impl Gfx {
         })
     }
 
+    /// Whether `resize(w, h)` would reconfigure the surface.
+    pub(super) fn would_change(&self, w: u32, h: u32) -> bool {
+        w != 0 && h != 0 && self.clamped(w, h) != (self.config.width, self.config.height)
+    }
+
+    fn clamped(&self, w: u32, h: u32) -> (u32, u32) {
+        let max = self.gpu.device.limits().max_texture_dimension_2d;
+        (w.min(max), h.min(max))
+    }
+
+    /// Reconfigures the surface for a window of `w`×`h` (clamped to the device's limit).
     pub(super) fn resize(&mut self, w: u32, h: u32) {
         if w == 0 || h == 0 {
             return;
         }
-        let max = self.gpu.device.limits().max_texture_dimension_2d;
-        let (w, h) = (w.min(max), h.min(max));
+        let (w, h) = self.clamped(w, h);
         self.config.width = w;
         self.config.height = h;
         self.surface.configure(&self.gpu.device, &self.config);
         self.depth = depth_view(&self.gpu.device, w, h);
         self.panel_cache = None;
     }
+}
+
+/// The largest swapchain side any adapter is asked for (wgpu's default texture limit).
+const MAX_SIDE: u32 = 8192;
+
+/// The window size to ask for: `--window` clamped, with a warning, to the display and to the
+/// largest swapchain image. A window the display cannot hold would be resized by the display
+/// server on every frame and never draw.
+pub(super) fn fit_window(size: (u32, u32), display: Option<winit::dpi::LogicalSize<u32>>) -> (u32, u32) {
+    let (max_w, max_h) =
+        display.map_or((MAX_SIDE, MAX_SIDE), |d| (d.width.clamp(1, MAX_SIDE), d.height.clamp(1, MAX_SIDE)));
+    let fitted = (size.0.clamp(1, max_w), size.1.clamp(1, max_h));
+    if fitted != size {
+        log::warn!(
+            "--window {}x{}: larger than the display ({max_w}x{max_h} logical pixels); opening {}x{}",
+            size.0,
+            size.1,
+            fitted.0,
+            fitted.1
+        );
+    }
+    fitted
 }
 
 /// The embedded fonts (no system fonts needed).

@@ -156,6 +156,8 @@ struct App {
     /// The panel on screen is older than what it would show now (drawn again within
     /// `frame::PANEL_REFRESH`).
     panel_stale: bool,
+    /// Frames in a row the surface gave no image for (`frame::MAX_SKIPPED` ends a scripted run).
+    skipped_frames: u32,
 }
 
 /// Runs the viewer; without a display, renders the default view to a PNG instead.
@@ -234,6 +236,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         shown_at: None,
         baking_times: Vec::new(),
         panel_stale: false,
+        skipped_frames: 0,
     };
     event_loop.run_app(&mut app).context("running the window's event loop")?;
     app.exit.unwrap_or(Ok(()))

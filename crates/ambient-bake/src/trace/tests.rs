@@ -375,3 +375,60 @@ fn the_lane_tests_agree_in_every_form() {
     assert!(box_hits > cases / 20 && box_hits < cases * 9 / 10, "{box_hits} box hits of {cases}");
     assert!(node_hits > 2000 * 8 / 4 && node_hits < 2000 * 8 * 7, "{node_hits} node hits");
 }
+
+/// Repeats of a triangle (by index, and by copied corners as instancing makes them) and triangles
+/// without area stay out of the BVH, and every query answers as brute force over *all* the
+/// triangles given does (the flat ones included: the test shows they are never hit). A copy with
+/// the other winding blocks other rays under the near-hit rule and stays in.
+#[test]
+fn repeated_and_flat_triangles_stay_out_and_the_answers_do_not_change() {
+    let mut rng = fastrand::Rng::with_seed(13);
+    let (mut p, mut t) = random_soup(300, &mut rng);
+    let given = t.len();
+    t.extend(std::iter::repeat_n(t[0], 10_000));
+    for _ in 0..100 {
+        let base = p.len() as u32;
+        p.extend([p[3], p[4], p[5]]);
+        t.push([base, base + 1, base + 2]);
+    }
+    t.push([t[2][0], t[2][2], t[2][1]]);
+    for corners in [[Vec3::ZERO, Vec3::ZERO, Vec3::ONE], [Vec3::ZERO, Vec3::X, Vec3::X * 2.0]] {
+        let base = p.len() as u32;
+        p.extend(corners);
+        t.push([base, base + 1, base + 2]);
+    }
+    let tr = Tracer::new(&p, &t, BuildQuality::High);
+    assert_eq!(tr.occluder_count(), given + 1, "the repeats and the flat triangles are left out");
+    assert_eq!(tr.triangle_count(), t.len());
+    let all: Vec<Triangle> = t
+        .iter()
+        .map(|x| Triangle {
+            v0: tr.to_local(p[x[0] as usize]),
+            v1: tr.to_local(p[x[1] as usize]),
+            v2: tr.to_local(p[x[2] as usize]),
+        })
+        .collect();
+    let brute_all = |o: Vec3A, d: Vec3A, near: f32| {
+        let ray = Ray::new(o, d, -FP_BAND, f32::INFINITY);
+        all.iter().any(|t| {
+            let hit = t.intersect(&ray);
+            let front = (t.v1 - t.v0).cross(t.v2 - t.v0).dot(d) < 0.0;
+            hit < f32::INFINITY && (hit >= near.max(0.0) || front)
+        })
+    };
+    let mut blocked = 0;
+    for k in 0..20_000 {
+        let o = tr.to_local(Vec3::new(rng.f32(), rng.f32(), rng.f32()) * 12.0 - 1.0);
+        let d = Vec3A::new(rng.f32() - 0.5, rng.f32() - 0.5, rng.f32() - 0.5).normalize();
+        let want = brute_all(o, d, 0.0);
+        blocked += u32::from(want);
+        assert_eq!(tr.occluded(o, d, f32::INFINITY, 0.0), want, "ray {k}");
+        assert_eq!(tr.occluded_wide(o, d, f32::INFINITY, 0.0), want, "ray {k}");
+    }
+    assert!(blocked > 1000, "{blocked} of 20000 rays blocked");
+    // A ray at triangle 0 from the side its normal faces meets its first copy, by its own index.
+    let [a, b, c] = t[0].map(|i| p[i as usize]);
+    let (centre, n) = ((a + b + c) / 3.0, (b - a).cross(c - a).normalize());
+    let (id, _) = tr.closest_hit(centre + n * 1e-3, -n).unwrap();
+    assert!(id == 0 || !(given..given + 10_000).contains(&(id as usize)), "hit copy {id}");
+}

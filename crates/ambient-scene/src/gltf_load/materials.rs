@@ -26,7 +26,7 @@ const MAX_IMAGE_BYTES: u64 = 1 << 30;
 impl Loader<'_> {
     /// Reads every material, decoding the images their base-colour textures use (each once).
     pub(super) fn load_materials(&mut self) -> Res<()> {
-        let mut decoded: HashMap<usize, Option<u32>> = HashMap::new();
+        let mut decoded: HashMap<ImageSource, Option<u32>> = HashMap::new();
         for (i, mat) in self.root.materials.iter().enumerate() {
             let name = format!("material {i}{}", mat.name.as_ref().map_or(String::new(), |n| format!(" ({n:?})")));
             let pbr = &mat.pbr_metallic_roughness;
@@ -109,7 +109,7 @@ impl Loader<'_> {
         &mut self,
         material: &str,
         info: &json::texture::Info,
-        decoded: &mut HashMap<usize, Option<u32>>,
+        decoded: &mut HashMap<ImageSource, Option<u32>>,
     ) -> Res<Option<TextureRef>> {
         let ti = info.index.value();
         let texture =
@@ -122,7 +122,10 @@ impl Loader<'_> {
             ));
             return Ok(None);
         }
-        let image = match decoded.get(&source) {
+        // Images that name one source (a URI, a buffer view) are decoded once.
+        let img = &self.root.images[source];
+        let key: ImageSource = (img.uri.clone(), img.buffer_view.map(|v| v.value()));
+        let image = match decoded.get(&key) {
             Some(&d) => d,
             None => {
                 let d = match self.decode_image(source) {
@@ -136,7 +139,7 @@ impl Loader<'_> {
                         None
                     }
                 };
-                decoded.insert(source, d);
+                decoded.insert(key, d);
                 d
             }
         };
@@ -203,20 +206,22 @@ impl Loader<'_> {
         };
         // Every decoded image is kept (RGBA8, plus a third for the GPU's mipmaps): all of them together
         // must fit the memory budget, so a file cannot make the loader allocate without bound.
-        let (w, h) = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format)
-            .into_dimensions()
-            .map_err(|e| ImageProblem::Decode(name.clone(), e))?;
-        let kept: u64 = self.scene.images.iter().map(|i| i.rgba.len() as u64).sum();
-        let what = format!("decoding {name} ({w}×{h}) after {} images", self.scene.images.len());
-        ambient_core::budget::check(&what, (kept + u64::from(w) * u64::from(h) * 4) * 4 / 3)
-            .map_err(ImageProblem::Budget)?;
         let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes[..]), format);
         let mut limits = image::Limits::default();
         limits.max_image_width = Some(MAX_IMAGE_SIDE);
         limits.max_image_height = Some(MAX_IMAGE_SIDE);
         limits.max_alloc = Some(MAX_IMAGE_BYTES * 2);
         reader.limits(limits);
-        let decoded = reader.decode().map_err(|e| ImageProblem::Decode(name.clone(), e))?;
+        let decoder = reader.into_decoder().map_err(|e| ImageProblem::Decode(name.clone(), e))?;
+        // At the peak the image is held at its own depth (16-bit RGBA: 8 bytes a texel) beside
+        // its RGBA8 copy; the images kept before it carry a third more for the GPU's mipmaps.
+        let (w, h) = image::ImageDecoder::dimensions(&decoder);
+        let native = image::ImageDecoder::total_bytes(&decoder);
+        let kept: u64 = self.scene.images.iter().map(|i| i.rgba.len() as u64).sum();
+        let what = format!("decoding {name} ({w}×{h}) after {} images", self.scene.images.len());
+        let rgba8 = u64::from(w) * u64::from(h) * 4;
+        ambient_core::budget::check(&what, (kept + rgba8) * 4 / 3 + native).map_err(ImageProblem::Budget)?;
+        let decoded = image::DynamicImage::from_decoder(decoder).map_err(|e| ImageProblem::Decode(name.clone(), e))?;
         let rgba = decoded.into_rgba8();
         let (width, height) = rgba.dimensions();
         if width == 0 || height == 0 {
@@ -225,6 +230,9 @@ impl Loader<'_> {
         Ok(Image { name, width, height, rgba: rgba.into_raw() })
     }
 }
+
+/// What an image is decoded from: its URI or its buffer view.
+type ImageSource = (Option<String>, Option<usize>);
 
 /// Why an image cannot be used (a warning; its materials fall back to their factor).
 #[derive(Debug, thiserror::Error)]

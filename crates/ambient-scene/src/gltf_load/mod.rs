@@ -47,6 +47,9 @@ pub enum LoadProblem {
     /// A defect in the file's content.
     #[error(transparent)]
     Malformed(#[from] Malformed),
+    /// Parts of the scene lie too far apart for one bake ([`crate::robust::far_parts`]).
+    #[error("{0}")]
+    FarPart(String),
     /// The loaded scene breaks an invariant (a loader bug, or a file the checks let through).
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneInvariant),
@@ -139,7 +142,36 @@ pub fn load_slice_with(
     }
     scene.view = read_view(&root, &mut scene);
     crate::robust::warn_about_strays(&mut scene);
+    check_far_parts(&root, &mut scene).map_err(err)?;
     Ok(scene)
+}
+
+/// A part far apart from the rest ([`crate::robust::far_parts`]): a warning past
+/// `FAR_PART_WARN`, refused, naming its node, past `FAR_PART_REFUSE`.
+fn check_far_parts(root: &json::Root, scene: &mut Scene) -> Result<(), LoadProblem> {
+    use crate::robust::{FAR_PART_REFUSE, FAR_PART_WARN, far_parts};
+    let Some(far) = far_parts(scene).filter(|f| f.ratio >= FAR_PART_WARN) else { return Ok(()) };
+    let inst = &scene.instances[far.instance];
+    let name = root.nodes.get(inst.node).and_then(|n| n.name.as_ref()).map_or(String::new(), |n| format!(" ({n:?})"));
+    let others = match far.instances {
+        1 => String::new(),
+        n => format!(" with {} more primitives beside it", n - 1),
+    };
+    let what = format!(
+        "node {}{name} (mesh {} primitive {}){others} lies {:.3e} away from the rest of the scene, {:.0}x the size of \
+         the larger side",
+        inst.node, inst.mesh, inst.primitive, far.gap, far.ratio
+    );
+    if far.ratio >= FAR_PART_REFUSE {
+        return Err(LoadProblem::FarPart(format!(
+            "{what}: the bake's precision is relative to the whole extent and cannot hold both (at most \
+             {FAR_PART_REFUSE:.0}x); move that node closer or bake the parts as separate files"
+        )));
+    }
+    scene.warn(format!(
+        "{what}: the bake's ray offset and precision follow the whole extent, so fine detail loses occlusion"
+    ));
+    Ok(())
 }
 
 /// `asset.extras.ambient_view` (`{"eye": [x, y, z], "target": [x, y, z], "up": [x, y, z]}`, `up`
