@@ -373,3 +373,81 @@ fn a_baked_file_renders_as_its_source_and_a_rebake_replaces_its_bake() {
     };
     assert!(render(&input, "source.png") == render(&out, "baked.png"), "the baked file renders otherwise");
 }
+
+/// A baked file whose stored bake breaks its format — a `_AMBIENT_VU` marked normalized, a bent
+/// normal of length 0 or 10³⁰ — loads with a warning naming the attribute and is baked afresh,
+/// and `bake --rebake --gltf-out` replaces the damaged bake (the load had stopped on it, so the
+/// file could not be re-baked at all).
+#[test]
+fn a_damaged_stored_bake_is_named_and_baked_afresh() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let input = write_asset(dir.path());
+    let baked = dir.path().join("baked.glb");
+    let o = ambient(
+        &cache,
+        &["bake", input.to_str().unwrap(), "--rays", "16", "--refine", "off", "--gltf-out", baked.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (doc, bin) = read_glb(&baked);
+    let attributes = doc["meshes"][0]["primitives"][0]["attributes"].clone();
+    let accessor = |name: &str| attributes[name].as_u64().unwrap();
+    let start = |a: u64| {
+        let a = &doc["accessors"][a as usize];
+        let v = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
+        (v["byteOffset"].as_u64().unwrap_or(0) + a["byteOffset"].as_u64().unwrap_or(0)) as usize
+    };
+    let damaged: Vec<(&str, Value, Vec<u8>)> = vec![
+        (
+            "normalized",
+            {
+                let mut d = doc.clone();
+                d["accessors"][accessor("_AMBIENT_VU") as usize]["normalized"] = json!(true);
+                d
+            },
+            bin.clone(),
+        ),
+        ("zero", doc.clone(), {
+            let mut b = bin.clone();
+            let s = start(accessor("_AMBIENT_BENT"));
+            b[s..s + 12].fill(0);
+            b
+        }),
+        ("huge", doc.clone(), {
+            let mut b = bin.clone();
+            let s = start(accessor("_AMBIENT_BENT"));
+            b[s..s + 4].copy_from_slice(&1e30f32.to_le_bytes());
+            b
+        }),
+    ];
+    for (name, doc, bin) in damaged {
+        let path = dir.path().join(format!("{name}.glb"));
+        std::fs::write(&path, ambient_scene::gltf_write::glb_container(serde_json::to_vec(&doc).unwrap(), bin))
+            .unwrap();
+        let scene = ambient_scene::load(&path).unwrap();
+        assert!(scene.stored_bake.is_none(), "{name}: the damaged bake is not used");
+        let says = if name == "normalized" { "_AMBIENT_VU" } else { "_AMBIENT_BENT" };
+        assert!(
+            scene.warnings.iter().any(|w| w.contains(says) && w.contains("baked afresh")),
+            "{name}: {:?}",
+            scene.warnings
+        );
+        let again = dir.path().join(format!("{name}-again.glb"));
+        let o = ambient(
+            &cache,
+            &[
+                "bake",
+                path.to_str().unwrap(),
+                "--rebake",
+                "--rays",
+                "16",
+                "--refine",
+                "off",
+                "--gltf-out",
+                again.to_str().unwrap(),
+            ],
+        );
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(ambient_scene::load(&again).unwrap().stored_bake.is_some(), "{name}: the rebake replaced it");
+    }
+}

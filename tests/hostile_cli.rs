@@ -193,6 +193,14 @@ fn oversized_images_plots_windows_and_subdivisions_are_refused() {
         let args = ["--memory-limit", "256M", "render", "--size", "16384x16384", "--out", out.to_str().unwrap()];
         refused(&run(&cache, &args, SECOND), "memory");
         assert!(!out.exists());
+        // A render holds about 30 bytes a pixel, a figure its panels too: estimated at 16 bytes a
+        // pixel and without the panels, these had passed their limits by 1.9× and 4×.
+        let args = ["--memory-limit", "2100M", "render", "--size", "16384x8192", "--out", out.to_str().unwrap()];
+        refused(&run(&cache, &args, SECOND), "memory");
+        let fig = dir.path().join("fig.png");
+        let args = ["--memory-limit", "1G", "figure3", "--size", "8192x8192", "--out", fig.to_str().unwrap()];
+        refused(&run(&cache, &args, SECOND), "a figure of 3 panels");
+        assert!(!fig.exists());
         let png = out.with_extension("png");
         refused(&run(&cache, &["render", "--fov", "0", "--out", png.to_str().unwrap()], SECOND), "field of view");
         // Narrower than the f32 view arithmetic resolves: it rendered a blank image and exit 0.
@@ -369,4 +377,47 @@ fn far_parts_are_named_and_repeated_triangles_end_promptly() {
         let o = run(&cache, &args, SECOND);
         assert!(o.status.success() && png.exists(), "{}", text(&o));
     }
+}
+
+/// `compare` writes its outputs together: a `--json` that cannot be written (a folder) leaves
+/// `--images` and `--error-figure` unwritten too (the images had been written before the JSON
+/// failed); with a good `--json` all are written.
+#[test]
+fn compare_writes_all_its_outputs_or_none() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let (images, figure, folder) = (dir.path().join("images"), dir.path().join("err.png"), dir.path().join("taken"));
+    std::fs::create_dir_all(&folder).unwrap();
+    let sphere = common::root().join("assets/scenes/sphere.glb");
+    let args = |json: &Path| {
+        let v = [sphere.as_path(), Path::new("--models"), Path::new("lambert"), Path::new("--spp"), Path::new("1")];
+        let mut a: Vec<String> =
+            std::iter::once("compare".to_owned()).chain(v.iter().map(|p| p.display().to_string())).collect();
+        for (flag, p) in [
+            ("--size", Path::new("16x16")),
+            ("--rays", Path::new("8")),
+            ("--images", &images),
+            ("--error-figure", &figure),
+            ("--json", json),
+        ] {
+            a.extend([flag.to_owned(), p.display().to_string()]);
+        }
+        a
+    };
+    let bad = args(&folder);
+    let o = run(&cache, &bad.iter().map(String::as_str).collect::<Vec<_>>(), SECOND);
+    refused(&o, "taken");
+    assert!(
+        std::fs::read_dir(&images).map_or(true, |mut d| d.next().is_none()),
+        "images written before the JSON failed"
+    );
+    assert!(!figure.exists());
+    let good = args(&dir.path().join("study.json"));
+    let o = run(&cache, &good.iter().map(String::as_str).collect::<Vec<_>>(), SECOND);
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(std::fs::read_dir(&images).unwrap().count(), 3, "gpu, reference and error images");
+    assert!(figure.exists() && dir.path().join("study.json").exists());
 }

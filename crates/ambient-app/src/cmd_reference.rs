@@ -228,12 +228,20 @@ pub fn run_compare(args: &CompareArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &args.error_figure {
         let image = crate::cmd_render::labelled_panels(&study.figure, size)?;
-        images::save_png(path, &image)?;
-        status!("wrote {}", path.display());
+        study.batch.add(path, &images::encode_png(path, &image)?)?;
     }
     if let Some(path) = &args.json {
-        write_json(path, &ground.scene.source, &gpu.ctx.adapter_name(), (size, args.spp), &by_exponent)?;
-        status!("wrote {}", path.display());
+        let json = study_json(&ground.scene.source, &gpu.ctx.adapter_name(), (size, args.spp), &by_exponent)?;
+        study.batch.add(path, json.as_bytes())?;
+    }
+    let written = std::mem::take(&mut study.batch).commit()?;
+    let in_images = |p: &Path| args.images.as_deref().is_some_and(|d| p.starts_with(d));
+    let images_written = written.iter().filter(|p| in_images(p)).count();
+    if let Some(dir) = args.images.as_ref().filter(|_| images_written > 0) {
+        status!("wrote {images_written} images into {}", dir.display());
+    }
+    for p in written.iter().filter(|p| !in_images(p)) {
+        status!("wrote {}", p.display());
     }
     Ok(())
 }
@@ -320,13 +328,12 @@ fn print_row(model: Model, n: f32, e: &Error) {
 }
 
 /// The study's JSON: the first exponent's table under `models`, every exponent's under `exponents`.
-fn write_json(
-    path: &Path,
+fn study_json(
     scene: &str,
     adapter: &str,
     (size, spp): ((u32, u32), u32),
     by_exponent: &[(f32, BTreeMap<String, Error>)],
-) -> anyhow::Result<()> {
+) -> anyhow::Result<String> {
     let json = serde_json::json!({
         "scene": scene,
         "size": [size.0, size.1],
@@ -338,8 +345,7 @@ fn write_json(
             .map(|(n, t)| serde_json::json!({"n": n, "models": t}))
             .collect::<Vec<_>>(),
     });
-    let text = serde_json::to_string_pretty(&json)?;
-    Ok(ambient_core::atomic::write(path, (text + "\n").as_bytes())?)
+    Ok(serde_json::to_string_pretty(&json)? + "\n")
 }
 
 /// What one `compare` run renders and scores, with what it keeps so that nothing is rendered
@@ -355,6 +361,9 @@ struct Study<'a> {
     fixed: BTreeMap<String, Error>,
     /// The error figure's panels (the first exponent's).
     figure: Vec<(String, Vec<[f32; 4]>)>,
+    /// Every output of the run (`--images`, `--error-figure`, `--json`), staged and written
+    /// together at its end: a failed one leaves every file as it was.
+    batch: ambient_core::atomic::Batch,
 }
 
 impl<'a> Study<'a> {
@@ -365,7 +374,17 @@ impl<'a> Study<'a> {
         renderer: &'a ambient_render::renderer::Renderer,
         size: (u32, u32),
     ) -> Self {
-        Study { args, ground, gpu, renderer, size, truths: BTreeMap::new(), fixed: BTreeMap::new(), figure: Vec::new() }
+        Study {
+            args,
+            ground,
+            gpu,
+            renderer,
+            size,
+            truths: BTreeMap::new(),
+            fixed: BTreeMap::new(),
+            figure: Vec::new(),
+            batch: Default::default(),
+        }
     }
 
     /// `model`'s error at exponent `n` (the `index`-th), rendering what is not kept yet and
@@ -392,9 +411,11 @@ impl<'a> Study<'a> {
         }
         if let Some(dir) = &args.images {
             let name = if model.has_specular() { format!("{}-n{n}", model.name()) } else { model.name().to_owned() };
-            images::write_exr(&dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
-            images::write_exr(&dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
-            write_error_image(&dir.join(format!("{name}-error.png")), size, &image.pixels, &truth.pixels)?;
+            let batch = &mut self.batch;
+            images::stage_exr(batch, &dir.join(format!("{name}-gpu.exr")), size.0, size.1, &image.pixels)?;
+            images::stage_exr(batch, &dir.join(format!("{name}-reference.exr")), size.0, size.1, &truth.pixels)?;
+            let error = heat_map(&image.pixels, &truth.pixels);
+            images::stage_png(batch, &dir.join(format!("{name}-error.png")), size.0, size.1, &error)?;
         }
         if !model.has_specular() {
             self.fixed.insert(model.name().to_owned(), e);
@@ -404,11 +425,6 @@ impl<'a> Study<'a> {
 }
 
 /// |GPU − reference| as a heat map: black 0, white ≥ 0.1 (10% of a unit radiance), through red and yellow.
-fn write_error_image(path: &Path, size: (u32, u32), a: &[[f32; 4]], b: &[[f32; 4]]) -> anyhow::Result<()> {
-    images::write_png(path, size.0, size.1, &heat_map(a, b))
-}
-
-/// The heat map of [`write_error_image`].
 fn heat_map(a: &[[f32; 4]], b: &[[f32; 4]]) -> Vec<[f32; 4]> {
     a.iter()
         .zip(b)

@@ -78,6 +78,7 @@ pub fn run_figure(args: &FigureArgs) -> anyhow::Result<()> {
     if args.view.env.is_some() {
         bail!("figure3 shows the paper's three models under its uniform sky; --env is not taken here");
     }
+    crate::pipeline::check_figure(Model::PAPER.len() as u64, args.view.size.unwrap_or((640, 480)))?;
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;
@@ -110,6 +111,7 @@ pub fn run_figure_sky(args: &FigureArgs) -> anyhow::Result<()> {
     let mut view = args.view.clone();
     view.env.get_or_insert_with(|| PathBuf::from(crate::options::BUILT_IN_SKY));
     view.material()?;
+    crate::pipeline::check_figure(3, view.size.unwrap_or((640, 480)))?;
     // The map scaled so that its mean radiance is i_a: the three panels get the same light in all.
     let (sky, mean) = match view.load_environment()? {
         Some(e) => (e.name.clone(), e.mean()),

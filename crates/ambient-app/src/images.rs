@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use ambient_core::atomic::Batch;
 use anyhow::{Context, bail};
 
 /// The sRGB transfer function (IEC 61966-2-1) of a linear value in `[0, 1]`.
@@ -25,25 +26,50 @@ pub fn display(linear: [f32; 4], exposure: f32, debug: bool) -> [f32; 4] {
 /// Writes display values (sRGB-encoded, `[0, 1]`) as an 8-bit RGB PNG (alpha dropped: the
 /// background is black).
 pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
+    let image = rgb8(width, height, pixels)?;
+    save_png(path, &image)
+}
+
+/// Display values as an 8-bit RGB image.
+fn rgb8(width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<image::RgbImage> {
     let bytes: Vec<u8> =
         pixels.iter().flat_map(|p| [p[0], p[1], p[2]]).map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8).collect();
-    let image = image::RgbImage::from_raw(width, height, bytes).context("internal error: image buffer size")?;
-    save_png(path, &image)
+    image::RgbImage::from_raw(width, height, bytes).context("internal error: image buffer size")
 }
 
 /// Writes an RGB image as PNG, atomically (encoded in memory first: an encoder or disk error leaves
 /// no partial file). The path must end in `.png`.
 pub fn save_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<()> {
+    Ok(ambient_core::atomic::write(path, &encode_png(path, image)?)?)
+}
+
+/// The PNG file of `image`, for `path` (which must end in `.png`).
+pub fn encode_png(path: &Path, image: &image::RgbImage) -> anyhow::Result<Vec<u8>> {
     if !path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
         bail!("{}: only .png images are written", path.display());
     }
     let mut bytes = std::io::Cursor::new(Vec::new());
     image.write_to(&mut bytes, image::ImageFormat::Png).with_context(|| format!("encoding {}", path.display()))?;
-    Ok(ambient_core::atomic::write(path, bytes.get_ref())?)
+    Ok(bytes.into_inner())
+}
+
+/// [`write_png`]'s file, staged in `batch` (written when the batch is committed).
+pub fn stage_png(batch: &mut Batch, path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
+    Ok(batch.add(path, &encode_png(path, &rgb8(width, height, pixels)?)?)?)
 }
 
 /// Writes linear RGB radiance and coverage as a 32-bit float EXR (channels R, G, B, A).
 pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
+    Ok(ambient_core::atomic::write(path, &encode_exr(path, width, height, pixels)?)?)
+}
+
+/// [`write_exr`]'s file, staged in `batch`.
+pub fn stage_exr(batch: &mut Batch, path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<()> {
+    Ok(batch.add(path, &encode_exr(path, width, height, pixels)?)?)
+}
+
+/// The EXR file of [`write_exr`].
+fn encode_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> anyhow::Result<Vec<u8>> {
     use exr::prelude::*;
     let w = width as usize;
     let mut bytes = std::io::Cursor::new(Vec::new());
@@ -57,7 +83,7 @@ pub fn write_exr(path: &Path, width: u32, height: u32, pixels: &[[f32; 4]]) -> a
     .write()
     .to_buffered(&mut bytes)
     .map_err(|e| anyhow::anyhow!("encoding {}: {e}", path.display()))?;
-    Ok(ambient_core::atomic::write(path, bytes.get_ref())?)
+    Ok(bytes.into_inner())
 }
 
 /// What kind of file a path names.

@@ -97,6 +97,19 @@ pub fn prepare(scene: Option<&Path>, args: &BakeArgs) -> anyhow::Result<(Scene, 
     bake(scene, &request)
 }
 
+/// What a render holds at once per pixel (the target and its depth in lavapipe's host memory, the
+/// readback's staging buffer, the image read back): a 16384×8192 render peaked at 29.4 bytes a
+/// pixel over the scene (the estimate had been 16, and let it pass a limit by 1.9×).
+pub const RENDER_BYTES_PER_PIXEL: u64 = 32;
+
+/// Refuses a figure of `panels` panels of `size` whose memory passes the limit: every panel kept
+/// (16 bytes a pixel) and the figure's RGB and its PNG (6), beside one panel's render.
+pub fn check_figure(panels: u64, size: (u32, u32)) -> anyhow::Result<()> {
+    let pixels = u64::from(size.0) * u64::from(size.1);
+    let what = format!("a figure of {panels} panels of {}x{}", size.0, size.1);
+    Ok(ambient_core::budget::check(&what, pixels * (panels * 22 + RENDER_BYTES_PER_PIXEL))?)
+}
+
 /// The GPU vertices of a baked scene.
 pub fn gpu_vertices(scene: &Scene, bake: &Bake) -> Vec<GpuVertex> {
     renderer::interleave(&scene.positions, &scene.normals, &scene.colors, &scene.uvs, &bake.vertices)
@@ -229,7 +242,7 @@ impl UploadedScene {
 
     /// Renders `frame` at `size` into `format` and reads it back.
     pub fn render(&self, renderer: &Renderer, frame: &Frame, size: (u32, u32)) -> anyhow::Result<Image> {
-        let bytes = u64::from(size.0) * u64::from(size.1) * 16;
+        let bytes = u64::from(size.0) * u64::from(size.1) * RENDER_BYTES_PER_PIXEL;
         ambient_core::budget::check(&format!("a {}x{} image", size.0, size.1), bytes)?;
         if self.mesh.has_lod() {
             let globals = renderer.globals(frame, size.0, size.1);

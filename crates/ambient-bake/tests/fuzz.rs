@@ -255,7 +255,30 @@ fn extreme(rng: &mut fastrand::Rng) -> f32 {
 fn mutate_numbers(seed: &GltfBuilder, rng: &mut fastrand::Rng) -> Vec<u8> {
     let mut b = seed.clone();
     for _ in 0..rng.u32(1..4) {
-        match rng.u32(0..4) {
+        match rng.u32(0..6) {
+            4 | 5 => {
+                // A whole instance far away (a far part: warned about or refused, naming it), or
+                // up to 50 copies of one in the same place (repeated triangles).
+                let meshes: Vec<Value> = b.json["nodes"]
+                    .as_array()
+                    .map_or(Vec::new(), |n| n.iter().filter_map(|n| n.get("mesh").cloned()).collect());
+                if let (Some(mesh), Some(roots)) =
+                    (meshes.first().cloned(), b.json["scenes"][0]["nodes"].as_array().cloned())
+                {
+                    let far = rng.u32(0..2) == 0;
+                    let copies = if far { 1 } else { rng.usize(2..50) };
+                    let offset = if far { 10f32.powi(rng.i32(1..12)) } else { 0.0 };
+                    let mut roots = roots;
+                    for _ in 0..copies {
+                        let n = b.json["nodes"].as_array().map_or(0, Vec::len);
+                        if let Some(a) = b.json["nodes"].as_array_mut() {
+                            a.push(json!({"mesh": mesh, "translation": [offset, 0.0, 0.0]}));
+                        }
+                        roots.push(json!(n));
+                    }
+                    b.json["scenes"][0]["nodes"] = json!(roots);
+                }
+            }
             0 => {
                 let nodes = b.json["nodes"].as_array().map_or(0, Vec::len);
                 if nodes > 0 {
@@ -297,7 +320,8 @@ fn mutate_numbers(seed: &GltfBuilder, rng: &mut fastrand::Rng) -> Vec<u8> {
     if rng.bool() { b.to_glb() } else { b.to_gltf_embedded() }
 }
 
-/// Numeric extremes in positions and transforms: every file either loads and bakes — finite
+/// Numeric extremes in positions and transforms, whole instances moved far away and instances
+/// repeated in place: every file either loads and bakes — finite
 /// results, within a per-case time bound — or is refused with an error naming it; nothing panics.
 /// `AMBIENT_FUZZ_CASES` sets the count (CI runs the default slice; 10⁴ and more by hand).
 #[test]

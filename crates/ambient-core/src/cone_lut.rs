@@ -255,7 +255,7 @@ impl ConeLut {
             .into_par_iter()
             .flat_map_iter(|ki| {
                 let (n, alpha) = (spec.layer_n(ki / spec.height), spec.row_alpha(ki % spec.height));
-                crate::lut_work::done(u64::from(spec.width));
+                crate::progress::done(u64::from(spec.width));
                 (0..spec.width).map(move |j| spec.format.round(ConeLutSpec::texel_value(spec.column_d(j), alpha, n)))
             })
             .collect();
@@ -303,7 +303,7 @@ impl ConeLut {
             }
         }
         let exact: Vec<f64> =
-            points.par_iter().map(|&(d, a, n)| (crate::lut_work::done(1), cone_g(d, a, n)).1).collect();
+            points.par_iter().map(|&(d, a, n)| (crate::progress::done(1), cone_g(d, a, n)).1).collect();
         let mut out = Vec::new();
         for &filter in filters {
             let errors: Vec<f64> =

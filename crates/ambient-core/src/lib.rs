@@ -74,6 +74,7 @@ pub mod lut;
 pub mod lut_files;
 pub mod lut_work;
 pub mod models;
+pub mod progress;
 pub mod reference;
 pub mod sh;
 pub mod surface;

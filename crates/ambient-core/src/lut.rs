@@ -291,7 +291,7 @@ impl EtaLut {
             .into_par_iter()
             .flat_map_iter(|i| {
                 let n = spec.row_n(i);
-                crate::lut_work::done(u64::from(spec.width));
+                crate::progress::done(u64::from(spec.width));
                 (0..spec.width).map(move |j| spec.format.round(eta::g(spec.column_theta(j), n)))
             })
             .collect();
@@ -343,7 +343,7 @@ impl EtaLut {
         let exact: Vec<f64> = ns
             .par_iter()
             .flat_map_iter(|&n| {
-                crate::lut_work::done(thetas.len() as u64);
+                crate::progress::done(thetas.len() as u64);
                 thetas.iter().map(move |&t| eta::g(t, n))
             })
             .collect();

@@ -1,26 +1,14 @@
 //! What generating a table costs, known before any work: the evaluations of the exact function
 //! (the texels and the error measurement's points, [`crate::lut::EtaLut::measure`] and
 //! [`crate::cone_lut::ConeLut::measure`]), the bytes they need at once, and a time estimate from a
-//! timed sample of the table's own evaluations. [`evaluated`] counts the evaluations done so far
-//! in this process, for a progress line.
+//! timed sample of the table's own evaluations. [`evaluated`] (from [`crate::progress`]) counts
+//! the evaluations done so far in this process, for a progress line.
 
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 use crate::cone_lut::ConeLutSpec;
 use crate::lut::LutSpec;
-
-static EVALUATED: AtomicU64 = AtomicU64::new(0);
-
-/// Counts `n` evaluations done (called by the generators, a row at a time).
-pub fn done(n: u64) {
-    EVALUATED.fetch_add(n, Ordering::Relaxed);
-}
-
-/// Evaluations done by table generation in this process so far.
-pub fn evaluated() -> u64 {
-    EVALUATED.load(Ordering::Relaxed)
-}
+pub use crate::progress::evaluated;
 
 /// A table's cost.
 #[derive(Clone, Copy, Debug, PartialEq)]

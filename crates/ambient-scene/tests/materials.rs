@@ -217,3 +217,48 @@ fn images_are_decoded_once_per_source_and_budgeted_at_their_depth() {
     assert!(s.materials[0].texture.is_none(), "refused by the budget");
     assert!(s.warnings.iter().any(|w| w.contains("deep.png") && w.contains("memory")), "{:?}", s.warnings);
 }
+
+/// Forms the glTF specification forbids are read as given but named in a warning: a normalized
+/// FLOAT texture coordinate, unnormalized bytes without `KHR_mesh_quantization`, sampler enums
+/// out of range, and a texture that reads a coordinate set its primitive lacks (it had rendered
+/// one texel without a word).
+#[test]
+fn forbidden_texture_forms_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let red = data_uri("image/png", &png(&[255, 0, 0, 255], 1, 1));
+    let warnings = |edit: &dyn Fn(&mut GltfBuilder)| {
+        let mut b = textured(json!({"index": 0}), json!([{"uri": red}]), json!([{}]), json!({}));
+        edit(&mut b);
+        load_bytes(&b.to_gltf_embedded(), Some(dir.path())).warnings
+    };
+    assert!(warnings(&|_| {}).is_empty(), "the plain file is clean");
+    let uv =
+        |b: &GltfBuilder| b.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"].as_u64().unwrap() as usize;
+    type Edit<'a> = Box<dyn Fn(&mut GltfBuilder) + 'a>;
+    let cases: Vec<(Edit, &str)> = vec![
+        (
+            Box::new(|b| {
+                let a = uv(b);
+                b.json["accessors"][a]["normalized"] = json!(true);
+            }),
+            "FLOAT and normalized",
+        ),
+        (
+            Box::new(|b| {
+                let bytes = b.view(&[0u8, 0, 1, 0, 1, 1, 0, 1], None);
+                let a = b.accessor(Some(bytes), component::U8, 4, "VEC2", json!({}));
+                b.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(a);
+            }),
+            "KHR_mesh_quantization",
+        ),
+        (Box::new(|b| b.json["samplers"] = json!([{"magFilter": 12345, "wrapS": 7}])), "magFilter, wrapS are not"),
+        (
+            Box::new(|b| b.json["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"] = json!(1)),
+            "reads TEXCOORD_1",
+        ),
+    ];
+    for (edit, says) in cases {
+        let w = warnings(&*edit);
+        assert!(w.iter().any(|w| w.contains(says)), "expected '{says}' in {w:?}");
+    }
+}

@@ -147,7 +147,23 @@ impl Loader<'_> {
         let sampler = match texture.sampler {
             None => Sampler::default(),
             Some(s) => {
-                let s = self.root.samplers.get(s.value()).ok_or(malformed!("texture {ti}: sampler does not exist"))?;
+                let index = s.value();
+                let s = self.root.samplers.get(index).ok_or(malformed!("texture {ti}: sampler does not exist"))?;
+                let invalid: Vec<&str> = [
+                    ("magFilter", matches!(s.mag_filter, Some(Checked::Invalid))),
+                    ("minFilter", matches!(s.min_filter, Some(Checked::Invalid))),
+                    ("wrapS", matches!(s.wrap_s, Checked::Invalid)),
+                    ("wrapT", matches!(s.wrap_t, Checked::Invalid)),
+                ]
+                .into_iter()
+                .filter_map(|(name, bad)| bad.then_some(name))
+                .collect();
+                if !invalid.is_empty() {
+                    self.scene.warn(format!(
+                        "sampler {index}: {} not a value glTF allows; the default (linear, repeat) is used",
+                        invalid.join(", ") + if invalid.len() == 1 { " is" } else { " are" }
+                    ));
+                }
                 sampler(s)
             }
         };

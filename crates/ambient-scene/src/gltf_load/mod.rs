@@ -83,6 +83,16 @@ pub fn load_with(path: &Path, options: LoadOptions) -> Result<Scene, SceneError>
     load_slice_with(&bytes, path, Some(base), options)
 }
 
+/// Bytes a file of `file` bytes whose JSON is `json` holds at once while its JSON is parsed: the
+/// file, its strings (a data URI's text, then its decoded bytes) and about 400 bytes for every
+/// JSON object (each a typed struct; measured: 10⁶ one-field nodes in 18 MB of JSON peaked at
+/// 367 MB). Checked before the parse, so that a file of millions of tiny objects is refused by
+/// its estimate rather than after it has been allocated.
+fn parse_estimate(file: usize, json: &[u8]) -> u64 {
+    let objects = json.iter().filter(|&&b| b == b'{').count() as u64;
+    3 * file as u64 + 400 * objects
+}
+
 /// Loads a scene from bytes (`.glb` or glTF JSON). `name` is used in messages; external buffer URIs
 /// are resolved against `base_dir` (and must stay inside it), and refused when it is `None`.
 pub fn load_slice(bytes: &[u8], name: &Path, base_dir: Option<&Path>) -> Result<Scene, SceneError> {
@@ -97,12 +107,14 @@ pub fn load_slice_with(
     options: LoadOptions,
 ) -> Result<Scene, SceneError> {
     let err = |problem: LoadProblem| SceneError { path: name.to_owned(), problem };
-    let (json_bytes, bin) = if bytes.starts_with(b"glTF") {
+    let (json_bytes, bin): (std::borrow::Cow<[u8]>, _) = if bytes.starts_with(b"glTF") {
         let glb = gltf::binary::Glb::from_slice(bytes).map_err(|e| err(LoadProblem::Container(e.to_string())))?;
-        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+        (glb.json, glb.bin.map(|b| b.into_owned()))
     } else {
-        (bytes.to_vec(), None)
+        (bytes.into(), None)
     };
+    ambient_core::budget::check(&format!("reading {}", name.display()), parse_estimate(bytes.len(), &json_bytes))
+        .map_err(|e| err(LoadProblem::Malformed(malformed!("{e}"))))?;
     let root: json::Root = serde_json::from_slice(&json_bytes).map_err(|e| err(LoadProblem::Json(e)))?;
     // Extensions the typed root drops that the materials read (KHR_materials_pbrSpecularGlossiness):
     // only parsed again when the file mentions one.
@@ -341,6 +353,14 @@ impl Loader<'_> {
             if (data.len() as u64) < want {
                 return Err(malformed!("buffer {i} is short: byteLength {want} but {} bytes available", data.len()));
             }
+            // A GLB chunk pads to four bytes; past that, bytes beyond byteLength are not the buffer's.
+            if data.len() as u64 > want + 3 {
+                self.scene.warn(format!(
+                    "buffer {i} holds {} bytes but its byteLength is {want}; the {} bytes after it are ignored",
+                    data.len(),
+                    data.len() as u64 - want
+                ));
+            }
             self.buffers.push(data);
         }
         Ok(())
@@ -352,6 +372,9 @@ impl Loader<'_> {
         let mut uv_sets = [None, None];
         for (k, set) in uv_sets.iter_mut().enumerate() {
             if let Some(a) = attr(Semantic::TexCoords(k as u32)) {
+                if let Some(problem) = self.texcoord_form(a) {
+                    self.scene.warn(format!("TEXCOORD_{k} (accessor {a}) {problem}"));
+                }
                 let (v, _) = self.read_accessor(a, &[2]).map_err(|m| malformed!("TEXCOORD_{k}: {m}"))?;
                 if v.len() != 2 * count {
                     return Err(malformed!("TEXCOORD_{k} has {} elements but POSITION has {count}", v.len() / 2));
@@ -366,6 +389,29 @@ impl Loader<'_> {
             let get = |k: usize, i: usize, c: usize| uv_sets[k].as_ref().map_or(0.0, |v| v[2 * i + c]);
             (0..count).map(|i| [get(0, i, 0), get(0, i, 1), get(1, i, 0), get(1, i, 1)]).collect::<Vec<_>>()
         }))
+    }
+
+    /// What the glTF specification forbids in a texture-coordinate accessor's form (§3.7.2.1:
+    /// float, or normalized unsigned byte or short; `KHR_mesh_quantization` adds the signed and
+    /// unnormalized integers): read as given, with a warning.
+    fn texcoord_form(&self, accessor: usize) -> Option<String> {
+        use json::accessor::ComponentType as C;
+        let acc = self.root.accessors.get(accessor)?;
+        let Checked::Valid(json::accessor::GenericComponentType(ctype)) = acc.component_type else { return None };
+        let quantized = self.root.extensions_used.iter().any(|e| e == "KHR_mesh_quantization");
+        match (ctype, acc.normalized) {
+            (C::F32, true) => Some("is FLOAT and normalized, which glTF forbids; read as plain floats".into()),
+            (C::U32, _) => Some("is UNSIGNED_INT, which glTF does not allow for texture coordinates".into()),
+            (C::U8 | C::U16 | C::I8 | C::I16, false) if !quantized => Some(
+                "holds unnormalized integers, which glTF allows only under KHR_mesh_quantization (not in \
+                 extensionsUsed); read as given"
+                    .into(),
+            ),
+            (C::I8 | C::I16, true) if !quantized => {
+                Some("holds signed integers, which glTF allows only under KHR_mesh_quantization; read as given".into())
+            }
+            _ => None,
+        }
     }
 
     /// Refuses a scene past [`MAX_TRIANGLES`] or the memory budget once `count` more vertices and
@@ -431,6 +477,14 @@ impl Loader<'_> {
                 _ => None,
             };
             let uvs = self.read_uvs(&attr, count).map_err(at)?;
+            let texture_set =
+                prim.material.and_then(|m| self.scene.materials.get(m.value())?.texture.map(|t| t.tex_coord));
+            if let Some(set) = texture_set.filter(|&set| attr(Semantic::TexCoords(set)).is_none()) {
+                let problem = format!(
+                    "its material's texture reads TEXCOORD_{set}, which it does not have (read as 0: one texel)"
+                );
+                self.scene.warn(at(malformed!("{problem}")).0);
+            }
             for (what, len) in [("NORMAL", normals.as_ref().map(Vec::len)), ("COLOR_0", colors.as_ref().map(Vec::len))]
             {
                 if let Some(len) = len.filter(|&l| l != count) {

@@ -15,7 +15,26 @@ impl Loader<'_> {
     /// and the two-cap model's `_AMBIENT_CAP1`, `_AMBIENT_CAP2` and `_AMBIENT_CAPS_MIX` where all
     /// three are present (a file without them gets the cone itself: cap 1 the cone, mix 1).
     /// Directions go from mesh to world space like a normal.
+    ///
+    /// A stored bake that breaks its format (an attribute not plain FLOAT, a value out of its
+    /// range, a direction not of unit length) is a warning and is baked afresh: the file's
+    /// geometry is still good, and `--rebake` must be able to replace it.
     pub(super) fn read_stored_bake(
+        &mut self,
+        custom: &HashMap<String, usize>,
+        count: usize,
+        normal_matrix: Mat3,
+    ) -> Res<Option<Vec<ambient_core::baked::BakedVertex>>> {
+        match self.read_stored_bake_checked(custom, count, normal_matrix) {
+            Ok(bake) => Ok(bake),
+            Err(problem) => {
+                self.scene.warn(format!("the stored bake cannot be used ({}): it is baked afresh", problem.0));
+                Ok(None)
+            }
+        }
+    }
+
+    fn read_stored_bake_checked(
         &mut self,
         custom: &HashMap<String, usize>,
         count: usize,
@@ -41,6 +60,19 @@ impl Loader<'_> {
             return Ok(None);
         }
         let values = |i: usize, dims: usize, what: &str| -> Res<Vec<f32>> {
+            // The format is plain FLOAT (`gltf_export`): a quantized or normalized form is not it.
+            let plain = self.root.accessors.get(i).is_some_and(|a| {
+                !a.normalized
+                    && matches!(
+                        a.component_type,
+                        gltf::json::validation::Checked::Valid(gltf::json::accessor::GenericComponentType(
+                            gltf::json::accessor::ComponentType::F32
+                        ))
+                    )
+            });
+            if !plain {
+                return Err(malformed!("{what}: accessor {i} is not plain FLOAT"));
+            }
             let (v, _) = self.read_accessor(i, &[dims]).map_err(|m| malformed!("{what}: {m}"))?;
             if v.len() != count * dims || v.iter().any(|x| !x.is_finite()) {
                 return Err(malformed!(
@@ -60,7 +92,12 @@ impl Loader<'_> {
         };
         let (vu, vc) = (scalar(found[0], names[0], 1.0)?, scalar(found[1], names[1], 1.0)?);
         let ca = scalar(found[3], names[3], 1.0)?;
+        // Directions are written as unit vectors; one of another length is not a direction.
+        let unit = |d: &[f32]| (Vec3::new(d[0], d[1], d[2]).length() - 1.0).abs() <= 1e-3;
         let bent = values(found[2], 3, stored::BENT)?;
+        if !bent.chunks_exact(3).all(unit) {
+            return Err(malformed!("{}: a direction is not of unit length", stored::BENT));
+        }
         let sh = [0, 1, 2, 3].map(|k| values(sh_found[k], 4, stored::TRANSFER[k]));
         let [sh0, sh1, sh2, sh3] = sh;
         let sh = [sh0?, sh1?, sh2?, sh3?];
@@ -75,6 +112,9 @@ impl Loader<'_> {
             // Every fourth value, from the fourth on, of both (each a whole number of VEC4s).
             if !c1.iter().chain(&c2).skip(3).step_by(4).all(|x| (0.0..=1.0).contains(x)) {
                 return Err(malformed!("_AMBIENT_CAP1/2: each cap's cos aperture (w) must lie in [0, 1]"));
+            }
+            if !c1.chunks_exact(4).chain(c2.chunks_exact(4)).all(unit) {
+                return Err(malformed!("_AMBIENT_CAP1/2: a cap's axis (xyz) is not of unit length"));
             }
             Some((c1, c2, mix))
         } else {
