@@ -169,9 +169,11 @@ pub fn upload_scene(
             &ambient_core::surface::SurfaceMaterial::default(),
         )
     };
-    let (triangles, surface_of) = drawn(scene);
     let vertices = gpu_vertices(scene, bake);
-    let plain = || GpuMesh::with_surfaces(device, &vertices, &triangles, &surface_of, surfaces());
+    let plain = || {
+        let (triangles, surface_of) = drawn(scene);
+        GpuMesh::with_surfaces(device, &vertices, &triangles, &surface_of, surfaces())
+    };
     let mut mesh = match lod {
         Some(levels) => match GpuMesh::with_lod(device, &vertices, levels, surfaces()) {
             Err(renderer::MeshError::TooLargeForLod(v, i)) => {

@@ -80,9 +80,7 @@ impl<'a> Cutouts<'a> {
         let cut = |k: usize| {
             let tri = ids[k] as usize;
             let inst = &scene.instances[test.instance_of[tri] as usize];
-            let mut words = vec![inst.material.unwrap_or(u32::MAX)];
-            words.extend(scene.triangles[tri].iter().flat_map(|&v| scene.uvs[v as usize].map(f32::to_bits)));
-            xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&words))
+            (inst.material, scene.triangles[tri].map(|v| scene.uvs[v as usize].map(f32::to_bits)))
         };
         let tracer = Tracer::new_keyed(&scene.positions, &masked, cut);
         (opaque.into(), Some(Cutouts { test, tracer, ids }))

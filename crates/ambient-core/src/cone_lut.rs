@@ -303,7 +303,7 @@ impl ConeLut {
             }
         }
         let exact: Vec<f64> =
-            points.par_iter().map(|&(d, a, n)| (crate::progress::done(1), cone_g(d, a, n)).1).collect();
+            points.par_iter().inspect(|_| crate::progress::done(1)).map(|&(d, a, n)| cone_g(d, a, n)).collect();
         let mut out = Vec::new();
         for &filter in filters {
             let errors: Vec<f64> =

@@ -76,6 +76,7 @@ pub mod lut_work;
 pub mod models;
 pub mod progress;
 pub mod reference;
+pub mod repeats;
 pub mod sh;
 pub mod surface;
 pub mod texture_files;

@@ -201,7 +201,6 @@ impl Scene {
     /// drawn, 10⁵ copies of one triangle took a render 20 s. Blended triangles are all drawn.
     pub fn drawn_triangles(&self) -> Vec<bool> {
         let instance_of = self.triangle_instances();
-        let mut seen: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
         // The material, then per corner its position and (alpha-tested only) texture coordinates.
         let content = |t: usize| -> Option<[u32; 22]> {
             let inst = &self.instances[instance_of[t] as usize];
@@ -220,18 +219,7 @@ impl Scene {
             }
             Some(words)
         };
-        (0..self.triangles.len())
-            .map(|t| {
-                let Some(words) = content(t) else { return true };
-                match seen.entry(xxhash_rust::xxh3::xxh3_64(bytemuck::cast_slice(&words))) {
-                    std::collections::hash_map::Entry::Vacant(e) => {
-                        e.insert(t as u32);
-                        true
-                    }
-                    std::collections::hash_map::Entry::Occupied(e) => content(*e.get() as usize) != Some(words),
-                }
-            })
-            .collect()
+        ambient_core::repeats::first_copies(self.triangles.len(), content)
     }
 
     /// The instance each triangle belongs to.

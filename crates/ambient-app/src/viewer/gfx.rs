@@ -190,13 +190,12 @@ impl Gfx {
     }
 }
 
-/// The largest swapchain side any adapter is asked for (wgpu's default texture limit).
-const MAX_SIDE: u32 = 8192;
-
 /// The window size to ask for: `--window` clamped, with a warning, to the display and to the
 /// largest swapchain image. A window the display cannot hold would be resized by the display
 /// server on every frame and never draw.
 pub(super) fn fit_window(size: (u32, u32), display: Option<winit::dpi::LogicalSize<u32>>) -> (u32, u32) {
+    // The largest swapchain side any adapter is asked for: wgpu's default texture limit.
+    const MAX_SIDE: u32 = wgpu::Limits::defaults().max_texture_dimension_2d;
     let (max_w, max_h) =
         display.map_or((MAX_SIDE, MAX_SIDE), |d| (d.width.clamp(1, MAX_SIDE), d.height.clamp(1, MAX_SIDE)));
     let fitted = (size.0.clamp(1, max_w), size.1.clamp(1, max_h));

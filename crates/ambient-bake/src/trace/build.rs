@@ -177,38 +177,17 @@ pub enum BuildQuality {
 /// repeat of an earlier triangle with the same corners in the same order and the same `key`: it
 /// blocks exactly the rays its first copy blocks, so any-hit queries answer the same and the
 /// closest hit is at the same distance (a tie between the copies, reported as the first).
-pub(super) fn occluders(
+pub(super) fn occluders<K: std::hash::Hash + Eq>(
     triangles: &[[u32; 3]],
     local: impl Fn(&[u32; 3]) -> Triangle,
-    key: impl Fn(usize) -> u64,
+    key: impl Fn(usize) -> K,
 ) -> Vec<bool> {
-    // Each kept triangle by the hash of its corners and key (12 bytes a triangle, not 44); a
-    // triangle is a repeat only when an earlier one with that hash has the same content.
-    let content = |i: usize| {
-        let tri = local(&triangles[i]);
-        let mut bytes = [0u8; 44];
-        for (k, v) in [tri.v0, tri.v1, tri.v2].iter().flat_map(|p| p.to_array()).enumerate() {
-            bytes[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
-        }
-        bytes[36..].copy_from_slice(&key(i).to_le_bytes());
-        bytes
+    let corners = |i: usize| {
+        let t = local(&triangles[i]);
+        ([t.v0, t.v1, t.v2].map(|p| p.to_array().map(f32::to_bits)), key(i))
     };
-    let mut seen: std::collections::HashMap<u64, u32> = std::collections::HashMap::with_capacity(triangles.len());
-    (0..triangles.len())
-        .map(|i| {
-            if RtTriangle::from(&local(&triangles[i])).ng == Vec3A::ZERO {
-                return false;
-            }
-            let bytes = content(i);
-            match seen.entry(xxhash_rust::xxh3::xxh3_64(&bytes)) {
-                std::collections::hash_map::Entry::Vacant(e) => {
-                    e.insert(i as u32);
-                    true
-                }
-                std::collections::hash_map::Entry::Occupied(e) => content(*e.get() as usize) != bytes,
-            }
-        })
-        .collect()
+    let first = ambient_core::repeats::first_copies(triangles.len(), |i| Some(corners(i)));
+    (0..triangles.len()).map(|i| first[i] && RtTriangle::from(&local(&triangles[i])).ng != Vec3A::ZERO).collect()
 }
 
 /// Most triangles kept out of the BVH as far triangles ([`Tracer`]); a scene with more is built
@@ -237,8 +216,6 @@ pub struct Tracer {
     pub(super) wide: Vec<WideNode>,
     pub(super) center: Vec3,
     pub(super) scale: f32,
-    /// Triangles given to the build (those left out included).
-    pub(super) input_count: usize,
     pub(super) build_time: Duration,
 }
 
@@ -254,24 +231,28 @@ impl Tracer {
     /// [`Tracer::new`] for triangles that differ in more than their corners: two triangles with
     /// the same corners are one occluder only when `key` gives them the same value too (the alpha
     /// test's texture coordinates and material).
-    pub fn new_keyed(positions: &[Vec3], triangles: &[[u32; 3]], key: impl Fn(usize) -> u64) -> Self {
+    pub fn new_keyed<K: std::hash::Hash + Eq>(
+        positions: &[Vec3],
+        triangles: &[[u32; 3]],
+        key: impl Fn(usize) -> K,
+    ) -> Self {
         Self::build_keyed(positions, triangles, Some((BvhBuildParams::slow_build(), BOX_PADDING)), key)
     }
 
     /// Builds with explicit obvhs parameters and box padding (`None`: obvhs's own medium build, unpadded).
     fn build(positions: &[Vec3], triangles: &[[u32; 3]], params: Option<(BvhBuildParams, f32)>) -> Self {
-        Self::build_keyed(positions, triangles, params, |_| 0)
+        Self::build_keyed(positions, triangles, params, |_| ())
     }
 
     /// The build. Triangles that cannot block a ray or that repeat one already kept
     /// ([`occluders`]) stay out of the BVH: obvhs's PLOC build merges only mutually nearest pairs,
     /// and among identical boxes every cost ties, so it merged one pair per pass — 10⁴ copies of one
     /// triangle took 8 s to build, 10⁵ did not finish.
-    fn build_keyed(
+    fn build_keyed<K: std::hash::Hash + Eq>(
         positions: &[Vec3],
         triangles: &[[u32; 3]],
         params: Option<(BvhBuildParams, f32)>,
-        key: impl Fn(usize) -> u64,
+        key: impl Fn(usize) -> K,
     ) -> Self {
         let start = Instant::now();
         let extent = ambient_core::extent::Extent::of(positions);
@@ -323,19 +304,7 @@ impl Tracer {
             let b = tris[bvh.primitive_indices[i as usize] as usize].aabb();
             Aabb::new(b.min - pad, b.max + pad)
         });
-        let input_count = triangles.len();
-        Tracer {
-            bvh,
-            triangles: tris,
-            core_ids,
-            far,
-            ordered,
-            wide,
-            center,
-            scale,
-            input_count,
-            build_time: start.elapsed(),
-        }
+        Tracer { bvh, triangles: tris, core_ids, far, ordered, wide, center, scale, build_time: start.elapsed() }
     }
 
     /// Time the build took (frame change, BVH, triangle reordering).
@@ -353,14 +322,9 @@ impl Tracer {
         Vec3A::from((p - self.center) * self.scale)
     }
 
-    /// Number of triangles given to the build.
+    /// Number of triangles the queries test (in the BVH or as far triangles): those given, less
+    /// the ones that cannot block a ray (no area) and the repeats ([`occluders`]).
     pub fn triangle_count(&self) -> usize {
-        self.input_count
-    }
-
-    /// Number of triangles in the BVH or tested as far triangles: those given, less the ones
-    /// that cannot block a ray (no area) and the repeats.
-    pub fn occluder_count(&self) -> usize {
         self.triangles.len() + self.far.len()
     }
 

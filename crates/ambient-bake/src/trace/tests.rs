@@ -398,8 +398,7 @@ fn repeated_and_flat_triangles_stay_out_and_the_answers_do_not_change() {
         t.push([base, base + 1, base + 2]);
     }
     let tr = Tracer::new(&p, &t, BuildQuality::High);
-    assert_eq!(tr.occluder_count(), given + 1, "the repeats and the flat triangles are left out");
-    assert_eq!(tr.triangle_count(), t.len());
+    assert_eq!(tr.triangle_count(), given + 1, "the repeats and the flat triangles are left out");
     let all: Vec<Triangle> = t
         .iter()
         .map(|x| Triangle {

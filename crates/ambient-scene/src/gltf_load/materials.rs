@@ -23,10 +23,10 @@ pub const MAX_IMAGE_SIDE: u32 = 16384;
 /// Largest decoded size of one image: 1 GiB of RGBA8 (a 16384² image).
 const MAX_IMAGE_BYTES: u64 = 1 << 30;
 
-impl Loader<'_> {
+impl<'a> Loader<'a> {
     /// Reads every material, decoding the images their base-colour textures use (each once).
     pub(super) fn load_materials(&mut self) -> Res<()> {
-        let mut decoded: HashMap<ImageSource, Option<u32>> = HashMap::new();
+        let mut decoded: HashMap<ImageSource<'a>, Option<u32>> = HashMap::new();
         for (i, mat) in self.root.materials.iter().enumerate() {
             let name = format!("material {i}{}", mat.name.as_ref().map_or(String::new(), |n| format!(" ({n:?})")));
             let pbr = &mat.pbr_metallic_roughness;
@@ -109,7 +109,7 @@ impl Loader<'_> {
         &mut self,
         material: &str,
         info: &json::texture::Info,
-        decoded: &mut HashMap<ImageSource, Option<u32>>,
+        decoded: &mut HashMap<ImageSource<'a>, Option<u32>>,
     ) -> Res<Option<TextureRef>> {
         let ti = info.index.value();
         let texture =
@@ -123,8 +123,9 @@ impl Loader<'_> {
             return Ok(None);
         }
         // Images that name one source (a URI, a buffer view) are decoded once.
-        let img = &self.root.images[source];
-        let key: ImageSource = (img.uri.clone(), img.buffer_view.map(|v| v.value()));
+        let root: &'a json::Root = self.root;
+        let img = &root.images[source];
+        let key: ImageSource<'a> = (img.uri.as_deref(), img.buffer_view.map(|v| v.value()));
         let image = match decoded.get(&key) {
             Some(&d) => d,
             None => {
@@ -247,8 +248,9 @@ impl Loader<'_> {
     }
 }
 
-/// What an image is decoded from: its URI or its buffer view.
-type ImageSource = (Option<String>, Option<usize>);
+/// What an image is decoded from: its URI or its buffer view (borrowed from the document: a data
+/// URI can be hundreds of megabytes).
+type ImageSource<'a> = (Option<&'a str>, Option<usize>);
 
 /// Why an image cannot be used (a warning; its materials fall back to their factor).
 #[derive(Debug, thiserror::Error)]
