@@ -79,7 +79,7 @@ struct Globals {
     // t⁰ … t¹¹ four to a vec4, then 1/X in horizon[3].x.
     horizon: array<vec4<f32>, 4>,
     // The environment turned by its rotation D, times its intensity: SH coefficients L_lm (rgb),
-    // the mean radiance (rgb), then (cos D, sin D, intensity, 0).
+    // the mean radiance (rgb), then (cos D, sin D, intensity, the lobe map's level).
     env_sh: array<vec4<f32>, 16>,
     env_mean: vec4<f32>,
     env_params: vec4<f32>,
@@ -93,6 +93,9 @@ struct Globals {
 // The environment's irradiance map, unrotated, as a cube map.
 @group(0) @binding(6) var env_map: texture_cube<f32>;
 @group(0) @binding(7) var env_sampler: sampler;
+// The environment prefiltered with the Phong lobe of this frame's exponent, unrotated, as a cube
+// map: the level env_params.w holds it (crates/ambient-render/src/environment.rs).
+@group(0) @binding(8) var env_lobe: texture_cube<f32>;
 
 // One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour factor, the
 // texture's transform rows (a b c | which TEXCOORD) and (d e f | alpha cutoff). Whether it has a
@@ -134,6 +137,38 @@ fn env_irradiance(n: vec3<f32>) -> vec3<f32> {
     let s = globals.env_params.y;
     let back = vec3<f32>(c * n.x - s * n.z, n.y, s * n.x + c * n.z);
     return textureSampleLevel(env_map, env_sampler, back, 0.0).rgb * globals.env_params.z;
+}
+
+// The environment's lobe-weighted mean radiance around the mirror direction `r`, P_n(r)
+// (ambient_core::lobe_map): the prefiltered map read at r turned back by the rotation, times the
+// intensity.
+fn env_lobe_radiance(r: vec3<f32>) -> vec3<f32> {
+    let c = globals.env_params.x;
+    let s = globals.env_params.y;
+    let back = vec3<f32>(c * r.x - s * r.z, r.y, s * r.x + c * r.z);
+    return textureSampleLevel(env_lobe, env_sampler, back, globals.env_params.w).rgb * globals.env_params.z;
+}
+
+// Where the lobe map is read for the part of the lobe around `r` above the horizon of `normal`:
+// `r` raised towards `normal` to the clipped lobe's mean elevation (docs/design.md §8). The lobe
+// max(r·ω, 0)^n ≈ exp(−n γ²/2) spreads its elevation like a normal distribution of deviation
+// σ = 1/√(n+1) about r's elevation e; clipped at 0 its mean is e + σ φ(e/σ)/Φ(e/σ) (the inverse
+// Mills ratio), Φ by the logistic 1/(1 + exp(−1.702 x)) (within 0.01).
+fn lobe_direction(normal: vec3<f32>, r: vec3<f32>, n: f32) -> vec3<f32> {
+    let sin_e = clamp(dot(normal, r), -1.0, 1.0);
+    let e = asin(sin_e);
+    let sigma = inverseSqrt(n + 1.0);
+    let x = e / sigma;
+    let phi = 0.3989423 * exp(-0.5 * x * x);
+    let cdf = 1.0 / (1.0 + exp(-1.702 * x));
+    let raised = min(e + sigma * phi / max(cdf, 1e-4), 0.5 * PI);
+    // r = cos e · t + sin e · N, t the unit tangent towards r.
+    let along = r - normal * sin_e;
+    let len = length(along);
+    if len < 1e-6 {
+        return r;
+    }
+    return normal * sin(raised) + (along / len) * cos(raised);
 }
 
 // The irradiance the vertex's blocked directions would have received: π Σ B_lm L_lm.
@@ -197,7 +232,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
         // no ray is unblocked).
         put_cone_e(&out, lambert_cone(dot(normalize(v.normal), normalize(v.bent)), v.visibility.z));
     }
-    if ENV && MODEL == MODEL_LAMBERT {
+    if ENV && (MODEL == MODEL_LAMBERT || MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS) {
         // Linear in B_lm, so the sum per vertex interpolates exactly as the coefficients would.
         put_env_blocked(&out, env_blocked_irradiance(v));
     }
@@ -304,6 +339,31 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
     if ENV && MODEL == MODEL_LAMBERT {
         let e = max(env_irradiance(normal) - env_blocked(f), vec3<f32>(0.0));
         return finish(s.albedo * m.k_d * e, false, select(1.0, base.a, ALPHA_BLEND));
+    }
+    if ENV && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS) {
+        // The specular under the environment (docs/design.md §8): k_s (2π/(n+1)) P_n(R) times the
+        // unblocked share of the lobe the model computes under the uniform sky, (n+1) times η,
+        // η × Lagarde's factor, or S; the diffuse the generalised Lambert's (phong-lagarde: the
+        // industry's, the unoccluded irradiance times V_c).
+        var share = eta;
+        if MODEL == MODEL_PHONG_LAGARDE {
+            share = eta * occlusion;
+        }
+        if MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS {
+            share = occlusion;
+        }
+        // R_V = 2N(N·V) − V, with V laid onto the tangent plane where the interpolated normal faces
+        // away from the eye (the ground truth's mirrored_view).
+        var v = view;
+        if s.n_dot_v < 0.0 {
+            v = normalize(view - normal * s.n_dot_v);
+        }
+        let specular = m.k_s * 2.0 * PI * share * env_lobe_radiance(lobe_direction(normal, reflect(-v, normal), globals.n));
+        var diffuse = max(env_irradiance(normal) - env_blocked(f), vec3<f32>(0.0));
+        if MODEL == MODEL_PHONG_LAGARDE {
+            diffuse = env_irradiance(normal) * s.v_c;
+        }
+        return finish(s.albedo * m.k_d * diffuse + specular, false, select(1.0, base.a, ALPHA_BLEND));
     }
     if ENV && MODEL == MODEL_LAMBERT_AO {
         return finish(s.albedo * m.k_d * env_irradiance(normal) * s.v_c, false, select(1.0, base.a, ALPHA_BLEND));

@@ -159,6 +159,123 @@ fn lambert_under_an_environment_is_the_exact_irradiance_of_a_convex_sphere() {
     }
 }
 
+/// The Phong models' specular under an environment on a white convex sphere against its exact
+/// value, `k_s ∫_{N·ω>0} L(ω) max(R·ω, 0)^n dω` with `R = 2N(N·V) − V`, summed here in f64 over the
+/// file's texels for the analytic normal where each pixel's ray meets the sphere (a sky with a
+/// bright patch 16° across, low in the sky, over a dark ground, turned by 30°), `k_s = 1, k_d = 0`. On a convex object every model's
+/// unblocked share is the lobe above the horizon, so each is `2π η(θ, n) P_n(R)`: the lobe map at `R`
+/// times the share, exact where the lobe is whole and off, at grazing views, by the share's part
+/// below the horizon times the difference of the map's radiance below and above it (docs/design.md
+/// §8), which the lobe map's reading direction, raised towards the normal to the clipped lobe's mean
+/// elevation, reduces. Tolerance: ≥ 46 dB (peak: the brightest exact pixel) at n = 8 and 32,
+/// all pixels but the outermost ring (`N·V < 0.05`, where the mesh's facets part from the
+/// analytic sphere); measured 51.6–61.3 dB; read at `R` itself, 42.6 dB at n = 8 (it fails).
+#[test]
+fn the_phong_models_specular_under_an_environment_is_exact_on_a_convex_sphere() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    // A sky over a dark ground, the horizon sharp, and a bright patch low in the sky: where the
+    // lobe reaches below a grazing surface's horizon, what it would see there differs most.
+    let patch = DVec3::new(0.0, 0.25, 1.0).normalize();
+    let env = dir.path().join("sky.hdr");
+    let texels = write_environment(&env, 64, |d| {
+        let glow = if d.dot(patch) > 0.96 { 8.0 } else { 0.0 };
+        let sky = if d.y > 0.0 { 0.3 + 0.9 * d.y } else { 0.04 };
+        [(sky + glow) as f32, (sky + 0.05 + glow) as f32, (1.3 * sky + glow * 0.8) as f32]
+    });
+    let mut b = GltfBuilder::default();
+    b.add_mesh(&shapes::sphere(Vec3::ZERO, 1.0, 192, 96), "sphere", None);
+    let sphere = dir.path().join("sphere.glb");
+    std::fs::write(&sphere, b.to_glb()).unwrap();
+    let cam = ambient_core::camera::Camera {
+        eye: Vec3::new(2.2, 1.2, 2.6),
+        target: Vec3::ZERO,
+        up: Vec3::Y,
+        fov_y_deg: 40.0,
+    };
+    let (w, h) = (96u32, 96u32);
+    let rotation = 30.0f64;
+    let turn = |d: DVec3| {
+        let (s, c) = rotation.to_radians().sin_cos();
+        DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)
+    };
+    let turned: Vec<(DVec3, f64, [f64; 3])> = texels.iter().map(|&(d, o, l)| (turn(d), o, l)).collect();
+    let cases = [
+        ("phong", 8.0),
+        ("phong-lagarde", 8.0),
+        ("phong-cone", 8.0),
+        ("phong-caps", 8.0),
+        ("phong", 32.0),
+        ("phong-caps", 32.0),
+    ];
+    for (model, n) in cases {
+        let out = dir.path().join(format!("{model}-{n}.exr"));
+        let n_text = n.to_string();
+        let mut args = vec!["render", sphere.to_str().unwrap(), "--model", model, "--env", env.to_str().unwrap()];
+        args.extend([
+            "--env-rotation",
+            "30",
+            "--kd",
+            "0",
+            "--ka",
+            "0",
+            "--ks",
+            "1",
+            "--n",
+            &n_text,
+            "--albedo",
+            "white",
+        ]);
+        args.extend(["--eye", "2.2,1.2,2.6", "--target", "0,0,0", "--fov", "40", "--size", "96x96", "--out"]);
+        args.push(out.to_str().unwrap());
+        common::ambient(dir.path(), &args);
+        let (_, _, gpu) = common::read_exr(&out);
+        let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
+        for i in 0..h {
+            for j in 0..w {
+                let k = (i * w + j) as usize;
+                if gpu[k][3] < 1.0 {
+                    continue;
+                }
+                let (o, d) = cam.ray(f64::from(j) + 0.5, f64::from(i) + 0.5, w, h);
+                let (o, d) = (o.as_dvec3(), d.as_dvec3());
+                let (bq, cq) = (o.dot(d), o.length_squared() - 1.0);
+                let disc = bq * bq - cq;
+                if disc <= 0.0 {
+                    continue;
+                }
+                let normal = (o + d * (-bq - disc.sqrt())).normalize();
+                // The facets' silhouette: keep to normals clearly facing the eye.
+                if normal.dot(-d) < 0.05 {
+                    continue;
+                }
+                let r = normal * (2.0 * normal.dot(-d)) + d;
+                let mut e = [0.0f64; 3];
+                for (t, omega, l) in &turned {
+                    if normal.dot(*t) <= 0.0 {
+                        continue;
+                    }
+                    let c = r.dot(*t).max(0.0).powf(n) * omega;
+                    for ch in 0..3 {
+                        e[ch] += l[ch] * c;
+                    }
+                }
+                for ch in 0..3 {
+                    peak = peak.max(e[ch]);
+                    sum_sq += (f64::from(gpu[k][ch]) - e[ch]).powi(2);
+                }
+                count += 1;
+            }
+        }
+        assert!(count > 2000, "{count} pixels");
+        let psnr = 10.0 * (peak * peak / (sum_sq / (3 * count) as f64)).log10();
+        eprintln!("{model}, n = {n}: {psnr:.1} dB against the exact specular over {count} pixels (peak {peak:.2})");
+        assert!(psnr >= 46.0, "{model}, n = {n}: {psnr:.1} dB");
+    }
+}
+
 /// Turning the environment by `D` draws what turning the scene and the camera by `−D` draws
 /// (docs/design.md §7: the irradiance map is read at `u + D/2π`, the SH coefficients projected from
 /// the turned map, the bake's transfer in world axes): two boxes on a floor, the light mostly from
@@ -228,4 +345,40 @@ fn turning_the_environment_is_turning_the_scene_and_the_camera() {
     eprintln!("turned map against turned scene: {same:.1} dB; the opposite turn: {opposite:.1} dB");
     assert!(same >= 42.0, "turning the map is not turning the scene: {same:.1} dB");
     assert!(opposite < 25.0, "the opposite turn is indistinguishable ({opposite:.1} dB): the test cannot fail");
+}
+
+/// Under a constant map every Phong model's specular is its uniform-sky specular (docs/design.md
+/// §8: the lobe map of a constant is that constant, and each model keeps its own unblocked
+/// share): the stairs (self-occluding steps, so that the shares differ between the models), the
+/// specular term alone, rendered with `--env` of a map of radiance 0.75 and without it at
+/// `--ia 0.75`. Tolerance: ≥ 60 dB (peak: the brightest pixel of the uniform image) — 0.75 is
+/// exact in RGBE and in half floats, what is left is the lobe map's f32 sums (10⁻⁴) and the
+/// order of the shader's products; a share that differs from the model's own (η for the
+/// occluded models, say) leaves the images under 30 dB apart.
+#[test]
+fn under_a_constant_map_the_specular_is_the_uniform_skys() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let env = dir.path().join("grey.hdr");
+    write_environment(&env, 32, |_| [0.75; 3]);
+    let stairs = common::root().join("assets/scenes/stairs.glb");
+    for model in ["phong", "phong-lagarde", "phong-cone", "phong-caps"] {
+        let mut images = Vec::new();
+        for lit in [true, false] {
+            let out = dir.path().join(format!("{model}-{lit}.exr"));
+            let mut args = vec!["render", stairs.to_str().unwrap(), "--model", model, "--kd", "0", "--ka", "0"];
+            args.extend(["--ks", "1", "--n", "16", "--ia", "0.75", "--size", "128x96", "--out", out.to_str().unwrap()]);
+            if lit {
+                args.extend(["--env", env.to_str().unwrap()]);
+            }
+            common::ambient(dir.path(), &args);
+            images.push(common::read_exr(&out).2);
+        }
+        let zeros = vec![0.0f32; images[1].len()];
+        let e = ambient_core::image_metrics::error(&images[0], &images[1], &zeros);
+        eprintln!("{model}: {:.1} dB between the constant map and the uniform sky", e.psnr);
+        assert!(e.psnr >= 60.0, "{model}: {:.1} dB", e.psnr);
+    }
 }

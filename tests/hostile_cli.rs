@@ -313,7 +313,6 @@ fn bad_environment_maps_are_refused_by_name() {
     refused(&render(&hdr("big.hdr", 512, 256), &["--memory-limit", "1M"]), "big.hdr");
     refused(&render(&good, &["--env-rotation", "nan"]), "--env-rotation");
     refused(&render(&good, &["--env-intensity", "-1"]), "--env-intensity");
-    refused(&render(&good, &["--model", "phong"]), "not lit by an environment yet");
     // The viewer checks its own environment options before it opens a window.
     refused(&run(d, &["view", "--frames", "1", "--env-intensity", "-1"], SECOND), "--env-intensity");
     refused(&run(d, &["view", "--frames", "1", "--env", junk.to_str().unwrap()], SECOND), "junk.hdr");

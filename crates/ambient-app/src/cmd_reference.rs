@@ -267,20 +267,6 @@ fn restricted(args: &CompareArgs) -> anyhow::Result<(CompareArgs, Vec<f32>)> {
         }
         Terms::Diffuse => view.ks = 0.0,
     }
-    if view.env.is_some() {
-        // The specular models are not lit by an environment yet (crate::options::refuse_under_env).
-        let left_out: Vec<&str> = models.iter().filter(|m| m.has_specular()).map(|m| m.name()).collect();
-        models.retain(|m| !m.has_specular());
-        if models.is_empty() {
-            bail!("--env: none of --models is lit by an environment yet (the diffuse models and v-u, v-c are)");
-        }
-        if !left_out.is_empty() {
-            log::warn!(
-                "--env: {} left out (the specular models are not lit by an environment yet)",
-                left_out.join(", ")
-            );
-        }
-    }
     let args = CompareArgs { models, view, ..args.clone() };
     let exponents = if args.exponents.is_empty() { vec![args.view.n] } else { args.exponents.clone() };
     if let Some(n) = exponents.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {

@@ -31,9 +31,7 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let kind = images::kind(&args.out)?;
     args.view.material()?;
-    if args.view.load_environment()?.is_some() {
-        crate::options::refuse_under_env(args.model)?;
-    }
+    args.view.load_environment()?;
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;
     let (scene, bake) = prepare(args.scene.as_deref(), &args.bake)?;

@@ -221,9 +221,6 @@ impl ViewArgs {
             bail!("--exposure {}: must be finite and >= 0", self.exposure);
         }
         let environment = self.env_light()?;
-        if environment.is_some() {
-            refuse_under_env(model)?;
-        }
         let camera = self.camera(mesh.bounds, mesh.default_view, size)?;
         Ok(Frame {
             camera,
@@ -251,19 +248,6 @@ pub fn read_environment(path: &std::path::Path) -> anyhow::Result<ambient_core::
         log::warn!("{w}");
     }
     Ok(env)
-}
-
-/// The models an environment lights: the diffuse ones and the debug views. The specular models'
-/// lobes under an environment are not built yet; they are refused, never drawn with the uniform
-/// sky's specular under an environment's diffuse.
-pub fn refuse_under_env(model: Model) -> anyhow::Result<()> {
-    if model.has_specular() {
-        bail!(
-            "--model {model} with --env: the specular models are not lit by an environment yet; use lambert, \
-             lambert-ao, lambert-cone or traditional (or a debug view)"
-        );
-    }
-    Ok(())
 }
 
 /// The bake options, shared by every subcommand that bakes.

@@ -28,8 +28,11 @@
 //!   one drawn from the map in proportion to its luminance ([`ambient_core::environment::Sampler`]),
 //!   combined by the balance heuristic: each unblocked direction above the surface adds
 //!   `L(ω)(N·ω) / (p_cos(ω) + p_env(ω))`;
-//! * Phong's specular `k_s ∫_Π L(ω) max(R_a·V, 0)^n dω` keeps the lobe's sampling, the estimator
-//!   `(2π/(n+1)) L(ω) · 1{L ∈ H(N), unblocked}`;
+//! * Phong's specular `k_s ∫_Π L(ω) max(R_V·ω, 0)^n dω` takes two directions too, one from the lobe
+//!   (density `p_lobe = (n+1)/(2π) max(R_V·ω, 0)^n`) and one from the map, by the balance
+//!   heuristic: each unblocked direction above the surface adds
+//!   `L(ω) max(R_V·ω, 0)^n / (p_lobe(ω) + p_env(ω))` (a sun's reflection is found by the map's
+//!   sample where the lobe's rarely hits it);
 //! * the traditional term's `i_a` is the map's mean radiance (what a constant ambient term of the
 //!   map is), `k_a · 2π L̄ · V_u`.
 //!
@@ -385,12 +388,25 @@ impl Context<'_> {
                 }
                 let mut value = p.albedo * e * k_d;
                 if self.model == Model::Phong {
+                    // Two directions again, one from the lobe and one from the map, by the balance
+                    // heuristic: each unblocked direction above the surface adds
+                    // L(ω) max(R·ω, 0)^n / (p_lobe(ω) + p_env(ω)).
                     let mirror = mirrored_view(primary, normal);
-                    let l = lobe_dir(mirror, n, u2(rng));
-                    rays += 1;
-                    if l.dot(normal) > 0.0 && unblocked(l) {
-                        value += env.radiance(l) * (k_s * 2.0 * PI / (n + 1.0));
+                    let from_lobe = lobe_dir(mirror, n, u2(rng));
+                    let from_map = env.sample(u2(rng)).map(|(d, _)| d);
+                    let mut s = DVec3::ZERO;
+                    for d in std::iter::once(from_lobe).chain(from_map) {
+                        let c = d.dot(mirror);
+                        if d.dot(normal) <= 0.0 || c <= 0.0 {
+                            continue;
+                        }
+                        rays += 1;
+                        if unblocked(d) {
+                            let lobe = c.powf(n);
+                            s += env.radiance(d) * (lobe / (lobe * (n + 1.0) / (2.0 * PI) + env.pdf(d)));
+                        }
                     }
+                    value += s * k_s;
                 }
                 (value, rays)
             }

@@ -69,6 +69,7 @@ pub mod environment;
 pub mod eta;
 pub mod extent;
 pub mod image_metrics;
+pub mod lobe_map;
 pub mod lod;
 pub mod lut;
 pub mod lut_files;

@@ -4,8 +4,15 @@
 //! normal itself, where an equirectangular one costs an `atan2` and an `acos` per fragment), its
 //! sampler, and the map's SH coefficients for the rotation drawn last (recomputed only when the
 //! rotation changes: rotating costs no upload and no re-bake; the lookup turns the normal).
+//!
+//! The Phong models' specular reads the map prefiltered with the lobe of the frame's exponent
+//! ([`ambient_core::lobe_map`]): one `Rgba16Float` cube texture [`lobe_map::MAX_CUBE_SIZE`] a
+//! side with its mip levels, the prefiltered map written into the level whose size the exponent
+//! needs when the exponent changes (the shader reads that level, `env_params.w`); the other levels
+//! are never read. Made only for frames that draw a specular model under the map.
 
 use ambient_core::environment::{Environment, Rgb};
+use ambient_core::lobe_map;
 use ambient_core::sh::COEFFICIENTS;
 use wgpu::util::DeviceExt;
 
@@ -32,7 +39,8 @@ pub struct EnvUniforms {
     pub sh: [[f32; 4]; COEFFICIENTS],
     /// The mean radiance × intensity (rgb, w unused).
     pub mean: [f32; 4],
-    /// `(cos D, sin D, intensity, 0)` of the rotation `D`.
+    /// `(cos D, sin D, intensity, L)` of the rotation `D`, `L` the lobe map's mip level
+    /// ([`lobe_level`]).
     pub params: [f32; 4],
 }
 
@@ -51,6 +59,27 @@ pub struct GpuEnvironment {
     source: Option<(Environment, Rgb)>,
     /// The SH of the last rotation (bits of the angle in radians).
     last: std::sync::Mutex<Option<(u64, [Rgb; COEFFICIENTS])>>,
+    /// The lobe map's texture (a 1×1 stand-in without a map) and its cube view.
+    lobe: wgpu::Texture,
+    /// The cube view of every level of `lobe`.
+    pub lobe_view: wgpu::TextureView,
+    /// The copy the lobe map is summed from (256 rows at most, what [`lobe_map`] reads).
+    lobe_source: Option<Environment>,
+    /// The exponent whose lobe map the texture holds (bits of `n`).
+    lobe_n: std::sync::Mutex<Option<u32>>,
+}
+
+/// The mip level of the lobe texture that holds the map of exponent `n`.
+pub fn lobe_level(n: f32) -> u32 {
+    (lobe_map::MAX_CUBE_SIZE / lobe_map::cube_size(f64::from(n))).trailing_zeros()
+}
+
+/// The lobe texture's mip levels: [`lobe_map::MAX_CUBE_SIZE`] down to [`lobe_map::MIN_CUBE_SIZE`].
+const LOBE_LEVELS: u32 = (lobe_map::MAX_CUBE_SIZE / lobe_map::MIN_CUBE_SIZE).trailing_zeros() + 1;
+
+/// Half floats of linear RGB (alpha 1), as the cube textures hold them.
+fn half_texels(texels: &[Rgb]) -> Vec<u16> {
+    texels.iter().flat_map(|t| [t[0], t[1], t[2], 1.0]).map(|x| half::f16::from_f32(x).to_bits()).collect()
 }
 
 /// The SH projection's copy: 64 rows (what [`Environment::sh`] sums over).
@@ -67,8 +96,7 @@ impl GpuEnvironment {
             Some(e) => (CUBE_SIZE, e.irradiance_cube(CUBE_SIZE)),
             None => (1, vec![[0.0; 3]; 6]),
         };
-        let data: Vec<u16> =
-            texels.iter().flat_map(|t| [t[0], t[1], t[2], 1.0]).map(|x| half::f16::from_f32(x).to_bits()).collect();
+        let data = half_texels(&texels);
         let texture = device.create_texture_with_data(
             queue,
             &wgpu::TextureDescriptor {
@@ -92,15 +120,53 @@ impl GpuEnvironment {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
+        let (lobe_size, levels) = if env.is_some() { (lobe_map::MAX_CUBE_SIZE, LOBE_LEVELS) } else { (1, 1) };
+        let lobe = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("environment lobe"),
+            size: wgpu::Extent3d { width: lobe_size, height: lobe_size, depth_or_array_layers: 6 },
+            mip_level_count: levels,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let cube =
+            wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() };
         GpuEnvironment {
-            view: texture.create_view(&wgpu::TextureViewDescriptor {
-                dimension: Some(wgpu::TextureViewDimension::Cube),
-                ..Default::default()
-            }),
+            view: texture.create_view(&cube),
             sampler,
             source: env.map(|e| (e.downsampled(SH_HEIGHT), e.mean())),
             last: Default::default(),
+            lobe_view: lobe.create_view(&cube),
+            lobe,
+            lobe_source: env.map(|e| e.downsampled(lobe_map::source_height(f64::INFINITY))),
+            lobe_n: Default::default(),
         }
+    }
+
+    /// Makes the lobe texture hold the prefiltered map of exponent `n` (at level [`lobe_level`]),
+    /// unless it already does; nothing without a map.
+    pub fn update_lobe(&self, queue: &wgpu::Queue, n: f32) {
+        let Some(source) = &self.lobe_source else { return };
+        let mut held = self.lobe_n.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if *held == Some(n.to_bits()) {
+            return;
+        }
+        let (size, texels) = lobe_map::prefiltered_cube(source, f64::from(n));
+        let data = half_texels(&texels);
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.lobe,
+                mip_level: lobe_level(n),
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&data),
+            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(size * 8), rows_per_image: Some(size) },
+            wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 6 },
+        );
+        *held = Some(n.to_bits());
     }
 
     /// Whether a map was uploaded.
@@ -108,8 +174,8 @@ impl GpuEnvironment {
         self.source.is_some()
     }
 
-    /// The uniforms of `light` (all zero without a map).
-    pub fn uniforms(&self, light: &EnvLight) -> EnvUniforms {
+    /// The uniforms of `light` at exponent `n` (all zero without a map).
+    pub fn uniforms(&self, light: &EnvLight, n: f32) -> EnvUniforms {
         let Some((source, mean)) = &self.source else { return EnvUniforms::NONE };
         let rotation = f64::from(light.rotation_deg).to_radians();
         let sh = {
@@ -128,14 +194,14 @@ impl GpuEnvironment {
         EnvUniforms {
             sh: sh.map(|c| [c[0] * k, c[1] * k, c[2] * k, 0.0]),
             mean: [mean[0] * k, mean[1] * k, mean[2] * k, 0.0],
-            params: [cos as f32, sin as f32, k, 0.0],
+            params: [cos as f32, sin as f32, k, lobe_level(n) as f32],
         }
     }
 }
 
-/// The bind group layout entries of the map (6) and its sampler (7): both stages read them
-/// (lambert-cone's vertex stage reads the irradiance around the bent normal).
-pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
+/// The bind group layout entries of the map (6), its sampler (7) and the lobe map (8): both stages
+/// read them (lambert-cone's vertex stage reads the irradiance around the bent normal).
+pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 3] {
     let both = wgpu::ShaderStages::VERTEX | wgpu::ShaderStages::FRAGMENT;
     [
         wgpu::BindGroupLayoutEntry {
@@ -152,6 +218,16 @@ pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
             binding: 7,
             visibility: both,
             ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: 8,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::Cube,
+                multisampled: false,
+            },
             count: None,
         },
     ]

@@ -132,13 +132,21 @@ pub struct Renderer {
 }
 
 /// Group 0: the globals (binding 0), the η table and its sampler (2, 3), the cone slice (5), the
-/// environment's irradiance map and its sampler (6, 7).
+/// environment's irradiance map and its sampler (6, 7), its lobe map (8).
 fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     use crate::surfaces::{sampler_entry, texture_entry, uniform_entry};
-    let [env_map, env_sampler] = crate::environment::layout_entries();
+    let [env_map, env_sampler, env_lobe] = crate::environment::layout_entries();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ambient globals"),
-        entries: &[uniform_entry(0), texture_entry(2), sampler_entry(3), texture_entry(5), env_map, env_sampler],
+        entries: &[
+            uniform_entry(0),
+            texture_entry(2),
+            sampler_entry(3),
+            texture_entry(5),
+            env_map,
+            env_sampler,
+            env_lobe,
+        ],
     })
 }
 
@@ -161,6 +169,7 @@ fn globals_group(
             wgpu::BindGroupEntry { binding: 5, resource: TextureView(&cone_slice.view) },
             wgpu::BindGroupEntry { binding: 6, resource: TextureView(&env.view) },
             wgpu::BindGroupEntry { binding: 7, resource: Sampler(&env.sampler) },
+            wgpu::BindGroupEntry { binding: 8, resource: TextureView(&env.lobe_view) },
         ],
     })
 }
@@ -411,7 +420,7 @@ impl Renderer {
         let aspect = width as f32 / height.max(1) as f32;
         let m = frame.material;
         let (_, y) = self.lut_spec.texel_coords(0.0, f64::from(m.n));
-        let env = frame.environment.map_or(EnvUniforms::NONE, |l| self.environment.uniforms(&l));
+        let env = frame.environment.map_or(EnvUniforms::NONE, |l| self.environment.uniforms(&l, m.n));
         Globals {
             view_proj: frame.camera.view_proj(aspect, frame.clip.0, frame.clip.1).to_cols_array_2d(),
             eye: frame.camera.eye.to_array(),
@@ -495,6 +504,11 @@ impl Renderer {
     ) {
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
         self.cone_slice.update(queue, globals.n);
+        if let Shading::Model { model, env: true, .. } = shading
+            && model.has_specular()
+        {
+            self.environment.update_lobe(queue, globals.n);
+        }
         let (color, depth) = target;
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("ambient"),

@@ -24,7 +24,7 @@ use ambient_core::models::Model;
 use ambient_core::models::Model::*;
 
 /// The vertex stage's locations after the position: (location, name, WGSL type) of `VertexOut`.
-pub const LOCATIONS: [(u32, &str, &str); 7] = [
+pub const LOCATIONS: [(u32, &str, &str); 8] = [
     (0, "l0", "vec4<f32>"),
     (1, "l1", "vec4<f32>"),
     (2, "l2", "vec4<f32>"),
@@ -32,10 +32,11 @@ pub const LOCATIONS: [(u32, &str, &str); 7] = [
     (4, "l4", "vec2<f32>"),
     (5, "l5", "vec4<f32>"),
     (6, "l6", "vec4<f32>"),
+    (7, "l7", "vec4<f32>"),
 ];
 
 /// Every location: what `fs_main` of [`crate::shaders::ambient_source`] declares.
-pub const ALL: u8 = 0x7F;
+pub const ALL: u8 = 0xFF;
 
 /// A condition on the pipeline constants besides the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -115,7 +116,7 @@ pub const VARYINGS: &[Varying] = &[
         doc: "the vertex normal",
         read_by: Readers::Models(&[
             (&[Phong, PhongLagarde, Eta, PhongCaps, NDotV], When::Always),
-            (&[Lambert, LambertAo], When::Env),
+            (&[Lambert, LambertAo, PhongCone], When::Env),
         ]),
         routes: &[route(EVERY, When::Always, 1, "xyz")],
     },
@@ -163,9 +164,13 @@ pub const VARYINGS: &[Varying] = &[
     },
     Varying {
         name: "env_blocked",
-        doc: "lambert's blocked irradiance under the environment, π Σ B_lm L_lm, per vertex",
-        read_by: Readers::Models(&[(&[Lambert], When::Env)]),
-        routes: &[route(&[Lambert], When::Env, 3, "xyz")],
+        doc: "the blocked irradiance under the environment, π Σ B_lm L_lm, per vertex (the generalised Lambert's and the Phong models' diffuse)",
+        read_by: Readers::Models(&[(&[Lambert, Phong, PhongCone, PhongCaps], When::Env)]),
+        routes: &[
+            route(&[Lambert, Phong], When::Env, 3, "xyz"),
+            route(&[PhongCaps], When::VertexColor, 7, "xyz"),
+            route(&[PhongCone, PhongCaps], When::Env, 5, "xyz"),
+        ],
     },
     Varying {
         name: "env_cone",
@@ -233,6 +238,7 @@ pub fn uv_slot(model: Model, env: bool) -> u32 {
         Traditional | LambertCone => 1,
         Lambert | LambertAo if env => 1,
         Lambert | LambertAo => 2,
+        Phong if env => 0,
         Phong | PhongLagarde => 3,
         _ => 0,
     }

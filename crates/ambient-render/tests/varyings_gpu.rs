@@ -103,18 +103,16 @@ fn pruned_fragment_stages_draw_what_the_full_one_draws() {
     let mut full = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT)
         .expect("renderer")
         .reading_every_location();
-    // The diffuse models under an environment read other values (the irradiance map at the
-    // normal, the blocked irradiance, the cone's irradiance): drawn lit by one too.
+    // Every model under an environment reads other values (the irradiance map at the normal, the
+    // blocked irradiance, the cone's irradiance, the lobe map at the mirror direction): drawn lit
+    // by one too.
     let sky = ambient_core::environment::procedural_sky(32);
     for r in [&mut pruned, &mut full] {
         r.set_environment(&ctx.device, &ctx.queue, Some(&sky));
     }
     let lit = renderer::EnvLight { rotation_deg: 70.0, intensity: 0.8 };
-    let cases: Vec<(Model, Option<renderer::EnvLight>)> = Model::ALL
-        .into_iter()
-        .map(|m| (m, None))
-        .chain(Model::ALL.into_iter().filter(|m| !m.has_specular()).map(|m| (m, Some(lit))))
-        .collect();
+    let cases: Vec<(Model, Option<renderer::EnvLight>)> =
+        Model::ALL.into_iter().map(|m| (m, None)).chain(Model::ALL.into_iter().map(|m| (m, Some(lit)))).collect();
     let material = Material { i_a: 0.25, k_a: 0.5, k_d: 0.6, k_s: 1.0, n: 10.0 };
     let mut compared = 0;
     for vertex_colors in [true, false] {

@@ -314,10 +314,9 @@ impl App {
         }
     }
 
-    /// How the sky lights a frame of the current model: `None` under the uniform sky, and for the
-    /// specular models, which are not lit by a map yet (the panel says so).
+    /// How the sky lights a frame: `None` under the uniform sky.
     pub(super) fn env_light(&self) -> Option<renderer::EnvLight> {
-        (self.sky_shown != settings::UNIFORM && !self.model.has_specular()).then_some(renderer::EnvLight {
+        (self.sky_shown != settings::UNIFORM).then_some(renderer::EnvLight {
             rotation_deg: self.settings.env_rotation,
             intensity: self.settings.env_intensity,
         })

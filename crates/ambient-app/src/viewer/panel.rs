@@ -136,13 +136,6 @@ impl App {
         if s.sky != UNIFORM {
             ui.add(egui::Slider::new(&mut s.env_rotation, 0.0..=360.0).text("rotation °"));
             ui.add(egui::Slider::new(&mut s.env_intensity, 0.0..=8.0).text("intensity"));
-            if self.model.has_specular() {
-                ui.label(
-                    egui::RichText::new("specular models: lit by the uniform sky (not yet by a map)")
-                        .small()
-                        .color(egui::Color32::from_rgb(220, 160, 60)),
-                );
-            }
         }
     }
 }
