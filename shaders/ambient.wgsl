@@ -149,26 +149,70 @@ fn env_lobe_radiance(r: vec3<f32>) -> vec3<f32> {
     return textureSampleLevel(env_lobe, env_sampler, back, globals.env_params.w).rgb * globals.env_params.z;
 }
 
-// Where the lobe map is read for the part of the lobe around `r` above the horizon of `normal`:
-// `r` raised towards `normal` to the clipped lobe's mean elevation (docs/design.md §8). The lobe
-// max(r·ω, 0)^n ≈ exp(−n γ²/2) spreads its elevation like a normal distribution of deviation
-// σ = 1/√(n+1) about r's elevation e; clipped at 0 its mean is e + σ φ(e/σ)/Φ(e/σ) (the inverse
-// Mills ratio), Φ by the logistic 1/(1 + exp(−1.702 x)) (within 0.01).
-fn lobe_direction(normal: vec3<f32>, r: vec3<f32>, n: f32) -> vec3<f32> {
-    let sin_e = clamp(dot(normal, r), -1.0, 1.0);
-    let e = asin(sin_e);
-    let sigma = inverseSqrt(n + 1.0);
-    let x = e / sigma;
-    let phi = 0.3989423 * exp(-0.5 * x * x);
-    let cdf = 1.0 / (1.0 + exp(-1.702 * x));
-    let raised = min(e + sigma * phi / max(cdf, 1e-4), 0.5 * PI);
-    // r = cos e · t + sin e · N, t the unit tangent towards r.
-    let along = r - normal * sin_e;
+// The mean, in units of σ, of a unit normal distribution cut to [a, b] (b ≥ a), by
+// (φ(a) − φ(b))/(Φ(b) − Φ(a)), Φ by the logistic 1/(1 + exp(−1.702 x)) (within 0.01).
+fn truncated_mean(a: f32, b: f32) -> f32 {
+    let pa = 0.3989423 * exp(-0.5 * a * a);
+    let pb = select(0.3989423 * exp(-0.5 * b * b), 0.0, b > 30.0);
+    let mass = 1.0 / (1.0 + exp(-1.702 * b)) - 1.0 / (1.0 + exp(-1.702 * a));
+    return (pa - pb) / max(mass, 1e-4);
+}
+
+// `r` turned by the angle `t` towards the unit direction `to`, in their plane.
+fn turn_towards(r: vec3<f32>, to: vec3<f32>, t: f32) -> vec3<f32> {
+    let along = to - r * dot(r, to);
     let len = length(along);
     if len < 1e-6 {
         return r;
     }
-    return normal * sin(raised) + (along / len) * cos(raised);
+    return r * cos(t) + (along / len) * sin(t);
+}
+
+// Where the lobe map is read for the part of the lobe around `r` above the horizon of `normal`:
+// `r` raised towards `normal` to the clipped lobe's mean elevation (docs/design.md §8). The lobe
+// max(r·ω, 0)^n ≈ exp(−n γ²/2) spreads its elevation like a normal distribution of deviation
+// σ = 1/√(n+1) about r's elevation e; clipped at 0 its mean is e + σ φ(e/σ)/Φ(e/σ) (the inverse
+// Mills ratio).
+fn lobe_direction(normal: vec3<f32>, r: vec3<f32>, n: f32) -> vec3<f32> {
+    let e = asin(clamp(dot(normal, r), -1.0, 1.0));
+    let sigma = inverseSqrt(n + 1.0);
+    let raised = min(e + sigma * truncated_mean(-e / sigma, 1e9), 0.5 * PI);
+    return turn_towards(r, normal, raised - e);
+}
+
+// Where the lobe map is read for the part of the lobe around `r` inside a cap mirrored about
+// `normal` in vs_main (`cap`: the interpolated mirrored axis M, not unit, and the aperture α as an
+// angle): `r` turned towards the cap's own axis A = 2N(N·M) − M by the mean of the lobe's spread
+// along the arc from `r` to A cut to the cap's extent on it, [δ − α, δ + α] with δ = ∠(r, A) =
+// ∠(V, M) (docs/design.md §8).
+fn cap_lobe_direction(r: vec3<f32>, normal: vec3<f32>, view: vec3<f32>, cap: vec4<f32>) -> vec3<f32> {
+    let m = cap.xyz * inverseSqrt(max(dot(cap.xyz, cap.xyz), 1e-12));
+    let delta = acos(clamp(dot(view, m), -1.0, 1.0));
+    let sigma = inverseSqrt(globals.n + 1.0);
+    let t = sigma * truncated_mean((delta - cap.w) / sigma, (delta + cap.w) / sigma);
+    return turn_towards(r, reflect(-m, normal), t);
+}
+
+// phong-caps' specular under the environment, in S's units: each part of the two-cap model
+// (`two_caps`) times the lobe map where that part of the lobe lies — cap 2's (an unblocked second
+// cap added, or the occluder's cap taken away) at its own direction, cap 1's and the horizon's at
+// the raised mirror direction (cap 1 holds most of the lobe; turning towards its axis measured
+// worse, docs/design.md §8) — scaled by the clamp `two_caps` applies to the shares' sum.
+fn two_caps_light(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>, r: vec3<f32>) -> vec3<f32> {
+    let mix_s = clamp(caps_mix(f), 0.0, 2.0);
+    let w1 = min(mix_s, 1.0);
+    let g1 = mirrored_cap_g(view, cap1(f));
+    let g2 = mirrored_cap_g(view, cap2(f));
+    let gh = horizon_eta(f, s.n_dot_v);
+    let total = w1 * g1 + (mix_s - 1.0) * g2 + (1.0 - w1) * gh;
+    if total <= 1e-6 {
+        return vec3<f32>(0.0);
+    }
+    let p1 = env_lobe_radiance(lobe_direction(normal, r, globals.n));
+    let p2 = env_lobe_radiance(cap_lobe_direction(r, normal, view, cap2(f)));
+    let ph = env_lobe_radiance(lobe_direction(normal, r, globals.n));
+    let light = max(w1 * g1 * p1 + (mix_s - 1.0) * g2 * p2 + (1.0 - w1) * gh * ph, vec3<f32>(0.0));
+    return light * (min(total, gh) / total) / (globals.n + 1.0);
 }
 
 // The irradiance the vertex's blocked directions would have received: π Σ B_lm L_lm.
@@ -358,7 +402,12 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
         if s.n_dot_v < 0.0 {
             v = normalize(view - normal * s.n_dot_v);
         }
-        let specular = m.k_s * 2.0 * PI * share * env_lobe_radiance(lobe_direction(normal, reflect(-v, normal), globals.n));
+        let r = reflect(-v, normal);
+        var light = share * env_lobe_radiance(lobe_direction(normal, r, globals.n));
+        if MODEL == MODEL_PHONG_CAPS {
+            light = two_caps_light(f, s, v, normal, r);
+        }
+        let specular = m.k_s * 2.0 * PI * light;
         var diffuse = max(env_irradiance(normal) - env_blocked(f), vec3<f32>(0.0));
         if MODEL == MODEL_PHONG_LAGARDE {
             diffuse = env_irradiance(normal) * s.v_c;

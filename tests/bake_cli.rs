@@ -410,15 +410,18 @@ for k, (dtype, dims) in want.items():
     assert z[k].dtype.str == dtype and z[k].ndim == dims and z[k].shape[0] == len(rows), (k, z[k].dtype, z[k].shape)
 cols = {"position": ("px", "py", "pz"), "normal": ("nx", "ny", "nz"), "bent": ("bx", "by", "bz"),
         "cap1": ("c1x", "c1y", "c1z", "c1_cos"), "cap2": ("c2x", "c2y", "c2z", "c2_cos"),
-        "blocked_sh": tuple(f"sh{k}" for k in range(16))}
-for i, r in enumerate(rows):
-    for k, names in cols.items():
-        assert all(np.float32(r[c]) == z[k][i][j] for j, c in enumerate(names)), (i, k)
-    for k in ("v_u", "v_c", "cos_alpha"):
-        assert np.float32(r[k]) == z[k][i], (i, k)
-    assert np.float32(r["mix"]) == z["mix"][i], (i, "mix")
-    for k in ("node", "mesh", "primitive", "vertex"):
-        assert int(r[k]) == int(z[k][i]), (i, k)
+        "blocked_sh": tuple(f"sh{k}" for k in range(16)), "v_u": ("v_u",), "v_c": ("v_c",),
+        "cos_alpha": ("cos_alpha",), "mix": ("mix",)}
+# Each CSV column as an array (the text parsed to float32 as the CSV's reader would), against the
+# archive's column, value for value.
+for k, names in cols.items():
+    for j, c in enumerate(names):
+        text = np.array([r[c] for r in rows], dtype=np.float32)
+        got = z[k] if z[k].ndim == 1 else z[k][:, j]
+        bad = np.flatnonzero(text != got)
+        assert bad.size == 0, (k, c, bad[:5])
+for k in ("node", "mesh", "primitive", "vertex"):
+    assert (np.array([int(r[k]) for r in rows]) == z[k].astype(np.int64)).all(), k
 print(len(rows), "rows equal")
 "#;
     let o =

@@ -84,9 +84,16 @@ fn every_model_and_debug_view_matches_its_reference() {
     let mut cases: Vec<(String, Vec<&str>)> =
         Model::ALL.iter().map(|m| (m.name().to_owned(), vec!["--model", m.name(), "--lod", "auto"])).collect();
     cases.push(("phong-lod-off".into(), vec!["--model", "phong"]));
-    // The diffuse models under the built-in sky, turned.
+    // Models under the built-in sky, turned: the diffuse ones, then the industry's specular and the
+    // two-cap one.
     for model in ["lambert", "lambert-ao"] {
         cases.push((format!("{model}-env"), vec!["--model", model, "--env", "built-in", "--env-rotation", "30"]));
+    }
+    // The specular ones at half the exposure: the sky's sun in the platform's reflection would
+    // otherwise clip.
+    for model in ["phong-lagarde", "phong-caps"] {
+        let env = vec!["--model", model, "--env", "built-in", "--env-rotation", "30", "--exposure", "0.5"];
+        cases.push((format!("{model}-env"), env));
     }
     for (name, args) in &cases {
         let out = work.path().join(format!("{name}.png"));

@@ -64,16 +64,30 @@ fn phong_caps_is_exact_on_a_convex_sphere() {
 /// The goal of the model, at a small size: specular-only RMSE (noise removed) at most half of
 /// `phong-lagarde`'s. Measured at 256² with 1024 rays (docs/verification.md): 0.18–0.29× on the
 /// canopy, 0.25–0.33× in the slot; here 128², 512 rays, 64 spp (0.20–0.29× and 0.25–0.33×), where
-/// the margins still dwarf the estimate's noise.
+/// the margins still dwarf the estimate's noise; and on a knot over a floor of two triangles.
 #[test]
 fn phong_caps_halves_lagardes_error_where_the_sky_is_not_one_cap() {
     if !common::gpu_available() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    for scene in ["canopy", "slot"] {
+    // Thick tubes of a knot that occlude one another, over a floor of two triangles, seen from
+    // the default view: the floor's few vertices part in their caps (open at the corners, under
+    // the knot in the middle), which refinement by the two-cap share splits: 0.25× and 0.28× of
+    // Lagarde's error at n = 8 and 32 with it, 0.53× and 0.60× without.
+    let mut b = ambient_scene::gltf_write::GltfBuilder::default();
+    b.add_mesh(&ambient_scene::shapes::plane(glam::Vec3::ZERO, 12.0, 1), "floor", None);
+    let knot = ambient_scene::shapes::torus_knot(2, 3, 1.0, 0.35, 256, 24);
+    let low = knot.positions.iter().map(|p| p.y).fold(f32::INFINITY, f32::min);
+    b.add_mesh(&knot.translated(glam::Vec3::new(0.0, 0.1 - low, 0.0)), "knot", None);
+    let knot_file = dir.path().join("knot-over-two-triangles.glb");
+    std::fs::write(&knot_file, b.to_glb()).unwrap();
+    for scene in ["canopy", "slot", "knot-over-two-triangles"] {
         let json = dir.path().join(format!("{scene}.json"));
-        let file = common::root().join(format!("assets/scenes/{scene}.glb"));
+        let file = match scene {
+            "knot-over-two-triangles" => knot_file.clone(),
+            _ => common::root().join(format!("assets/scenes/{scene}.glb")),
+        };
         ambient(
             dir.path(),
             &[

@@ -2,7 +2,7 @@
 //! model and debug view against the flat-colour shader (same vertex stage, same attributes, same
 //! target) and against the lit baseline (the interpolated position and normal, per-pixel
 //! normalisation and `N·V`, a constant ambient term: what a lit renderer pays before its ambient
-//! model), on a ~100k-triangle torus knot at 1280×720, the diffuse models also under an
+//! model), on a ~100k-triangle torus knot at 1280×720, every model also under an
 //! environment map (the built-in sky), plus the cold start of one headless
 //! screenshot (`ambient render`, a fresh process each time).
 //!
@@ -73,7 +73,7 @@ fn main() {
     let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles).unwrap();
     let luts = ambient_render::default_lut::load_all().unwrap();
     let mut r = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
-    // The diffuse models are timed under an environment map too (the built-in sky, turned).
+    // Every model is timed under an environment map too (the built-in sky, turned).
     r.set_environment(&ctx.device, &ctx.queue, Some(&ambient_core::environment::procedural_sky(256)));
     let lit_by_map = renderer::EnvLight { rotation_deg: 30.0, intensity: 1.0 };
     let target = Offscreen::new(&ctx.device, size.0, size.1, renderer::DISPLAY_FORMAT).unwrap();
@@ -106,13 +106,10 @@ fn main() {
             .map(|&m| (m.name().to_owned(), frame_of(m), frame_of(m).shading())),
     );
     shaders.extend(
-        Model::REFLECTION
-            .iter()
-            .filter(|m| !m.has_specular() && only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name())))
-            .map(|&m| {
-                let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
-                (format!("{} under a map", m.name()), f, f.shading())
-            }),
+        Model::REFLECTION.iter().filter(|m| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name()))).map(|&m| {
+            let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
+            (format!("{} under a map", m.name()), f, f.shading())
+        }),
     );
     // Warm-up: compiles every pipeline.
     for (_, frame, shading) in &shaders {

@@ -273,7 +273,8 @@ pub struct BakeArgs {
     #[arg(long)]
     pub rebake: bool,
     /// Adaptive refinement: `auto` splits the edges whose end vertices' V_c or V_u differ by more
-    /// than 0.1, and long edges whose midpoint differs that much from its ends (down to 0.5 % of
+    /// than 0.1 or whose two-cap specular share differs by more than 0.2 (also from what the
+    /// interpolated caps give halfway), and long edges whose midpoint differs that much from its ends (down to 0.5 % of
     /// the scene's diagonal, 10 passes, at most 3× the vertices or 100 000 more), and bakes the
     /// new vertices; `off` bakes the mesh as it is.
     #[arg(long, value_enum, default_value_t = RefineMode::Auto)]

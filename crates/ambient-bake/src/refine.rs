@@ -5,6 +5,13 @@
 //! split at their midpoints, only the new vertices are baked, and this repeats until no edge
 //! qualifies, [`Refine::passes`] passes have run, or the vertex budget is spent.
 //!
+//! The two-cap specular model's share of the lobe is compared too, at five mirror directions around
+//! the first end's normal ([`share_probes`]): its caps can part between two vertices whose `V_c`
+//! agree (a vertex under an occluder near the horizon against one in the open), and the shader
+//! interpolates the caps, not the share, so where they part the share drawn between them is not
+//! the mean of the ends' (an edge is split where the caps halfway give a share that far from that
+//! mean, and a probe kept where its own share is that far from the one the caps halfway give).
+//!
 //! End vertices that agree prove nothing on a long edge: the four corners of a large floor face all
 //! see the sky while a box stands in its middle. So edges longer than [`Refine::probe_edge`] are
 //! probed: their midpoint is baked, and kept (the edge split) where its value is more than the
@@ -33,6 +40,11 @@ pub struct Refine {
     /// standard deviations of the estimates' noise (`V(1 − V)/k` for `k` rays), so that a bake with
     /// few rays does not refine its own noise.
     pub threshold: f32,
+    /// Split an edge where the two-cap share of the lobe (in `g` units, 0 to 1) at one of the
+    /// probe directions differs by more than this between its ends, or between the mean of the
+    /// ends' and what the caps the shader interpolates halfway give; keep a probe whose own share
+    /// differs that much from the latter.
+    pub share_threshold: f32,
     /// Only edges longer than this fraction of the scene's bounding diagonal are split.
     pub min_edge: f32,
     /// Edges longer than this fraction of the diagonal whose ends agree are probed at the midpoint:
@@ -48,11 +60,22 @@ pub struct Refine {
 }
 
 impl Default for Refine {
-    /// 0.1 in `V_c` or `V_u` (a step a display shows as about 25 levels at mid grey), splits down to
+    /// 0.1 in `V_c` or `V_u` (a step a display shows as about 25 levels at mid grey), 0.2 of the
+    /// lobe in the two-cap share (docs/notebook/verification.md#refining-by-the-two-cap-share: 0.15
+    /// refined the committed scenes further for the same error, 0.25 left a knot over a floor of
+    /// two triangles at 0.39× Lagarde's error instead of 0.25×), splits down to
     /// 0.5 % of the diagonal, probes on edges over 2 %, 10 passes (an edge can be halved ten times:
     /// from the whole diagonal to 0.1 % of it), at most 3× the vertices or 100 000 more.
     fn default() -> Self {
-        Refine { threshold: 0.1, min_edge: 0.005, probe_edge: 0.02, passes: 10, max_growth: 3.0, min_budget: 100_000 }
+        Refine {
+            threshold: 0.1,
+            share_threshold: 0.2,
+            min_edge: 0.005,
+            probe_edge: 0.02,
+            passes: 10,
+            max_growth: 3.0,
+            min_budget: 100_000,
+        }
     }
 }
 
@@ -120,17 +143,73 @@ fn significant(d: f32, var: f32, threshold: f32) -> bool {
     d.abs() > threshold.max(3.0 * var.sqrt())
 }
 
-/// Whether the ends `a`, `b` of an edge differ (`V_c` or `V_u`), with `(kc, ku)` rays each.
-fn ends_differ(a: &BakedVertex, b: &BakedVertex, (kc, ku): (u32, u32), t: f32) -> bool {
-    significant(a.v_c - b.v_c, variance(a.v_c, kc) + variance(b.v_c, kc), t)
-        || significant(a.v_u - b.v_u, variance(a.v_u, ku) + variance(b.v_u, ku), t)
+/// The variance of a vertex's two-cap share times its ray count, at most: the share is a fraction of
+/// the lobe fitted to the vertex's rays, whose variance is at most that of a fraction estimated
+/// from them, `¼/k` (so that a bake with few rays does not refine its caps' noise either).
+const SHARE_VARIANCE: f32 = 0.25;
+
+/// A vertex's bake with its unit normal.
+type End<'a> = (&'a BakedVertex, glam::Vec3);
+
+/// The mirror directions the two-cap share is compared at for an edge whose first end has normal
+/// `n`: the normal, and the normal tilted by 50° towards each side of the tangent plane.
+fn share_probes(n: glam::Vec3) -> [glam::Vec3; 5] {
+    let (t, b) = crate::sampling::basis(n);
+    let (s, c) = 50f32.to_radians().sin_cos();
+    [n, n * c + t * s, n * c - t * s, n * c + b * s, n * c - b * s]
+}
+
+/// The two-cap shares of `v` at `probes`.
+fn shares((v, n): End, probes: &[glam::Vec3; 5]) -> [f32; 5] {
+    probes.map(|r| crate::specular_fit::share_at(v, n, r))
+}
+
+/// The caps halfway between the ends as the shader interpolates them: the axes (their mirror
+/// images are linear in them) and the mix linearly, the apertures as angles.
+fn halfway(a: &BakedVertex, b: &BakedVertex) -> BakedVertex {
+    let mut m = *a;
+    for k in 0..2 {
+        let axis = glam::Vec3::from_slice(&a.caps[k][..3]) + glam::Vec3::from_slice(&b.caps[k][..3]);
+        let axis = axis.try_normalize().unwrap_or(glam::Vec3::from_slice(&a.caps[k][..3]));
+        let angle = 0.5 * (a.caps[k][3].clamp(0.0, 1.0).acos() + b.caps[k][3].clamp(0.0, 1.0).acos());
+        m.caps[k] = [axis.x, axis.y, axis.z, angle.cos()];
+    }
+    m.mix = 0.5 * (a.mix + b.mix);
+    m
+}
+
+/// Whether the ends `a`, `b` of an edge differ (`V_c` or `V_u`, with `(kc, ku)` rays each, or the
+/// two-cap share at any of [`share_probes`], or the share of the caps the shader interpolates
+/// halfway from the mean of the ends' shares).
+fn ends_differ(a: End, b: End, (kc, ku): (u32, u32), (t, ts): (f32, f32)) -> bool {
+    let ((va, _), (vb, _)) = (a, b);
+    let probes = share_probes(a.1);
+    let (sa, sb) = (shares(a, &probes), shares(b, &probes));
+    let sh = shares((&halfway(va, vb), unit(a.1 + b.1)), &probes);
+    significant(va.v_c - vb.v_c, variance(va.v_c, kc) + variance(vb.v_c, kc), t)
+        || significant(va.v_u - vb.v_u, variance(va.v_u, ku) + variance(vb.v_u, ku), t)
+        || (0..5).any(|k| {
+            significant(sa[k] - sb[k], 2.0 * SHARE_VARIANCE / kc as f32, ts)
+                || significant(sh[k] - 0.5 * (sa[k] + sb[k]), SHARE_VARIANCE / kc as f32, ts)
+        })
 }
 
 /// Whether a midpoint `m` differs from the mean of the ends `a`, `b`.
-fn midpoint_differs(m: &BakedVertex, a: &BakedVertex, b: &BakedVertex, (kc, ku): (u32, u32), t: f32) -> bool {
+fn midpoint_differs(m: End, a: End, b: End, (kc, ku): (u32, u32), (t, ts): (f32, f32)) -> bool {
+    let ((vm, _), (va, _), (vb, _)) = (m, a, b);
     let var = |m: f32, a: f32, b: f32, k: u32| variance(m, k) + 0.25 * (variance(a, k) + variance(b, k));
-    significant(m.v_c - 0.5 * (a.v_c + b.v_c), var(m.v_c, a.v_c, b.v_c, kc), t)
-        || significant(m.v_u - 0.5 * (a.v_u + b.v_u), var(m.v_u, a.v_u, b.v_u, ku), t)
+    let probes = share_probes(a.1);
+    // The midpoint's own share against the share the shader draws there, from the caps halfway.
+    let (sm, sh) = (shares(m, &probes), shares((&halfway(va, vb), m.1), &probes));
+    significant(vm.v_c - 0.5 * (va.v_c + vb.v_c), var(vm.v_c, va.v_c, vb.v_c, kc), t)
+        || significant(vm.v_u - 0.5 * (va.v_u + vb.v_u), var(vm.v_u, va.v_u, vb.v_u, ku), t)
+        || (0..5).any(|k| significant(sm[k] - sh[k], 1.5 * SHARE_VARIANCE / kc as f32, ts))
+}
+
+/// `v` normalised (the normal itself where it has no direction: its shares are then those of a
+/// vertex facing nowhere, compared alike at both ends).
+fn unit(v: glam::Vec3) -> glam::Vec3 {
+    v.try_normalize().unwrap_or(glam::Vec3::Y)
 }
 
 /// The edges a pass looks at, per instance, in a deterministic order; at most `budget` positions.
@@ -160,9 +239,10 @@ fn candidates(
             if stray[v0 + a as usize] || stray[v0 + b as usize] {
                 continue;
             }
-            let (va, vb) = (bake[v0 + a as usize], bake[v0 + b as usize]);
-            let len2 = scene.positions[v0 + a as usize].distance_squared(scene.positions[v0 + b as usize]);
-            let differs = ends_differ(&va, &vb, rays, r.threshold);
+            let (ia, ib) = (v0 + a as usize, v0 + b as usize);
+            let len2 = scene.positions[ia].distance_squared(scene.positions[ib]);
+            let (ea, eb) = ((&bake[ia], unit(scene.normals[ia])), (&bake[ib], unit(scene.normals[ib])));
+            let differs = ends_differ(ea, eb, rays, (r.threshold, r.share_threshold));
             // An edge probed in an earlier pass and not split is not probed again.
             let probe = len2 > probe2 && !probed_before.contains(&pk);
             if !((differs && len2 > split2) || probe) {
@@ -220,9 +300,12 @@ fn keep(
         let mut here = Vec::with_capacity(es.len());
         for (j, &((a, b), sure)) in es.iter().enumerate() {
             let m = probed[base + j];
-            let (va, vb) = (bake[v0 + a as usize], bake[v0 + b as usize]);
-            let pk = position_key(scene, v0 + a as usize, v0 + b as usize);
-            *kept_at.entry(pk).or_default() |= sure || midpoint_differs(&m, &va, &vb, rays, r.threshold);
+            let (ia, ib) = (v0 + a as usize, v0 + b as usize);
+            let (na, nb) = (unit(scene.normals[ia]), unit(scene.normals[ib]));
+            let (ea, eb, em) = ((&bake[ia], na), (&bake[ib], nb), (&m, unit(na + nb)));
+            let pk = position_key(scene, ia, ib);
+            *kept_at.entry(pk).or_default() |=
+                sure || midpoint_differs(em, ea, eb, rays, (r.threshold, r.share_threshold));
             here.push(((a, b), pk, m));
         }
         next_new += es.len();
@@ -255,7 +338,7 @@ fn keep(
 fn pass_key(scene: &Scene, settings: &ValidSettings, r: &Refine) -> u128 {
     let mut bytes = cache::key(scene, settings).to_le_bytes().to_vec();
     bytes.extend(b"refined");
-    for v in [r.threshold, r.min_edge, r.probe_edge, r.max_growth] {
+    for v in [r.threshold, r.share_threshold, r.min_edge, r.probe_edge, r.max_growth] {
         bytes.extend(v.to_le_bytes());
     }
     bytes.extend(r.passes.to_le_bytes());

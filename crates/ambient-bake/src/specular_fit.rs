@@ -72,6 +72,16 @@ fn directions() -> &'static [Vec3] {
     })
 }
 
+/// The two-cap model's share of the lobe (`(n+1)S`, in `g` units) at the first of the
+/// [`FIT_EXPONENTS`] for the mirror direction `r` (unit) at a vertex of unit normal `normal`:
+/// what the shader computes from the vertex's caps, here from the vertex's own (not interpolated)
+/// values. Refinement compares it between the ends of an edge.
+pub fn share_at(v: &ambient_core::baked::BakedVertex, normal: Vec3, r: Vec3) -> f32 {
+    let t = &tables()[0];
+    let g = |k: usize| t.cone(r.dot(Vec3::from_slice(&v.caps[k][..3])), v.caps[k][3]);
+    combine(f64::from(v.mix), f64::from(g(0)), f64::from(g(1)), f64::from(t.eta_g(normal.dot(r)))) as f32
+}
+
 /// Tabulates what the fit reads (the lobe tables of [`FIT_EXPONENTS`], in parallel, and the view
 /// directions) if no earlier call did, and returns the time that took (zero when nothing was left
 /// to do). The first [`fit`] would otherwise do it, and every other thread would wait for it.

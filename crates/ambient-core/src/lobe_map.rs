@@ -25,7 +25,8 @@
 //! by row from the texel centres' polar angles (the lobe's support is a cap of half-angle
 //! `acos(10^(−4/n))`); the sum is normalised by its own weights, so a constant map is returned
 //! exactly and the cut tail is at most `10⁻⁴` of the lobe. The cost is about `1200 × 6·size²`
-//! lobe evaluations whatever `n`: 0.1 s at `n = 128`, about 1 s at the largest size.
+//! lobe evaluations whatever `n` (on two cores: 10 ms at `n = 8`, 0.24 s at `n = 128`, 0.9 s at
+//! `n = 512`).
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
