@@ -168,16 +168,18 @@ fn turn_towards(r: vec3<f32>, to: vec3<f32>, t: f32) -> vec3<f32> {
     return r * cos(t) + (along / len) * sin(t);
 }
 
-// Where the lobe map is read for the part of the lobe around `r` above the horizon of `normal`:
-// `r` raised towards `normal` to the clipped lobe's mean elevation (docs/design.md §8). The lobe
-// max(r·ω, 0)^n ≈ exp(−n γ²/2) spreads its elevation like a normal distribution of deviation
-// σ = 1/√(n+1) about r's elevation e; clipped at 0 its mean is e + σ φ(e/σ)/Φ(e/σ) (the inverse
-// Mills ratio).
-fn lobe_direction(normal: vec3<f32>, r: vec3<f32>, n: f32) -> vec3<f32> {
-    let e = asin(clamp(dot(normal, r), -1.0, 1.0));
+// How far the lobe map's reading direction is raised from the mirror direction R towards the
+// normal, for a view at `n_dot_v` (docs/design.md §8): the lobe clipped by the horizon is centred
+// higher than R. The lobe max(R·ω, 0)^n ≈ exp(−n γ²/2) spreads its elevation like a normal
+// distribution of deviation σ = 1/√(n+1) about R's elevation e (= the view's); clipped at 0 its
+// mean is e′ = e + σ φ(e/σ)/Φ(e/σ) (the inverse Mills ratio). Returned as k, R′ = normalize(R + kN):
+// R + kN has elevation e′ where k = sin(e′ − e)/cos e′. Per vertex (it depends on N·V and n only),
+// interpolated: the fragment pays a multiply-add and a normalisation.
+fn lobe_raise_at(n_dot_v: f32, n: f32) -> f32 {
+    let e = asin(clamp(n_dot_v, 0.0, 1.0));
     let sigma = inverseSqrt(n + 1.0);
     let raised = min(e + sigma * truncated_mean(-e / sigma, 1e9), 0.5 * PI);
-    return turn_towards(r, normal, raised - e);
+    return sin(raised - e) / max(cos(raised), 0.05);
 }
 
 // Where the lobe map is read for the part of the lobe around `r` inside a cap mirrored about
@@ -208,10 +210,10 @@ fn two_caps_light(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>, 
     if total <= 1e-6 {
         return vec3<f32>(0.0);
     }
-    let p1 = env_lobe_radiance(lobe_direction(normal, r, globals.n));
+    // Cap 1's part and the horizon's are read at the same raised direction: one fetch.
+    let ph = env_lobe_radiance(normalize(r + lobe_raise(f) * normal));
     let p2 = env_lobe_radiance(cap_lobe_direction(r, normal, view, cap2(f)));
-    let ph = env_lobe_radiance(lobe_direction(normal, r, globals.n));
-    let light = max(w1 * g1 * p1 + (mix_s - 1.0) * g2 * p2 + (1.0 - w1) * gh * ph, vec3<f32>(0.0));
+    let light = max((w1 * g1 + (1.0 - w1) * gh) * ph + (mix_s - 1.0) * g2 * p2, vec3<f32>(0.0));
     return light * (min(total, gh) / total) / (globals.n + 1.0);
 }
 
@@ -279,6 +281,9 @@ fn vs_main(v: VertexIn) -> VertexOut {
     if ENV && (MODEL == MODEL_LAMBERT || MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS) {
         // Linear in B_lm, so the sum per vertex interpolates exactly as the coefficients would.
         put_env_blocked(&out, env_blocked_irradiance(v));
+    }
+    if ENV && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS) {
+        put_lobe_raise(&out, lobe_raise_at(dot(normalize(v.normal), normalize(globals.eye - v.position)), globals.n));
     }
     if ENV && MODEL == MODEL_LAMBERT_CONE {
         // The cone's share of the cosine integral times the irradiance around its axis (§7).
@@ -403,7 +408,7 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
             v = normalize(view - normal * s.n_dot_v);
         }
         let r = reflect(-v, normal);
-        var light = share * env_lobe_radiance(lobe_direction(normal, r, globals.n));
+        var light = share * env_lobe_radiance(normalize(r + lobe_raise(f) * normal));
         if MODEL == MODEL_PHONG_CAPS {
             light = two_caps_light(f, s, v, normal, r);
         }

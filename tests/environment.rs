@@ -43,6 +43,39 @@ fn write_environment(path: &Path, h: u32, f: impl Fn(DVec3) -> [f32; 3]) -> Vec<
         .collect()
 }
 
+/// The fully covered pixels of a `w × h` render (`gpu`, RGBA) of the unit sphere at the origin
+/// seen by `cam`: per pixel its index, the analytic normal where the pixel centre's ray meets the
+/// sphere (the nearer root of `|o + t d| = 1`) and the ray's direction, for normals facing the eye
+/// by at least `facing` (`N·(−d)`: the facets' silhouette left out).
+fn sphere_pixels(
+    cam: &ambient_core::camera::Camera,
+    (w, h): (u32, u32),
+    gpu: &[[f32; 4]],
+    facing: f64,
+) -> Vec<(usize, DVec3, DVec3)> {
+    let mut out = Vec::new();
+    for i in 0..h {
+        for j in 0..w {
+            let k = (i * w + j) as usize;
+            if gpu[k][3] < 1.0 {
+                continue;
+            }
+            let (o, d) = cam.ray(f64::from(j) + 0.5, f64::from(i) + 0.5, w, h);
+            let (o, d) = (o.as_dvec3(), d.as_dvec3());
+            let (bq, cq) = (o.dot(d), o.length_squared() - 1.0);
+            let disc = bq * bq - cq;
+            if disc <= 0.0 {
+                continue;
+            }
+            let n = (o + d * (-bq - disc.sqrt())).normalize();
+            if n.dot(-d) >= facing {
+                out.push((k, n, d));
+            }
+        }
+    }
+    out
+}
+
 /// `ambient render SCENE --model lambert --env ENV --env-rotation DEG --kd 1/π --ka 0 --ks 0`
 /// with `view`'s options, to `out` (cached in `dir`).
 fn render_lambert(dir: &Path, scene: &Path, env: &Path, rotation: f64, view: &[&str], out: &Path) {
@@ -103,45 +136,26 @@ fn lambert_under_an_environment_is_the_exact_irradiance_of_a_convex_sphere() {
         let turned: Vec<(DVec3, f64, [f64; 3])> = texels.iter().map(|&(d, o, l)| (turn(d), o, l)).collect();
         let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
         let (mut plus_z, mut plus_x) = ((0.0, 0), (0.0, 0));
-        for i in 0..h {
-            for j in 0..w {
-                let k = (i * w + j) as usize;
-                if gpu[k][3] < 1.0 {
-                    continue;
-                }
-                let (o, d) = cam.ray(f64::from(j) + 0.5, f64::from(i) + 0.5, w, h);
-                let (o, d) = (o.as_dvec3(), d.as_dvec3());
-                // |o + t d| = 1: the nearer root.
-                let (bq, cq) = (o.dot(d), o.length_squared() - 1.0);
-                let disc = bq * bq - cq;
-                if disc <= 0.0 {
-                    continue;
-                }
-                let n = (o + d * (-bq - disc.sqrt())).normalize();
-                // The facets' silhouette: keep to normals clearly facing the eye.
-                if n.dot(-d) < 0.2 {
-                    continue;
-                }
-                let mut e = [0.0f64; 3];
-                for (t, omega, l) in &turned {
-                    let c = n.dot(*t).max(0.0) * omega;
-                    for ch in 0..3 {
-                        e[ch] += l[ch] * c;
-                    }
-                }
+        for (k, n, _) in sphere_pixels(&cam, (w, h), &gpu, 0.2) {
+            let mut e = [0.0f64; 3];
+            for (t, omega, l) in &turned {
+                let c = n.dot(*t).max(0.0) * omega;
                 for ch in 0..3 {
-                    let exact = e[ch] / PI;
-                    peak = peak.max(exact);
-                    sum_sq += (f64::from(gpu[k][ch]) - exact).powi(2);
+                    e[ch] += l[ch] * c;
                 }
-                count += 1;
-                let grey = f64::from(gpu[k][0] + gpu[k][1] + gpu[k][2]);
-                if n.z > 0.6 && n.x.abs() < 0.3 {
-                    plus_z = (plus_z.0 + grey, plus_z.1 + 1);
-                }
-                if n.x > 0.6 && n.z.abs() < 0.3 {
-                    plus_x = (plus_x.0 + grey, plus_x.1 + 1);
-                }
+            }
+            for ch in 0..3 {
+                let exact = e[ch] / PI;
+                peak = peak.max(exact);
+                sum_sq += (f64::from(gpu[k][ch]) - exact).powi(2);
+            }
+            count += 1;
+            let grey = f64::from(gpu[k][0] + gpu[k][1] + gpu[k][2]);
+            if n.z > 0.6 && n.x.abs() < 0.3 {
+                plus_z = (plus_z.0 + grey, plus_z.1 + 1);
+            }
+            if n.x > 0.6 && n.z.abs() < 0.3 {
+                plus_x = (plus_x.0 + grey, plus_x.1 + 1);
             }
         }
         assert!(count > 2000 && plus_z.1 > 50 && plus_x.1 > 50, "{count} pixels, {} +Z, {} +X", plus_z.1, plus_x.1);
@@ -169,7 +183,7 @@ fn lambert_under_an_environment_is_the_exact_irradiance_of_a_convex_sphere() {
 /// §8), which the lobe map's reading direction, raised towards the normal to the clipped lobe's mean
 /// elevation, reduces. Tolerance: ≥ 46 dB (peak: the brightest exact pixel) at n = 8 and 32,
 /// all pixels but the outermost ring (`N·V < 0.05`, where the mesh's facets part from the
-/// analytic sphere); measured 51.6–61.3 dB; read at `R` itself, 42.6 dB at n = 8 (it fails).
+/// analytic sphere); measured 51.6–61.2 dB; read at `R` itself, 42.6 dB at n = 8 (it fails).
 #[test]
 fn the_phong_models_specular_under_an_environment_is_exact_on_a_convex_sphere() {
     if !common::gpu_available() {
@@ -233,41 +247,23 @@ fn the_phong_models_specular_under_an_environment_is_exact_on_a_convex_sphere() 
         common::ambient(dir.path(), &args);
         let (_, _, gpu) = common::read_exr(&out);
         let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
-        for i in 0..h {
-            for j in 0..w {
-                let k = (i * w + j) as usize;
-                if gpu[k][3] < 1.0 {
+        for (k, normal, d) in sphere_pixels(&cam, (w, h), &gpu, 0.05) {
+            let r = normal * (2.0 * normal.dot(-d)) + d;
+            let mut e = [0.0f64; 3];
+            for (t, omega, l) in &turned {
+                if normal.dot(*t) <= 0.0 {
                     continue;
                 }
-                let (o, d) = cam.ray(f64::from(j) + 0.5, f64::from(i) + 0.5, w, h);
-                let (o, d) = (o.as_dvec3(), d.as_dvec3());
-                let (bq, cq) = (o.dot(d), o.length_squared() - 1.0);
-                let disc = bq * bq - cq;
-                if disc <= 0.0 {
-                    continue;
-                }
-                let normal = (o + d * (-bq - disc.sqrt())).normalize();
-                // The facets' silhouette: keep to normals clearly facing the eye.
-                if normal.dot(-d) < 0.05 {
-                    continue;
-                }
-                let r = normal * (2.0 * normal.dot(-d)) + d;
-                let mut e = [0.0f64; 3];
-                for (t, omega, l) in &turned {
-                    if normal.dot(*t) <= 0.0 {
-                        continue;
-                    }
-                    let c = r.dot(*t).max(0.0).powf(n) * omega;
-                    for ch in 0..3 {
-                        e[ch] += l[ch] * c;
-                    }
-                }
+                let c = r.dot(*t).max(0.0).powf(n) * omega;
                 for ch in 0..3 {
-                    peak = peak.max(e[ch]);
-                    sum_sq += (f64::from(gpu[k][ch]) - e[ch]).powi(2);
+                    e[ch] += l[ch] * c;
                 }
-                count += 1;
             }
+            for ch in 0..3 {
+                peak = peak.max(e[ch]);
+                sum_sq += (f64::from(gpu[k][ch]) - e[ch]).powi(2);
+            }
+            count += 1;
         }
         assert!(count > 2000, "{count} pixels");
         let psnr = 10.0 * (peak * peak / (sum_sq / (3 * count) as f64)).log10();
@@ -281,7 +277,7 @@ fn the_phong_models_specular_under_an_environment_is_exact_on_a_convex_sphere() 
 /// the turned map, the bake's transfer in world axes): two boxes on a floor, the light mostly from
 /// one patch, so that the occluded part matters. The two bakes see the same geometry in different
 /// frames, so they differ by their Monte Carlo noise only (2048 rays a vertex): at least 42 dB
-/// between the images (46.8 measured). The test can fail: the turn's opposite sign (`−D` for the map) leaves the
+/// between the images (47.3 measured). The test can fail: the turn's opposite sign (`−D` for the map) leaves the
 /// images under 25 dB apart.
 #[test]
 fn turning_the_environment_is_turning_the_scene_and_the_camera() {

@@ -173,6 +173,16 @@ pub const VARYINGS: &[Varying] = &[
         ],
     },
     Varying {
+        name: "lobe_raise",
+        doc: "how far the lobe map's reading direction is raised towards the normal under the environment, k of normalize(R + kN), per vertex",
+        read_by: Readers::Models(&[(&[Phong, PhongLagarde, PhongCone, PhongCaps], When::Env)]),
+        routes: &[
+            route(&[Phong, PhongLagarde], When::Env, 3, "w"),
+            route(&[PhongCaps], When::VertexColor, 7, "w"),
+            route(&[PhongCone, PhongCaps], When::Env, 5, "w"),
+        ],
+    },
+    Varying {
         name: "env_cone",
         doc: "lambert-cone's irradiance under the environment: the irradiance at B times the cone's E, per vertex",
         read_by: Readers::Models(&[(&[LambertCone], When::Env)]),
