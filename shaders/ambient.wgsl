@@ -133,20 +133,21 @@ struct VertexIn {
 // The environment's irradiance at the unit normal `n`: the unrotated irradiance map read at n
 // turned back by the rotation D (−D about +Y), times the intensity.
 fn env_irradiance(n: vec3<f32>) -> vec3<f32> {
+    return textureSampleLevel(env_map, env_sampler, env_turned_back(n), 0.0).rgb * globals.env_params.z;
+}
+
+// World direction `d` turned back by the rotation D (−D about +Y): where the unrotated maps are read.
+fn env_turned_back(d: vec3<f32>) -> vec3<f32> {
     let c = globals.env_params.x;
     let s = globals.env_params.y;
-    let back = vec3<f32>(c * n.x - s * n.z, n.y, s * n.x + c * n.z);
-    return textureSampleLevel(env_map, env_sampler, back, 0.0).rgb * globals.env_params.z;
+    return vec3<f32>(c * d.x - s * d.z, d.y, s * d.x + c * d.z);
 }
 
 // The environment's lobe-weighted mean radiance around the mirror direction `r`, P_n(r)
 // (ambient_core::lobe_map): the prefiltered map read at r turned back by the rotation, times the
 // intensity.
 fn env_lobe_radiance(r: vec3<f32>) -> vec3<f32> {
-    let c = globals.env_params.x;
-    let s = globals.env_params.y;
-    let back = vec3<f32>(c * r.x - s * r.z, r.y, s * r.x + c * r.z);
-    return textureSampleLevel(env_lobe, env_sampler, back, globals.env_params.w).rgb * globals.env_params.z;
+    return textureSampleLevel(env_lobe, env_sampler, env_turned_back(r), globals.env_params.w).rgb * globals.env_params.z;
 }
 
 // The mean, in units of σ, of a unit normal distribution cut to [a, b] (b ≥ a), by

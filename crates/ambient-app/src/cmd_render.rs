@@ -31,6 +31,7 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let kind = images::kind(&args.out)?;
     args.view.material()?;
+    // A bad map is reported before the device is opened and the scene baked.
     args.view.load_environment()?;
     // The device first: without one, say so before baking.
     let ctx = GpuContext::headless()?;

@@ -183,27 +183,34 @@ fn halfway(a: &BakedVertex, b: &BakedVertex) -> BakedVertex {
 /// halfway from the mean of the ends' shares).
 fn ends_differ(a: End, b: End, (kc, ku): (u32, u32), (t, ts): (f32, f32)) -> bool {
     let ((va, _), (vb, _)) = (a, b);
-    let probes = share_probes(a.1);
-    let (sa, sb) = (shares(a, &probes), shares(b, &probes));
-    let sh = shares((&halfway(va, vb), unit(a.1 + b.1)), &probes);
-    significant(va.v_c - vb.v_c, variance(va.v_c, kc) + variance(vb.v_c, kc), t)
-        || significant(va.v_u - vb.v_u, variance(va.v_u, ku) + variance(vb.v_u, ku), t)
-        || (0..5).any(|k| {
+    // The shares (five probes at three points, each two table lookups) only where V_c and V_u agree.
+    let shares_differ = || {
+        let probes = share_probes(a.1);
+        let (sa, sb) = (shares(a, &probes), shares(b, &probes));
+        let sh = shares((&halfway(va, vb), unit(a.1 + b.1)), &probes);
+        (0..5).any(|k| {
             significant(sa[k] - sb[k], 2.0 * SHARE_VARIANCE / kc as f32, ts)
                 || significant(sh[k] - 0.5 * (sa[k] + sb[k]), SHARE_VARIANCE / kc as f32, ts)
         })
+    };
+    significant(va.v_c - vb.v_c, variance(va.v_c, kc) + variance(vb.v_c, kc), t)
+        || significant(va.v_u - vb.v_u, variance(va.v_u, ku) + variance(vb.v_u, ku), t)
+        || shares_differ()
 }
 
 /// Whether a midpoint `m` differs from the mean of the ends `a`, `b`.
 fn midpoint_differs(m: End, a: End, b: End, (kc, ku): (u32, u32), (t, ts): (f32, f32)) -> bool {
     let ((vm, _), (va, _), (vb, _)) = (m, a, b);
     let var = |m: f32, a: f32, b: f32, k: u32| variance(m, k) + 0.25 * (variance(a, k) + variance(b, k));
-    let probes = share_probes(a.1);
     // The midpoint's own share against the share the shader draws there, from the caps halfway.
-    let (sm, sh) = (shares(m, &probes), shares((&halfway(va, vb), m.1), &probes));
+    let shares_differ = || {
+        let probes = share_probes(a.1);
+        let (sm, sh) = (shares(m, &probes), shares((&halfway(va, vb), m.1), &probes));
+        (0..5).any(|k| significant(sm[k] - sh[k], 1.5 * SHARE_VARIANCE / kc as f32, ts))
+    };
     significant(vm.v_c - 0.5 * (va.v_c + vb.v_c), var(vm.v_c, va.v_c, vb.v_c, kc), t)
         || significant(vm.v_u - 0.5 * (va.v_u + vb.v_u), var(vm.v_u, va.v_u, vb.v_u, ku), t)
-        || (0..5).any(|k| significant(sm[k] - sh[k], 1.5 * SHARE_VARIANCE / kc as f32, ts))
+        || shares_differ()
 }
 
 /// `v` normalised (the normal itself where it has no direction: its shares are then those of a
@@ -242,9 +249,11 @@ fn candidates(
             let (ia, ib) = (v0 + a as usize, v0 + b as usize);
             let len2 = scene.positions[ia].distance_squared(scene.positions[ib]);
             let (ea, eb) = ((&bake[ia], unit(scene.normals[ia])), (&bake[ib], unit(scene.normals[ib])));
-            let differs = ends_differ(ea, eb, rays, (r.threshold, r.share_threshold));
             // An edge probed in an earlier pass and not split is not probed again.
             let probe = len2 > probe2 && !probed_before.contains(&pk);
+            // Whether the ends differ matters only for an edge long enough to split or probed (on a
+            // scan, most edges are neither).
+            let differs = (len2 > split2 || probe) && ends_differ(ea, eb, rays, (r.threshold, r.share_threshold));
             if !((differs && len2 > split2) || probe) {
                 continue;
             }

@@ -42,6 +42,9 @@ pub const MAX_CUBE_SIZE: u32 = 128;
 /// The smallest cube size.
 pub const MIN_CUBE_SIZE: u32 = 8;
 
+/// The tallest copy of the map the lobe is summed over ([`source_height`]'s largest).
+pub const MAX_SOURCE_HEIGHT: u32 = 256;
+
 /// The cube map's size for exponent `n`: `5√(n+1)` up to a power of two, within
 /// [`MIN_CUBE_SIZE`]…[`MAX_CUBE_SIZE`].
 pub fn cube_size(n: f64) -> u32 {
@@ -51,7 +54,7 @@ pub fn cube_size(n: f64) -> u32 {
 /// The height of the copy of the map the lobe is summed over: `3π√(n+1)` up to a power of two,
 /// within 16…256 (and at most the map's own height).
 pub fn source_height(n: f64) -> u32 {
-    pow2_at_least(3.0 * std::f64::consts::PI * (n.max(0.0) + 1.0).sqrt(), 16, 256)
+    pow2_at_least(3.0 * std::f64::consts::PI * (n.max(0.0) + 1.0).sqrt(), 16, MAX_SOURCE_HEIGHT)
 }
 
 fn pow2_at_least(x: f64, lo: u32, hi: u32) -> u32 {
@@ -95,27 +98,31 @@ impl Source {
 
     /// `P_n(r)` for a unit `r`.
     fn lobe_mean(&self, r: DVec3) -> Rgb {
-        let cos_cut = self.cos_cut;
         let (w, h) = (self.width as usize, self.height as usize);
         let pi = std::f64::consts::PI;
+        // The texels searched: those within the cut, and at least within a texel and a half, so
+        // that a lobe narrower than the copy's texels (a huge exponent) still finds its nearest.
+        let theta_search = self.cos_cut.acos().max(1.5 * pi / h as f64).min(pi);
+        let cos_search = theta_search.cos();
         let theta_r = r.y.clamp(-1.0, 1.0).acos();
-        let theta_cut = cos_cut.acos();
         let (sin_r, cos_r) = theta_r.sin_cos();
         let phi_r = r.z.atan2(r.x);
         let rf = r.as_vec3();
-        let cf = cos_cut as f32;
+        let cf = self.cos_cut as f32;
         let lobe = &self.lobe;
         let (mut sum, mut weight) = (Vec3::ZERO, 0.0f32);
-        // Rows whose centres lie within the cut's polar band (one row of margin for rounding).
+        // The searched texel nearest to r: the value where no texel is within the cut.
+        let mut nearest = (f32::NEG_INFINITY, 0.0f32, Vec3::ZERO);
+        // Rows whose centres lie within the search's polar band (one row of margin for rounding).
         let row_of = |theta: f64| (theta / pi * h as f64 - 0.5).floor();
-        let j0 = (row_of(theta_r - theta_cut) - 1.0).max(0.0) as usize;
-        let j1 = ((row_of(theta_r + theta_cut) + 2.0).max(0.0) as usize).min(h);
+        let j0 = (row_of(theta_r - theta_search) - 1.0).max(0.0) as usize;
+        let j1 = ((row_of(theta_r + theta_search) + 2.0).max(0.0) as usize).min(h);
         for j in j0..j1 {
             let theta_j = (j as f64 + 0.5) / h as f64 * pi;
             let (sin_j, cos_j) = theta_j.sin_cos();
-            // cos γ = cos θ_j cos θ_r + sin θ_j sin θ_r cos Δφ ≥ cos_cut ⇔ cos Δφ ≥ q.
+            // cos γ = cos θ_j cos θ_r + sin θ_j sin θ_r cos Δφ ≥ cos_search ⇔ cos Δφ ≥ q.
             let denominator = sin_j * sin_r;
-            let q = if denominator > 1e-9 { (cos_cut - cos_j * cos_r) / denominator } else { -2.0 };
+            let q = if denominator > 1e-9 { (cos_search - cos_j * cos_r) / denominator } else { -2.0 };
             if q > 1.0 + 1e-9 && denominator > 1e-9 {
                 continue;
             }
@@ -144,6 +151,9 @@ impl Source {
             let row = &self.texels[j * w..(j + 1) * w];
             for &(d, omega, l) in row[a.0..a.1].iter().chain(&row[b.0..b.1]) {
                 let c = rf.dot(d);
+                if c > nearest.0 {
+                    nearest = (c, omega, l);
+                }
                 if c > cf {
                     let k = lobe.at(c);
                     sum += l * k;
@@ -153,11 +163,11 @@ impl Source {
         }
         if weight > 0.0 {
             (sum / weight).to_array()
-        } else {
+        } else if nearest.1 > 0.0 {
             // A lobe narrower than the copy's texels between their centres: the nearest texel.
-            let (_, omega, l) =
-                self.texels.iter().max_by(|a, b| rf.dot(a.0).total_cmp(&rf.dot(b.0))).copied().unwrap_or_default();
-            if omega > 0.0 { (l / omega).to_array() } else { [0.0; 3] }
+            (nearest.2 / nearest.1).to_array()
+        } else {
+            [0.0; 3]
         }
     }
 }
@@ -215,11 +225,12 @@ mod tests {
     use super::*;
 
     /// A constant map is returned exactly (the sum is normalised by its own weights), up to the
-    /// f32 sums of about 10³ terms (10⁻⁴ relative).
+    /// f32 sums of about 10³ terms (10⁻⁴ relative); at n = 10⁷, a lobe narrower than the copy's
+    /// texels, by the nearest texel.
     #[test]
     fn a_constant_map_is_returned_as_it_is() {
         let env = Environment::from_fn("constant", 64, |_| [0.7, 1.3, 2.0]);
-        for n in [0.0, 1.0, 8.0, 37.5, 512.0] {
+        for n in [0.0, 1.0, 8.0, 37.5, 512.0, 1e7] {
             let dirs = [DVec3::Y, DVec3::new(0.3, -0.2, 0.9).normalize(), DVec3::NEG_Y, DVec3::X];
             for p in prefiltered_at(&env, n, &dirs) {
                 for (got, want) in p.iter().zip([0.7, 1.3, 2.0]) {
@@ -283,6 +294,6 @@ mod tests {
         assert_eq!(cube_size(128.0), 64);
         assert_eq!(cube_size(1e6), MAX_CUBE_SIZE);
         assert_eq!(source_height(8.0), 32);
-        assert_eq!(source_height(1e6), 256);
+        assert_eq!(source_height(1e6), MAX_SOURCE_HEIGHT);
     }
 }

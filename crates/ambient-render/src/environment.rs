@@ -140,7 +140,7 @@ impl GpuEnvironment {
             last: Default::default(),
             lobe_view: lobe.create_view(&cube),
             lobe,
-            lobe_source: env.map(|e| e.downsampled(lobe_map::source_height(f64::INFINITY))),
+            lobe_source: env.map(|e| e.downsampled(lobe_map::MAX_SOURCE_HEIGHT)),
             lobe_n: Default::default(),
         }
     }
