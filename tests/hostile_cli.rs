@@ -270,7 +270,8 @@ fn a_garbage_memory_limit_in_the_environment_is_refused() {
 }
 
 /// Bad environment maps (`--env`) are refused by name before anything is baked: a missing file, a
-/// folder, bytes of neither format, a truncated Radiance file, a map that is not 2:1, a NaN texel in
+/// folder, bytes of neither format, a truncated Radiance file, one whose header claims more texels
+/// than its bytes hold, a map that is not 2:1, a NaN texel in
 /// an OpenEXR file, a map past `--memory-limit`; negative texels are set to zero with a warning.
 #[test]
 fn bad_environment_maps_are_refused_by_name() {
@@ -307,6 +308,10 @@ fn bad_environment_maps_are_refused_by_name() {
     let bytes = std::fs::read(&good).unwrap();
     std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
     refused(&render(&cut, &[]), "cut.hdr");
+    // A 58-byte file whose header claims 16384x8192 texels: refused before the decoder allocates.
+    let lie = d.join("lie.hdr");
+    std::fs::write(&lie, b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 8192 +X 16384\n\x02\x02\x40\x00\x80\x80").unwrap();
+    refused(&render(&lie, &[]), "lie.hdr: its header says 16384x8192 texels, more than its 58 bytes");
     refused(&render(&hdr("square.hdr", 16, 16), &[]), "twice as wide as it is high, this one is 16x16");
     refused(&render(&exr("nan.exr", f32::NAN), &[]), "texel (3, 2) is not a finite radiance");
     refused(&render(&exr("inf.exr", f32::INFINITY), &[]), "inf.exr: texel (3, 2)");

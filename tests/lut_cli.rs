@@ -193,7 +193,8 @@ fn cone_lut_writes_files_whose_texels_match_an_independent_integration() {
 
 /// `render --lut DIR` / `--cone-lut DIR`: a generated table of the default size reproduces the
 /// embedded image exactly; a deliberately coarse 8×8 (cone: 4×4×2) table visibly changes it; a
-/// folder without a table, or a table of the other kind, is refused naming the file.
+/// folder without a table, a table of the other kind, or files of two runs, is refused naming the
+/// file.
 #[test]
 fn render_uses_generated_tables() {
     if !common::gpu_available() {
@@ -266,6 +267,27 @@ fn render_uses_generated_tables() {
     refused(&["render", "--rays", "8", "--lut", &p("nowhere"), "--out", &out], "eta_lut.json");
     refused(&["render", "--rays", "8", "--lut", &cone_d, "--out", &out], "eta_lut.json");
     refused(&["render", "--rays", "8", "--cone-lut", &eta_d, "--out", &out], "cone_lut.json");
+    // Files of two runs in one folder (the set id, `ambient_core::lut_set`): the coarse table's
+    // KTX2 or DDS beside the default one's, or a texel of the .f32 changed, is refused by name.
+    let mixed = dir.path().join("mixed");
+    let fill = || {
+        std::fs::create_dir_all(&mixed).unwrap();
+        for e in std::fs::read_dir(&eta_d).unwrap() {
+            let e = e.unwrap();
+            std::fs::copy(e.path(), mixed.join(e.file_name())).unwrap();
+        }
+    };
+    let m = mixed.to_str().unwrap();
+    for file in ["eta_lut.ktx2", "eta_lut.dds", "eta_lut.exr"] {
+        fill();
+        std::fs::copy(dir.path().join("eta-coarse").join(file), mixed.join(file)).unwrap();
+        refused(&["render", "--rays", "8", "--lut", m, "--out", &out], &format!("{file}: not of the table"));
+    }
+    fill();
+    let mut texels = std::fs::read(mixed.join("eta_lut.f32")).unwrap();
+    texels[400] ^= 1;
+    std::fs::write(mixed.join("eta_lut.f32"), texels).unwrap();
+    refused(&["render", "--rays", "8", "--lut", m, "--out", &out], "eta_lut.f32: not of the table");
 }
 
 /// A table's files are a set, written together or not at all: a bad `--header` is refused before

@@ -16,9 +16,8 @@
 //!
 //! # Texel ↔ parameter mapping
 //!
-//! As for the η LUT: texel centre `j` of `W` holds `p = j/(W − 1)`, and the shader samples at
-//! `u = (p (W − 1) + 0.5)/W` (likewise `v`, `w`). Texel `(j, i, k)` is `values[(k·H + i)·W + j]`:
-//! `j` along `d`, `i` along `α`, layer `k` along `n`.
+//! As for the η LUT: texel centre `j` of `W` holds `p = j/(W − 1)`, sampled at `u = (p (W − 1) + 0.5)/W`
+//! (likewise `v`, `w`). Texel `(j, i, k)`, `j` along `d`, `i` along `α`, `k` along `n`, is `values[(k·H + i)·W + j]`.
 
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::{Path, PathBuf};
@@ -371,6 +370,9 @@ pub struct ConeLutMetadata {
     pub files: Vec<String>,
     /// Errors measured as a shader samples the table.
     pub errors: Vec<ConeLutErrors>,
+    /// The id of the set's files (`lut_set`); absent in files written before it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub set_id: Option<String>,
 }
 
 impl ConeLutMetadata {
@@ -396,11 +398,9 @@ impl ConeLutMetadata {
                 dm = s.depth - 1
             ),
             spec: s,
-            formulas: vec![
-                s.delta_mapping.describe().to_owned(),
-                s.alpha_mapping.describe().to_owned(),
-                s.n_mapping.describe().to_owned(),
-            ],
+            formulas: [s.delta_mapping.describe(), s.alpha_mapping.describe(), s.n_mapping.describe()]
+                .map(str::to_owned)
+                .to_vec(),
             d_deg: (0..s.width).map(|j| s.column_d(j).to_degrees()).collect(),
             alpha_deg: (0..s.height).map(|i| s.row_alpha(i).to_degrees()).collect(),
             n: (0..s.depth).map(|k| s.layer_n(k)).collect(),
@@ -427,6 +427,7 @@ impl ConeLutMetadata {
                     .to_owned(),
             ],
             errors,
+            set_id: Some(crate::lut_set::id(&lut.values)),
         }
     }
 }

@@ -73,6 +73,7 @@ pub mod lobe_map;
 pub mod lod;
 pub mod lut;
 pub mod lut_files;
+pub mod lut_set;
 pub mod lut_work;
 pub mod models;
 pub mod progress;

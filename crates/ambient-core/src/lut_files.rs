@@ -43,6 +43,10 @@ pub struct LutMetadata {
     pub storage: Storage,
     /// Errors measured as a shader samples the table (exact weights and 8-bit weights).
     pub errors: Vec<LutErrors>,
+    /// The id every file of this set carries (`ambient_core::lut_set`); absent in files written
+    /// before it was.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub set_id: Option<String>,
 }
 
 /// How the texels are stored.
@@ -85,6 +89,9 @@ pub enum LutFileError {
         /// What went wrong.
         message: String,
     },
+    /// The folder's files are not one set.
+    #[error(transparent)]
+    Set(#[from] crate::lut_set::SetError),
     /// The metadata is not valid.
     #[error("{path}: invalid LUT metadata: {message}")]
     Metadata {
@@ -141,6 +148,7 @@ impl LutMetadata {
                 ],
             },
             errors,
+            set_id: Some(crate::lut_set::id(&lut.values)),
         }
     }
 }
@@ -227,19 +235,29 @@ fn exr_r_bytes(
     let at = |p: Vec2<usize>| values[p.y() * width + p.x()];
     // Encoded in memory, then written atomically: a failed write leaves no partial file.
     let mut bytes = std::io::Cursor::new(Vec::new());
+    // The set id (`lut_set`) as a header attribute; its characters are hexadecimal digits.
+    let id = crate::lut_set::id(values);
+    let tag = |attributes: &mut ImageAttributes| {
+        let value = exr::meta::attribute::AttributeValue::Text(Text::new_or_panic(&id));
+        attributes.other.insert(Text::new_or_panic(crate::lut_set::EXR_ATTRIBUTE), value);
+    };
     let result = match format {
-        StorageFormat::F16 => Image::from_channels(
-            (width, height),
-            SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (f16::from_f32(at(p)),)),
-        )
-        .write()
-        .to_buffered(&mut bytes),
-        StorageFormat::F32 => Image::from_channels(
-            (width, height),
-            SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (at(p),)),
-        )
-        .write()
-        .to_buffered(&mut bytes),
+        StorageFormat::F16 => {
+            let mut image = Image::from_channels(
+                (width, height),
+                SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (f16::from_f32(at(p)),)),
+            );
+            tag(&mut image.attributes);
+            image.write().to_buffered(&mut bytes)
+        }
+        StorageFormat::F32 => {
+            let mut image = Image::from_channels(
+                (width, height),
+                SpecificChannels::build().with_channel("R").with_pixel_fn(|p| (at(p),)),
+            );
+            tag(&mut image.attributes);
+            image.write().to_buffered(&mut bytes)
+        }
     };
     result.map_err(|e| LutFileError::Exr { path: path.to_owned(), message: e.to_string() })?;
     Ok(bytes.into_inner())

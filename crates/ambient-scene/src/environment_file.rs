@@ -45,6 +45,20 @@ pub enum EnvFileError {
         /// Height.
         height: u32,
     },
+    /// Its header claims more texels than its bytes can encode.
+    #[error(
+        "{name}: its header says {width}x{height} texels, more than its {bytes} bytes can encode (the file is truncated or its header lies)"
+    )]
+    Lies {
+        /// The file.
+        name: String,
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+        /// The file's length.
+        bytes: u64,
+    },
     /// Above the memory limit.
     #[error("{name}: {source}")]
     Budget {
@@ -84,6 +98,13 @@ pub fn load(path: &Path) -> Result<(Environment, Vec<String>), EnvFileError> {
     }
     // The decoder's RGBA f32 image, the RGB f32 copy, and the file's bytes held meanwhile.
     let texels = u64::from(width) * u64::from(height);
+    // Radiance's densest coding is a run: 127 bytes of one of a texel's four channels in two bytes,
+    // so a file holds at most 127/8 texels a byte (and a margin for its header). OpenEXR's
+    // compressors have no such simple bound; a short one fails in the decoder, which allocates
+    // within the budget checked below.
+    if format == image::ImageFormat::Hdr && texels > meta.len() * 127 / 8 + (1 << 16) {
+        return Err(EnvFileError::Lies { name, width, height, bytes: meta.len() });
+    }
     ambient_core::budget::check(&format!("decoding {name} ({width}×{height})"), texels * (16 + 12) + meta.len())
         .map_err(|source| EnvFileError::Budget { name: name.clone(), source })?;
     let mut r = reader();

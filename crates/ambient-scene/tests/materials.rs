@@ -262,3 +262,57 @@ fn forbidden_texture_forms_are_warned_about() {
         assert!(w.iter().any(|w| w.contains(says)), "expected '{says}' in {w:?}");
     }
 }
+
+/// CRC-32 (ISO-HDLC, as PNG's chunks use), for a header rewritten in a test.
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 == 1 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+        }
+    }
+    !crc
+}
+
+/// Image headers that lie: a 693-byte JPEG whose header said 16000² was decoded to 1.7 GB of grey
+/// without a word. A header claiming more texels than the file's bytes can encode is refused by
+/// name before anything is allocated (JPEG: SOF0 rewritten; PNG: IHDR rewritten, its CRC kept
+/// valid, so only the size bound can catch it); a JPEG cut short is decoded with a warning; a file
+/// that is what it says loads without one.
+#[test]
+fn image_headers_that_lie_are_refused_and_truncated_jpegs_named() {
+    let load_image = |mime: &str, bytes: &[u8]| {
+        let b = textured(json!({"index": 0}), json!([{"uri": data_uri(mime, bytes)}]), json!([{}]), json!({}));
+        load_bytes(&b.to_gltf_embedded(), None)
+    };
+    // A noisy 64² JPEG (so its data is not trivially short).
+    let noisy = image::RgbImage::from_fn(64, 64, |x, y| image::Rgb([(x * 37 % 251) as u8, (y * 91 % 253) as u8, 7]));
+    let mut out = std::io::Cursor::new(Vec::new());
+    noisy.write_to(&mut out, image::ImageFormat::Jpeg).unwrap();
+    let good = out.into_inner();
+    let s = load_image("image/jpeg", &good);
+    assert!(s.materials[0].texture.is_some() && s.warnings.is_empty(), "{:?}", s.warnings);
+
+    let mut lying = jpeg(8, 8);
+    let sof = lying.windows(2).position(|w| w == [0xFF, 0xC0]).unwrap();
+    lying[sof + 5..sof + 9].copy_from_slice(&[0x3E, 0x80, 0x3E, 0x80]); // 16000 × 16000
+    assert!(lying.len() < 1000);
+    let s = load_image("image/jpeg", &lying);
+    assert!(s.materials[0].texture.is_none(), "refused");
+    assert!(s.images.is_empty(), "nothing decoded");
+    assert!(s.warnings.iter().any(|w| w.contains("16000×16000") && w.contains("header lies")), "{:?}", s.warnings);
+
+    let cut = &good[..good.len() * 2 / 3];
+    let s = load_image("image/jpeg", cut);
+    assert!(s.warnings.iter().any(|w| w.contains("truncated")), "{:?}", s.warnings);
+
+    let mut png_lie = png(&[10, 20, 30, 255].repeat(4), 2, 2);
+    let ihdr = png_lie.windows(4).position(|w| w == b"IHDR").unwrap();
+    png_lie[ihdr + 4..ihdr + 12].copy_from_slice(&[0, 0, 0x40, 0, 0, 0, 0x40, 0]); // 16384 × 16384
+    let crc = crc32(&png_lie[ihdr..ihdr + 17]);
+    png_lie[ihdr + 17..ihdr + 21].copy_from_slice(&crc.to_be_bytes());
+    let s = load_image("image/png", &png_lie);
+    assert!(s.materials[0].texture.is_none() && s.images.is_empty(), "refused");
+    assert!(s.warnings.iter().any(|w| w.contains("16384×16384") && w.contains("header lies")), "{:?}", s.warnings);
+}

@@ -130,7 +130,10 @@ impl<'a> Loader<'a> {
             Some(&d) => d,
             None => {
                 let d = match self.decode_image(source) {
-                    Ok(img) => {
+                    Ok((img, warning)) => {
+                        if let Some(w) = warning {
+                            self.scene.warn(format!("image {source}: {w}"));
+                        }
                         self.scene.images.push(img);
                         Some(self.scene.images.len() as u32 - 1)
                     }
@@ -186,8 +189,9 @@ impl<'a> Loader<'a> {
         Ok(Some(TextureRef { image, sampler, tex_coord, transform }))
     }
 
-    /// Decodes image `index` to RGBA8; the error says what went wrong, for the warning.
-    fn decode_image(&self, index: usize) -> Result<Image, ImageProblem> {
+    /// Decodes image `index` to RGBA8, with a warning when its data ends early; the error says what
+    /// went wrong, for the warning.
+    fn decode_image(&self, index: usize) -> Result<(Image, Option<String>), ImageProblem> {
         let img = &self.root.images[index];
         let (bytes, name): (std::borrow::Cow<[u8]>, String) = match (&img.uri, img.buffer_view) {
             (Some(uri), _) if uri.starts_with("data:") => {
@@ -233,6 +237,13 @@ impl<'a> Loader<'a> {
         // At the peak the image is held at its own depth (16-bit RGBA: 8 bytes a texel) beside
         // its RGBA8 copy; the images kept before it carry a third more for the GPU's mipmaps.
         let (w, h) = image::ImageDecoder::dimensions(&decoder);
+        // A header can claim far more texels than the file holds (the decoders then allocate the
+        // claimed size and fill it with grey): refused before anything is allocated.
+        if let Some(most) = most_texels(format, bytes.len())
+            && u64::from(w) * u64::from(h) > most
+        {
+            return Err(ImageProblem::Lies(name, w, h, bytes.len()));
+        }
         let native = image::ImageDecoder::total_bytes(&decoder);
         let kept: u64 = self.scene.images.iter().map(|i| i.rgba.len() as u64).sum();
         let what = format!("decoding {name} ({w}×{h}) after {} images", self.scene.images.len());
@@ -244,7 +255,43 @@ impl<'a> Loader<'a> {
         if width == 0 || height == 0 {
             return Err(ImageProblem::Empty(name));
         }
-        Ok(Image { name, width, height, rgba: rgba.into_raw() })
+        let warning = (format == image::ImageFormat::Jpeg && jpeg_truncated(&bytes)).then(|| {
+            format!("{name}: the JPEG ends before its end-of-image marker (truncated); what is missing decodes grey")
+        });
+        Ok((Image { name, width, height, rgba: rgba.into_raw() }, warning))
+    }
+}
+
+/// Whether a JPEG lacks the end-of-image marker after its last scan. Entropy-coded data never
+/// holds `FF DA` or `FF D9` (a data byte `FF` is followed by `00` or a restart marker), so the last
+/// `FF DA` starts the main image's last scan (a thumbnail's come before it) and its `FF D9` must
+/// follow; data after the marker is allowed.
+fn jpeg_truncated(bytes: &[u8]) -> bool {
+    let last = |marker: u8| bytes.windows(2).rposition(|w| w == [0xFF, marker]);
+    match (last(0xDA), last(0xD9)) {
+        (Some(scan), Some(end)) => end < scan,
+        _ => true,
+    }
+}
+
+/// The most texels a file of `len` bytes can encode, from the densest coding its format allows:
+///
+/// - JPEG (Huffman coded; the `image` crate decodes no arithmetic-coded files): every 8×8 block of a
+///   component is coded with at least one bit (its DC symbol; a Huffman code is never shorter), and a
+///   component covers at least 1/16 of the image's blocks (sampling factors are at most 4 on each
+///   axis): at most `len · 8 · 16 · 64` texels.
+/// - PNG: deflate codes at most 258 bytes in two bits (a length and a distance symbol), 1032:1,
+///   and a row of `w` texels is at least `1 + w/8` bytes (one bit a texel and the filter byte): at
+///   most `8 · 1032 · len` texels, plus a margin for the headers.
+///
+/// Both bounds are loose by large factors on real images; a file beyond them cannot be an image
+/// of the size its header claims.
+fn most_texels(format: image::ImageFormat, len: usize) -> Option<u64> {
+    let len = len as u64;
+    match format {
+        image::ImageFormat::Jpeg => Some(len * 8 * 16 * 64),
+        image::ImageFormat::Png => Some(8 * 1032 * len + (1 << 16)),
+        _ => None,
     }
 }
 
@@ -267,6 +314,11 @@ enum ImageProblem {
     /// The decoder refused it.
     #[error("{0}: {1}")]
     Decode(String, #[source] image::ImageError),
+    /// Its header claims more texels than its bytes can encode.
+    #[error(
+        "{0}: its header says {1}×{2} texels, more than its {3} bytes can encode (the file is truncated or its header lies)"
+    )]
+    Lies(String, u32, u32, usize),
     /// No texels.
     #[error("{0}: the image is empty")]
     Empty(String),
