@@ -332,8 +332,9 @@ fn bad_environment_maps_are_refused_by_name() {
 
 /// A part moved far from the rest of the scene is refused naming its node (it baked for minutes,
 /// every vertex unoccluded), one moved moderately far is baked with a warning, and a scene of one
-/// triangle repeated 10⁵ times by its index buffer and 3·10⁴ times by nodes ends promptly in `bake`
-/// and `render` (the BVH build had been quadratic in the copies: > 60 s).
+/// triangle repeated 10⁵ times by its index buffer and 10⁶ times by nodes at one place ends
+/// promptly in `bake` and `render` (the BVH build had been quadratic in the copies: > 60 s; the
+/// nodes' three million coincident vertices took 27.5 s to bake and refine).
 #[test]
 fn far_parts_are_named_and_repeated_triangles_end_promptly() {
     let dir = tempfile::tempdir().unwrap();
@@ -368,13 +369,20 @@ fn far_parts_are_named_and_repeated_triangles_end_promptly() {
     let one = b.add_mesh(&shapes::Mesh { triangles: vec![[0, 1, 2]], ..mesh.clone() }, "once", None);
     let once = b.json["nodes"][one].clone();
     let first = b.json["nodes"].as_array().unwrap().len();
-    b.json["nodes"].as_array_mut().unwrap().extend(std::iter::repeat_n(once, 30_000));
-    b.json["scenes"][0]["nodes"] = json!([n].into_iter().chain(first..first + 30_000).collect::<Vec<_>>());
+    b.json["nodes"].as_array_mut().unwrap().extend(std::iter::repeat_n(once, 1_000_000));
+    b.json["scenes"][0]["nodes"] = json!([n].into_iter().chain(first..first + 1_000_000).collect::<Vec<_>>());
     let path = dir.path().join("repeated.glb");
     std::fs::write(&path, b.to_glb()).unwrap();
+    // 10⁶ nodes placing one triangle at one place (27.5 s with refinement, three million coincident
+    // vertices baked): one instance, the rest named in a warning.
     let o = run(&cache, &["bake", path.to_str().unwrap(), "--rays", "8", "--stats"], SECOND);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("triangles     130000"), "{}", text(&o));
+    assert!(text(&o).contains("triangles     100001"), "{}", text(&o));
+    let said = format!(
+        "999999 nodes place a mesh exactly where another node places it (node {} repeats node {first}'s",
+        first + 1
+    );
+    assert!(text(&o).contains(&said), "{}", text(&o));
     if common::gpu_available() {
         let png = dir.path().join("repeated.png");
         let args = ["render", path.to_str().unwrap(), "--rays", "8", "--size", "64x64", "--out", png.to_str().unwrap()];

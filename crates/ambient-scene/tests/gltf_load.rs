@@ -320,3 +320,28 @@ fn a_files_own_view_is_read_and_a_bad_one_warned_about() {
         assert!(s.warnings.iter().any(|w| w.contains("ambient_view")), "{:?}", s.warnings);
     }
 }
+
+/// A mesh placed again where another node placed it (the same world transform) is left out and
+/// named; the same mesh elsewhere, or another mesh at the same place, is kept.
+#[test]
+fn a_mesh_placed_twice_at_one_place_is_loaded_once() {
+    let mut b = quad_builder(component::U16);
+    let again = b.node(json!({"mesh": 0}));
+    b.root(again);
+    let parent = b.node(json!({"translation": [0.0, 0.0, 0.0], "children": []}));
+    let child = b.node(json!({"mesh": 0}));
+    b.json["nodes"][parent]["children"] = json!([child]);
+    b.root(parent);
+    let moved = b.node(json!({"mesh": 0, "translation": [0.0, 1.0, 0.0]}));
+    b.root(moved);
+    let pos = b.vec3(&QUAD);
+    let other = b.mesh(vec![json!({"attributes": {"POSITION": pos}})]);
+    let other_node = b.node(json!({"mesh": other}));
+    b.root(other_node);
+    let s = load_bytes(&b.to_gltf_embedded()).unwrap();
+    let nodes: Vec<usize> = s.instances.iter().map(|i| i.node).collect();
+    assert_eq!(nodes, [0, moved, other_node], "the copies at node 0's place are left out");
+    let said =
+        format!("2 nodes place a mesh exactly where another node places it (node {again} repeats node 0's mesh 0)");
+    assert!(s.warnings.iter().any(|w| w.contains(&said)), "{:?}", s.warnings);
+}

@@ -54,6 +54,17 @@ fn textured(texture: Value, images: Value, samplers: Value, material_extra: Valu
     b
 }
 
+/// Runs `f` under a memory limit of `bytes` (the limit is the process's: tests that set it take
+/// turns).
+fn with_limit<T>(bytes: u64, f: impl FnOnce() -> T) -> T {
+    static TURN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _turn = TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    ambient_core::budget::set_limit(bytes);
+    let r = f();
+    ambient_core::budget::set_limit(0);
+    r
+}
+
 fn load_bytes(bytes: &[u8], dir: Option<&Path>) -> Scene {
     load_slice(bytes, Path::new("test.gltf"), dir).unwrap()
 }
@@ -210,9 +221,7 @@ fn images_are_decoded_once_per_source_and_budgeted_at_their_depth() {
     let b = textured(json!({"index": 0}), json!([{"uri": "deep.png"}]), json!([{}]), json!({}));
     let path = dir.path().join("deep.gltf");
     std::fs::write(&path, b.to_gltf_embedded()).unwrap();
-    ambient_core::budget::set_limit(600 << 10);
-    let s = load(&path);
-    ambient_core::budget::set_limit(0);
+    let s = with_limit(600 << 10, || load(&path));
     let s = s.unwrap();
     assert!(s.materials[0].texture.is_none(), "refused by the budget");
     assert!(s.warnings.iter().any(|w| w.contains("deep.png") && w.contains("memory")), "{:?}", s.warnings);
@@ -315,4 +324,16 @@ fn image_headers_that_lie_are_refused_and_truncated_jpegs_named() {
     let s = load_image("image/png", &png_lie);
     assert!(s.materials[0].texture.is_none() && s.images.is_empty(), "refused");
     assert!(s.warnings.iter().any(|w| w.contains("16384×16384") && w.contains("header lies")), "{:?}", s.warnings);
+}
+
+/// A file whose parse would pass the memory limit is refused before it is read: a 210 MB file had
+/// been read whole (212 MB of resident memory) under `--memory-limit 100M` before its refusal. A
+/// sparse 2 GiB file makes reading it costly and the early refusal visible in its message.
+#[test]
+fn a_file_past_the_limit_is_refused_before_it_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("big.gltf");
+    std::fs::File::create(&path).unwrap().set_len(2 << 30).unwrap();
+    let e = with_limit(100 << 20, || load(&path)).unwrap_err().to_string();
+    assert!(e.contains("big.gltf") && e.contains("while it is parsed") && e.contains("more than the limit"), "{e}");
 }

@@ -73,6 +73,15 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 
 /// [`load`] with explicit options.
 pub fn load_with(path: &Path, options: LoadOptions) -> Result<Scene, SceneError> {
+    // The parse holds at least three times the file (`parse_estimate`): a file past that is
+    // refused before it is read (a 210 MB file had been read whole under a 100 MB limit).
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.is_file()
+    {
+        let what = format!("holding {} while it is parsed", path.display());
+        ambient_core::budget::check(&what, 3 * meta.len())
+            .map_err(|e| SceneError { path: path.to_owned(), problem: LoadProblem::Malformed(malformed!("{e}")) })?;
+    }
     let bytes = asset_files::read_whole(path)
         .map_err(|e| SceneError { path: path.to_owned(), problem: LoadProblem::File(e) })?;
     let base = match path.parent() {
@@ -290,6 +299,11 @@ impl Loader<'_> {
         let mut on_path = vec![false; self.root.nodes.len()];
         let mut stack: Vec<Step> = roots.into_iter().rev().map(|n| Step::Enter(n, Mat4::IDENTITY)).collect();
         let mut triangles_total: u64 = 0;
+        // A mesh placed again where a node already placed it (the same world transform, bit for
+        // bit) adds nothing to see or to occlude: left out, and said (10⁶ such nodes had made a
+        // bake of three million coincident vertices).
+        let mut placed: HashMap<(usize, [u32; 16]), usize> = HashMap::new();
+        let mut repeats: Vec<(usize, usize, usize)> = Vec::new();
         while let Some(step) = stack.pop() {
             let (index, parent) = match step {
                 Step::Exit(index) => {
@@ -307,12 +321,29 @@ impl Loader<'_> {
                 return Err(malformed!("node {index}: the world transform is not finite"));
             }
             if let Some(mesh) = node.mesh {
-                self.add_mesh(index, mesh.value(), world, &mut triangles_total)?;
+                match placed.entry((mesh.value(), world.to_cols_array().map(f32::to_bits))) {
+                    std::collections::hash_map::Entry::Occupied(first) => {
+                        repeats.push((index, *first.get(), mesh.value()));
+                    }
+                    std::collections::hash_map::Entry::Vacant(slot) => {
+                        slot.insert(index);
+                        self.add_mesh(index, mesh.value(), world, &mut triangles_total)?;
+                    }
+                }
             }
             stack.push(Step::Exit(index));
             for c in node.children.iter().flatten().rev() {
                 stack.push(Step::Enter(c.value(), world));
             }
+        }
+        if let Some(&(node, first, mesh)) = repeats.first() {
+            self.scene.warn(format!(
+                "{} node{} place{} a mesh exactly where another node places it (node {node} repeats node \
+                 {first}'s mesh {mesh}): coincident copies look and bake as one, so they are left out",
+                repeats.len(),
+                if repeats.len() == 1 { "" } else { "s" },
+                if repeats.len() == 1 { "s" } else { "" },
+            ));
         }
         if self.scene.triangles.is_empty() {
             return Err("the scene contains no triangles".into());
