@@ -433,3 +433,77 @@ fn compare_writes_all_its_outputs_or_none() {
     assert_eq!(std::fs::read_dir(&images).unwrap().count(), 3, "gpu, reference and error images");
     assert!(figure.exists() && dir.path().join("study.json").exists());
 }
+
+/// Every output flag pointed at a bad destination — an existing folder, a link to `/dev/full`, a
+/// path under a regular file — is refused naming it before any work (a render had baked and drawn
+/// for seconds first), and the folder is left as it was. An existing folder is a good destination
+/// for the flags that take one (`compare --images`, `lut --out`).
+#[cfg(unix)]
+#[test]
+fn every_output_flag_refuses_a_bad_destination_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let cache = d.join("cache");
+    let scene = common::root().join("assets/scenes/corner.glb");
+    let scene = scene.to_str().unwrap();
+    std::fs::write(d.join("afile"), b"a file").unwrap();
+    let flags: [(&str, &str, &str); 15] = [
+        ("render", "--out", ".png"),
+        ("reference", "--out", ".png"),
+        ("figure3", "--out", ".png"),
+        ("figure-sky", "--out", ".png"),
+        ("compare", "--error-figure", ".png"),
+        ("compare", "--json", ".json"),
+        ("compare", "--images", "/"),
+        ("bake", "--out", ".bake"),
+        ("bake", "--csv", ".csv"),
+        ("bake", "--npz", ".npz"),
+        ("bake", "--gltf-out", ".glb"),
+        ("bake", "--gltf-out", ".gltf"),
+        ("lut", "--header", ".h"),
+        ("lut", "--out", "/"),
+        ("plot-eta", "--out", ".png"),
+    ];
+    let listing = || {
+        let mut names: Vec<String> =
+            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
+    };
+    for bad in ["folder", "full", "afile/under"] {
+        for (command, flag, ext) in flags {
+            let dest = if ext == "/" {
+                if bad == "full" { "afile".to_owned() } else { bad.to_owned() }
+            } else {
+                format!("{bad}{ext}")
+            };
+            let path = d.join(&dest);
+            match bad {
+                "folder" if ext != "/" => std::fs::create_dir_all(&path).unwrap(),
+                "full" if !path.exists() => std::os::unix::fs::symlink("/dev/full", &path).unwrap(),
+                _ => {}
+            }
+            let before = listing();
+            let mut args = vec![command, flag, path.to_str().unwrap()];
+            args.extend(match command {
+                "lut" if flag == "--header" => vec!["--width", "8", "--height", "8", "--out", "tables"],
+                "lut" => vec!["--width", "8", "--height", "8"],
+                "plot-eta" => vec![],
+                "bake" => vec!["--rays", "2", scene],
+                _ => vec!["--rays", "2", "--size", "16x16", scene],
+            });
+            let o = run(&cache, &args, SECOND);
+            if bad == "folder" && ext == "/" {
+                continue; // a folder is what these flags take
+            }
+            refused(&o, &dest);
+            // Each cause once (the chain had printed "Not a directory (os error 20)" twice).
+            let t = text(&o);
+            let causes = ["not a regular file", "Not a directory", "is not a folder"];
+            assert!(causes.iter().map(|c| t.matches(c).count()).sum::<usize>() == 1, "{t}");
+            assert_eq!(listing(), before, "{args:?} changed the folder");
+            assert!(!text(&o).contains("GPU adapter"), "{args:?}: refused only after opening the device");
+        }
+    }
+    assert_eq!(std::fs::read(d.join("afile")).unwrap(), b"a file");
+}

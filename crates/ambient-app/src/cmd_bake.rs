@@ -122,6 +122,7 @@ fn check_destinations(args: &Args) -> anyhow::Result<()> {
                 o.display()
             );
         }
+        ambient_core::atomic::check_destination(path).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
         seen.push((flag, path, r));
     }
     Ok(())

@@ -133,6 +133,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     {
         anyhow::bail!("{}: --header writes a .h (C) or .wgsl file", h.display());
     }
+    if let Some(h) = &args.header {
+        ambient_core::atomic::check_destination(h)?;
+    }
+    if let (Some(out), false) = (&args.out, args.sweep) {
+        ambient_core::atomic::check_folder_destination(out)?;
+    }
     let mut batch = Batch::default();
     match args.kind {
         Kind::Eta => run_eta(args, &mut batch)?,

@@ -30,6 +30,7 @@ pub fn register_font() -> anyhow::Result<()> {
 }
 
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    ambient_core::atomic::check_destination(&args.out)?;
     if let Some(n) = args.n.iter().find(|n| !(n.is_finite() && **n >= 0.0)) {
         anyhow::bail!("--n {n}: exponents must be finite and >= 0");
     }

@@ -277,6 +277,12 @@ fn restricted(args: &CompareArgs) -> anyhow::Result<(CompareArgs, Vec<f32>)> {
     {
         bail!("{}: --error-figure writes a .png", path.display());
     }
+    if let Some(json) = &args.json {
+        ambient_core::atomic::check_destination(json)?;
+    }
+    if let Some(dir) = &args.images {
+        ambient_core::atomic::check_folder_destination(dir)?;
+    }
     Ok((args, exponents))
 }
 

@@ -95,13 +95,16 @@ pub enum Kind {
     Exr,
 }
 
-/// The kind of `path` by its extension.
+/// The kind of output `path` by its extension, once it is known that it can be written
+/// (`ambient_core::atomic::check_destination`): commands call this before any work.
 pub fn kind(path: &Path) -> anyhow::Result<Kind> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("png") => Ok(Kind::Png),
-        Some("exr") => Ok(Kind::Exr),
+    let kind = match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("png") => Kind::Png,
+        Some("exr") => Kind::Exr,
         _ => bail!("{}: the output must end in .png (display image) or .exr (linear radiance)", path.display()),
-    }
+    };
+    ambient_core::atomic::check_destination(path)?;
+    Ok(kind)
 }
 
 #[cfg(test)]

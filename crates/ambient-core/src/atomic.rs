@@ -47,6 +47,41 @@ pub fn replace(path: &Path, contents: &[u8]) -> Result<(), WriteError> {
     write(path, contents)
 }
 
+/// Checks, before any work, that [`write`] can write `path`: an existing folder, device or FIFO
+/// (or a link to one) is refused, as is a path whose folder cannot be made because a file stands
+/// where one of its folders would be. (Writing can still fail later, for want of space or rights.)
+pub fn check_destination(path: &Path) -> Result<(), WriteError> {
+    let err = |source| WriteError { path: path.to_owned(), source };
+    let target = resolve_target(path).map_err(err)?;
+    match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => check_folder(d).map_err(err),
+        _ => Ok(()),
+    }
+}
+
+/// [`check_destination`] for an output folder: it is a folder, or can be made.
+pub fn check_folder_destination(dir: &Path) -> Result<(), WriteError> {
+    check_folder(dir).map_err(|source| WriteError { path: dir.to_owned(), source })
+}
+
+/// The nearest part of `dir` that exists must be a folder.
+fn check_folder(dir: &Path) -> std::io::Result<()> {
+    for d in dir.ancestors().filter(|d| !d.as_os_str().is_empty()) {
+        match std::fs::metadata(d) {
+            Ok(m) if m.is_dir() => return Ok(()),
+            Ok(_) => {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::NotADirectory,
+                    format!("{} is not a folder", d.display()),
+                ));
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(())
+}
+
 /// Writes what `fill` writes to `path` atomically, creating its folder.
 pub fn write_with(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), WriteError> {
     let (tmp, target) = stage(path, fill)?;

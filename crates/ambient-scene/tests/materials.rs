@@ -337,3 +337,48 @@ fn a_file_past_the_limit_is_refused_before_it_is_read() {
     let e = with_limit(100 << 20, || load(&path)).unwrap_err().to_string();
     assert!(e.contains("big.gltf") && e.contains("while it is parsed") && e.contains("more than the limit"), "{e}");
 }
+
+/// Fuzzing image headers that lie: PNG and JPEG images whose header claims random sizes up to
+/// 16384² (a PNG's IHDR with a valid CRC, a JPEG's SOF0) never panic, never decode more texels than
+/// their bytes can encode, and every claim past that bound is named as a lie.
+#[test]
+fn fuzzed_image_headers_never_decode_past_their_bytes() {
+    let mut rng = fastrand::Rng::with_seed(0x11e5);
+    let small_png = png(&[10, 20, 30, 255].repeat(16), 4, 4);
+    let small_jpeg = jpeg(8, 8);
+    let (mut lies, mut decoded) = (0, 0);
+    for _ in 0..200 {
+        // Sides spread in log space from 8 to 16384, so claims fall on both sides of the bound.
+        let mut side = || (2f64.powf(3.0 + rng.f64() * 11.0) as u32).clamp(1, 16384);
+        let (w, h) = (side(), side());
+        let (mime, bytes) = if rng.bool() {
+            let mut b = small_png.clone();
+            let ihdr = b.windows(4).position(|x| x == b"IHDR").unwrap();
+            b[ihdr + 4..ihdr + 8].copy_from_slice(&w.to_be_bytes());
+            b[ihdr + 8..ihdr + 12].copy_from_slice(&h.to_be_bytes());
+            let crc = crc32(&b[ihdr..ihdr + 17]);
+            b[ihdr + 17..ihdr + 21].copy_from_slice(&crc.to_be_bytes());
+            ("image/png", b)
+        } else {
+            let mut b = small_jpeg.clone();
+            let sof = b.windows(2).position(|x| x == [0xFF, 0xC0]).unwrap();
+            let (w, h) = (w.min(65535) as u16, h.min(65535) as u16);
+            b[sof + 5..sof + 7].copy_from_slice(&h.to_be_bytes());
+            b[sof + 7..sof + 9].copy_from_slice(&w.to_be_bytes());
+            ("image/jpeg", b)
+        };
+        let bound =
+            if mime == "image/png" { 8 * 1032 * bytes.len() as u64 + (1 << 16) } else { bytes.len() as u64 * 8192 };
+        let b = textured(json!({"index": 0}), json!([{"uri": data_uri(mime, &bytes)}]), json!([{}]), json!({}));
+        let s = load_bytes(&b.to_gltf_embedded(), None);
+        for i in &s.images {
+            assert!(u64::from(i.width) * u64::from(i.height) <= bound, "{mime} {w}×{h} decoded past its bytes");
+            decoded += 1;
+        }
+        if u64::from(w) * u64::from(h) > bound {
+            assert!(s.images.is_empty() && s.warnings.iter().any(|x| x.contains("header lies")), "{mime} {w}×{h}");
+            lies += 1;
+        }
+    }
+    assert!(lies > 30 && decoded > 20, "the claims exercise both sides of the bound: {lies} lies, {decoded} decoded");
+}

@@ -168,6 +168,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(k) = args.env_intensity.filter(|k| !(k.is_finite() && *k >= 0.0)) {
         anyhow::bail!("--env-intensity {k}: must be finite and >= 0");
     }
+    if let Some(shot) = &args.screenshot {
+        ambient_core::atomic::check_destination(shot)?;
+    }
     // The map of --env is read now, so that a bad file ends the command before a window opens.
     let preloaded_sky = match &args.env {
         Some(p) => Some((p.display().to_string(), crate::options::read_environment(p)?)),
