@@ -227,3 +227,27 @@ fn an_oversized_window_is_clamped_and_the_run_ends() {
     let png = image::open(&shot).unwrap().to_rgb8();
     assert_eq!(png.dimensions(), (1280, 100), "the window is clamped to the display's width");
 }
+
+/// One rule for the ray count at every entry point: `view --rays 8192` bakes with 8192 rays, and so
+/// does a re-bake after the panel has been drawn (the panel's slider had stopped at 4096 and set
+/// the count to it without a word).
+#[test]
+fn the_panel_keeps_the_ray_count_it_was_given() {
+    let Some(x) = xvfb() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("quad.glb");
+    let mut b = ambient_scene::gltf_write::GltfBuilder::default();
+    b.add_mesh(&ambient_scene::shapes::plane(glam::Vec3::ZERO, 1.0, 1), "quad", None);
+    std::fs::write(&scene, b.to_glb()).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
+        .args(["view", "--frames", "40", "--rays", "8192", "--rebake-at", "2", "--window", "320x240"])
+        .arg(&scene)
+        .env("DISPLAY", &x.display)
+        .env("AMBIENT_CACHE_DIR", dir.path())
+        .env("XDG_CONFIG_HOME", dir.path().join("config"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("8192 rays per vertex").count(), 2, "the first bake and the re-bake: {err}");
+}

@@ -357,6 +357,7 @@ impl App {
                             loaded.scene.triangles.len(),
                             self.settings.rays
                         );
+                        log::info!("{}: {}", self.scene_label, self.status);
                         self.error = None;
                     }
                     Err(e) => self.error = Some(format!("{}: {e}", loaded.scene.source)),
