@@ -1,5 +1,5 @@
 //! The loader's state and its error type: the first room of `gltf_load`, which the others
-//! (the document in `mod.rs`, `accessors`, `materials`, `stored`) build on; it uses none of them.
+//! (the document in `mod.rs`, `accessors`, `materials`, `nodes`, `stored`) build on; it uses none of them.
 
 use std::path::Path;
 
