@@ -81,6 +81,17 @@ fn compare(shot: &image::RgbImage, [x, y, w, h]: [u32; 4], reference: &image::Rg
     (outliers, sum / f64::from(w * h))
 }
 
+/// `ambient view ARGS` on display `x`, its cache and settings in `dir`.
+fn view_on(x: &Xvfb, dir: &Path, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_ambient"));
+    c.arg("view")
+        .args(args)
+        .env("DISPLAY", &x.display)
+        .env("AMBIENT_CACHE_DIR", dir)
+        .env("XDG_CONFIG_HOME", dir.join("config"));
+    c
+}
+
 #[test]
 fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
     let Some(x) = xvfb() else { return };
@@ -155,14 +166,7 @@ fn viewer_reports_a_bad_scene() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("broken.glb");
     std::fs::write(&bad, b"glTF not really").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
-        .args(["view", "--frames", "3"])
-        .arg(&bad)
-        .env("DISPLAY", &x.display)
-        .env("AMBIENT_CACHE_DIR", dir.path())
-        .env("XDG_CONFIG_HOME", dir.path().join("config"))
-        .output()
-        .unwrap();
+    let o = view_on(&x, dir.path(), &["--frames", "3"]).arg(&bad).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
     assert!(err.contains("broken.glb"), "{err}");
@@ -201,13 +205,9 @@ fn an_oversized_window_is_clamped_and_the_run_ends() {
     let Some(x) = xvfb() else { return };
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("wide.png");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ambient"))
-        .args(["view", "--frames", "2", "--rays", "16", "--window", "9000x100", "--screenshot"])
+    let mut child = view_on(&x, dir.path(), &["--frames", "2", "--rays", "16", "--window", "9000x100", "--screenshot"])
         .arg(&shot)
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/sphere.glb"))
-        .env("DISPLAY", &x.display)
-        .env("AMBIENT_CACHE_DIR", dir.path())
-        .env("XDG_CONFIG_HOME", dir.path().join("config"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -239,14 +239,8 @@ fn the_panel_keeps_the_ray_count_it_was_given() {
     let mut b = ambient_scene::gltf_write::GltfBuilder::default();
     b.add_mesh(&ambient_scene::shapes::plane(glam::Vec3::ZERO, 1.0, 1), "quad", None);
     std::fs::write(&scene, b.to_glb()).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_ambient"))
-        .args(["view", "--frames", "40", "--rays", "8192", "--rebake-at", "2", "--window", "320x240"])
-        .arg(&scene)
-        .env("DISPLAY", &x.display)
-        .env("AMBIENT_CACHE_DIR", dir.path())
-        .env("XDG_CONFIG_HOME", dir.path().join("config"))
-        .output()
-        .unwrap();
+    let args = ["--frames", "4", "--rays", "8192", "--rebake-at", "2", "--window", "320x240"];
+    let o = view_on(&x, dir.path(), &args).arg(&scene).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert_eq!(err.matches("8192 rays per vertex").count(), 2, "the first bake and the re-bake: {err}");

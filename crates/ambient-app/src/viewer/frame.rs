@@ -43,7 +43,10 @@ impl App {
         let mut encoder = gfx.gpu.device.create_command_encoder(&Default::default());
         self.draw_scene(gfx, &mut encoder, &view);
         let extra = self.draw_panel(gfx, &mut encoder, &view, &frame.texture, &ui);
-        if self.mesh.is_some() {
+        // A scripted run's last frame waits for a bake in flight (`--rebake-at`), so that what it
+        // shows and reports is the bake's result, however slow the machine.
+        let waiting = self.job.is_some() && self.args.frames.is_some_and(|n| self.frames_ready + 1 >= n);
+        if self.mesh.is_some() && !waiting {
             self.frames_ready += 1;
         }
         let shot = self.capture(gfx, &mut encoder, &frame.texture, ui.actions.screenshot);

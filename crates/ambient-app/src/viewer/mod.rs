@@ -61,7 +61,8 @@ pub struct Args {
     #[arg(long, value_parser = crate::name_lists::names::<Model>(&Model::NAMES))]
     pub model: Option<Model>,
     /// Run this many frames once the scene is ready, then exit (for tests and benchmarks; settings
-    /// are then neither read nor written). At least 1: a screenshot of no frame would show no scene.
+    /// are then neither read nor written); the last waits for a bake in flight. At least 1: a
+    /// screenshot of no frame would show no scene.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: Option<u32>,
     /// With --frames: write the last frame, panel included, to this PNG.
