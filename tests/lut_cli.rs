@@ -191,8 +191,9 @@ fn cone_lut_writes_files_whose_texels_match_an_independent_integration() {
     }
 }
 
-/// `render --lut DIR` / `--cone-lut DIR`: a generated table of the default size reproduces the
-/// embedded image exactly; a deliberately coarse 8×8 (cone: 4×4×2) table visibly changes it; a
+/// `render --lut DIR` / `--cone-lut DIR`: the default tables read from a folder reproduce the
+/// embedded image exactly (the committed files, which are what `lut` writes by default:
+/// `tests/assets_fresh.rs` regenerates and compares them); a deliberately coarse 8×8 (cone: 4×4×2) table visibly changes it; a
 /// folder without a table, a table of the other kind, or files of two runs, is refused naming the
 /// file.
 #[test]
@@ -214,7 +215,12 @@ fn render_uses_generated_tables() {
         ("eta", vec!["--width", "8", "--height", "8"]),
         ("cone", vec!["--width", "4", "--height", "4", "--depth", "2"]),
     ] {
-        run(&["lut", "--kind", kind, "--out", &p(&format!("{kind}-default"))]);
+        let default = dir.path().join(format!("{kind}-default"));
+        std::fs::create_dir_all(&default).unwrap();
+        for ext in ["exr", "f32", "json"] {
+            let name = format!("{kind}_lut.{ext}");
+            std::fs::copy(common::root().join("assets").join(&name), default.join(&name)).unwrap();
+        }
         let mut args = vec!["lut", "--kind", kind];
         let out = p(&format!("{kind}-coarse"));
         args.extend(["--out", out.as_str()]);
@@ -243,7 +249,10 @@ fn render_uses_generated_tables() {
     {
         let embedded = image(&["--model", model], &format!("{model}-embedded.png"));
         let same = image(&["--model", model, flag, default_dir], &format!("{model}-default.png"));
-        assert!(embedded == same, "{model}: the generated default table does not reproduce the embedded image");
+        assert!(
+            embedded == same,
+            "{model}: the default table read from a folder does not reproduce the embedded image"
+        );
         let coarse = image(&["--model", model, flag, &p(coarse_dir)], &format!("{model}-coarse.png"));
         let d = mean_diff(&embedded, &coarse);
         eprintln!("{model} with a coarse table: mean difference {d:.2} levels");
@@ -271,6 +280,7 @@ fn render_uses_generated_tables() {
     // KTX2 or DDS beside the default one's, or a texel of the .f32 changed, is refused by name.
     let mixed = dir.path().join("mixed");
     let fill = || {
+        let _ = std::fs::remove_dir_all(&mixed);
         std::fs::create_dir_all(&mixed).unwrap();
         for e in std::fs::read_dir(&eta_d).unwrap() {
             let e = e.unwrap();
