@@ -436,8 +436,9 @@ fn compare_writes_all_its_outputs_or_none() {
 
 /// Every output flag pointed at a bad destination — an existing folder, a link to `/dev/full`, a
 /// path under a regular file — is refused naming it before any work (a render had baked and drawn
-/// for seconds first), and the folder is left as it was. An existing folder is a good destination
-/// for the flags that take one (`compare --images`, `lut --out`).
+/// for seconds first; `view` refuses before it opens a window), and the folder is left as it was.
+/// An existing folder is a good destination for the flags that take one (`compare --images`,
+/// `lut --out`): they write into it.
 #[cfg(unix)]
 #[test]
 fn every_output_flag_refuses_a_bad_destination_before_any_work() {
@@ -447,7 +448,7 @@ fn every_output_flag_refuses_a_bad_destination_before_any_work() {
     let scene = common::root().join("assets/scenes/corner.glb");
     let scene = scene.to_str().unwrap();
     std::fs::write(d.join("afile"), b"a file").unwrap();
-    let flags: [(&str, &str, &str); 15] = [
+    let flags: [(&str, &str, &str); 16] = [
         ("render", "--out", ".png"),
         ("reference", "--out", ".png"),
         ("figure3", "--out", ".png"),
@@ -463,6 +464,7 @@ fn every_output_flag_refuses_a_bad_destination_before_any_work() {
         ("lut", "--header", ".h"),
         ("lut", "--out", "/"),
         ("plot-eta", "--out", ".png"),
+        ("view", "--screenshot", ".png"),
     ];
     let listing = || {
         let mut names: Vec<String> =
@@ -483,18 +485,25 @@ fn every_output_flag_refuses_a_bad_destination_before_any_work() {
                 "full" if !path.exists() => std::os::unix::fs::symlink("/dev/full", &path).unwrap(),
                 _ => {}
             }
+            let good = bad == "folder" && ext == "/";
+            if good && command == "compare" && !common::gpu_available() {
+                continue;
+            }
             let before = listing();
             let mut args = vec![command, flag, path.to_str().unwrap()];
             args.extend(match command {
                 "lut" if flag == "--header" => vec!["--width", "8", "--height", "8", "--out", "tables"],
                 "lut" => vec!["--width", "8", "--height", "8"],
                 "plot-eta" => vec![],
+                "view" => vec!["--frames", "1", scene],
                 "bake" => vec!["--rays", "2", scene],
                 _ => vec!["--rays", "2", "--size", "16x16", scene],
             });
             let o = run(&cache, &args, SECOND);
-            if bad == "folder" && ext == "/" {
-                continue; // a folder is what these flags take
+            if good {
+                // A folder is what these flags take.
+                assert!(o.status.success() && text(&o).contains("wrote"), "{args:?}: {}", text(&o));
+                continue;
             }
             refused(&o, &dest);
             // Each cause once (the chain had printed "Not a directory (os error 20)" twice).

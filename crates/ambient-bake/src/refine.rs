@@ -213,24 +213,6 @@ fn midpoint_differs(m: End, a: End, b: End, (kc, ku): (u32, u32), (t, ts): (f32,
         || shares_differ()
 }
 
-/// Decisions made, by the exact bytes of the ends they were made from: an edge repeated in place
-/// (10⁶ nodes placing one triangle at one place) is decided once, not once a copy.
-#[derive(Default)]
-struct Decided(HashMap<u128, bool>);
-
-impl Decided {
-    /// The decision for `ends` (each a bake and its normal), made by `decide` the first time.
-    fn get(&mut self, ends: &[End], decide: impl FnOnce() -> bool) -> bool {
-        const END: usize = std::mem::size_of::<BakedVertex>() + 12;
-        let mut bytes = [0u8; 3 * END];
-        for (k, (v, n)) in ends.iter().enumerate().take(3) {
-            bytes[k * END..k * END + END - 12].copy_from_slice(bytemuck::bytes_of(*v));
-            bytes[k * END + END - 12..(k + 1) * END].copy_from_slice(bytemuck::bytes_of(&n.to_array()));
-        }
-        *self.0.entry(xxhash_rust::xxh3::xxh3_128(&bytes[..ends.len().min(3) * END])).or_insert_with(decide)
-    }
-}
-
 /// `v` normalised (the normal itself where it has no direction: its shares are then those of a
 /// vertex facing nowhere, compared alike at both ends).
 fn unit(v: glam::Vec3) -> glam::Vec3 {
@@ -258,7 +240,6 @@ fn candidates(
     let all = edges(scene);
     // The decision per position: sure if any copy of the edge is sure.
     let mut chosen: HashMap<PositionKey, bool> = HashMap::new();
-    let mut decided = Decided::default();
     for (inst, es) in scene.instances.iter().zip(&all) {
         let v0 = inst.first_vertex as usize;
         for &((a, b), pk) in es {
@@ -272,8 +253,7 @@ fn candidates(
             let probe = len2 > probe2 && !probed_before.contains(&pk);
             // Whether the ends differ matters only for an edge long enough to split or probed (on a
             // scan, most edges are neither).
-            let differs = (len2 > split2 || probe)
-                && decided.get(&[ea, eb], || ends_differ(ea, eb, rays, (r.threshold, r.share_threshold)));
+            let differs = (len2 > split2 || probe) && ends_differ(ea, eb, rays, (r.threshold, r.share_threshold));
             if !((differs && len2 > split2) || probe) {
                 continue;
             }
@@ -320,7 +300,6 @@ fn keep(
 ) -> Option<(Scene, Vec<BakedVertex>)> {
     // Whether each position is kept: if any copy of the edge qualifies.
     let mut kept_at: HashMap<PositionKey, bool> = HashMap::new();
-    let mut decided = Decided::default();
     let mut next_new = 0usize;
     let mut located = Vec::with_capacity(cands.len());
     for (inst, es) in scene.instances.iter().zip(cands) {
@@ -334,10 +313,10 @@ fn keep(
             let (na, nb) = (unit(scene.normals[ia]), unit(scene.normals[ib]));
             let (ea, eb, em) = ((&bake[ia], na), (&bake[ib], nb), (&m, unit(na + nb)));
             let pk = position_key(scene, ia, ib);
+            // A position already kept (another copy of the edge qualified) needs no test.
             let kept = kept_at.entry(pk).or_default();
             if !*kept {
-                let thresholds = (r.threshold, r.share_threshold);
-                *kept = sure || decided.get(&[em, ea, eb], || midpoint_differs(em, ea, eb, rays, thresholds));
+                *kept = sure || midpoint_differs(em, ea, eb, rays, (r.threshold, r.share_threshold));
             }
             here.push(((a, b), pk, m));
         }

@@ -16,6 +16,11 @@
 //!
 //! DDS has no place for metadata; `dwReserved1` is where tools put theirs (NVIDIA's texture tools
 //! write their tag in its last two words, so the first five are left to others).
+//!
+//! The KTX2 and DDS ids are read here from the files' first bytes (two header words and one
+//! key/value entry; twenty bytes at a fixed offset) rather than through the `ktx2` and `ddsfile`
+//! readers: those parse and check the whole file, and `ddsfile` keeps the reserved words private.
+//! The tests read the written files back with both crates.
 
 use std::path::{Path, PathBuf};
 
@@ -99,6 +104,30 @@ fn exr_id(path: &Path) -> Option<String> {
         Some(exr::meta::attribute::AttributeValue::Text(t)) => Some(t.to_string()),
         _ => None,
     }
+}
+
+/// Checks that the files of table `base` in `dir` are one set: the `.f32` at `f32_path`, holding
+/// `values`, hashes to the id in the `.json` (`json`: its path and the id it records), and the
+/// `.exr`, `.ktx2` and `.dds` beside them carry it ([`check_siblings`]). A `.json` written before
+/// the id existed records none, and its set is taken as it is.
+pub fn check(
+    dir: &Path,
+    base: &str,
+    (json, id): (&Path, Option<&str>),
+    f32_path: &Path,
+    values: &[f32],
+) -> Result<(), SetError> {
+    let Some(id) = id else { return Ok(()) };
+    let texels = self::id(values);
+    if texels != id {
+        return Err(SetError::Mixed {
+            path: f32_path.to_owned(),
+            json: json.to_owned(),
+            found: Some(texels),
+            expected: id.to_owned(),
+        });
+    }
+    check_siblings(dir, base, json, id)
 }
 
 /// Checks that the `.exr`, `.ktx2` and `.dds` files of table `base` present in `dir` carry `id`,

@@ -79,7 +79,7 @@ pub fn load_eta_dir(dir: &Path) -> Result<EtaLut, LutFileError> {
     let json = String::from_utf8_lossy(&read_file(&json_path, 16 << 20)?).into_owned();
     let bytes = read_file(&f32_path, 1 << 30)?;
     let (lut, meta) = eta_from_parts(&json_path, &bytes, &json)?;
-    check_set(dir, BASE_NAME, &json_path, &f32_path, meta.set_id.as_deref(), &lut.values)?;
+    lut_set::check(dir, BASE_NAME, (&json_path, meta.set_id.as_deref()), &f32_path, &lut.values)?;
     lut.spec.validate().map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
     Ok(lut)
 }
@@ -90,34 +90,9 @@ pub fn load_cone_dir(dir: &Path) -> Result<ConeLut, LutFileError> {
     let json = String::from_utf8_lossy(&read_file(&json_path, 16 << 20)?).into_owned();
     let bytes = read_file(&f32_path, 1 << 30)?;
     let (lut, meta) = cone_lut::from_parts(&json_path, &bytes, &json)?;
-    check_set(dir, cone_lut::BASE_NAME, &json_path, &f32_path, meta.set_id.as_deref(), &lut.values)?;
+    lut_set::check(dir, cone_lut::BASE_NAME, (&json_path, meta.set_id.as_deref()), &f32_path, &lut.values)?;
     lut.spec.validate().map_err(|e| LutFileError::Metadata { path: json_path.clone(), message: e.to_string() })?;
     Ok(lut)
-}
-
-/// A generated table's files are one set (`ambient_core::lut_set`): the `.f32`'s texels hash to
-/// the id in the `.json`, and the `.exr`, `.ktx2` and `.dds` beside them carry it. A `.json`
-/// written before the id existed has none, and its set is taken as it is.
-fn check_set(
-    dir: &Path,
-    base: &str,
-    json: &Path,
-    f32_path: &Path,
-    id: Option<&str>,
-    values: &[f32],
-) -> Result<(), LutFileError> {
-    let Some(id) = id else { return Ok(()) };
-    let texels = lut_set::id(values);
-    if texels != id {
-        return Err(lut_set::SetError::Mixed {
-            path: f32_path.to_owned(),
-            json: json.to_owned(),
-            found: Some(texels),
-            expected: id.to_owned(),
-        }
-        .into());
-    }
-    Ok(lut_set::check_siblings(dir, base, json, id)?)
 }
 
 /// The tables to render with: generated ones from the given folders, the embedded ones otherwise.

@@ -139,6 +139,32 @@ fn hex(c: u8) -> Option<u8> {
     (c as char).to_digit(16).map(|d| d as u8)
 }
 
+/// The most texels an image file of `len` bytes can encode, from the densest coding its format
+/// allows (`None`: a format without such a bound, whose decoder allocates within the budget):
+///
+/// - JPEG (Huffman coded; the `image` crate decodes no arithmetic-coded files): every 8×8 block of a
+///   component is coded with at least one bit (its DC symbol; a Huffman code is never shorter), and a
+///   component covers at least 1/16 of the image's blocks (sampling factors are at most 4 on each
+///   axis): at most `len · 8 · 16 · 64` texels.
+/// - PNG: deflate codes at most 258 bytes in two bits (a length and a distance symbol), 1032:1,
+///   and a row of `w` texels is at least `1 + w/8` bytes (one bit a texel and the filter byte): at
+///   most `8 · 1032 · len` texels, plus a margin for the headers.
+/// - Radiance `.hdr`: its densest coding is a run, 127 bytes of one of a texel's four channels in
+///   two bytes: at most `127/8` texels a byte, plus a margin for the header. (OpenEXR's compressors
+///   have no such simple bound.)
+///
+/// The bounds are loose by large factors on real images; a file beyond them cannot be an image of
+/// the size its header claims (it is truncated, or its header lies), and is refused before a
+/// decoder allocates the claimed size.
+pub(crate) fn most_texels(format: image::ImageFormat, len: u64) -> Option<u64> {
+    match format {
+        image::ImageFormat::Jpeg => Some(len * 8 * 16 * 64),
+        image::ImageFormat::Png => Some(8 * 1032 * len + (1 << 16)),
+        image::ImageFormat::Hdr => Some(len * 127 / 8 + (1 << 16)),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

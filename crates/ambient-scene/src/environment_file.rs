@@ -98,11 +98,8 @@ pub fn load(path: &Path) -> Result<(Environment, Vec<String>), EnvFileError> {
     }
     // The decoder's RGBA f32 image, the RGB f32 copy, and the file's bytes held meanwhile.
     let texels = u64::from(width) * u64::from(height);
-    // Radiance's densest coding is a run: 127 bytes of one of a texel's four channels in two bytes,
-    // so a file holds at most 127/8 texels a byte (and a margin for its header). OpenEXR's
-    // compressors have no such simple bound; a short one fails in the decoder, which allocates
-    // within the budget checked below.
-    if format == image::ImageFormat::Hdr && texels > meta.len() * 127 / 8 + (1 << 16) {
+    // A short OpenEXR file fails in the decoder, which allocates within the budget checked below.
+    if crate::asset_files::most_texels(format, meta.len()).is_some_and(|most| texels > most) {
         return Err(EnvFileError::Lies { name, width, height, bytes: meta.len() });
     }
     ambient_core::budget::check(&format!("decoding {name} ({width}×{height})"), texels * (16 + 12) + meta.len())

@@ -239,7 +239,7 @@ impl<'a> Loader<'a> {
         let (w, h) = image::ImageDecoder::dimensions(&decoder);
         // A header can claim far more texels than the file holds (the decoders then allocate the
         // claimed size and fill it with grey): refused before anything is allocated.
-        if let Some(most) = most_texels(format, bytes.len())
+        if let Some(most) = asset_files::most_texels(format, bytes.len() as u64)
             && u64::from(w) * u64::from(h) > most
         {
             return Err(ImageProblem::Lies(name, w, h, bytes.len()));
@@ -271,27 +271,6 @@ fn jpeg_truncated(bytes: &[u8]) -> bool {
     match (last(0xDA), last(0xD9)) {
         (Some(scan), Some(end)) => end < scan,
         _ => true,
-    }
-}
-
-/// The most texels a file of `len` bytes can encode, from the densest coding its format allows:
-///
-/// - JPEG (Huffman coded; the `image` crate decodes no arithmetic-coded files): every 8×8 block of a
-///   component is coded with at least one bit (its DC symbol; a Huffman code is never shorter), and a
-///   component covers at least 1/16 of the image's blocks (sampling factors are at most 4 on each
-///   axis): at most `len · 8 · 16 · 64` texels.
-/// - PNG: deflate codes at most 258 bytes in two bits (a length and a distance symbol), 1032:1,
-///   and a row of `w` texels is at least `1 + w/8` bytes (one bit a texel and the filter byte): at
-///   most `8 · 1032 · len` texels, plus a margin for the headers.
-///
-/// Both bounds are loose by large factors on real images; a file beyond them cannot be an image
-/// of the size its header claims.
-fn most_texels(format: image::ImageFormat, len: usize) -> Option<u64> {
-    let len = len as u64;
-    match format {
-        image::ImageFormat::Jpeg => Some(len * 8 * 16 * 64),
-        image::ImageFormat::Png => Some(8 * 1032 * len + (1 << 16)),
-        _ => None,
     }
 }
 
