@@ -107,68 +107,80 @@ fn lambert_under_an_environment_is_the_exact_irradiance_of_a_convex_sphere() {
     }
     let dir = tempfile::tempdir().unwrap();
     let patch = DVec3::new(0.0, 0.35, 1.0).normalize();
-    let env = dir.path().join("patch.hdr");
-    let texels = write_environment(&env, 64, |d| {
-        let glow = if d.dot(patch) > 0.93 { 6.0 } else { 0.0 };
-        [(0.25 + 0.1 * d.y + glow) as f32, (0.3 + 0.1 * d.y + glow) as f32, (0.35 + 0.15 * d.y + glow * 0.8) as f32]
-    });
-    let mut b = GltfBuilder::default();
-    b.add_mesh(&shapes::sphere(Vec3::ZERO, 1.0, 192, 96), "sphere", None);
-    let sphere = dir.path().join("sphere.glb");
-    std::fs::write(&sphere, b.to_glb()).unwrap();
-    // From above and in front, so that the +X and +Z sides are both in view.
-    let cam = ambient_core::camera::Camera {
-        eye: Vec3::new(2.2, 3.0, 2.2),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y_deg: 40.0,
-    };
-    let (w, h) = (96u32, 96u32);
-    for rotation in [0.0f64, 90.0] {
-        let out = dir.path().join(format!("lambert-{rotation}.exr"));
-        let view = ["--albedo", "white", "--eye", "2.2,3,2.2", "--target", "0,0,0", "--fov", "40", "--size", "96x96"];
-        render_lambert(dir.path(), &sphere, &env, rotation, &view, &out);
-        let (_, _, gpu) = common::read_exr(&out);
-        let turn = |d: DVec3| {
-            let (s, c) = rotation.to_radians().sin_cos();
-            DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)
+    // The patch, 43° across; and a sun (a disc 3° across, towards the same side, holding about
+    // half the light: the renderer splits it off and shadows it per pixel, a convex object
+    // shadowing only itself beyond its terminator, where the cosine is zero).
+    for (name, height, sun) in [("patch", 64, false), ("sun", 128, true)] {
+        let env = dir.path().join(format!("{name}.hdr"));
+        let texels = write_environment(&env, height, |d| {
+            let glow = if sun {
+                if d.dot(patch) > 1.5f64.to_radians().cos() { 2000.0 } else { 0.0 }
+            } else if d.dot(patch) > 0.93 {
+                6.0
+            } else {
+                0.0
+            };
+            [(0.25 + 0.1 * d.y + glow) as f32, (0.3 + 0.1 * d.y + glow) as f32, (0.35 + 0.15 * d.y + glow * 0.8) as f32]
+        });
+        let mut b = GltfBuilder::default();
+        b.add_mesh(&shapes::sphere(Vec3::ZERO, 1.0, 192, 96), "sphere", None);
+        let sphere = dir.path().join("sphere.glb");
+        std::fs::write(&sphere, b.to_glb()).unwrap();
+        // From above and in front, so that the +X and +Z sides are both in view.
+        let cam = ambient_core::camera::Camera {
+            eye: Vec3::new(2.2, 3.0, 2.2),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
         };
-        let turned: Vec<(DVec3, f64, [f64; 3])> = texels.iter().map(|&(d, o, l)| (turn(d), o, l)).collect();
-        let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
-        let (mut plus_z, mut plus_x) = ((0.0, 0), (0.0, 0));
-        for (k, n, _) in sphere_pixels(&cam, (w, h), &gpu, 0.2) {
-            let mut e = [0.0f64; 3];
-            for (t, omega, l) in &turned {
-                let c = n.dot(*t).max(0.0) * omega;
+        let (w, h) = (96u32, 96u32);
+        for rotation in [0.0f64, 90.0] {
+            let out = dir.path().join(format!("lambert-{name}-{rotation}.exr"));
+            let view =
+                ["--albedo", "white", "--eye", "2.2,3,2.2", "--target", "0,0,0", "--fov", "40", "--size", "96x96"];
+            render_lambert(dir.path(), &sphere, &env, rotation, &view, &out);
+            let (_, _, gpu) = common::read_exr(&out);
+            let turn = |d: DVec3| {
+                let (s, c) = rotation.to_radians().sin_cos();
+                DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)
+            };
+            let turned: Vec<(DVec3, f64, [f64; 3])> = texels.iter().map(|&(d, o, l)| (turn(d), o, l)).collect();
+            let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
+            let (mut plus_z, mut plus_x) = ((0.0, 0), (0.0, 0));
+            for (k, n, _) in sphere_pixels(&cam, (w, h), &gpu, 0.2) {
+                let mut e = [0.0f64; 3];
+                for (t, omega, l) in &turned {
+                    let c = n.dot(*t).max(0.0) * omega;
+                    for ch in 0..3 {
+                        e[ch] += l[ch] * c;
+                    }
+                }
                 for ch in 0..3 {
-                    e[ch] += l[ch] * c;
+                    let exact = e[ch] / PI;
+                    peak = peak.max(exact);
+                    sum_sq += (f64::from(gpu[k][ch]) - exact).powi(2);
+                }
+                count += 1;
+                let grey = f64::from(gpu[k][0] + gpu[k][1] + gpu[k][2]);
+                if n.z > 0.6 && n.x.abs() < 0.3 {
+                    plus_z = (plus_z.0 + grey, plus_z.1 + 1);
+                }
+                if n.x > 0.6 && n.z.abs() < 0.3 {
+                    plus_x = (plus_x.0 + grey, plus_x.1 + 1);
                 }
             }
-            for ch in 0..3 {
-                let exact = e[ch] / PI;
-                peak = peak.max(exact);
-                sum_sq += (f64::from(gpu[k][ch]) - exact).powi(2);
+            assert!(count > 2000 && plus_z.1 > 50 && plus_x.1 > 50, "{count} pixels, {} +Z, {} +X", plus_z.1, plus_x.1);
+            let psnr = 10.0 * (peak * peak / (sum_sq / (3 * count) as f64)).log10();
+            let (z, x) = (plus_z.0 / f64::from(plus_z.1), plus_x.0 / f64::from(plus_x.1));
+            eprintln!(
+                "{name}, rotation {rotation}°: {psnr:.1} dB against the exact irradiance over {count} pixels; +Z side {z:.3}, +X side {x:.3}"
+            );
+            assert!(psnr >= 40.0, "{name}, rotation {rotation}°: {psnr:.1} dB");
+            if rotation == 0.0 {
+                assert!(z > 1.5 * x, "the {name} towards +Z lights the +Z side: {z} against {x}");
+            } else {
+                assert!(x > 1.5 * z, "turned by 90°, the {name} lights the +X side: {x} against {z}");
             }
-            count += 1;
-            let grey = f64::from(gpu[k][0] + gpu[k][1] + gpu[k][2]);
-            if n.z > 0.6 && n.x.abs() < 0.3 {
-                plus_z = (plus_z.0 + grey, plus_z.1 + 1);
-            }
-            if n.x > 0.6 && n.z.abs() < 0.3 {
-                plus_x = (plus_x.0 + grey, plus_x.1 + 1);
-            }
-        }
-        assert!(count > 2000 && plus_z.1 > 50 && plus_x.1 > 50, "{count} pixels, {} +Z, {} +X", plus_z.1, plus_x.1);
-        let psnr = 10.0 * (peak * peak / (sum_sq / (3 * count) as f64)).log10();
-        let (z, x) = (plus_z.0 / f64::from(plus_z.1), plus_x.0 / f64::from(plus_x.1));
-        eprintln!(
-            "rotation {rotation}°: {psnr:.1} dB against the exact irradiance over {count} pixels; +Z side {z:.3}, +X side {x:.3}"
-        );
-        assert!(psnr >= 40.0, "rotation {rotation}°: {psnr:.1} dB");
-        if rotation == 0.0 {
-            assert!(z > 1.5 * x, "the patch towards +Z lights the +Z side: {z} against {x}");
-        } else {
-            assert!(x > 1.5 * z, "turned by 90°, the patch lights the +X side: {x} against {z}");
         }
     }
 }
@@ -193,82 +205,94 @@ fn the_phong_models_specular_under_an_environment_is_exact_on_a_convex_sphere() 
     // A sky over a dark ground, the horizon sharp, and a bright patch low in the sky: where the
     // lobe reaches below a grazing surface's horizon, what it would see there differs most.
     let patch = DVec3::new(0.0, 0.25, 1.0).normalize();
-    let env = dir.path().join("sky.hdr");
-    let texels = write_environment(&env, 64, |d| {
-        let glow = if d.dot(patch) > 0.96 { 8.0 } else { 0.0 };
-        let sky = if d.y > 0.0 { 0.3 + 0.9 * d.y } else { 0.04 };
-        [(sky + glow) as f32, (sky + 0.05 + glow) as f32, (1.3 * sky + glow * 0.8) as f32]
-    });
-    let mut b = GltfBuilder::default();
-    b.add_mesh(&shapes::sphere(Vec3::ZERO, 1.0, 192, 96), "sphere", None);
-    let sphere = dir.path().join("sphere.glb");
-    std::fs::write(&sphere, b.to_glb()).unwrap();
-    let cam = ambient_core::camera::Camera {
-        eye: Vec3::new(2.2, 1.2, 2.6),
-        target: Vec3::ZERO,
-        up: Vec3::Y,
-        fov_y_deg: 40.0,
-    };
-    let (w, h) = (96u32, 96u32);
-    let rotation = 30.0f64;
-    let turn = |d: DVec3| {
-        let (s, c) = rotation.to_radians().sin_cos();
-        DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)
-    };
-    let turned: Vec<(DVec3, f64, [f64; 3])> = texels.iter().map(|&(d, o, l)| (turn(d), o, l)).collect();
-    let cases = [
-        ("phong", 8.0),
-        ("phong-lagarde", 8.0),
-        ("phong-cone", 8.0),
-        ("phong-caps", 8.0),
-        ("phong", 32.0),
-        ("phong-caps", 32.0),
-    ];
-    for (model, n) in cases {
-        let out = dir.path().join(format!("{model}-{n}.exr"));
-        let n_text = n.to_string();
-        let mut args = vec!["render", sphere.to_str().unwrap(), "--model", model, "--env", env.to_str().unwrap()];
-        args.extend([
-            "--env-rotation",
-            "30",
-            "--kd",
-            "0",
-            "--ka",
-            "0",
-            "--ks",
-            "1",
-            "--n",
-            &n_text,
-            "--albedo",
-            "white",
-        ]);
-        args.extend(["--eye", "2.2,1.2,2.6", "--target", "0,0,0", "--fov", "40", "--size", "96x96", "--out"]);
-        args.push(out.to_str().unwrap());
-        common::ambient(dir.path(), &args);
-        let (_, _, gpu) = common::read_exr(&out);
-        let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
-        for (k, normal, d) in sphere_pixels(&cam, (w, h), &gpu, 0.05) {
-            let r = normal * (2.0 * normal.dot(-d)) + d;
-            let mut e = [0.0f64; 3];
-            for (t, omega, l) in &turned {
-                if normal.dot(*t) <= 0.0 {
-                    continue;
+    // The patch; and a sun there instead (a disc 3° across holding about half the light), which
+    // the renderer splits off: its specular drawn from its direction and size.
+    for (name, height, sun) in [("patch", 64, false), ("sun", 128, true)] {
+        let env = dir.path().join(format!("{name}.hdr"));
+        let texels = write_environment(&env, height, |d| {
+            let glow = if sun {
+                if d.dot(patch) > 1.5f64.to_radians().cos() { 2000.0 } else { 0.0 }
+            } else if d.dot(patch) > 0.96 {
+                8.0
+            } else {
+                0.0
+            };
+            let sky = if d.y > 0.0 { 0.3 + 0.9 * d.y } else { 0.04 };
+            [(sky + glow) as f32, (sky + 0.05 + glow) as f32, (1.3 * sky + glow * 0.8) as f32]
+        });
+        let mut b = GltfBuilder::default();
+        b.add_mesh(&shapes::sphere(Vec3::ZERO, 1.0, 192, 96), "sphere", None);
+        let sphere = dir.path().join("sphere.glb");
+        std::fs::write(&sphere, b.to_glb()).unwrap();
+        let cam = ambient_core::camera::Camera {
+            eye: Vec3::new(2.2, 1.2, 2.6),
+            target: Vec3::ZERO,
+            up: Vec3::Y,
+            fov_y_deg: 40.0,
+        };
+        let (w, h) = (96u32, 96u32);
+        let rotation = 30.0f64;
+        let turn = |d: DVec3| {
+            let (s, c) = rotation.to_radians().sin_cos();
+            DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z)
+        };
+        let turned: Vec<(DVec3, f64, [f64; 3])> = texels.iter().map(|&(d, o, l)| (turn(d), o, l)).collect();
+        let cases = [
+            ("phong", 8.0),
+            ("phong-lagarde", 8.0),
+            ("phong-cone", 8.0),
+            ("phong-caps", 8.0),
+            ("phong", 32.0),
+            ("phong-caps", 32.0),
+        ];
+        for (model, n) in cases {
+            let out = dir.path().join(format!("{name}-{model}-{n}.exr"));
+            let n_text = n.to_string();
+            let mut args = vec!["render", sphere.to_str().unwrap(), "--model", model, "--env", env.to_str().unwrap()];
+            args.extend([
+                "--env-rotation",
+                "30",
+                "--kd",
+                "0",
+                "--ka",
+                "0",
+                "--ks",
+                "1",
+                "--n",
+                &n_text,
+                "--albedo",
+                "white",
+            ]);
+            args.extend(["--eye", "2.2,1.2,2.6", "--target", "0,0,0", "--fov", "40", "--size", "96x96", "--out"]);
+            args.push(out.to_str().unwrap());
+            common::ambient(dir.path(), &args);
+            let (_, _, gpu) = common::read_exr(&out);
+            let (mut sum_sq, mut peak, mut count) = (0.0f64, 0.0f64, 0usize);
+            for (k, normal, d) in sphere_pixels(&cam, (w, h), &gpu, 0.05) {
+                let r = normal * (2.0 * normal.dot(-d)) + d;
+                let mut e = [0.0f64; 3];
+                for (t, omega, l) in &turned {
+                    if normal.dot(*t) <= 0.0 {
+                        continue;
+                    }
+                    let c = r.dot(*t).max(0.0).powf(n) * omega;
+                    for ch in 0..3 {
+                        e[ch] += l[ch] * c;
+                    }
                 }
-                let c = r.dot(*t).max(0.0).powf(n) * omega;
                 for ch in 0..3 {
-                    e[ch] += l[ch] * c;
+                    peak = peak.max(e[ch]);
+                    sum_sq += (f64::from(gpu[k][ch]) - e[ch]).powi(2);
                 }
+                count += 1;
             }
-            for ch in 0..3 {
-                peak = peak.max(e[ch]);
-                sum_sq += (f64::from(gpu[k][ch]) - e[ch]).powi(2);
-            }
-            count += 1;
+            assert!(count > 2000, "{count} pixels");
+            let psnr = 10.0 * (peak * peak / (sum_sq / (3 * count) as f64)).log10();
+            eprintln!(
+                "{name}: {model}, n = {n}: {psnr:.1} dB against the exact specular over {count} pixels (peak {peak:.2})"
+            );
+            assert!(psnr >= 46.0, "{name}: {model}, n = {n}: {psnr:.1} dB");
         }
-        assert!(count > 2000, "{count} pixels");
-        let psnr = 10.0 * (peak * peak / (sum_sq / (3 * count) as f64)).log10();
-        eprintln!("{model}, n = {n}: {psnr:.1} dB against the exact specular over {count} pixels (peak {peak:.2})");
-        assert!(psnr >= 46.0, "{model}, n = {n}: {psnr:.1} dB");
     }
 }
 
@@ -376,5 +400,43 @@ fn under_a_constant_map_the_specular_is_the_uniform_skys() {
         let e = ambient_core::image_metrics::error(&images[0], &images[1], &zeros);
         eprintln!("{model}: {:.1} dB between the constant map and the uniform sky", e.psnr);
         assert!(e.psnr >= 60.0, "{model}: {:.1} dB", e.psnr);
+    }
+}
+
+/// Under a map with a sun — a disc 2° across, 40° up, holding about 60 % of the light, over a
+/// gradient sky — on the torus knot over its floor, against the ground truth (`compare --env`:
+/// exact visibility per pixel, the map importance-sampled; the reference's noise taken out): the
+/// split-off sun shadowed per pixel brings `lambert`'s error to at most a third of `lambert-ao`'s
+/// and `phong-caps`' to at most a third of `phong-lagarde`'s at n = 8 and 32 (160×120, 64 spp).
+/// Measured: lambert 0.06×, phong-caps 0.19× / 0.25×; with the sun left in the SH transfer (no
+/// split) lambert is 0.67×, so the test fails without it.
+#[test]
+fn under_a_sun_the_shadowed_models_cut_the_industrys_error_to_a_third() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let sun = DVec3::new(0.5, 0.64, -0.58).normalize();
+    let env = dir.path().join("sun.hdr");
+    write_environment(&env, 256, |d| {
+        let glow = if d.dot(sun) > 1f64.to_radians().cos() { 2500.0 } else { 0.0 };
+        let sky = if d.y > 0.0 { 0.25 + 0.5 * d.y } else { 0.08 };
+        [(sky + glow) as f32, (sky + 0.03 + glow * 0.95) as f32, (1.4 * sky + glow * 0.85) as f32]
+    });
+    let knot = common::root().join("assets/scenes/torus-knot.glb");
+    for (terms, better, industry) in [("diffuse", "lambert", "lambert-ao"), ("specular", "phong-caps", "phong-lagarde")]
+    {
+        let json = dir.path().join(format!("{terms}.json"));
+        let mut args = vec!["compare", knot.to_str().unwrap(), "--env", env.to_str().unwrap(), "--terms", terms];
+        args.extend(["--ia", "1", "--ks", "1", "--exponents", "8,32", "--spp", "64", "--size", "160x120"]);
+        args.extend(["--json", json.to_str().unwrap()]);
+        common::ambient(dir.path(), &args);
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        for e in v["exponents"].as_array().unwrap() {
+            let clean = |m: &str| e["models"][m]["rmse_without_noise"].as_f64().unwrap();
+            let (ours, theirs) = (clean(better), clean(industry));
+            eprintln!("{terms}, n = {}: {better} {ours:.4}, {industry} {theirs:.4} ({:.2}×)", e["n"], ours / theirs);
+            assert!(ours <= theirs / 3.0, "{terms}, n = {}: {better} {ours} against {industry} {theirs}", e["n"]);
+        }
     }
 }

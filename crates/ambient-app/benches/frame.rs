@@ -9,7 +9,8 @@
 //! `cargo bench -p ambient-app --bench frame` prints a table; `-- --quick` measures fewer frames,
 //! `-- --no-cold-start` skips the screenshot timing, `-- --alternate N` times N rounds of one frame per
 //! shader (the finest interleaving, for comparing close variants), `AMBIENT_BENCH_MODELS=a,b` limits the models,
-//! `AMBIENT_BENCH_SIZE=WxH` changes the target size (to tell per-pixel from per-triangle costs).
+//! `AMBIENT_BENCH_SIZE=WxH` changes the target size (to tell per-pixel from per-triangle costs),
+//! `AMBIENT_BENCH_ENV=FILE` lights the `… under a map` rows with that map.
 //! A frame is: record the pass, submit, wait for the GPU (so lavapipe's work is inside the time).
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
@@ -73,8 +74,13 @@ fn main() {
     let mesh = GpuMesh::new(&ctx.device, &vertices, &scene.triangles).unwrap();
     let luts = ambient_render::default_lut::load_all().unwrap();
     let mut r = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).unwrap();
-    // Every model is timed under an environment map too (the built-in sky, turned).
-    r.set_environment(&ctx.device, &ctx.queue, Some(&ambient_core::environment::procedural_sky(256)));
+    // Every model is timed under an environment map too (the built-in sky, or the map
+    // AMBIENT_BENCH_ENV names — one with a sun draws its shadow map once, then reads it — turned).
+    let map = match std::env::var_os("AMBIENT_BENCH_ENV") {
+        Some(path) => ambient_scene::environment_file::load(std::path::Path::new(&path)).unwrap().0,
+        None => ambient_core::environment::procedural_sky(256),
+    };
+    r.set_environment(&ctx.device, &ctx.queue, Some(&map));
     let lit_by_map = renderer::EnvLight { rotation_deg: 30.0, intensity: 1.0 };
     let target = Offscreen::new(&ctx.device, size.0, size.1, renderer::DISPLAY_FORMAT).unwrap();
     let frame_of = |model| common::frame(mesh.bounds, size, model);

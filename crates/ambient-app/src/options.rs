@@ -100,9 +100,9 @@ pub struct ViewArgs {
     /// Light the scene with an environment map (Radiance .hdr or OpenEXR, linear,
     /// equirectangular 2:1; `built-in`: the sky written in code that the viewer starts with; a
     /// file of that name is `./built-in`) instead of the uniform sky i_a: a direction (x, y, z) reads the image at
-    /// u = 0.5 + atan2(z, x)/2π, row acos(y)/π from the top (the image centre faces +X). The
-    /// diffuse models (lambert, lambert-ao, lambert-cone, traditional) and the debug views render
-    /// under it; the specular models do not yet and are refused.
+    /// u = 0.5 + atan2(z, x)/2π, row acos(y)/π from the top (the image centre faces +X). Every
+    /// model and debug view renders under it; a sun (a small region holding much of the light) is
+    /// split off and shadowed per pixel.
     #[arg(long, value_name = "FILE")]
     pub env: Option<PathBuf>,
     /// Turn the environment by DEG about +Y by the right-hand rule (+X towards −Z).

@@ -75,9 +75,12 @@ impl EnvReference {
         EnvReference { env, sampler, rotation: rotation_deg.to_radians(), intensity, mean }
     }
 
-    /// The radiance arriving from world direction `d`.
+    /// The radiance arriving from world direction `d`: the texel's own, the map constant over
+    /// each texel as its importance sampler draws it (bilinear radiance against a density constant
+    /// per texel spreads a sun of a few texels into neighbours the sampler rarely draws: fireflies
+    /// past any sample count).
     fn radiance(&self, d: DVec3) -> DVec3 {
-        self.env.radiance(d, self.rotation) * self.intensity
+        self.env.texel_radiance(d, self.rotation) * self.intensity
     }
 
     /// A world direction drawn from the turned map (`None`: a black map) and its density.

@@ -162,6 +162,17 @@ impl Environment {
         top * (1.0 - fy) + bottom * fy
     }
 
+    /// The radiance of the texel that holds direction `d` (unit) of the map turned by `rotation`
+    /// radians about +Y: the map as a function constant over each texel, as the irradiance sums
+    /// and the importance sampler ([`Sampler`]) read it.
+    pub fn texel_radiance(&self, d: DVec3, rotation: f64) -> DVec3 {
+        let (u, v) = uv(d, rotation);
+        let i = ((u * f64::from(self.width)) as usize).min(self.width as usize - 1);
+        let j = ((v * f64::from(self.height)) as usize).min(self.height as usize - 1);
+        let t = self.texels[j * self.width as usize + i];
+        DVec3::new(f64::from(t[0]), f64::from(t[1]), f64::from(t[2]))
+    }
+
     /// A box-filtered copy `height` texels high (`height` at most the map's): each texel the
     /// solid-angle-weighted mean of the texels whose centres fall in it, so the map's total power
     /// is kept.

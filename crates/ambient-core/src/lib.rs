@@ -80,5 +80,6 @@ pub mod progress;
 pub mod reference;
 pub mod repeats;
 pub mod sh;
+pub mod sun;
 pub mod surface;
 pub mod texture_files;

@@ -14,6 +14,9 @@
 use ambient_core::environment::{Environment, Rgb};
 use ambient_core::lobe_map;
 use ambient_core::sh::COEFFICIENTS;
+use ambient_core::sun::{self, Sun};
+
+use crate::sun_shadow::SunShadow;
 use wgpu::util::DeviceExt;
 
 /// How an environment lights a frame: its rotation about +Y and its intensity (a scale of the
@@ -42,11 +45,25 @@ pub struct EnvUniforms {
     /// `(cos D, sin D, intensity, L)` of the rotation `D`, `L` the lobe map's mip level
     /// ([`lobe_level`]).
     pub params: [f32; 4],
+    /// The direction towards the sun, turned (xyz; w 0), where the map has one.
+    pub sun_dir: [f32; 4],
+    /// The sun's power × intensity (rgb) and a shadow-map texel in texture coordinates (w); all
+    /// zero without a sun.
+    pub sun_power: [f32; 4],
+    /// The sun's angular radius (radians; 0 without one).
+    pub sun_radius: f32,
 }
 
 impl EnvUniforms {
     /// No environment: all zero.
-    pub const NONE: EnvUniforms = EnvUniforms { sh: [[0.0; 4]; COEFFICIENTS], mean: [0.0; 4], params: [0.0; 4] };
+    pub const NONE: EnvUniforms = EnvUniforms {
+        sh: [[0.0; 4]; COEFFICIENTS],
+        mean: [0.0; 4],
+        params: [0.0; 4],
+        sun_dir: [0.0; 4],
+        sun_power: [0.0; 4],
+        sun_radius: 0.0,
+    };
 }
 
 /// The uploaded environment (or a black 1×1 stand-in, so that the bind group is always whole).
@@ -67,6 +84,10 @@ pub struct GpuEnvironment {
     lobe_source: Option<Environment>,
     /// The exponent whose lobe map the texture holds (bits of `n`).
     lobe_n: std::sync::Mutex<Option<u32>>,
+    /// The map's sun, split off ([`ambient_core::sun`]): the SH source is then the rest.
+    sun: Option<Sun>,
+    /// The sun's shadow map (a stand-in without a sun).
+    pub shadow: SunShadow,
 }
 
 /// The mip level of the lobe texture that holds the map of exponent `n`.
@@ -133,16 +154,45 @@ impl GpuEnvironment {
         });
         let cube =
             wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() };
+        // With a sun split off, the blocked light's SH is the rest's; the irradiance map and the
+        // mean stay the whole map's.
+        let split = env.and_then(sun::split);
+        if let (Some(e), Some(s)) = (env, &split) {
+            let d = s.sun.direction;
+            log::info!(
+                "{}: its sun split off as a shadowed light: {:.0} % of the light, {:.2}° in radius, towards ({:.3}, {:.3}, {:.3}) before the rotation",
+                e.name,
+                100.0 * s.sun.share,
+                s.sun.radius.to_degrees(),
+                d.x,
+                d.y,
+                d.z
+            );
+        }
+        let sh_source = |e: &Environment| match &split {
+            Some(s) => s.rest.downsampled(SH_HEIGHT),
+            None => e.downsampled(SH_HEIGHT),
+        };
         GpuEnvironment {
             view: texture.create_view(&cube),
             sampler,
-            source: env.map(|e| (e.downsampled(SH_HEIGHT), e.mean())),
+            source: env.map(|e| (sh_source(e), e.mean())),
             last: Default::default(),
             lobe_view: lobe.create_view(&cube),
             lobe,
-            lobe_source: env.map(|e| e.downsampled(lobe_map::MAX_SOURCE_HEIGHT)),
+            lobe_source: env.map(|e| match &split {
+                Some(s) => s.rest.downsampled(lobe_map::MAX_SOURCE_HEIGHT),
+                None => e.downsampled(lobe_map::MAX_SOURCE_HEIGHT),
+            }),
             lobe_n: Default::default(),
+            shadow: SunShadow::new(device, split.is_some()),
+            sun: split.map(|s| s.sun),
         }
+    }
+
+    /// The map's sun, where one is split off.
+    pub fn sun(&self) -> Option<&Sun> {
+        self.sun.as_ref()
     }
 
     /// Makes the lobe texture hold the prefiltered map of exponent `n` (at level [`lobe_level`]),
@@ -191,10 +241,22 @@ impl GpuEnvironment {
         };
         let k = light.intensity;
         let (sin, cos) = rotation.sin_cos();
+        let (sun_dir, sun_power) = match &self.sun {
+            Some(s) => {
+                let d = ambient_core::environment::rotate_y(s.direction, rotation).as_vec3();
+                let p = s.power;
+                let texel = 1.0 / crate::sun_shadow::SIZE as f32;
+                ([d.x, d.y, d.z, 0.0], [p[0] * k, p[1] * k, p[2] * k, texel])
+            }
+            None => ([0.0; 4], [0.0; 4]),
+        };
         EnvUniforms {
             sh: sh.map(|c| [c[0] * k, c[1] * k, c[2] * k, 0.0]),
             mean: [mean[0] * k, mean[1] * k, mean[2] * k, 0.0],
             params: [cos as f32, sin as f32, k, lobe_level(n) as f32],
+            sun_dir,
+            sun_power,
+            sun_radius: self.sun.map_or(0.0, |s| s.radius as f32),
         }
     }
 }

@@ -26,8 +26,10 @@ pub struct Globals {
     pub n: f32,
     /// The η LUT's v texture coordinate of `n` (computed by [`Renderer::globals`]).
     pub eta_v: f32,
+    /// The environment's sun's angular radius (radians; 0 without one).
+    pub sun_radius: f32,
     /// Padding.
-    pub _pad2: [u32; 2],
+    pub _pad2: u32,
     /// Colour of the flat pipeline.
     pub flat_color: [f32; 4],
     /// `(n+1)·η` of the current `n` against `N·V`, for `phong-caps`
@@ -37,13 +39,22 @@ pub struct Globals {
     pub env_sh: [[f32; 4]; ambient_core::sh::COEFFICIENTS],
     /// Its mean radiance.
     pub env_mean: [f32; 4],
-    /// `(cos D, sin D, intensity, 0)` of the rotation `D`.
+    /// `(cos D, sin D, intensity, L)` of the rotation `D`, `L` the lobe map's level.
     pub env_params: [f32; 4],
+    /// World → the sun's shadow map's clip space ([`crate::sun_shadow::light_view`]; set by
+    /// `Renderer::draw_in`, which knows the scene's bounds).
+    pub sun_view_proj: [[f32; 4]; 4],
+    /// The direction towards the environment's sun, turned (xyz), and how far a looked-up point
+    /// moves along its normal (w, world units).
+    pub sun_dir: [f32; 4],
+    /// The sun's power × intensity (rgb), and one shadow-map texel in texture coordinates (w; 0:
+    /// no sun).
+    pub sun_power: [f32; 4],
 }
 
 impl Globals {
     /// Field names and byte offsets, compared with the WGSL struct in a test.
-    pub const FIELD_OFFSETS: [(&'static str, usize); 15] = [
+    pub const FIELD_OFFSETS: [(&'static str, usize); 19] = [
         ("view_proj", offset_of!(Self, view_proj)),
         ("eye", offset_of!(Self, eye)),
         ("exposure", offset_of!(Self, exposure)),
@@ -53,11 +64,15 @@ impl Globals {
         ("k_s", offset_of!(Self, k_s)),
         ("n", offset_of!(Self, n)),
         ("eta_v", offset_of!(Self, eta_v)),
+        ("sun_radius", offset_of!(Self, sun_radius)),
         ("_pad2", offset_of!(Self, _pad2)),
         ("flat_color", offset_of!(Self, flat_color)),
         ("horizon", offset_of!(Self, horizon)),
         ("env_sh", offset_of!(Self, env_sh)),
         ("env_mean", offset_of!(Self, env_mean)),
         ("env_params", offset_of!(Self, env_params)),
+        ("sun_view_proj", offset_of!(Self, sun_view_proj)),
+        ("sun_dir", offset_of!(Self, sun_dir)),
+        ("sun_power", offset_of!(Self, sun_power)),
     ];
 }

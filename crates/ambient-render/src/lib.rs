@@ -26,5 +26,6 @@ pub mod mesh;
 pub mod readback;
 pub mod renderer;
 pub mod shaders;
+pub mod sun_shadow;
 pub mod surfaces;
 pub mod varyings;

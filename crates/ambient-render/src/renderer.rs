@@ -112,6 +112,7 @@ pub struct Renderer {
     plain: GpuSurfaces,
     group_layout: wgpu::BindGroupLayout,
     bind_group: wgpu::BindGroup,
+    shadow_group: wgpu::BindGroup, // Group 0 of the sun's shadow pass ([`globals_groups`]).
     /// The environment map (a black stand-in until [`Renderer::set_environment`]).
     environment: GpuEnvironment,
     globals: wgpu::Buffer,
@@ -136,6 +137,7 @@ pub struct Renderer {
 fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
     use crate::surfaces::{sampler_entry, texture_entry, uniform_entry};
     let [env_map, env_sampler, env_lobe] = crate::environment::layout_entries();
+    let [sun_map, sun_sampler] = crate::sun_shadow::layout_entries();
     device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some("ambient globals"),
         entries: &[
@@ -146,17 +148,31 @@ fn globals_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
             env_map,
             env_sampler,
             env_lobe,
+            sun_map,
+            sun_sampler,
         ],
     })
 }
 
-/// Group 0's bind group ([`globals_layout`]).
+/// Group 0's bind groups: the frame's, and the shadow pass's (its shadow map the stand-in).
+fn globals_groups(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    globals: &wgpu::Buffer,
+    tables: (&EtaLutTexture, &ConeSlice),
+    env: &GpuEnvironment,
+) -> [wgpu::BindGroup; 2] {
+    [env.shadow.view(), &env.shadow.stand_in].map(|shadow| globals_group(device, layout, globals, tables, env, shadow))
+}
+
+/// Group 0's bind group ([`globals_layout`]) with `shadow` as the sun's shadow map.
 fn globals_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     globals: &wgpu::Buffer,
     (lut, cone_slice): (&EtaLutTexture, &ConeSlice),
     env: &GpuEnvironment,
+    shadow: &wgpu::TextureView,
 ) -> wgpu::BindGroup {
     use wgpu::BindingResource::{Sampler, TextureView};
     device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -170,6 +186,8 @@ fn globals_group(
             wgpu::BindGroupEntry { binding: 6, resource: TextureView(&env.view) },
             wgpu::BindGroupEntry { binding: 7, resource: Sampler(&env.sampler) },
             wgpu::BindGroupEntry { binding: 8, resource: TextureView(&env.lobe_view) },
+            wgpu::BindGroupEntry { binding: 9, resource: TextureView(shadow) },
+            wgpu::BindGroupEntry { binding: 10, resource: Sampler(&env.shadow.sampler) },
         ],
     })
 }
@@ -212,7 +230,7 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let environment = GpuEnvironment::new(device, queue, None);
-        let bind_group = globals_group(device, &layout, &globals, (&lut, &cone_slice), &environment);
+        let [bind_group, shadow_group] = globals_groups(device, &layout, &globals, (&lut, &cone_slice), &environment);
         let surface_layout = crate::surfaces::layout(device);
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("ambient"),
@@ -228,6 +246,7 @@ impl Renderer {
             plain: GpuSurfaces::plain(device, queue),
             group_layout: layout,
             bind_group,
+            shadow_group,
             environment,
             globals,
             lut,
@@ -252,7 +271,8 @@ impl Renderer {
     ) {
         self.environment = GpuEnvironment::new(device, queue, env);
         let tables = (&self.lut, &self.cone_slice);
-        self.bind_group = globals_group(device, &self.group_layout, &self.globals, tables, &self.environment);
+        [self.bind_group, self.shadow_group] =
+            globals_groups(device, &self.group_layout, &self.globals, tables, &self.environment);
     }
 
     /// Whether an environment map is set.
@@ -431,12 +451,16 @@ impl Renderer {
             k_s: m.k_s,
             n: m.n,
             eta_v: ((y + 0.5) / f64::from(self.lut_spec.height)) as f32,
-            _pad2: [0; 2],
+            sun_radius: env.sun_radius,
+            _pad2: 0,
             flat_color: [0.5, 0.5, 0.5, 1.0],
             horizon: self.horizon(m.n),
             env_sh: env.sh,
             env_mean: env.mean,
             env_params: env.params,
+            sun_view_proj: glam::Mat4::IDENTITY.to_cols_array_2d(),
+            sun_dir: env.sun_dir,
+            sun_power: env.sun_power,
         }
     }
 
@@ -502,6 +526,15 @@ impl Renderer {
         shading: Shading,
         lod: Option<&LodView>,
     ) {
+        let surfaces = mesh.surfaces.as_ref().unwrap_or(&self.plain);
+        let mut globals = *globals; // The sun's view of this mesh, for the models that read it.
+        if let Shading::Model { model, env: true, .. } = shading
+            && crate::sun_shadow::reads_sun(model)
+        {
+            let pass = (device, &self.module, &self.layout, &self.shadow_group);
+            self.environment.shadow.prepare(pass, encoder, &mut globals, mesh, (surfaces, &self.plain));
+        }
+        let globals = &globals;
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));
         self.cone_slice.update(queue, globals.n);
         if let Shading::Model { model, env: true, .. } = shading
@@ -534,7 +567,6 @@ impl Renderer {
             pass.set_viewport(x, y, w, h, 0.0, 1.0);
         }
         pass.set_bind_group(0, &self.bind_group, &[]);
-        let surfaces = mesh.surfaces.as_ref().unwrap_or(&self.plain);
         // With levels of detail: the chosen clusters, gathered into one run per surface.
         let gathered = lod.and_then(|view| mesh.gather(queue, view));
         let draws: Vec<crate::mesh::Draw<'_>> = match &gathered {

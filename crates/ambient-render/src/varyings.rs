@@ -108,7 +108,10 @@ pub const VARYINGS: &[Varying] = &[
     Varying {
         name: "world",
         doc: "the world position",
-        read_by: Readers::Models(&[(&[Phong, PhongLagarde, Eta, PhongCone, PhongCaps, NDotV], When::Always)]),
+        read_by: Readers::Models(&[
+            (&[Phong, PhongLagarde, Eta, PhongCone, PhongCaps, NDotV], When::Always),
+            (&[Lambert], When::Env),
+        ]),
         routes: &[route(EVERY, When::Always, 0, "xyz")],
     },
     Varying {
@@ -246,7 +249,9 @@ pub const VARYINGS: &[Varying] = &[
 pub fn uv_slot(model: Model, env: bool) -> u32 {
     match model {
         Traditional | LambertCone => 1,
-        Lambert | LambertAo if env => 1,
+        // Under a map lambert reads the world position too (the sun's shadow), lambert-ao not.
+        Lambert if env => 0,
+        LambertAo if env => 1,
         Lambert | LambertAo => 2,
         Phong if env => 0,
         Phong | PhongLagarde => 3,
@@ -559,7 +564,11 @@ mod tests {
         let textured = FragmentConfig { use_color: true, vertex_color: true, textured: true, ..plain(Lambert) };
         assert_eq!(fragment_reads(&textured), bits(&[1, 2]), "the coordinate in l1.xy");
         let env = |model| FragmentConfig { env: true, uv_slot: uv_slot(model, true), ..plain(model) };
-        assert_eq!(fragment_reads(&env(Lambert)), bits(&[1, 3]), "the normal, the blocked irradiance");
+        assert_eq!(
+            fragment_reads(&env(Lambert)),
+            bits(&[0, 1, 3]),
+            "the position (the sun's shadow), the normal, the blocked irradiance"
+        );
         assert_eq!(fragment_reads(&env(LambertAo)), bits(&[1]), "the normal, V_c");
         assert_eq!(fragment_reads(&env(LambertCone)), bits(&[1, 3]), "E of the cone (unused), the cone's irradiance");
     }

@@ -1,0 +1,281 @@
+//! The shadow map of an environment's sun ([`ambient_core::sun`], docs/design.md §7.4): the
+//! scene's depth seen from the sun, orthographic over the scene's bounding sphere,
+//! [`SIZE`]² `Depth32Float`, drawn by the renderer (`vs_shadow`, and `fs_shadow` for
+//! alpha-tested surfaces, which discards the cut-away texels as the ground truth's rays pass
+//! them) before a frame that reads it, and kept while the sun's direction and the scene stay the
+//! same: rotating the environment redraws it, a depth-only pass. Blended surfaces cast no shadow.
+//!
+//! The lookup (`sun_lit` in `shaders/ambient.wgsl`) offsets the point along its normal by
+//! [`NORMAL_OFFSET_TEXELS`] texels and filters 4 × 4 comparisons (2 × 2 bilinear taps): a
+//! penumbra about two texels wide, against the real sun's `distance × tan(radius)`
+//! (docs/design.md §7 on why not a penumbra from a blocker search).
+
+use glam::{Mat4, Vec3};
+
+/// Texels a side of the shadow map.
+pub const SIZE: u32 = 2048;
+/// How far a looked-up point is moved along its normal, in shadow-map texels (against acne on
+/// surfaces lit at a grazing angle).
+pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
+
+/// A sun's shadow map (or a 1×1 stand-in without one, so that the bind group is always whole).
+pub struct SunShadow {
+    view: wgpu::TextureView,
+    /// A 1×1 map bound in the shadow pass's own group 0 (a texture cannot be drawn into while
+    /// the pass's bind group holds it for sampling).
+    pub stand_in: wgpu::TextureView,
+    /// The comparison sampler the lookup filters with.
+    pub sampler: wgpu::Sampler,
+    /// Whether it is a sun's map (not the stand-in).
+    sun: bool,
+    /// The sun direction, bounds and triangle count the map was drawn for (bits).
+    drawn: std::sync::Mutex<Option<[u32; 10]>>,
+    /// The shadow pipelines by (alpha-tested, textured).
+    pipelines: std::sync::Mutex<std::collections::HashMap<(bool, bool), wgpu::RenderPipeline>>,
+}
+
+/// The light's view of a scene: world → the shadow map's clip space, and the size of one texel in
+/// world units.
+pub fn light_view(bounds: (Vec3, Vec3), towards_sun: Vec3) -> (Mat4, f32) {
+    let centre = (bounds.0 + bounds.1) * 0.5;
+    let radius = ((bounds.1 - bounds.0).length() * 0.5).max(1e-6);
+    let up = if towards_sun.y.abs() > 0.99 { Vec3::X } else { Vec3::Y };
+    let view = glam::camera::rh::view::look_at_mat4(centre + towards_sun * 2.0 * radius, centre, up);
+    let proj = glam::camera::rh::proj::directx::orthographic(-radius, radius, -radius, radius, radius, 3.0 * radius);
+    (proj * view, 2.0 * radius / SIZE as f32)
+}
+
+fn depth_texture(device: &wgpu::Device, size: u32) -> wgpu::TextureView {
+    device
+        .create_texture(&wgpu::TextureDescriptor {
+            label: Some("sun shadow"),
+            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: crate::renderer::DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        })
+        .create_view(&Default::default())
+}
+
+impl SunShadow {
+    /// A shadow map for a sun (`sun`) or the stand-in.
+    pub fn new(device: &wgpu::Device, sun: bool) -> SunShadow {
+        let stand_in = depth_texture(device, 1);
+        let view = if sun { depth_texture(device, SIZE) } else { stand_in.clone() };
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("sun shadow"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        SunShadow { view, stand_in, sampler, sun, drawn: Default::default(), pipelines: Default::default() }
+    }
+
+    /// The depth view the lookup reads.
+    pub fn view(&self) -> &wgpu::TextureView {
+        &self.view
+    }
+
+    /// Records the shadow pass of `draws` (a mesh's chunks, with their surfaces `surfaces`, the
+    /// renderer's plain one for an unknown index) into `encoder`, with group 0 `group0` (whose
+    /// globals hold the light's view), the pipelines built from the renderer's `module` on first
+    /// use.
+    #[allow(clippy::too_many_arguments)]
+    fn draw(
+        &self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        (module, layout): (&wgpu::ShaderModule, &wgpu::PipelineLayout),
+        group0: &wgpu::BindGroup,
+        draws: &[crate::mesh::Draw<'_>],
+        surfaces: &crate::surfaces::GpuSurfaces,
+        plain: &crate::surfaces::GpuSurfaces,
+    ) {
+        let mut pass = self.begin(encoder);
+        pass.set_bind_group(0, group0, &[]);
+        let mut current = None;
+        for draw in draws {
+            pass.set_vertex_buffer(0, draw.vertices.slice(..));
+            pass.set_index_buffer(draw.indices.slice(..), wgpu::IndexFormat::Uint32);
+            for &(s, first, count) in draw.groups {
+                let Some(surface) = surfaces.surfaces.get(s as usize).or(plain.surfaces.first()) else { continue };
+                if surface.faces.blend {
+                    continue;
+                }
+                let key = (surface.faces.mask, surface.faces.mask && surface.faces.textured);
+                if current != Some(key) {
+                    pass.set_pipeline(&self.pipeline(device, module, layout, key));
+                    current = Some(key);
+                }
+                pass.set_bind_group(1, &surface.bind_group, &[]);
+                pass.draw_indexed(first..first + count, 0, 0..1);
+            }
+        }
+    }
+
+    /// The shadow pipeline of opaque (`mask` false) or alpha-tested surfaces (with or without a
+    /// texture), compiled on first use.
+    fn pipeline(
+        &self,
+        device: &wgpu::Device,
+        module: &wgpu::ShaderModule,
+        layout: &wgpu::PipelineLayout,
+        (mask, textured): (bool, bool),
+    ) -> wgpu::RenderPipeline {
+        let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        cache
+            .entry((mask, textured))
+            .or_insert_with(|| {
+                let constants = [("TEXTURED", f64::from(u8::from(textured)))];
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("sun shadow"),
+                    layout: Some(layout),
+                    vertex: wgpu::VertexState {
+                        module,
+                        entry_point: Some("vs_shadow"),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(crate::mesh::GpuVertex::layout())],
+                    },
+                    // Both faces: a single-sided surface seen from behind by the sun still blocks it.
+                    primitive: wgpu::PrimitiveState { cull_mode: None, ..Default::default() },
+                    depth_stencil: Some(depth_state()),
+                    multisample: Default::default(),
+                    fragment: mask.then_some(wgpu::FragmentState {
+                        module,
+                        entry_point: Some("fs_shadow"),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: &constants,
+                            ..Default::default()
+                        },
+                        targets: &[],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            })
+            .clone()
+    }
+
+    /// For a frame of `mesh` lit by a sun (`globals.sun_power.w` > 0): the light's view of the
+    /// mesh and the normal offset into `globals`, and the map drawn into `encoder` (with the
+    /// renderer's module, layout and shadow-pass group 0) where it does not hold that view.
+    pub(crate) fn prepare(
+        &self,
+        (device, module, layout, group0): (&wgpu::Device, &wgpu::ShaderModule, &wgpu::PipelineLayout, &wgpu::BindGroup),
+        encoder: &mut wgpu::CommandEncoder,
+        globals: &mut crate::globals::Globals,
+        mesh: &crate::mesh::GpuMesh,
+        (surfaces, plain): (&crate::surfaces::GpuSurfaces, &crate::surfaces::GpuSurfaces),
+    ) {
+        if globals.sun_power[3] <= 0.0 {
+            return;
+        }
+        let dir = glam::Vec4::from(globals.sun_dir).truncate();
+        let (view_proj, texel) = light_view(mesh.bounds, dir);
+        globals.sun_view_proj = view_proj.to_cols_array_2d();
+        globals.sun_dir[3] = NORMAL_OFFSET_TEXELS * texel;
+        let (lo, hi) = mesh.bounds;
+        let key =
+            [dir.x, dir.y, dir.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, mesh.triangle_count() as f32].map(f32::to_bits);
+        if self.needs_drawing(key) {
+            let draws: Vec<crate::mesh::Draw<'_>> = mesh.draws().collect();
+            self.draw(device, encoder, (module, layout), group0, &draws, surfaces, plain);
+        }
+    }
+
+    /// Whether the map must be drawn for `key` (the sun's direction, the scene's bounds and
+    /// triangle count, as bits) before a frame reads it; marks it drawn. Never for the stand-in.
+    fn needs_drawing(&self, key: [u32; 10]) -> bool {
+        let mut drawn = self.drawn.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !self.sun || *drawn == Some(key) {
+            return false;
+        }
+        *drawn = Some(key);
+        true
+    }
+
+    /// Begins the shadow pass into `encoder`: the map cleared to the far plane.
+    fn begin<'e>(&self, encoder: &'e mut wgpu::CommandEncoder) -> wgpu::RenderPass<'e> {
+        encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("sun shadow"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+    }
+}
+
+/// Whether `model` reads the sun's shadow under an environment: the models whose diffuse is the
+/// generalised Lambert's (`E_0(N)` less the blocked light: the sun's share of it is the shadow's).
+pub fn reads_sun(model: ambient_core::models::Model) -> bool {
+    use ambient_core::models::Model::{Lambert, Phong, PhongCaps, PhongCone};
+    matches!(model, Lambert | Phong | PhongCone | PhongCaps)
+}
+
+/// The shadow pass's depth state: slope-scaled bias against acne where the sun grazes a surface.
+pub(crate) fn depth_state() -> wgpu::DepthStencilState {
+    wgpu::DepthStencilState {
+        bias: wgpu::DepthBiasState { constant: 0, slope_scale: 1.5, clamp: 0.0 },
+        ..crate::renderer::depth_state()
+    }
+}
+
+/// The bind group layout entries of the map (9) and its comparison sampler (10).
+pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
+    [
+        wgpu::BindGroupLayoutEntry {
+            binding: 9,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Depth,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        },
+        wgpu::BindGroupLayoutEntry {
+            binding: 10,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+            count: None,
+        },
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_light_view_holds_the_scene_and_looks_from_the_sun() {
+        let bounds = (Vec3::new(-1.0, 0.0, -2.0), Vec3::new(3.0, 1.0, 2.0));
+        let sun = Vec3::new(0.3, 0.8, -0.5).normalize();
+        let (m, texel) = light_view(bounds, sun);
+        // Every corner of the box inside the clip volume (x, y in [−1, 1], depth in [0, 1]).
+        for k in 0..8 {
+            let p = Vec3::new(
+                if k & 1 == 0 { bounds.0.x } else { bounds.1.x },
+                if k & 2 == 0 { bounds.0.y } else { bounds.1.y },
+                if k & 4 == 0 { bounds.0.z } else { bounds.1.z },
+            );
+            let c = m.project_point3(p);
+            assert!(c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z), "corner {p} at {c}");
+        }
+        // Nearer the sun is nearer in depth.
+        let centre = (bounds.0 + bounds.1) * 0.5;
+        assert!(m.project_point3(centre + sun * 0.5).z < m.project_point3(centre).z);
+        assert!((texel - (bounds.1 - bounds.0).length() / SIZE as f32).abs() < 1e-6);
+    }
+}
