@@ -73,8 +73,8 @@ struct Globals {
     n: f32,
     // The η LUT's v coordinate of n (set by the renderer each frame).
     eta_v: f32,
-    // The sun's angular radius (radians; 0 without a sun).
-    sun_radius: f32,
+    // How far a point looked up in a sun's shadow map moves along its normal (world units).
+    sun_offset: f32,
     _pad2: u32,
     flat_color: vec4<f32>,
     // (n+1)η of the current n against N·V (ambient_core::caps::HorizonFit): the coefficients of
@@ -85,12 +85,13 @@ struct Globals {
     env_sh: array<vec4<f32>, 16>,
     env_mean: vec4<f32>,
     env_params: vec4<f32>,
-    // The sun split off the environment (crates/ambient-render/src/sun_shadow.rs): world → its
-    // shadow map's clip space; the direction towards it (xyz) and the normal offset (w); its
-    // power (rgb) and a shadow-map texel in texture coordinates (w; 0: no sun).
-    sun_view_proj: mat4x4<f32>,
-    sun_dir: vec4<f32>,
-    sun_power: vec4<f32>,
+    // The suns split off the environment (crates/ambient-render/src/sun_shadow.rs), packed
+    // first: world → each one's shadow map's clip space; the direction towards it (xyz) and its
+    // angular radius (w); its power (rgb) and a shadow-map texel in texture coordinates (w; 0: no
+    // sun from here on).
+    sun_view_proj: array<mat4x4<f32>, 4>,
+    sun_dir: array<vec4<f32>, 4>,
+    sun_power: array<vec4<f32>, 4>,
 };
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -104,8 +105,9 @@ struct Globals {
 // The environment prefiltered with the Phong lobe of this frame's exponent, unrotated, as a cube
 // map: the level env_params.w holds it (crates/ambient-render/src/environment.rs).
 @group(0) @binding(8) var env_lobe: texture_cube<f32>;
-// The sun's shadow map: depth seen from the sun, orthographic (a 1×1 stand-in without a sun).
-@group(0) @binding(9) var sun_shadow: texture_depth_2d;
+// The suns' shadow maps, a layer each: depth seen from the sun, orthographic (a 1×1 stand-in
+// without a sun).
+@group(0) @binding(9) var sun_shadow: texture_depth_2d_array;
 @group(0) @binding(10) var sun_compare: sampler_comparison;
 
 // One material (crates/ambient-render/src/surfaces.rs mirrors it): the base-colour factor, the
@@ -154,52 +156,58 @@ fn env_turned_back(d: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(c * d.x - s * d.z, d.y, s * d.x + c * d.z);
 }
 
-// The share of the sun the point `p` (normal `n`) sees, 1 lit, 0 in shadow: its shadow map's
-// comparisons, 2 × 2 bilinear taps half a texel apart (a penumbra about two texels wide: a real
-// sun's, tan 0.27° of the distance, is narrower than a texel within 200 texels of its occluder),
-// each against the receiver's own plane at the tap (its slope towards the sun, tan θ), so that a
-// slanted lit surface does not shadow itself. 1 without a sun.
-fn sun_lit(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    let t = globals.sun_power.w;
-    if t == 0.0 {
-        return 1.0;
-    }
-    let c = globals.sun_view_proj * vec4<f32>(p + n * globals.sun_dir.w, 1.0);
+// The share of sun `k` the point `p` (normal `n`, facing it at `cosine` > 0) sees, 1 lit, 0 in
+// shadow: its shadow map's comparisons, 2 × 2 bilinear taps half a texel apart (a penumbra about
+// two texels wide: a real sun's, tan 0.27° of the distance, is narrower than a texel within 200
+// texels of its occluder), each against the receiver's own plane at the tap (its slope towards
+// the sun, tan θ), so that a slanted lit surface does not shadow itself.
+fn sun_lit(k: u32, p: vec3<f32>, n: vec3<f32>, cosine: f32) -> f32 {
+    let t = globals.sun_power[k].w;
+    let c = globals.sun_view_proj[k] * vec4<f32>(p + n * globals.sun_offset, 1.0);
     let uv = vec2<f32>(0.5 + 0.5 * c.x, 0.5 - 0.5 * c.y);
-    let cosine = clamp(dot(n, globals.sun_dir.xyz), 0.05, 1.0);
-    let bias = 0.71 * t * sqrt(1.0 - cosine * cosine) / cosine;
+    let facing = clamp(cosine, 0.05, 1.0);
+    let bias = 0.71 * t * sqrt(1.0 - facing * facing) / facing;
     var lit = 0.0;
-    for (var k = 0u; k < 4u; k++) {
-        let o = vec2<f32>(f32(k & 1u) - 0.5, f32(k >> 1u) - 0.5) * t;
-        lit += textureSampleCompareLevel(sun_shadow, sun_compare, uv + o, c.z - bias);
+    for (var j = 0u; j < 4u; j++) {
+        let o = vec2<f32>(f32(j & 1u) - 0.5, f32(j >> 1u) - 0.5) * t;
+        lit += textureSampleCompareLevel(sun_shadow, sun_compare, uv + o, k, c.z - bias);
     }
     return lit * 0.25;
 }
 
-// The sun's share of the blocked irradiance at `p` (normal `n`): its power times the cosine
-// where its shadow map says it is blocked (docs/design.md §7.4); zero without a sun.
-fn sun_blocked(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    return (1.0 - sun_seen(p, n)) * max(dot(n, globals.sun_dir.xyz), 0.0) * globals.sun_power.rgb;
-}
+// What the suns split off the map add at `p` (normal `n`, mirror direction `r`): the irradiance
+// their shadow maps say is blocked, Σ (1 − seen) Φ max(N·s, 0) (docs/design.md §7), and their
+// specular over 2π, Σ seen? · ∫_sun L (R·ω)^n dω / 2π, shadowed where `shadow_specular`. A sun is
+// a disc of radius β: the lobe, near its axis exp(−nθ²/2), convolved with the disc (a Gaussian of
+// variance β²/4 a side) is (R·s)^(n/k) / k with k = 1 + nβ²/4 (§8). Nothing below a point's
+// horizon, nothing looked up there; `lookups` false: no shadow at all (phong-lagarde).
+struct SunLight {
+    blocked: vec3<f32>,
+    specular: vec3<f32>,
+};
 
-// sun_lit where the sun is above the point's horizon, else 1 (nothing to shadow: no lookup).
-fn sun_seen(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    if globals.sun_power.w == 0.0 || dot(n, globals.sun_dir.xyz) <= 0.0 {
-        return 1.0;
+fn suns(p: vec3<f32>, n: vec3<f32>, r: vec3<f32>, lookups: bool, shadow_specular: bool) -> SunLight {
+    var out = SunLight(vec3<f32>(0.0), vec3<f32>(0.0));
+    for (var k = 0u; k < 4u; k++) {
+        let power = globals.sun_power[k];
+        if power.w == 0.0 {
+            break;
+        }
+        let s = globals.sun_dir[k];
+        let cosine = dot(n, s.xyz);
+        if cosine <= 0.0 {
+            continue;
+        }
+        var seen = 1.0;
+        if lookups {
+            seen = sun_lit(k, p, n, cosine);
+        }
+        out.blocked += (1.0 - seen) * cosine * power.rgb;
+        let spread = 1.0 + globals.n * s.w * s.w * 0.25;
+        let specular = power.rgb * pow(max(dot(r, s.xyz), 0.0), globals.n / spread) / (spread * 2.0 * PI);
+        out.specular += select(specular, specular * seen, shadow_specular);
     }
-    return sun_lit(p, n);
-}
-
-// The sun's specular over 2π, ∫_sun L (R·ω)^n dω / 2π at the mirror direction `r` (normal `n`), the
-// sun a disc of its radius β: the lobe, near its axis exp(−nθ²/2), convolved with the disc (as a
-// Gaussian of variance β²/4 a side), is (R·s)^(n/k) / k with k = 1 + nβ²/4 (docs/design.md §8);
-// zero without a sun or below the horizon.
-fn sun_specular(r: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
-    if globals.sun_power.w == 0.0 || dot(n, globals.sun_dir.xyz) <= 0.0 {
-        return vec3<f32>(0.0);
-    }
-    let k = 1.0 + globals.n * globals.sun_radius * globals.sun_radius * 0.25;
-    return globals.sun_power.rgb * pow(max(dot(r, globals.sun_dir.xyz), 0.0), globals.n / k) / (k * 2.0 * PI);
+    return out;
 }
 
 // The environment's lobe-weighted mean radiance around the mirror direction `r`, P_n(r)
@@ -446,7 +454,8 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
         s.v_u = caps_mix(f);
     }
     if ENV && MODEL == MODEL_LAMBERT {
-        let e = max(env_irradiance(normal) - env_blocked(f) - sun_blocked(world(f), normal), vec3<f32>(0.0));
+        let sun = suns(world(f), normal, normal, true, false);
+        let e = max(env_irradiance(normal) - env_blocked(f) - sun.blocked, vec3<f32>(0.0));
         return finish(s.albedo * m.k_d * e, false, select(1.0, base.a, ALPHA_BLEND));
     }
     if ENV && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS) {
@@ -472,25 +481,14 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
         if MODEL == MODEL_PHONG_CAPS {
             light = two_caps_light(f, s, v, normal, r);
         }
-        // The sun split off the map (the lobe map holds the rest): unoccluded for phong, under
-        // Lagarde's factor for phong-lagarde, shadowed per pixel for the occluded models.
-        var sun = sun_specular(r, normal);
-        if MODEL == MODEL_PHONG_LAGARDE {
-            sun = sun * occlusion;
-        }
-        // One shadow lookup for the sun's diffuse and specular (phong-lagarde's diffuse is
-        // lambert-ao's: none).
-        var seen = 1.0;
-        if MODEL != MODEL_PHONG_LAGARDE {
-            seen = sun_seen(world(f), normal);
-        }
-        if MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS {
-            sun = sun * seen;
-        }
-        light += sun;
+        // The suns split off the map (the lobe map holds the rest): unoccluded for phong, under
+        // Lagarde's factor for phong-lagarde (whose diffuse, lambert-ao's, has no shadow), shadowed
+        // per pixel for the occluded models; one shadow lookup for a sun's diffuse and specular.
+        let occluded = MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS;
+        let sun = suns(world(f), normal, r, MODEL != MODEL_PHONG_LAGARDE, occluded);
+        light += select(sun.specular, sun.specular * occlusion, MODEL == MODEL_PHONG_LAGARDE);
         let specular = m.k_s * 2.0 * PI * light;
-        let sun_diffuse = (1.0 - seen) * max(dot(normal, globals.sun_dir.xyz), 0.0) * globals.sun_power.rgb;
-        var diffuse = max(env_irradiance(normal) - env_blocked(f) - sun_diffuse, vec3<f32>(0.0));
+        var diffuse = max(env_irradiance(normal) - env_blocked(f) - sun.blocked, vec3<f32>(0.0));
         if MODEL == MODEL_PHONG_LAGARDE {
             diffuse = env_irradiance(normal) * s.v_c;
         }
@@ -575,6 +573,9 @@ fn fs_flat(f: VertexOut) -> @location(0) vec4<f32> {
 
 // The sun's shadow map (crates/ambient-render/src/sun_shadow.rs): the scene's depth seen from the
 // sun; an alpha-tested surface's cut-away texels discarded, as the ground truth's rays pass them.
+// The sun whose shadow map the pass draws (its layer).
+override SHADOW_LAYER: u32 = 0u;
+
 struct ShadowOut {
     @builtin(position) clip: vec4<f32>,
     @location(0) uv: vec2<f32>,
@@ -583,7 +584,7 @@ struct ShadowOut {
 @vertex
 fn vs_shadow(v: VertexIn) -> ShadowOut {
     var out: ShadowOut;
-    out.clip = globals.sun_view_proj * vec4<f32>(v.position, 1.0);
+    out.clip = globals.sun_view_proj[SHADOW_LAYER] * vec4<f32>(v.position, 1.0);
     let coords = select(v.uv.xy, v.uv.zw, surface.row0.w > 0.5);
     out.uv = vec2<f32>(dot(surface.row0.xyz, vec3<f32>(coords, 1.0)), dot(surface.row1.xyz, vec3<f32>(coords, 1.0)));
     return out;

@@ -408,7 +408,7 @@ fn under_a_constant_map_the_specular_is_the_uniform_skys() {
 /// exact visibility per pixel, the map importance-sampled; the reference's noise taken out): the
 /// split-off sun shadowed per pixel brings `lambert`'s error to at most a third of `lambert-ao`'s
 /// and `phong-caps`' to at most a third of `phong-lagarde`'s at n = 8 and 32 (160×120, 64 spp).
-/// Measured: lambert 0.06×, phong-caps 0.19× / 0.25×; with the sun left in the SH transfer (no
+/// Measured: lambert 0.07×, phong-caps 0.19× / 0.25×; with the sun left in the SH transfer (no
 /// split) lambert is 0.67×, so the test fails without it.
 #[test]
 fn under_a_sun_the_shadowed_models_cut_the_industrys_error_to_a_third() {

@@ -101,8 +101,8 @@ pub struct ViewArgs {
     /// equirectangular 2:1; `built-in`: the sky written in code that the viewer starts with; a
     /// file of that name is `./built-in`) instead of the uniform sky i_a: a direction (x, y, z) reads the image at
     /// u = 0.5 + atan2(z, x)/2π, row acos(y)/π from the top (the image centre faces +X). Every
-    /// model and debug view renders under it; a sun (a small region holding much of the light) is
-    /// split off and shadowed per pixel.
+    /// model and debug view renders under it; its suns (up to four small regions holding much of
+    /// the light) are split off and shadowed per pixel.
     #[arg(long, value_name = "FILE")]
     pub env: Option<PathBuf>,
     /// Turn the environment by DEG about +Y by the right-hand rule (+X towards −Z).

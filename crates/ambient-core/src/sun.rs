@@ -1,5 +1,5 @@
-//! The sun of an environment map (docs/design.md §7.4): a small region far brighter than the sky
-//! around it that holds a large share of the map's light. Sixteen SH coefficients of per-vertex
+//! The suns of an environment map (docs/design.md §7): small regions far brighter than the sky
+//! around them that hold a large share of the map's light (a sky's sun, a studio's soft boxes). Sixteen SH coefficients of per-vertex
 //! transfer draw the shadow such a source casts blurred over tens of degrees; split off as a
 //! directional light, it is shadowed per pixel instead (the renderer's shadow map), and the SH
 //! transfer keeps the rest of the sky, which is smooth.
@@ -41,12 +41,16 @@ pub struct Sun {
     pub share: f64,
 }
 
-/// A map split into its sun and the rest.
+/// The most suns split off one map (a studio's soft boxes, a room's lamps and window): each is
+/// shadowed by a shadow map of its own.
+pub const MAX_SUNS: usize = 4;
+
+/// A map split into its suns and the rest.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Split {
-    /// The sun.
-    pub sun: Sun,
-    /// The map without the sun, at most [`SEARCH_HEIGHT`] rows high.
+    /// The suns, brightest first (at least one, at most [`MAX_SUNS`]).
+    pub suns: Vec<Sun>,
+    /// The map without them, at most [`SEARCH_HEIGHT`] rows high.
     pub rest: Environment,
 }
 
@@ -54,17 +58,31 @@ fn luminance(t: Rgb) -> f64 {
     0.2126 * f64::from(t[0]) + 0.7152 * f64::from(t[1]) + 0.0722 * f64::from(t[2])
 }
 
-/// The map's sun and the rest, or `None` where it has none worth a shadow (no compact region
-/// [`THRESHOLD`] times brighter than the sky around it that holds [`MIN_SHARE`] of the power).
+/// The map's suns and the rest, or `None` where it has none worth a shadow (no compact region
+/// [`THRESHOLD`] times brighter than the sky around it that holds [`MIN_SHARE`] of the power):
+/// the sun found first is taken out, and the rest searched again, up to [`MAX_SUNS`] times.
 pub fn split(env: &Environment) -> Option<Split> {
-    let copy = env.downsampled(SEARCH_HEIGHT);
-    let (w, h) = (copy.width(), copy.height());
-    let texels = copy.texels();
+    let mut rest = env.downsampled(SEARCH_HEIGHT);
+    let (w, h) = (rest.width(), rest.height());
     let omega: Vec<f64> = (0..h).map(|j| row_solid_angle(j, h)).collect();
-    let total: f64 = texels.iter().enumerate().map(|(k, &t)| luminance(t) * omega[k / w as usize]).sum();
+    let total: f64 = rest.texels().iter().enumerate().map(|(k, &t)| luminance(t) * omega[k / w as usize]).sum();
     if total <= 0.0 {
         return None;
     }
+    let mut suns = Vec::new();
+    while suns.len() < MAX_SUNS {
+        let Some((sun, texels)) = one_sun(&rest, &omega, total) else { break };
+        suns.push(sun);
+        rest = Environment::new(&env.name, w, h, texels).ok()?.0;
+    }
+    (!suns.is_empty()).then_some(Split { suns, rest })
+}
+
+/// The brightest sun of `copy` (texel solid angles `omega` by row) holding [`MIN_SHARE`] of the
+/// whole map's power `total`, and the texels without it.
+fn one_sun(copy: &Environment, omega: &[f64], total: f64) -> Option<(Sun, Vec<Rgb>)> {
+    let (w, h) = (copy.width(), copy.height());
+    let texels = copy.texels();
     let peak = (0..texels.len()).max_by(|&a, &b| luminance(texels[a]).total_cmp(&luminance(texels[b])))?;
     let dir = |k: usize| texel_direction(k as u32 % w, k as u32 / w, w, h);
     let centre = dir(peak);
@@ -122,8 +140,7 @@ pub fn split(env: &Environment) -> Option<Split> {
     let spread: f64 =
         sun_texels.iter().map(|&(k, y)| y * dir(k).dot(direction).clamp(-1.0, 1.0).acos().powi(2)).sum::<f64>() / sum_y;
     let sun = Sun { direction, power: power.map(|p| p as f32), radius: (2.0 * spread).sqrt(), share };
-    let (rest, _) = Environment::new(&env.name, w, h, rest).ok()?;
-    Some(Split { sun, rest })
+    Some((sun, rest))
 }
 
 #[cfg(test)]
@@ -145,18 +162,20 @@ mod tests {
         let (sky, bright) = (0.5f32, 4000.0f32);
         let env = sky_with_disc(sky, bright, towards, radius);
         let split = split(&env).expect("a sun");
+        assert_eq!(split.suns.len(), 1, "one disc, one sun: {:?}", split.suns);
+        let sun = split.suns[0];
         // The disc's excess power: 2π(1 − cos r) × 4000, per channel scaled as the texels are.
         let expected = std::f64::consts::TAU * (1.0 - radius.cos()) * f64::from(bright);
-        let angle = split.sun.direction.dot(towards).clamp(-1.0, 1.0).acos().to_degrees();
+        let angle = sun.direction.dot(towards).clamp(-1.0, 1.0).acos().to_degrees();
         // The search copy's texels are 0.35° wide: the centroid is within a tenth of one.
         assert!(angle < 0.05, "direction off by {angle}°");
         for (ch, scale) in [1.0, 0.9, 0.8].into_iter().enumerate() {
-            let got = f64::from(split.sun.power[ch]);
+            let got = f64::from(sun.power[ch]);
             // The disc's edge on a 1024-row map, box-filtered: within 1 %.
             assert!((got / (expected * scale) - 1.0).abs() < 0.01, "channel {ch}: {got} against {}", expected * scale);
         }
         // The disc's radius back within a search texel (0.35°).
-        assert!((split.sun.radius - radius).abs() < 0.35f64.to_radians(), "radius {}", split.sun.radius.to_degrees());
+        assert!((sun.radius - radius).abs() < 0.35f64.to_radians(), "radius {}", sun.radius.to_degrees());
         // The rest is the sky: every texel within 1 % of 0.5 (its red channel).
         let worst = split.rest.texels().iter().map(|t| (t[0] - sky).abs()).fold(0.0f32, f32::max);
         assert!(worst < 0.005, "rest off by {worst}");
@@ -169,10 +188,33 @@ mod tests {
         let rest = split.rest.mean();
         let whole = env.mean();
         for ch in 0..3 {
-            let sum = f64::from(rest[ch]) * 4.0 * std::f64::consts::PI + f64::from(split.sun.power[ch]);
+            let suns: f64 = split.suns.iter().map(|s| f64::from(s.power[ch])).sum();
+            let sum = f64::from(rest[ch]) * 4.0 * std::f64::consts::PI + suns;
             let want = f64::from(whole[ch]) * 4.0 * std::f64::consts::PI;
             assert!((sum / want - 1.0).abs() < 1e-4, "channel {ch}: {sum} against {want}");
         }
+    }
+
+    #[test]
+    fn two_suns_are_both_found_brightest_first() {
+        let (a, b) = (DVec3::new(0.6, 0.5, 0.2).normalize(), DVec3::new(-0.4, 0.3, -0.8).normalize());
+        let radius = 1f64.to_radians();
+        let env = Environment::from_fn("two", 1024, |d| {
+            let r = 0.3
+                + if d.dot(a) >= radius.cos() { 3000.0 } else { 0.0 }
+                + if d.dot(b) >= radius.cos() { 1500.0 } else { 0.0 };
+            [r, r, r]
+        });
+        let split = split(&env).expect("suns");
+        assert_eq!(split.suns.len(), 2, "{:?}", split.suns);
+        for (sun, towards) in split.suns.iter().zip([a, b]) {
+            let angle = sun.direction.dot(towards).clamp(-1.0, 1.0).acos().to_degrees();
+            assert!(angle < 0.05, "direction off by {angle}°");
+        }
+        // Their powers in the ratio of the discs' radiances, within what each disc's edge on the
+        // 1024-row grid adds or takes (1 % each, the first test's bound).
+        let ratio = f64::from(split.suns[0].power[0] / split.suns[1].power[0]);
+        assert!((ratio - 2.0).abs() < 0.04, "power ratio {ratio}");
     }
 
     #[test]

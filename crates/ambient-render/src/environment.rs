@@ -14,7 +14,7 @@
 use ambient_core::environment::{Environment, Rgb};
 use ambient_core::lobe_map;
 use ambient_core::sh::COEFFICIENTS;
-use ambient_core::sun::{self, Sun};
+use ambient_core::sun::{self, MAX_SUNS, Sun};
 
 use crate::sun_shadow::SunShadow;
 use wgpu::util::DeviceExt;
@@ -45,13 +45,11 @@ pub struct EnvUniforms {
     /// `(cos D, sin D, intensity, L)` of the rotation `D`, `L` the lobe map's mip level
     /// ([`lobe_level`]).
     pub params: [f32; 4],
-    /// The direction towards the sun, turned (xyz; w 0), where the map has one.
-    pub sun_dir: [f32; 4],
-    /// The sun's power × intensity (rgb) and a shadow-map texel in texture coordinates (w); all
-    /// zero without a sun.
-    pub sun_power: [f32; 4],
-    /// The sun's angular radius (radians; 0 without one).
-    pub sun_radius: f32,
+    /// The direction towards each sun, turned (xyz), and its angular radius (w).
+    pub sun_dir: [[f32; 4]; MAX_SUNS],
+    /// Each sun's power × intensity (rgb) and a shadow-map texel in texture coordinates (w); all
+    /// zero past the last sun.
+    pub sun_power: [[f32; 4]; MAX_SUNS],
 }
 
 impl EnvUniforms {
@@ -60,9 +58,8 @@ impl EnvUniforms {
         sh: [[0.0; 4]; COEFFICIENTS],
         mean: [0.0; 4],
         params: [0.0; 4],
-        sun_dir: [0.0; 4],
-        sun_power: [0.0; 4],
-        sun_radius: 0.0,
+        sun_dir: [[0.0; 4]; MAX_SUNS],
+        sun_power: [[0.0; 4]; MAX_SUNS],
     };
 }
 
@@ -84,8 +81,8 @@ pub struct GpuEnvironment {
     lobe_source: Option<Environment>,
     /// The exponent whose lobe map the texture holds (bits of `n`).
     lobe_n: std::sync::Mutex<Option<u32>>,
-    /// The map's sun, split off ([`ambient_core::sun`]): the SH source is then the rest.
-    sun: Option<Sun>,
+    /// The map's suns, split off ([`ambient_core::sun`]): the SH source is then the rest.
+    suns: Vec<Sun>,
     /// The sun's shadow map (a stand-in without a sun).
     pub shadow: SunShadow,
 }
@@ -158,16 +155,18 @@ impl GpuEnvironment {
         // mean stay the whole map's.
         let split = env.and_then(sun::split);
         if let (Some(e), Some(s)) = (env, &split) {
-            let d = s.sun.direction;
-            log::info!(
-                "{}: its sun split off as a shadowed light: {:.0} % of the light, {:.2}° in radius, towards ({:.3}, {:.3}, {:.3}) before the rotation",
-                e.name,
-                100.0 * s.sun.share,
-                s.sun.radius.to_degrees(),
-                d.x,
-                d.y,
-                d.z
-            );
+            for sun in &s.suns {
+                let d = sun.direction;
+                log::info!(
+                    "{}: a sun split off as a shadowed light: {:.0} % of the light, {:.2}° in radius, towards ({:.3}, {:.3}, {:.3}) before the rotation",
+                    e.name,
+                    100.0 * sun.share,
+                    sun.radius.to_degrees(),
+                    d.x,
+                    d.y,
+                    d.z
+                );
+            }
         }
         let sh_source = |e: &Environment| match &split {
             Some(s) => s.rest.downsampled(SH_HEIGHT),
@@ -185,14 +184,14 @@ impl GpuEnvironment {
                 None => e.downsampled(lobe_map::MAX_SOURCE_HEIGHT),
             }),
             lobe_n: Default::default(),
-            shadow: SunShadow::new(device, split.is_some()),
-            sun: split.map(|s| s.sun),
+            shadow: SunShadow::new(device, split.as_ref().map_or(0, |s| s.suns.len() as u32)),
+            suns: split.map_or_else(Vec::new, |s| s.suns),
         }
     }
 
-    /// The map's sun, where one is split off.
-    pub fn sun(&self) -> Option<&Sun> {
-        self.sun.as_ref()
+    /// The map's suns split off (none where it has none).
+    pub fn suns(&self) -> &[Sun] {
+        &self.suns
     }
 
     /// Makes the lobe texture hold the prefiltered map of exponent `n` (at level [`lobe_level`]),
@@ -241,22 +240,19 @@ impl GpuEnvironment {
         };
         let k = light.intensity;
         let (sin, cos) = rotation.sin_cos();
-        let (sun_dir, sun_power) = match &self.sun {
-            Some(s) => {
-                let d = ambient_core::environment::rotate_y(s.direction, rotation).as_vec3();
-                let p = s.power;
-                let texel = 1.0 / crate::sun_shadow::SIZE as f32;
-                ([d.x, d.y, d.z, 0.0], [p[0] * k, p[1] * k, p[2] * k, texel])
-            }
-            None => ([0.0; 4], [0.0; 4]),
-        };
+        let (mut sun_dir, mut sun_power) = ([[0.0; 4]; MAX_SUNS], [[0.0; 4]; MAX_SUNS]);
+        for (i, s) in self.suns.iter().enumerate() {
+            let d = ambient_core::environment::rotate_y(s.direction, rotation).as_vec3();
+            let p = s.power;
+            sun_dir[i] = [d.x, d.y, d.z, s.radius as f32];
+            sun_power[i] = [p[0] * k, p[1] * k, p[2] * k, 1.0 / crate::sun_shadow::SIZE as f32];
+        }
         EnvUniforms {
             sh: sh.map(|c| [c[0] * k, c[1] * k, c[2] * k, 0.0]),
             mean: [mean[0] * k, mean[1] * k, mean[2] * k, 0.0],
             params: [cos as f32, sin as f32, k, lobe_level(n) as f32],
             sun_dir,
             sun_power,
-            sun_radius: self.sun.map_or(0.0, |s| s.radius as f32),
         }
     }
 }

@@ -3,6 +3,8 @@
 
 use std::mem::offset_of;
 
+use ambient_core::sun::MAX_SUNS;
+
 /// The uniform block mirrored by `Globals` in `shaders/ambient.wgsl`. The model, the colour
 /// switch and the output kind are not here: they specialise the pipeline ([`Shading`]).
 #[repr(C)]
@@ -26,8 +28,9 @@ pub struct Globals {
     pub n: f32,
     /// The η LUT's v texture coordinate of `n` (computed by [`Renderer::globals`]).
     pub eta_v: f32,
-    /// The environment's sun's angular radius (radians; 0 without one).
-    pub sun_radius: f32,
+    /// How far a point looked up in a sun's shadow map moves along its normal (world units; set
+    /// by `Renderer::draw_in`).
+    pub sun_offset: f32,
     /// Padding.
     pub _pad2: u32,
     /// Colour of the flat pipeline.
@@ -41,15 +44,15 @@ pub struct Globals {
     pub env_mean: [f32; 4],
     /// `(cos D, sin D, intensity, L)` of the rotation `D`, `L` the lobe map's level.
     pub env_params: [f32; 4],
-    /// World → the sun's shadow map's clip space ([`crate::sun_shadow::light_view`]; set by
+    /// World → each sun's shadow map's clip space ([`crate::sun_shadow::light_view`]; set by
     /// `Renderer::draw_in`, which knows the scene's bounds).
-    pub sun_view_proj: [[f32; 4]; 4],
-    /// The direction towards the environment's sun, turned (xyz), and how far a looked-up point
-    /// moves along its normal (w, world units).
-    pub sun_dir: [f32; 4],
-    /// The sun's power × intensity (rgb), and one shadow-map texel in texture coordinates (w; 0:
-    /// no sun).
-    pub sun_power: [f32; 4],
+    pub sun_view_proj: [[[f32; 4]; 4]; MAX_SUNS],
+    /// The direction towards each of the environment's suns, turned (xyz), and its angular
+    /// radius (w, radians).
+    pub sun_dir: [[f32; 4]; MAX_SUNS],
+    /// Each sun's power × intensity (rgb), and one shadow-map texel in texture coordinates (w; 0:
+    /// no sun from this one on).
+    pub sun_power: [[f32; 4]; MAX_SUNS],
 }
 
 impl Globals {
@@ -64,7 +67,7 @@ impl Globals {
         ("k_s", offset_of!(Self, k_s)),
         ("n", offset_of!(Self, n)),
         ("eta_v", offset_of!(Self, eta_v)),
-        ("sun_radius", offset_of!(Self, sun_radius)),
+        ("sun_offset", offset_of!(Self, sun_offset)),
         ("_pad2", offset_of!(Self, _pad2)),
         ("flat_color", offset_of!(Self, flat_color)),
         ("horizon", offset_of!(Self, horizon)),

@@ -1,4 +1,4 @@
-//! The shadow map of an environment's sun ([`ambient_core::sun`], docs/design.md §7.4): the
+//! The shadow maps of an environment's suns ([`ambient_core::sun`], docs/design.md §7), one layer each: the
 //! scene's depth seen from the sun, orthographic over the scene's bounding sphere,
 //! [`SIZE`]² `Depth32Float`, drawn by the renderer (`vs_shadow`, and `fs_shadow` for
 //! alpha-tested surfaces, which discards the cut-away texels as the ground truth's rays pass
@@ -12,26 +12,31 @@
 
 use glam::{Mat4, Vec3};
 
+/// The shadow maps' format (their own: the frame's depth buffer need not match it).
+pub const FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Texels a side of the shadow map.
 pub const SIZE: u32 = 2048;
 /// How far a looked-up point is moved along its normal, in shadow-map texels (against acne on
 /// surfaces lit at a grazing angle).
 pub const NORMAL_OFFSET_TEXELS: f32 = 1.5;
 
-/// A sun's shadow map (or a 1×1 stand-in without one, so that the bind group is always whole).
+/// The suns' shadow maps, one layer each (or a 1×1 stand-in without a sun, so that the bind group
+/// is always whole).
 pub struct SunShadow {
+    /// The array view the lookup reads.
     view: wgpu::TextureView,
+    /// One view per layer, the shadow passes' attachments.
+    layers: Vec<wgpu::TextureView>,
     /// A 1×1 map bound in the shadow pass's own group 0 (a texture cannot be drawn into while
     /// the pass's bind group holds it for sampling).
     pub stand_in: wgpu::TextureView,
     /// The comparison sampler the lookup filters with.
     pub sampler: wgpu::Sampler,
-    /// Whether it is a sun's map (not the stand-in).
-    sun: bool,
-    /// The sun direction, bounds and triangle count the map was drawn for (bits).
+    /// The first sun's direction, the bounds and the triangle count the maps were drawn for
+    /// (bits; the suns turn together).
     drawn: std::sync::Mutex<Option<[u32; 10]>>,
-    /// The shadow pipelines by (alpha-tested, textured).
-    pipelines: std::sync::Mutex<std::collections::HashMap<(bool, bool), wgpu::RenderPipeline>>,
+    /// The shadow pipelines by (alpha-tested, textured, layer).
+    pipelines: std::sync::Mutex<std::collections::HashMap<(bool, bool, u32), wgpu::RenderPipeline>>,
 }
 
 /// The light's view of a scene: world → the shadow map's clip space, and the size of one texel in
@@ -45,26 +50,34 @@ pub fn light_view(bounds: (Vec3, Vec3), towards_sun: Vec3) -> (Mat4, f32) {
     (proj * view, 2.0 * radius / SIZE as f32)
 }
 
-fn depth_texture(device: &wgpu::Device, size: u32) -> wgpu::TextureView {
-    device
-        .create_texture(&wgpu::TextureDescriptor {
-            label: Some("sun shadow"),
-            size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: 1 },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: crate::renderer::DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        })
-        .create_view(&Default::default())
+/// A depth texture `size`² of `layers` layers: its array view and one view per layer.
+fn depth_texture(device: &wgpu::Device, size: u32, layers: u32) -> (wgpu::TextureView, Vec<wgpu::TextureView>) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("sun shadow"),
+        size: wgpu::Extent3d { width: size, height: size, depth_or_array_layers: layers },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let array =
+        wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::D2Array), ..Default::default() };
+    let layer = |k| wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2),
+        base_array_layer: k,
+        array_layer_count: Some(1),
+        ..Default::default()
+    };
+    (texture.create_view(&array), (0..layers).map(|k| texture.create_view(&layer(k))).collect())
 }
 
 impl SunShadow {
-    /// A shadow map for a sun (`sun`) or the stand-in.
-    pub fn new(device: &wgpu::Device, sun: bool) -> SunShadow {
-        let stand_in = depth_texture(device, 1);
-        let view = if sun { depth_texture(device, SIZE) } else { stand_in.clone() };
+    /// Shadow maps for `suns` suns (0: the stand-in).
+    pub fn new(device: &wgpu::Device, suns: u32) -> SunShadow {
+        let (stand_in, _) = depth_texture(device, 1, 1);
+        let (view, layers) = if suns > 0 { depth_texture(device, SIZE, suns) } else { (stand_in.clone(), Vec::new()) };
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sun shadow"),
             address_mode_u: wgpu::AddressMode::ClampToEdge,
@@ -74,18 +87,18 @@ impl SunShadow {
             compare: Some(wgpu::CompareFunction::LessEqual),
             ..Default::default()
         });
-        SunShadow { view, stand_in, sampler, sun, drawn: Default::default(), pipelines: Default::default() }
+        SunShadow { view, layers, stand_in, sampler, drawn: Default::default(), pipelines: Default::default() }
     }
 
-    /// The depth view the lookup reads.
+    /// The depth array view the lookup reads.
     pub fn view(&self) -> &wgpu::TextureView {
         &self.view
     }
 
-    /// Records the shadow pass of `draws` (a mesh's chunks, with their surfaces `surfaces`, the
-    /// renderer's plain one for an unknown index) into `encoder`, with group 0 `group0` (whose
-    /// globals hold the light's view), the pipelines built from the renderer's `module` on first
-    /// use.
+    /// Records the shadow pass of sun `layer` over `draws` (a mesh's chunks, with their surfaces
+    /// `surfaces`, the renderer's plain one for an unknown index) into `encoder`, with group 0
+    /// `group0` (whose globals hold the lights' views), the pipelines built from the renderer's
+    /// `module` on first use.
     #[allow(clippy::too_many_arguments)]
     fn draw(
         &self,
@@ -93,11 +106,11 @@ impl SunShadow {
         encoder: &mut wgpu::CommandEncoder,
         (module, layout): (&wgpu::ShaderModule, &wgpu::PipelineLayout),
         group0: &wgpu::BindGroup,
-        draws: &[crate::mesh::Draw<'_>],
+        (layer, draws): (u32, &[crate::mesh::Draw<'_>]),
         surfaces: &crate::surfaces::GpuSurfaces,
         plain: &crate::surfaces::GpuSurfaces,
     ) {
-        let mut pass = self.begin(encoder);
+        let mut pass = self.begin(encoder, layer);
         pass.set_bind_group(0, group0, &[]);
         let mut current = None;
         for draw in draws {
@@ -108,7 +121,7 @@ impl SunShadow {
                 if surface.faces.blend {
                     continue;
                 }
-                let key = (surface.faces.mask, surface.faces.mask && surface.faces.textured);
+                let key = (surface.faces.mask, surface.faces.mask && surface.faces.textured, layer);
                 if current != Some(key) {
                     pass.set_pipeline(&self.pipeline(device, module, layout, key));
                     current = Some(key);
@@ -126,20 +139,24 @@ impl SunShadow {
         device: &wgpu::Device,
         module: &wgpu::ShaderModule,
         layout: &wgpu::PipelineLayout,
-        (mask, textured): (bool, bool),
+        (mask, textured, layer): (bool, bool, u32),
     ) -> wgpu::RenderPipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         cache
-            .entry((mask, textured))
+            .entry((mask, textured, layer))
             .or_insert_with(|| {
                 let constants = [("TEXTURED", f64::from(u8::from(textured)))];
+                let vs_constants = [("SHADOW_LAYER", f64::from(layer))];
                 device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                     label: Some("sun shadow"),
                     layout: Some(layout),
                     vertex: wgpu::VertexState {
                         module,
                         entry_point: Some("vs_shadow"),
-                        compilation_options: Default::default(),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: &vs_constants,
+                            ..Default::default()
+                        },
                         buffers: &[Some(crate::mesh::GpuVertex::layout())],
                     },
                     // Both faces: a single-sided surface seen from behind by the sun still blocks it.
@@ -162,9 +179,9 @@ impl SunShadow {
             .clone()
     }
 
-    /// For a frame of `mesh` lit by a sun (`globals.sun_power.w` > 0): the light's view of the
-    /// mesh and the normal offset into `globals`, and the map drawn into `encoder` (with the
-    /// renderer's module, layout and shadow-pass group 0) where it does not hold that view.
+    /// For a frame of `mesh` lit by suns (`globals.sun_power[k].w` > 0): each light's view of the
+    /// mesh and the normal offset into `globals`, and the maps drawn into `encoder` (with the
+    /// renderer's module, layout and shadow-pass group 0) where they do not hold those views.
     pub(crate) fn prepare(
         &self,
         (device, module, layout, group0): (&wgpu::Device, &wgpu::ShaderModule, &wgpu::PipelineLayout, &wgpu::BindGroup),
@@ -173,40 +190,45 @@ impl SunShadow {
         mesh: &crate::mesh::GpuMesh,
         (surfaces, plain): (&crate::surfaces::GpuSurfaces, &crate::surfaces::GpuSurfaces),
     ) {
-        if globals.sun_power[3] <= 0.0 {
+        let suns = self.layers.len().min(globals.sun_power.iter().take_while(|p| p[3] > 0.0).count());
+        if suns == 0 {
             return;
         }
-        let dir = glam::Vec4::from(globals.sun_dir).truncate();
-        let (view_proj, texel) = light_view(mesh.bounds, dir);
-        globals.sun_view_proj = view_proj.to_cols_array_2d();
-        globals.sun_dir[3] = NORMAL_OFFSET_TEXELS * texel;
-        let (lo, hi) = mesh.bounds;
+        for k in 0..suns {
+            let (view_proj, texel) = light_view(mesh.bounds, glam::Vec4::from(globals.sun_dir[k]).truncate());
+            globals.sun_view_proj[k] = view_proj.to_cols_array_2d();
+            globals.sun_offset = NORMAL_OFFSET_TEXELS * texel;
+        }
+        let (d, (lo, hi)) = (globals.sun_dir[0], mesh.bounds);
         let key =
-            [dir.x, dir.y, dir.z, lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, mesh.triangle_count() as f32].map(f32::to_bits);
+            [d[0], d[1], d[2], lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, mesh.triangle_count() as f32].map(f32::to_bits);
         if self.needs_drawing(key) {
             let draws: Vec<crate::mesh::Draw<'_>> = mesh.draws().collect();
-            self.draw(device, encoder, (module, layout), group0, &draws, surfaces, plain);
+            for k in 0..suns {
+                self.draw(device, encoder, (module, layout), group0, (k as u32, &draws), surfaces, plain);
+            }
         }
     }
 
-    /// Whether the map must be drawn for `key` (the sun's direction, the scene's bounds and
-    /// triangle count, as bits) before a frame reads it; marks it drawn. Never for the stand-in.
+    /// Whether the maps must be drawn for `key` (the first sun's direction, the scene's bounds
+    /// and triangle count, as bits) before a frame reads them; marks them drawn. Never for the
+    /// stand-in.
     fn needs_drawing(&self, key: [u32; 10]) -> bool {
         let mut drawn = self.drawn.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        if !self.sun || *drawn == Some(key) {
+        if self.layers.is_empty() || *drawn == Some(key) {
             return false;
         }
         *drawn = Some(key);
         true
     }
 
-    /// Begins the shadow pass into `encoder`: the map cleared to the far plane.
-    fn begin<'e>(&self, encoder: &'e mut wgpu::CommandEncoder) -> wgpu::RenderPass<'e> {
+    /// Begins the shadow pass of sun `layer` into `encoder`: its map cleared to the far plane.
+    fn begin<'e>(&self, encoder: &'e mut wgpu::CommandEncoder, layer: u32) -> wgpu::RenderPass<'e> {
         encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("sun shadow"),
             color_attachments: &[],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &self.view,
+                view: &self.layers[layer as usize],
                 depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
@@ -224,11 +246,15 @@ pub fn reads_sun(model: ambient_core::models::Model) -> bool {
     matches!(model, Lambert | Phong | PhongCone | PhongCaps)
 }
 
-/// The shadow pass's depth state: slope-scaled bias against acne where the sun grazes a surface.
+/// The shadow pass's depth state: nearer wins, depth written, slope-scaled bias against acne
+/// where the sun grazes a surface.
 pub(crate) fn depth_state() -> wgpu::DepthStencilState {
     wgpu::DepthStencilState {
+        format: FORMAT,
+        depth_write_enabled: Some(true),
+        depth_compare: Some(wgpu::CompareFunction::Less),
+        stencil: Default::default(),
         bias: wgpu::DepthBiasState { constant: 0, slope_scale: 1.5, clamp: 0.0 },
-        ..crate::renderer::depth_state()
     }
 }
 
@@ -240,7 +266,7 @@ pub(crate) fn layout_entries() -> [wgpu::BindGroupLayoutEntry; 2] {
             visibility: wgpu::ShaderStages::FRAGMENT,
             ty: wgpu::BindingType::Texture {
                 sample_type: wgpu::TextureSampleType::Depth,
-                view_dimension: wgpu::TextureViewDimension::D2,
+                view_dimension: wgpu::TextureViewDimension::D2Array,
                 multisampled: false,
             },
             count: None,
