@@ -32,6 +32,10 @@ override UV_SLOT: u32 = 0u;
 // matches within both their errors; a table of the user's own (--lut) is sampled as given.
 override ETA_FROM_FIT: bool = true;
 
+// The environment map has suns split off (docs/design.md §7): the models whose diffuse is the
+// generalised Lambert's read their shadow maps, and the world position for it.
+override SUNS: bool = false;
+
 // An environment map lights the scene (docs/design.md §7): the diffuse models read its irradiance
 // map (env_map) and its SH coefficients (Globals.env_sh) instead of i_a.
 override ENV: bool = false;
@@ -454,8 +458,11 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
         s.v_u = caps_mix(f);
     }
     if ENV && MODEL == MODEL_LAMBERT {
-        let sun = suns(world(f), normal, normal, true, false);
-        let e = max(env_irradiance(normal) - env_blocked(f) - sun.blocked, vec3<f32>(0.0));
+        var blocked = env_blocked(f);
+        if SUNS {
+            blocked += suns(world(f), normal, normal, true, false).blocked;
+        }
+        let e = max(env_irradiance(normal) - blocked, vec3<f32>(0.0));
         return finish(s.albedo * m.k_d * e, false, select(1.0, base.a, ALPHA_BLEND));
     }
     if ENV && (MODEL == MODEL_PHONG || MODEL == MODEL_PHONG_LAGARDE || MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS) {
@@ -485,7 +492,10 @@ fn shade_fragment(f: VertexOut) -> vec4<f32> {
         // Lagarde's factor for phong-lagarde (whose diffuse, lambert-ao's, has no shadow), shadowed
         // per pixel for the occluded models; one shadow lookup for a sun's diffuse and specular.
         let occluded = MODEL == MODEL_PHONG_CONE || MODEL == MODEL_PHONG_CAPS;
-        let sun = suns(world(f), normal, r, MODEL != MODEL_PHONG_LAGARDE, occluded);
+        var sun = SunLight(vec3<f32>(0.0), vec3<f32>(0.0));
+        if SUNS {
+            sun = suns(world(f), normal, r, MODEL != MODEL_PHONG_LAGARDE, occluded);
+        }
         light += select(sun.specular, sun.specular * occlusion, MODEL == MODEL_PHONG_LAGARDE);
         let specular = m.k_s * 2.0 * PI * light;
         var diffuse = max(env_irradiance(normal) - env_blocked(f) - sun.blocked, vec3<f32>(0.0));

@@ -12,8 +12,7 @@ use ambient_core::models::{Material, Model};
 
 pub use crate::mesh::{GpuMesh, GpuVertex, MeshError, interleave};
 
-pub use crate::environment::EnvLight;
-pub use crate::globals::Globals;
+pub use crate::{environment::EnvLight, globals::Globals};
 
 use crate::default_lut::Luts;
 use crate::environment::{EnvUniforms, GpuEnvironment};
@@ -107,7 +106,7 @@ pub struct Renderer {
     /// Every pipeline's `fs_main` reads every location ([`Renderer::reading_every_location`]).
     every_location: bool,
     layout: wgpu::PipelineLayout,
-    pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces, bool), wgpu::RenderPipeline>>,
+    pipelines: std::sync::Mutex<std::collections::HashMap<(Shading, Faces, bool, bool), wgpu::RenderPipeline>>,
     /// The surface of meshes uploaded without materials.
     plain: GpuSurfaces,
     group_layout: wgpu::BindGroupLayout,
@@ -290,8 +289,8 @@ impl Renderer {
         vertex_colors: bool,
     ) -> wgpu::RenderPipeline {
         let mut cache = self.pipelines.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
-        let key = (shading, faces, vertex_colors);
-        cache.entry(key).or_insert_with(|| self.build(device, shading, faces, vertex_colors)).clone()
+        let key = (shading, faces, vertex_colors, !self.environment.suns().is_empty()); // suns: the map's
+        cache.entry(key).or_insert_with(|| self.build(device, shading, faces, (vertex_colors, key.3))).clone()
     }
 
     /// This renderer with every fragment stage declaring all seven locations (slower on lavapipe, the
@@ -330,7 +329,7 @@ impl Renderer {
         device: &wgpu::Device,
         shading: Shading,
         faces: Faces,
-        vertex_colors: bool,
+        (vertex_colors, suns): (bool, bool),
     ) -> wgpu::RenderPipeline {
         let linear = f64::from(u8::from(!self.format.is_srgb()));
         let blend = faces.blend && self.can_blend(device);
@@ -344,9 +343,10 @@ impl Renderer {
                 alpha_blend: blend,
                 vertex_color: vertex_colors,
                 textured: faces.textured,
-                uv_slot: crate::varyings::uv_slot(model, env),
+                uv_slot: crate::varyings::uv_slot(model, env, suns),
                 eta_from_fit: self.eta_from_fit,
                 env,
+                suns,
             }),
             Shading::Flat | Shading::Lit => None,
         };

@@ -55,6 +55,8 @@ pub enum When {
     UvSlot(u32),
     /// `ENV`: lit by an environment map.
     Env,
+    /// `SUNS`: lit by a map with suns split off (their shadow maps read).
+    Suns,
 }
 
 /// Where a value travels for the models listed (none: every model) when `when` holds: location
@@ -110,7 +112,7 @@ pub const VARYINGS: &[Varying] = &[
         doc: "the world position",
         read_by: Readers::Models(&[
             (&[Phong, PhongLagarde, Eta, PhongCone, PhongCaps, NDotV], When::Always),
-            (&[Lambert], When::Env),
+            (&[Lambert], When::Suns),
         ]),
         routes: &[route(EVERY, When::Always, 0, "xyz")],
     },
@@ -246,12 +248,12 @@ pub const VARYINGS: &[Varying] = &[
 /// Where the texture coordinate travels for `model` (`UV_SLOT`), lit by an environment or not
 /// (`env`): the xy of a location the model does not read (1: `l0`, 2: `l1`, 3: `l3`), else its
 /// own (0: `l4`).
-pub fn uv_slot(model: Model, env: bool) -> u32 {
+pub fn uv_slot(model: Model, env: bool, suns: bool) -> u32 {
     match model {
         Traditional | LambertCone => 1,
-        // Under a map lambert reads the world position too (the sun's shadow), lambert-ao not.
-        Lambert if env => 0,
-        LambertAo if env => 1,
+        // Under a map with suns lambert reads the world position too (their shadows).
+        Lambert if env && suns => 0,
+        Lambert | LambertAo if env => 1,
         Lambert | LambertAo => 2,
         Phong if env => 0,
         Phong | PhongLagarde => 3,
@@ -281,12 +283,14 @@ pub struct FragmentConfig {
     pub eta_from_fit: bool,
     /// `ENV`.
     pub env: bool,
+    /// `SUNS` (with `ENV`).
+    pub suns: bool,
 }
 
 impl FragmentConfig {
     /// The pipeline constants of `shaders/ambient.wgsl` this describes, by name: the vertex
     /// stage's ([`FragmentConfig::vertex_constants`]) and the fragment stage's own.
-    pub fn constants(&self) -> [(&'static str, f64); 9] {
+    pub fn constants(&self) -> [(&'static str, f64); 10] {
         let flag = |b: bool| f64::from(u8::from(b));
         let [model, vertex_color, uv_slot, eta_from_fit, env] = self.vertex_constants();
         [
@@ -299,6 +303,7 @@ impl FragmentConfig {
             ("ALPHA_MASK", flag(self.alpha_mask)),
             ("ALPHA_BLEND", flag(self.alpha_blend)),
             ("TEXTURED", flag(self.textured)),
+            ("SUNS", flag(self.env && self.suns)),
         ]
     }
 
@@ -328,6 +333,7 @@ impl When {
             When::Textured => c.textured,
             When::UvSlot(k) => c.uv_slot == k,
             When::Env => c.env,
+            When::Suns => c.env && c.suns,
         }
     }
 
@@ -341,6 +347,7 @@ impl When {
             When::Textured => "TEXTURED".to_owned(),
             When::UvSlot(k) => format!("UV_SLOT == {k}u"),
             When::Env => "ENV".to_owned(),
+            When::Suns => "SUNS".to_owned(),
         }
     }
 }
@@ -462,7 +469,7 @@ mod tests {
 
     fn configs() -> impl Iterator<Item = FragmentConfig> {
         Model::ALL.into_iter().flat_map(|model| {
-            (0..128u32).flat_map(move |bits| {
+            (0..256u32).flat_map(move |bits| {
                 (0..4u32).map(move |uv_slot| FragmentConfig {
                     model,
                     use_color: bits & 1 != 0,
@@ -473,6 +480,7 @@ mod tests {
                     uv_slot,
                     eta_from_fit: bits & 32 != 0,
                     env: bits & 64 != 0,
+                    suns: bits & 128 != 0,
                 })
             })
         })
@@ -480,7 +488,7 @@ mod tests {
 
     /// The configurations a renderer builds: the texture coordinate where [`uv_slot`] puts it.
     fn built() -> impl Iterator<Item = FragmentConfig> {
-        configs().filter(|c| c.uv_slot == uv_slot(c.model, c.env))
+        configs().filter(|c| c.uv_slot == uv_slot(c.model, c.env, c.suns))
     }
 
     /// Every generated entry point is valid WGSL with the rest of the module, for every read set
@@ -551,9 +559,10 @@ mod tests {
             alpha_blend: false,
             vertex_color: false,
             textured: false,
-            uv_slot: uv_slot(model, false),
+            uv_slot: uv_slot(model, false, false),
             eta_from_fit: true,
             env: false,
+            suns: false,
         };
         let bits = |ls: &[u32]| ls.iter().fold(0u8, |b, l| b | 1 << l);
         assert_eq!(fragment_reads(&plain(Traditional)), bits(&[0]), "V_u");
@@ -563,12 +572,10 @@ mod tests {
         assert_eq!(fragment_reads(&plain(PhongCaps)), bits(&[0, 1, 2, 3, 6]), "cap 2 in the colour's location");
         let textured = FragmentConfig { use_color: true, vertex_color: true, textured: true, ..plain(Lambert) };
         assert_eq!(fragment_reads(&textured), bits(&[1, 2]), "the coordinate in l1.xy");
-        let env = |model| FragmentConfig { env: true, uv_slot: uv_slot(model, true), ..plain(model) };
-        assert_eq!(
-            fragment_reads(&env(Lambert)),
-            bits(&[0, 1, 3]),
-            "the position (the sun's shadow), the normal, the blocked irradiance"
-        );
+        let env = |model| FragmentConfig { env: true, uv_slot: uv_slot(model, true, false), ..plain(model) };
+        assert_eq!(fragment_reads(&env(Lambert)), bits(&[1, 3]), "the normal, the blocked irradiance");
+        let suns = FragmentConfig { suns: true, uv_slot: uv_slot(Lambert, true, true), ..env(Lambert) };
+        assert_eq!(fragment_reads(&suns), bits(&[0, 1, 3]), "and the position, for the suns' shadows");
         assert_eq!(fragment_reads(&env(LambertAo)), bits(&[1]), "the normal, V_c");
         assert_eq!(fragment_reads(&env(LambertCone)), bits(&[1, 3]), "E of the cone (unused), the cone's irradiance");
     }
