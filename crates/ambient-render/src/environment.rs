@@ -83,7 +83,7 @@ pub struct GpuEnvironment {
     lobe_n: std::sync::Mutex<Option<u32>>,
     /// The map's suns, split off ([`ambient_core::sun`]): the SH source is then the rest.
     suns: Vec<Sun>,
-    /// The sun's shadow map (a stand-in without a sun).
+    /// The suns' shadow maps (a stand-in without a sun).
     pub shadow: SunShadow,
 }
 
@@ -151,8 +151,8 @@ impl GpuEnvironment {
         });
         let cube =
             wgpu::TextureViewDescriptor { dimension: Some(wgpu::TextureViewDimension::Cube), ..Default::default() };
-        // With a sun split off, the blocked light's SH is the rest's; the irradiance map and the
-        // mean stay the whole map's.
+        // With suns split off, the blocked light's SH and the lobe map are the rest's; the
+        // irradiance map and the mean stay the whole map's.
         let split = env.and_then(sun::split);
         if let (Some(e), Some(s)) = (env, &split) {
             for sun in &s.suns {
@@ -168,21 +168,15 @@ impl GpuEnvironment {
                 );
             }
         }
-        let sh_source = |e: &Environment| match &split {
-            Some(s) => s.rest.downsampled(SH_HEIGHT),
-            None => e.downsampled(SH_HEIGHT),
-        };
+        let rest = split.as_ref().map(|s| &s.rest).or(env);
         GpuEnvironment {
             view: texture.create_view(&cube),
             sampler,
-            source: env.map(|e| (sh_source(e), e.mean())),
+            source: rest.zip(env).map(|(r, e)| (r.downsampled(SH_HEIGHT), e.mean())),
             last: Default::default(),
             lobe_view: lobe.create_view(&cube),
             lobe,
-            lobe_source: env.map(|e| match &split {
-                Some(s) => s.rest.downsampled(lobe_map::MAX_SOURCE_HEIGHT),
-                None => e.downsampled(lobe_map::MAX_SOURCE_HEIGHT),
-            }),
+            lobe_source: rest.map(|r| r.downsampled(lobe_map::MAX_SOURCE_HEIGHT)),
             lobe_n: Default::default(),
             shadow: SunShadow::new(device, split.as_ref().map_or(0, |s| s.suns.len() as u32)),
             suns: split.map_or_else(Vec::new, |s| s.suns),

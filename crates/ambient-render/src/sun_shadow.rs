@@ -197,6 +197,7 @@ impl SunShadow {
         for k in 0..suns {
             let (view_proj, texel) = light_view(mesh.bounds, glam::Vec4::from(globals.sun_dir[k]).truncate());
             globals.sun_view_proj[k] = view_proj.to_cols_array_2d();
+            // The same for every sun: the texel's size depends on the bounds only.
             globals.sun_offset = NORMAL_OFFSET_TEXELS * texel;
         }
         let (d, (lo, hi)) = (globals.sun_dir[0], mesh.bounds);
