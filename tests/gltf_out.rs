@@ -94,7 +94,9 @@ fn floats(doc: &Value, bin: &[u8], accessor: u64) -> Vec<f32> {
     let v = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
     let start = (v["byteOffset"].as_u64().unwrap_or(0) + a["byteOffset"].as_u64().unwrap_or(0)) as usize;
     let dims = match a["type"].as_str().unwrap() {
+        "VEC2" => 2,
         "VEC3" => 3,
+        "VEC4" => 4,
         _ => 1,
     };
     let n = a["count"].as_u64().unwrap() as usize * dims;
@@ -107,22 +109,9 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
     let cache = dir.path().join("cache");
     let input = write_asset(dir.path());
     let (out, csv) = (dir.path().join("out/baked.glb"), dir.path().join("baked.csv"));
-    let o = ambient(
-        &cache,
-        &[
-            "bake",
-            input.to_str().unwrap(),
-            "--rays",
-            "32",
-            // The file's own vertices carry the bake; refinement's extra vertices are not written.
-            "--refine",
-            "off",
-            "--gltf-out",
-            out.to_str().unwrap(),
-            "--csv",
-            csv.to_str().unwrap(),
-        ],
-    );
+    // The file's own vertices carry the bake: nothing refined.
+    let (input_s, out_s, csv_s) = (input.to_str().unwrap(), out.to_str().unwrap(), csv.to_str().unwrap());
+    let o = ambient(&cache, &["bake", input_s, "--rays", "32", "--refine", "off", "--gltf-out", out_s, "--csv", csv_s]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let src: Value = serde_json::from_slice(&std::fs::read(&input).unwrap()).unwrap();
     let (doc, bin) = read_glb(&out);
@@ -215,10 +204,7 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
     assert_eq!(a.positions, b.positions);
 
     // The Khronos validator: no errors and no warnings (the input has none).
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.ci/validate-gltf.mjs");
-    let installed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.ci/node/node_modules/gltf-validator").is_dir();
-    if !installed {
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true but .ci/setup did not install gltf-validator");
+    if common::gltf_validator(&input).is_none() {
         eprintln!("\n!!!!!!!! SKIPPING the glTF-Validator: run .ci/setup to install it !!!!!!!!\n");
         return;
     }
@@ -229,9 +215,7 @@ fn the_bake_goes_back_into_the_gltf_and_nothing_is_lost() {
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for file in [&input, &out, &gltf_out] {
-        let o = Command::new("node").arg(&script).arg(file).output().unwrap();
-        let report: Value =
-            serde_json::from_slice(&o.stdout).unwrap_or_else(|_| panic!("{}", String::from_utf8_lossy(&o.stderr)));
+        let report = common::gltf_validator(file).unwrap();
         eprintln!("{}: {report}", file.display());
         assert_eq!(
             (report["errors"].as_u64(), report["warnings"].as_u64()),
@@ -314,6 +298,9 @@ fn unreferenced_accessors(doc: &Value) -> Vec<usize> {
         for prim in mesh["primitives"].as_array().into_iter().flatten() {
             used.extend(prim["attributes"].as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()));
             used.extend(prim["indices"].as_u64());
+            for t in prim["targets"].as_array().into_iter().flatten() {
+                used.extend(t.as_object().into_iter().flatten().filter_map(|(_, v)| v.as_u64()));
+            }
         }
     }
     for anim in doc["animations"].as_array().into_iter().flatten() {
@@ -343,8 +330,11 @@ fn a_baked_file_renders_as_its_source_and_a_rebake_replaces_its_bake() {
     };
     bake(&input, &out);
     bake(&out, &again);
-    let (first, _) = read_glb(&out);
-    let (second, _) = read_glb(&again);
+    let (first, first_bin) = read_glb(&out);
+    let (second, second_bin) = read_glb(&again);
+    // Nor are the earlier bake's bytes kept: the same views, the same buffer.
+    assert_eq!(first["bufferViews"].as_array().map(Vec::len), second["bufferViews"].as_array().map(Vec::len));
+    assert_eq!(first_bin.len(), second_bin.len());
     for doc in [&first, &second] {
         assert_eq!(unreferenced_accessors(doc), Vec::<usize>::new(), "unused accessors");
         // The cube had no colour: the grey is its COLOR_0, marked; the floor keeps its own COLOR_0.
@@ -433,21 +423,166 @@ fn a_damaged_stored_bake_is_named_and_baked_afresh() {
             scene.warnings
         );
         let again = dir.path().join(format!("{name}-again.glb"));
-        let o = ambient(
-            &cache,
-            &[
-                "bake",
-                path.to_str().unwrap(),
-                "--rebake",
-                "--rays",
-                "16",
-                "--refine",
-                "off",
-                "--gltf-out",
-                again.to_str().unwrap(),
-            ],
-        );
+        let (from, to) = (path.to_str().unwrap(), again.to_str().unwrap());
+        let o = ambient(&cache, &["bake", from, "--rebake", "--rays", "16", "--refine", "off", "--gltf-out", to]);
         assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(ambient_scene::load(&again).unwrap().stored_bake.is_some(), "{name}: the rebake replaced it");
     }
+}
+
+/// A coarse floor whose every attribute is a linear function of its position — `TEXCOORD_0` as
+/// normalized shorts, `COLOR_0` as normalized bytes, a constant `TANGENT`, a morph target lifting
+/// it by `0.05·x` — under a cube placed twice, once mirrored: refinement adds vertices where the
+/// cubes stand, so each of them must come out holding what the linear functions give there.
+fn write_coarse_asset(dir: &Path) -> std::path::PathBuf {
+    let mut b = GltfBuilder::default();
+    let floor = shapes::plane(Vec3::ZERO, 6.0, 2);
+    b.add_mesh(&floor, "floor", None);
+    let n = floor.positions.len();
+    let uv: Vec<u8> = floor
+        .positions
+        .iter()
+        .flat_map(|p| [(p.x / 6.0 + 0.5), (p.z / 6.0 + 0.5)].map(|t| (t * 65535.0).round() as u16))
+        .flat_map(u16::to_le_bytes)
+        .collect();
+    let uv_view = b.view(&uv, None);
+    let uv = b.accessor(Some(uv_view), component::U16, n, "VEC2", json!({"normalized": true}));
+    let rgba: Vec<u8> = floor
+        .positions
+        .iter()
+        .flat_map(|p| [(p.x / 6.0 + 0.5), (p.z / 6.0 + 0.5), 0.25, 1.0].map(|t| (t * 255.0).round() as u8))
+        .collect();
+    let rgba_view = b.view(&rgba, None);
+    let rgba = b.accessor(Some(rgba_view), component::U8, n, "VEC4", json!({"normalized": true}));
+    let tangents: Vec<u8> = (0..n).flat_map(|_| [1.0f32, 0.0, 0.0, -1.0]).flat_map(f32::to_le_bytes).collect();
+    let t_view = b.view(&tangents, None);
+    let tangent = b.accessor(Some(t_view), component::F32, n, "VEC4", json!({}));
+    let lift: Vec<[f32; 3]> = floor.positions.iter().map(|p| [0.0, 0.05 * p.x, 0.0]).collect();
+    let lifted = b.vec3(&lift);
+    let prim = &mut b.json["meshes"][0]["primitives"][0];
+    prim["attributes"]["TEXCOORD_0"] = json!(uv);
+    prim["attributes"]["COLOR_0"] = json!(rgba);
+    prim["attributes"]["TANGENT"] = json!(tangent);
+    prim["targets"] = json!([{"POSITION": lifted}]);
+    b.json["meshes"][0]["weights"] = json!([0.0]);
+    let cube = shapes::cuboid(Vec3::new(0.0, 0.5, 0.0), Vec3::splat(0.5));
+    let c1 = b.add_mesh(&cube, "cube", None);
+    let cube_mesh = b.json["nodes"][c1]["mesh"].clone();
+    let mirrored = b.node(json!({"mesh": cube_mesh, "name": "mirrored cube", "translation": [1.8, 0.0, 0.3],
+        "scale": [-1.0, 1.0, 1.0]}));
+    b.root(mirrored);
+    let path = dir.join("coarse.glb");
+    std::fs::write(&path, b.to_glb()).unwrap();
+    path
+}
+
+/// `bake --gltf-out` writes the refined mesh by default: the vertices refinement added, each
+/// attribute interpolated (checked against the linear functions the asset was made of), the
+/// triangles re-cut without a crack and wound as in the source (a mirrored node included), no accessor
+/// left unused, validator-clean; and the file renders as the refined bake did, where
+/// `--gltf-geometry original` loses what the refinement bought.
+#[test]
+fn a_refined_bake_goes_out_with_its_refined_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache");
+    let input = write_coarse_asset(dir.path());
+    let (refined, original, csv) =
+        (dir.path().join("refined.glb"), dir.path().join("original.glb"), dir.path().join("refined.csv"));
+    let bake = |out: &Path, extra: &[&str]| {
+        let args = ["bake", input.to_str().unwrap(), "--rays", "64", "--gltf-out", out.to_str().unwrap()];
+        let o = ambient(&cache, &[&args[..], extra].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let log = bake(&refined, &["--csv", csv.to_str().unwrap()]);
+    assert!(log.contains("refined "), "{log}");
+    bake(&original, &["--gltf-geometry", "original"]);
+    let source = ambient_scene::load(&input).unwrap();
+    let out = ambient_scene::load(&refined).unwrap();
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f32>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|f| f.parse::<f32>().unwrap()).collect()).collect();
+    assert!(out.vertex_count() > source.vertex_count() + 20, "{} → {}", source.vertex_count(), out.vertex_count());
+    assert_eq!(out.vertex_count(), rows.len(), "every vertex of the bake is written");
+    // The positions and the bake are the refined scene's (columns px..pz, v_c of the CSV).
+    let stored = out.stored_bake.as_ref().expect("the file carries its bake");
+    for (k, row) in rows.iter().enumerate() {
+        let p = Vec3::new(row[4], row[5], row[6]);
+        assert!((out.positions[k] - p).length() < 1e-5, "vertex {k}: {} vs {p}", out.positions[k]);
+        assert_eq!(stored.vertices[k].v_c, row[11], "vertex {k}");
+    }
+    // The floor's attributes at its new vertices are the linear functions there (to the inputs'
+    // quantization: 1/255 for the colour, 1/65535 for the coordinates).
+    let floor = &out.instances[0];
+    assert!(floor.vertex_count > 9, "the floor was refined");
+    for k in 0..floor.vertex_count as usize {
+        let (p, uv, c) = (out.positions[k], out.uvs[k], out.colors[k]);
+        let (u, v) = (p.x / 6.0 + 0.5, p.z / 6.0 + 0.5);
+        assert!((uv[0] - u).abs() < 1e-4 && (uv[1] - v).abs() < 1e-4, "vertex {k} at {p}: uv {uv:?}");
+        assert!((c[0] - u).abs() < 2.0 / 255.0 && (c[1] - v).abs() < 2.0 / 255.0, "vertex {k}: colour {c:?}");
+    }
+    let (doc, bin) = read_glb(&refined);
+    let prim = &doc["meshes"][0]["primitives"][0];
+    let read = |a: &Value| floats(&doc, &bin, a.as_u64().unwrap());
+    let tangent = read(&prim["attributes"]["TANGENT"]);
+    assert!(tangent.chunks_exact(4).all(|t| t == [1.0, 0.0, 0.0, -1.0]), "tangents keep direction and handedness");
+    let (lift, position) = (read(&prim["targets"][0]["POSITION"]), read(&prim["attributes"]["POSITION"]));
+    for (d, p) in lift.chunks_exact(3).zip(position.chunks_exact(3)) {
+        assert!((d[1] - 0.05 * p[0]).abs() < 1e-6 && d[0] == 0.0 && d[2] == 0.0, "morph target {d:?} at {p:?}");
+    }
+    assert_eq!(unreferenced_accessors(&doc), Vec::<usize>::new(), "unused accessors");
+    // The cubes stay closed and outward: each edge, by its ends' positions, is crossed once each
+    // way, and every face looks away from its cube's centre.
+    for (inst, centre) in out.instances[1..].iter().zip([Vec3::new(0.0, 0.5, 0.0), Vec3::new(1.8, 0.5, 0.3)]) {
+        let tris = &out.triangles[inst.first_triangle as usize..][..inst.triangle_count as usize];
+        let key = |i: u32| out.positions[i as usize].to_array().map(f32::to_bits);
+        let mut edges = std::collections::HashMap::new();
+        for t in tris {
+            let [a, b, c] = t.map(|i| out.positions[i as usize]);
+            assert!((b - a).cross(c - a).dot((a + b + c) / 3.0 - centre) > 0.0, "a face turned inwards");
+            for e in 0..3 {
+                *edges.entry((key(t[e]), key(t[(e + 1) % 3]))).or_insert(0) += 1;
+            }
+        }
+        assert!(edges.iter().all(|((a, b), n)| *n == 1 && edges.get(&(*b, *a)) == Some(&1)), "a crack opened");
+    }
+    if let Some(report) = common::gltf_validator(&refined) {
+        assert_eq!((report["errors"].as_u64(), report["warnings"].as_u64()), (Some(0), Some(0)), "{report}");
+    }
+    // A skinned floor keeps its own nine vertices, and the log names it.
+    let (mut skinned_doc, skinned_bin) = read_glb(&input);
+    let attrs = &mut skinned_doc["meshes"][0]["primitives"][0]["attributes"];
+    (attrs["JOINTS_0"], attrs["WEIGHTS_0"]) = (attrs["COLOR_0"].clone(), attrs["TANGENT"].clone());
+    let skinned = dir.path().join("skinned.glb");
+    let glb = ambient_scene::gltf_write::glb_container(serde_json::to_vec(&skinned_doc).unwrap(), skinned_bin);
+    std::fs::write(&skinned, glb).unwrap();
+    let skinned_out = dir.path().join("skinned-out.glb");
+    let o = ambient(
+        &cache,
+        &["bake", skinned.to_str().unwrap(), "--rays", "64", "--gltf-out", skinned_out.to_str().unwrap()],
+    );
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && log.contains("mesh 0 primitive 0: skinned"), "{log}");
+    let back = ambient_scene::load(&skinned_out).unwrap();
+    assert_eq!((back.instances[0].vertex_count, back.instances[1].vertex_count), (9, out.instances[1].vertex_count));
+    if !common::gpu_available() {
+        return;
+    }
+    let render = |scene: &Path, extra: &[&str], name: &str| {
+        let png = dir.path().join(name);
+        let args = ["render", scene.to_str().unwrap(), "--model", "lambert", "--size", "128x96", "--rays", "64"];
+        let o = ambient(&cache, &[&args[..], extra, &["--out", png.to_str().unwrap()]].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(&png).unwrap().to_rgb8()
+    };
+    let view = ["--eye", "4,3,5", "--target", "0.5,0,0"];
+    let bake_image = render(&input, &view, "bake.png");
+    let differ = |a: &image::RgbImage, b: &image::RgbImage| {
+        a.pixels().zip(b.pixels()).filter(|(p, q)| (0..3).any(|c| p[c].abs_diff(q[c]) > 2)).count()
+    };
+    let from_refined = differ(&bake_image, &render(&refined, &view, "refined.png"));
+    let from_original = differ(&bake_image, &render(&original, &view, "original.png"));
+    eprintln!("pixels off by more than 2 levels: refined file {from_refined}, original-geometry file {from_original}");
+    assert!(from_refined <= 20, "the refined file renders otherwise than its bake: {from_refined} pixels");
+    assert!(from_original > 10 * from_refined.max(20), "the original geometry should lose the refinement");
 }

@@ -50,3 +50,15 @@ pub fn ambient(cache: &Path, args: &[&str]) -> String {
     assert!(o.status.success(), "ambient {args:?} failed:\n{text}");
     text
 }
+
+/// The Khronos glTF-Validator's report of `file` (`.ci/validate-gltf.mjs`), `None` where
+/// `.ci/setup` has not installed it — never under `CI=true`, where that fails.
+pub fn gltf_validator(file: &Path) -> Option<serde_json::Value> {
+    let installed = root().join(".ci/node/node_modules/gltf-validator").is_dir();
+    if !installed {
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "CI=true but .ci/setup did not install gltf-validator");
+        return None;
+    }
+    let o = std::process::Command::new("node").arg(root().join(".ci/validate-gltf.mjs")).arg(file).output().unwrap();
+    Some(serde_json::from_slice(&o.stdout).unwrap_or_else(|_| panic!("{}", String::from_utf8_lossy(&o.stderr))))
+}

@@ -28,6 +28,16 @@ pub enum GltfColor {
     None,
 }
 
+/// The vertices `--gltf-out` writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum GltfGeometry {
+    /// The file's own vertices only: the bake of those refinement or --max-edge added is left out.
+    Original,
+    /// The vertices refinement and --max-edge added too, every attribute interpolated: the file
+    /// renders as the bake did.
+    Refined,
+}
+
 /// Bake the per-vertex unblocked-cone data of a glTF scene.
 #[derive(clap::Args)]
 pub struct Args {
@@ -49,6 +59,10 @@ pub struct Args {
     /// The colour written with --gltf-out: COLOR_0 (or the next free COLOR_n) as V_c or V_u grey.
     #[arg(long, value_enum, default_value_t = GltfColor::VC)]
     gltf_color: GltfColor,
+    /// The vertices written with --gltf-out: the refined mesh (what --refine and --max-edge added,
+    /// every attribute interpolated; skinned primitives keep their own) or the file's own.
+    #[arg(long, value_enum, default_value_t = GltfGeometry::Refined)]
+    gltf_geometry: GltfGeometry,
     /// Write the bake as a NumPy archive (numpy.load): position, normal, v_u, v_c, bent,
     /// cos_alpha, cap1, cap2, mix, node, mesh, primitive, vertex, in the CSV's row order.
     #[arg(long, value_name = "FILE")]
@@ -155,6 +169,10 @@ fn stage_gltf(args: &Args, scene: &Scene, bake: &Bake, out: &Path, batch: &mut B
         vertices: &bake.vertices,
         settings: RecordedSettings::of(&settings, scene),
         color,
+        geometry: match args.gltf_geometry {
+            GltfGeometry::Original => gltf_export::Geometry::Original,
+            GltfGeometry::Refined => gltf_export::Geometry::Refined,
+        },
     };
     let warnings = match args.scene.as_deref() {
         Some(input) => gltf_export::export(input, options, &what, out, batch)?,

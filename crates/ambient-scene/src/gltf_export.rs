@@ -12,9 +12,11 @@
 //! * `asset.extras.ambient_bake` records the bake settings ([`RecordedSettings`]; the loader reads
 //!   them back).
 //!
-//! Subdivided vertices (`--max-edge`) are not written: the file's own vertices get their values.
+//! With [`Geometry::Refined`] (the command's default) the vertices refinement and subdivision
+//! added are written too, every attribute interpolated ([`crate::gltf_refined`]); with
+//! [`Geometry::Original`] only the file's own vertices, with their values.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use glam::{Mat3, Mat4, Vec3};
@@ -24,6 +26,8 @@ use crate::asset_files::{self, LoadOptions};
 use ambient_core::atomic::Batch;
 use ambient_core::baked::BakedVertex;
 
+use crate::gltf_doc::{push, push_view};
+use crate::gltf_refined;
 use crate::scene::Scene;
 use crate::stored::{self, RecordedSettings};
 
@@ -36,6 +40,15 @@ pub enum ColorMode {
     VU,
     /// No colour attribute.
     None,
+}
+
+/// Which vertices a primitive is written with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Geometry {
+    /// The file's own: the bake of the vertices refinement or subdivision added is left out.
+    Original,
+    /// The scene's, refinement's and subdivision's vertices included ([`crate::gltf_refined`]).
+    Refined,
 }
 
 /// Why the file was not written.
@@ -55,29 +68,6 @@ pub enum ExportError {
     /// The output must end in `.glb` or `.gltf`.
     #[error("{}: --gltf-out writes a .glb or .gltf file", .0.display())]
     Extension(PathBuf),
-}
-
-/// Appends `bytes` to the consolidated buffer (4-aligned) and returns the new buffer view's index.
-fn push_view(doc: &mut Value, bin: &mut Vec<u8>, bytes: &[u8], target: Option<u32>) -> usize {
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let mut view = json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len()});
-    if let Some(t) = target {
-        view["target"] = json!(t);
-    }
-    bin.extend_from_slice(bytes);
-    push(doc, "bufferViews", view)
-}
-
-fn push(doc: &mut Value, key: &str, item: Value) -> usize {
-    if !doc[key].is_array() {
-        doc[key] = json!([]);
-    }
-    doc[key].as_array_mut().map_or(0, |a| {
-        a.push(item);
-        a.len() - 1
-    })
 }
 
 /// A float vertex attribute accessor of `dims` components over `values`: at index `reuse` where
@@ -148,6 +138,8 @@ pub struct BakeToWrite<'a> {
     pub settings: RecordedSettings,
     /// The colour attribute.
     pub color: ColorMode,
+    /// The vertices written.
+    pub geometry: Geometry,
 }
 
 /// The glTF document [`export_bytes`] patches: its bytes, the name messages give it, the folder its
@@ -204,7 +196,12 @@ pub fn export_bytes(
     let mut bin = merge_buffers(&mut doc, source, glb_bin).map_err(|p| bad(p.0))?;
     embed_images(&mut doc, &mut bin, source, &mut warnings);
     let mesh_of_node = one_mesh_per_instance(&mut doc, bake.scene, &mut warnings);
-    write_attributes(&mut doc, &mut bin, bake, &mesh_of_node);
+    let refined = match bake.geometry {
+        Geometry::Refined => gltf_refined::write_geometry(&mut doc, &mut bin, bake.scene, &mesh_of_node, &mut warnings),
+        Geometry::Original => gltf_refined::Refined::default(),
+    };
+    write_attributes(&mut doc, &mut bin, bake, &mesh_of_node, &refined.instances);
+    gltf_refined::remove_unused(&mut doc, &mut bin, &refined);
     doc["asset"]["extras"][stored::SETTINGS_KEY] = bake.settings.to_json();
     write_document(doc, bin, out, glb, batch).map_err(|e| match e {
         WriteFailure::Json(e) => bad(e.to_string()),
@@ -319,11 +316,18 @@ fn one_mesh_per_instance(doc: &mut Value, scene: &Scene, warnings: &mut Vec<Stri
 
 /// The bake of every instance as the attributes of [`crate::stored`] on its primitive, directions
 /// back in the mesh's own space, and the colour `bake.color` asks for.
-fn write_attributes(doc: &mut Value, bin: &mut Vec<u8>, bake: &BakeToWrite, mesh_of_node: &HashMap<usize, usize>) {
-    for inst in &bake.scene.instances {
+fn write_attributes(
+    doc: &mut Value,
+    bin: &mut Vec<u8>,
+    bake: &BakeToWrite,
+    mesh_of_node: &HashMap<usize, usize>,
+    refined: &HashSet<usize>,
+) {
+    for (k, inst) in bake.scene.instances.iter().enumerate() {
         let Some(&m) = mesh_of_node.get(&inst.node) else { continue };
         let first = inst.first_vertex as usize;
-        let count = inst.source_vertex_count as usize;
+        // Every vertex of an instance written refined, else the file's own.
+        let count = if refined.contains(&k) { inst.vertex_count } else { inst.source_vertex_count } as usize;
         let Some(vs) = bake.vertices.get(first..first + count) else { continue };
         let world = Mat4::from_cols_array(&inst.world);
         // Normals map by the inverse transpose, so a world direction maps back by the transpose.

@@ -19,8 +19,10 @@
 pub mod airliner;
 pub mod asset_files;
 pub mod environment_file;
+pub mod gltf_doc;
 pub mod gltf_export;
 pub mod gltf_load;
+pub mod gltf_refined;
 pub mod gltf_write;
 pub mod lod;
 pub mod occlusion_scenes;

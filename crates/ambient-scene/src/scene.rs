@@ -32,6 +32,10 @@ pub struct PrimitiveInstance {
     pub world: [f32; 16],
     /// Index into [`Scene::materials`]; `None`: the glTF default material (white, opaque, single-sided).
     pub material: Option<u32>,
+    /// Of each vertex past the source's ([`PrimitiveInstance::source_vertex_count`]), in order, the
+    /// two vertices (indices in this instance) it is the midpoint of: what lets a writer
+    /// interpolate attributes the scene does not hold (tangents, morph targets) for it.
+    pub midpoints: Vec<[u32; 2]>,
 }
 
 /// A scene flattened to world space.
@@ -397,6 +401,7 @@ impl Scene {
             base_color,
             world: glam::Mat4::IDENTITY.to_cols_array(),
             material: None,
+            midpoints: Vec::new(),
         });
     }
 }

@@ -102,6 +102,8 @@ pub struct InstanceMesh {
     uvs: Vec<[f32; 4]>,
     /// Triangles, local indices.
     pub triangles: Vec<[u32; 3]>,
+    /// The ends of each added vertex's edge ([`PrimitiveInstance::midpoints`]).
+    midpoints: Vec<[u32; 2]>,
 }
 
 impl InstanceMesh {
@@ -119,6 +121,7 @@ impl InstanceMesh {
                 .iter()
                 .map(|t| t.map(|i| i - inst.first_vertex))
                 .collect(),
+            midpoints: inst.midpoints.clone(),
         }
     }
 
@@ -129,6 +132,7 @@ impl InstanceMesh {
         let mut mids: HashMap<(u32, u32), u32> = HashMap::with_capacity(edges.len());
         for &(a, b) in edges {
             mids.insert((a, b), self.positions.len() as u32);
+            self.midpoints.push([a, b]);
             let (a, b) = (a as usize, b as usize);
             self.positions.push(0.5 * (self.positions[a] + self.positions[b]));
             let n = (self.normals[a] + self.normals[b]).try_normalize().unwrap_or(self.normals[a]);
@@ -149,7 +153,8 @@ impl InstanceMesh {
     /// Appends this mesh to `out` as `inst` (its ids, transform, material and source vertex count).
     pub fn put(self, out: &mut Scene, inst: &PrimitiveInstance) {
         let ids = (inst.node, inst.mesh, inst.primitive);
-        let m = self;
+        let mut m = self;
+        let midpoints = std::mem::take(&mut m.midpoints);
         out.push_instance_uv(
             ids,
             m.positions,
@@ -163,6 +168,7 @@ impl InstanceMesh {
             last.source_vertex_count = inst.source_vertex_count;
             last.world = inst.world;
             last.material = inst.material;
+            last.midpoints = midpoints;
         }
     }
 }
@@ -229,6 +235,14 @@ mod tests {
         assert!(d.validate().is_ok());
         assert_eq!(&d.positions[..4], &s.positions[..]);
         assert_eq!(d.instances[0].source_vertex_count, 4);
+        // Each added vertex is the midpoint of the two earlier vertices it records.
+        let inst = &d.instances[0];
+        assert_eq!(inst.midpoints.len() as u32, inst.vertex_count - 4);
+        for (k, [a, b]) in inst.midpoints.iter().enumerate() {
+            assert!(*a < 4 + k as u32 && *b < 4 + k as u32);
+            let mid = 0.5 * (d.positions[*a as usize] + d.positions[*b as usize]);
+            assert_eq!(d.positions[4 + k], mid);
+        }
         assert!((area(&d) - 1.0).abs() < 1e-5);
         for t in &d.triangles {
             assert!(edge_max2(&d.positions, t) <= 0.01 * 1.0001);

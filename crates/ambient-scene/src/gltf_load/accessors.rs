@@ -9,6 +9,32 @@ use json::validation::Checked;
 
 use super::loader::{Loader, Malformed, Res};
 
+/// The accessors of a document held whole (its JSON root and its buffers), read outside a load
+/// and decoded as the loader decodes them: what `gltf_refined` reads a primitive's attributes
+/// back with to write them for its refined mesh.
+pub(crate) struct DocumentAccessors<'a>(Loader<'a>);
+
+impl<'a> DocumentAccessors<'a> {
+    /// The accessors of `root`, whose buffer `k` is `buffers[k]`.
+    pub(crate) fn new(root: &'a json::Root, buffers: Vec<Vec<u8>>) -> Self {
+        DocumentAccessors(Loader {
+            root,
+            raw_materials: None,
+            base_dir: None,
+            options: crate::asset_files::LoadOptions::default(),
+            stored: Vec::new(),
+            bin: None,
+            buffers,
+            scene: crate::scene::Scene::default(),
+        })
+    }
+
+    /// Accessor `index` as `count × dims` numbers, and `dims` (1 to 4).
+    pub(crate) fn floats(&self, index: usize) -> Result<(Vec<f64>, usize), Malformed> {
+        self.0.read_accessor64(index, &[1, 2, 3, 4])
+    }
+}
+
 impl Loader<'_> {
     /// Reads a float attribute of `dims` components (float, or normalized/unnormalized integers as
     /// `KHR_mesh_quantization` allows), sparse substitution included.

@@ -244,6 +244,7 @@ mod accessors;
 mod materials;
 mod nodes;
 mod stored;
+pub(crate) use accessors::DocumentAccessors;
 pub use loader::Malformed;
 pub(crate) use loader::decode_data_uri;
 use loader::{Loader, Res, SPEC_GLOSS};
