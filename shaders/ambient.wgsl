@@ -161,22 +161,18 @@ fn env_turned_back(d: vec3<f32>) -> vec3<f32> {
 }
 
 // The share of sun `k` the point `p` (normal `n`, facing it at `cosine` > 0) sees, 1 lit, 0 in
-// shadow: its shadow map's comparisons, 2 × 2 bilinear taps half a texel apart (a penumbra about
-// two texels wide: a real sun's, tan 0.27° of the distance, is narrower than a texel within 200
-// texels of its occluder), each against the receiver's own plane at the tap (its slope towards
-// the sun, tan θ), so that a slanted lit surface does not shadow itself.
+// shadow: one bilinear comparison of its shadow map, the 2 × 2 texels around the point (a
+// penumbra a texel wide: a real sun's, tan 0.27° of the distance, is narrower than a texel within
+// 200 texels of its occluder), against the receiver's own plane (its slope towards the sun,
+// tan θ), so that a slanted lit surface does not shadow itself. Four such taps half a texel apart
+// scored the same against Cycles (docs/design.md §7) and cost more.
 fn sun_lit(k: u32, p: vec3<f32>, n: vec3<f32>, cosine: f32) -> f32 {
     let t = globals.sun_power[k].w;
     let c = globals.sun_view_proj[k] * vec4<f32>(p + n * globals.sun_offset, 1.0);
     let uv = vec2<f32>(0.5 + 0.5 * c.x, 0.5 - 0.5 * c.y);
     let facing = clamp(cosine, 0.05, 1.0);
     let bias = 0.71 * t * sqrt(1.0 - facing * facing) / facing;
-    var lit = 0.0;
-    for (var j = 0u; j < 4u; j++) {
-        let o = vec2<f32>(f32(j & 1u) - 0.5, f32(j >> 1u) - 0.5) * t;
-        lit += textureSampleCompareLevel(sun_shadow, sun_compare, uv + o, k, c.z - bias);
-    }
-    return lit * 0.25;
+    return textureSampleCompareLevel(sun_shadow, sun_compare, uv, k, c.z - bias);
 }
 
 // What the suns split off the map add at `p` (normal `n`, mirror direction `r`): the irradiance

@@ -6,8 +6,8 @@
 //! same: rotating the environment redraws it, a depth-only pass. Blended surfaces cast no shadow.
 //!
 //! The lookup (`sun_lit` in `shaders/ambient.wgsl`) offsets the point along its normal by
-//! [`NORMAL_OFFSET_TEXELS`] texels and filters 4 × 4 comparisons (2 × 2 bilinear taps): a
-//! penumbra about two texels wide, against the real sun's `distance × tan(radius)`
+//! [`NORMAL_OFFSET_TEXELS`] texels and makes one bilinear comparison (the 2 × 2 texels around it): a
+//! penumbra a texel wide, against the real sun's `distance × tan(radius)`
 //! (docs/design.md §7 on why not a penumbra from a blocker search).
 
 use glam::{Mat4, Vec3};
