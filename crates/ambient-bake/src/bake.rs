@@ -295,26 +295,34 @@ fn bake_vertex(
     // The blocked direction `d` (world) at cos θ = z adds c z Y(d) / π to the transfer: kept with
     // its weight, and projected four at a time at the end ([`project_blocked`]).
     let mut block = |d: Vec3A, z: f32| shut.push([d.x, d.y, d.z, weight(z) * z / std::f32::consts::PI]);
-    let mut estimate = |k: u32, salt: u64, density: Density, bent: &mut DVec3, free: &mut Vec<_>| {
-        let mut walk = LatticeWalk::new(k, shift(mix(index.wrapping_mul(2).wrapping_add(salt))));
-        let mut count = 0u32;
-        let mut j = 0;
-        while j < k {
-            // Up to 128 rays at a time (each half of the vertex's rays) share one traversal of the BVH.
-            let m = (k - j).min(BUNDLE as u32) as usize;
-            for slot in batch.iter_mut().take(m) {
-                *slot = walk.next(density).as_vec3().to_array();
-            }
-            bundle.fill(origin, [tw, bw, normal], &batch[..m]);
-            let blocked = tracer.occluded_bundle(&bundle, tmax, near);
-            let all = first_rays(m);
-            let mut shut = all & blocked;
+    // The rays of both halves in one sequence, the cosine-distributed ones first, cast up to 128
+    // at a time: at 128 rays a vertex or fewer, both halves walk the BVH as one bundle (two bundles
+    // of 32 at 64 rays fall below the hand-off's 24 live rays sooner and finish ray by ray). Each
+    // half's blocked and unblocked rays are taken in their order whatever the bundles, so the bake is
+    // the same as with a bundle per half.
+    let halves = [(kc, Density::Cosine), (ku, Density::Uniform)];
+    let seed = |salt: u64| shift(mix(index.wrapping_mul(2).wrapping_add(salt)));
+    let mut walks = [LatticeWalk::new(kc, seed(0)), LatticeWalk::new(ku, seed(1))];
+    let mut counts = [0u32; 2];
+    let (total, mut cast) = (kc + ku, 0u32);
+    while cast < total {
+        let m = (total - cast).min(BUNDLE as u32) as usize;
+        for (s, slot) in batch.iter_mut().take(m).enumerate() {
+            let h = usize::from(cast + s as u32 >= kc);
+            *slot = walks[h].next(halves[h].1).as_vec3().to_array();
+        }
+        bundle.fill(origin, [tw, bw, normal], &batch[..m]);
+        let blocked = tracer.occluded_bundle(&bundle, tmax, near);
+        // Rays below `split` are cosine-distributed, the rest uniform.
+        let split = kc.saturating_sub(cast).min(m as u32) as usize;
+        for (h, rays) in [(0, first_rays(split)), (1, first_rays(m) & !first_rays(split))] {
+            let mut shut = rays & blocked;
             while shut != 0 {
                 let i = shut.trailing_zeros() as usize;
                 shut &= shut - 1;
                 block(bundle.direction(i), batch[i][2]);
             }
-            let mut open = all & !blocked;
+            let mut open = rays & !blocked;
             while open != 0 {
                 let i = open.trailing_zeros() as usize;
                 open &= open - 1;
@@ -326,19 +334,18 @@ fn bake_vertex(
                 if cutouts.is_some_and(cut) {
                     block(d, batch[i][2]);
                 } else {
-                    count += 1;
+                    counts[h] += 1;
                     let local = Vec3::from_array(batch[i]);
                     let c = weight(local.z);
-                    *bent += Vec3::from(d).as_dvec3() * f64::from(c);
+                    bent += Vec3::from(d).as_dvec3() * f64::from(c);
                     free.push((local, c));
                 }
             }
-            j += m as u32;
         }
-        f64::from(count) / f64::from(k)
-    };
-    let v_c = estimate(kc, 0, Density::Cosine, &mut bent, free);
-    let v_u = estimate(ku, 1, Density::Uniform, &mut bent, free);
+        cast += m as u32;
+    }
+    let v_c = f64::from(counts[0]) / f64::from(kc);
+    let v_u = f64::from(counts[1]) / f64::from(ku);
     // `bent` is the estimate of ∫_Π ω dω; the fit wants it in the vertex's frame, unnormalised.
     let (td, bd, nd) = (t.as_dvec3(), b.as_dvec3(), n.as_dvec3());
     let integral = DVec3::new(bent.dot(td), bent.dot(bd), bent.dot(nd)).as_vec3();
