@@ -3,7 +3,7 @@
 //! material's colour, on a mesh whose vertices differ in every attribute (so a location left out,
 //! which arrives as zero, changes the image), with opaque, alpha-tested and blended textured
 //! materials and a plain one, with and without vertex colours (without, `phong-caps` carries its
-//! second cap in the colour's location).
+//! second cap in the colour's location), under the uniform sky, a map, and a map with a sun.
 
 #[allow(dead_code)] // the compute-dispatch helper serves the probe tests, not this one
 mod common;
@@ -95,66 +95,121 @@ fn surfaces(device: &wgpu::Device, queue: &wgpu::Queue) -> GpuSurfaces {
     GpuSurfaces::new(device, queue, &materials, &[texture()], &SurfaceMaterial::default())
 }
 
-#[test]
-fn pruned_fragment_stages_draw_what_the_full_one_draws() {
+/// The lights a case is drawn under.
+#[derive(Clone, Copy, Debug)]
+enum Light {
+    /// The uniform sky.
+    Uniform,
+    /// The built-in sky (no sun split off): every model reads other values under a map (the
+    /// irradiance map at the normal, the blocked irradiance, the cone's irradiance, the lobe map
+    /// at the mirror direction).
+    Sky,
+    /// A map with a sun split off: the models that shadow it read the world position too (`SUNS`).
+    Sun,
+}
+
+/// Draws every model under `light` with both renderers, on the grid with or without vertex
+/// colours, with and without the material's colour, and asserts the same bytes.
+fn pruned_and_full_agree(light: Light, vertex_colors: bool) {
     let Some(ctx) = common::device_or_skip() else { return };
     let luts = ambient_render::default_lut::load_all().expect("luts");
     let mut pruned = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT).expect("renderer");
     let mut full = Renderer::new(&ctx.device, &ctx.queue, &luts, renderer::DISPLAY_FORMAT)
         .expect("renderer")
         .reading_every_location();
-    // Every model under an environment reads other values (the irradiance map at the normal, the
-    // blocked irradiance, the cone's irradiance, the lobe map at the mirror direction): drawn lit
-    // by one too.
-    let sky = ambient_core::environment::procedural_sky(32);
-    for r in [&mut pruned, &mut full] {
-        r.set_environment(&ctx.device, &ctx.queue, Some(&sky));
+    let map = match light {
+        Light::Uniform => None,
+        Light::Sky => Some(ambient_core::environment::procedural_sky(32)),
+        Light::Sun => {
+            // A disc 4° across, 35° up, holding most of the light, over a dim gradient.
+            let sun = glam::DVec3::new(0.6, 0.57, 0.56).normalize();
+            Some(ambient_core::environment::Environment::from_fn("sun", 128, move |d| {
+                let glow = if d.dot(sun) > 2f64.to_radians().cos() { 900.0 } else { 0.0 };
+                [(0.3 + 0.2 * d.y + glow) as f32, (0.35 + 0.2 * d.y + glow) as f32, (0.4 + 0.3 * d.y + glow) as f32]
+            }))
+        }
+    };
+    if let (Light::Sun, Some(m)) = (light, &map) {
+        assert_eq!(ambient_core::sun::split(m).map(|s| s.suns.len()), Some(1), "the map's sun is split off");
     }
-    let lit = renderer::EnvLight { rotation_deg: 70.0, intensity: 0.8 };
-    let cases: Vec<(Model, Option<renderer::EnvLight>)> =
-        Model::ALL.into_iter().map(|m| (m, None)).chain(Model::ALL.into_iter().map(|m| (m, Some(lit)))).collect();
+    for r in [&mut pruned, &mut full] {
+        r.set_environment(&ctx.device, &ctx.queue, map.as_ref());
+    }
+    let environment = map.as_ref().map(|_| renderer::EnvLight { rotation_deg: 70.0, intensity: 0.8 });
     let material = Material { i_a: 0.25, k_a: 0.5, k_d: 0.6, k_s: 1.0, n: 10.0 };
-    let mut compared = 0;
-    for vertex_colors in [true, false] {
-        let (v, t) = grid(vertex_colors);
-        // Materials in bands of triangles, so each covers a part of the image.
-        let surface_of: Vec<u32> = (0..t.len()).map(|i| (i * 4 / t.len()) as u32).collect();
-        let mut mesh =
-            GpuMesh::with_surfaces(&ctx.device, &v, &t, &surface_of, surfaces(&ctx.device, &ctx.queue)).expect("mesh");
-        mesh.vertex_colors = vertex_colors;
-        let cam = Camera::frame(mesh.bounds.0, mesh.bounds.1, camera::default_view_direction(), 40.0, 1.3);
-        for &(model, environment) in &cases {
-            for use_color in [false, true] {
-                let frame = Frame {
-                    camera: cam,
-                    clip: cam.clip_planes(mesh.bounds.0, mesh.bounds.1),
-                    model,
-                    material,
-                    exposure: 1.5,
-                    use_color,
-                    lod: None,
-                    environment,
-                };
-                let render = |r: &Renderer| {
-                    readback::render_image(&ctx.device, &ctx.queue, r, &mesh, &frame, (96, 64), None).expect("render")
-                };
-                let (a, b) = (render(&pruned), render(&full));
-                let covered = b.pixels.iter().filter(|p| p[3] > 0.0).count();
-                assert!(covered > 1000, "{model:?}: {covered} covered pixels");
-                // The same arithmetic on the same interpolated values: the same stored bytes.
-                let worst = a
-                    .pixels
-                    .iter()
-                    .zip(&b.pixels)
-                    .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
-                    .fold(0.0f32, f32::max);
-                assert!(
-                    worst == 0.0,
-                    "{model:?}, colour {use_color}, vertex colours {vertex_colors}, {environment:?}: worst difference {worst}"
-                );
-                compared += 1;
-            }
+    let (v, t) = grid(vertex_colors);
+    // Materials in bands of triangles, so each covers a part of the image.
+    let surface_of: Vec<u32> = (0..t.len()).map(|i| (i * 4 / t.len()) as u32).collect();
+    let mut mesh =
+        GpuMesh::with_surfaces(&ctx.device, &v, &t, &surface_of, surfaces(&ctx.device, &ctx.queue)).expect("mesh");
+    mesh.vertex_colors = vertex_colors;
+    let cam = Camera::frame(mesh.bounds.0, mesh.bounds.1, camera::default_view_direction(), 40.0, 1.3);
+    // Under a sun only the models that read it.
+    let models: Vec<Model> = match light {
+        Light::Sun => Model::ALL.into_iter().filter(|&m| ambient_render::sun_shadow::reads_sun(m)).collect(),
+        _ => Model::ALL.to_vec(),
+    };
+    assert!(!models.is_empty());
+    for &model in &models {
+        for use_color in [false, true] {
+            let frame = Frame {
+                camera: cam,
+                clip: cam.clip_planes(mesh.bounds.0, mesh.bounds.1),
+                model,
+                material,
+                exposure: 1.5,
+                use_color,
+                lod: None,
+                environment,
+            };
+            let render = |r: &Renderer| {
+                readback::render_image(&ctx.device, &ctx.queue, r, &mesh, &frame, (96, 64), None).expect("render")
+            };
+            let (a, b) = (render(&pruned), render(&full));
+            let covered = b.pixels.iter().filter(|p| p[3] > 0.0).count();
+            assert!(covered > 1000, "{model:?}: {covered} covered pixels");
+            // The same arithmetic on the same interpolated values: the same stored bytes.
+            let worst = a
+                .pixels
+                .iter()
+                .zip(&b.pixels)
+                .flat_map(|(p, q)| (0..4).map(move |c| (p[c] - q[c]).abs()))
+                .fold(0.0f32, f32::max);
+            assert!(
+                worst == 0.0,
+                "{model:?}, colour {use_color}, vertex colours {vertex_colors}, {light:?}: worst difference {worst}"
+            );
         }
     }
-    assert_eq!(compared, 2 * 2 * cases.len());
+}
+
+// Six tests, so that the harness draws them on both cores: the pipelines' compilation is the time.
+#[test]
+fn pruned_stages_agree_under_the_uniform_sky_with_vertex_colours() {
+    pruned_and_full_agree(Light::Uniform, true);
+}
+
+#[test]
+fn pruned_stages_agree_under_the_uniform_sky_without_vertex_colours() {
+    pruned_and_full_agree(Light::Uniform, false);
+}
+
+#[test]
+fn pruned_stages_agree_under_a_map_with_vertex_colours() {
+    pruned_and_full_agree(Light::Sky, true);
+}
+
+#[test]
+fn pruned_stages_agree_under_a_map_without_vertex_colours() {
+    pruned_and_full_agree(Light::Sky, false);
+}
+
+#[test]
+fn pruned_stages_agree_under_a_sun_with_vertex_colours() {
+    pruned_and_full_agree(Light::Sun, true);
+}
+
+#[test]
+fn pruned_stages_agree_under_a_sun_without_vertex_colours() {
+    pruned_and_full_agree(Light::Sun, false);
 }
