@@ -10,7 +10,8 @@
 //! `-- --no-cold-start` skips the screenshot timing, `-- --alternate N` times N rounds of one frame per
 //! shader (the finest interleaving, for comparing close variants), `AMBIENT_BENCH_MODELS=a,b` limits the models,
 //! `AMBIENT_BENCH_SIZE=WxH` changes the target size (to tell per-pixel from per-triangle costs),
-//! `AMBIENT_BENCH_ENV=FILE` lights the `… under a map` rows with that map.
+//! `AMBIENT_BENCH_ENV=FILE` lights the `… under a map` rows with that map; the `… turning` rows
+//! turn it by 3° every frame.
 //! A frame is: record the pass, submit, wait for the GPU (so lavapipe's work is inside the time).
 
 #![allow(clippy::unwrap_used)] // A benchmark fails loudly.
@@ -135,6 +136,40 @@ fn main() {
     let (flat, lit) = (medians[0], medians[1]);
     for ((name, _, _), &t) in shaders.iter().zip(&medians) {
         println!("| {name} | {t:.2} | {:.1} | {:.2} | {:.2} |", 1e3 / t, t / flat, t / lit);
+    }
+    // The map turned by 3° every frame, as the viewer's slider turns it: each frame re-projects
+    // the SH and redraws the suns' shadow maps. Timed after the table, so that no row above has
+    // its shadow maps redrawn by a turn between its frames; the lit baseline again, alternated.
+    let mut turning: Vec<(String, Frame, Shading)> = vec![shaders[1].clone()];
+    turning.extend(
+        [Model::Lambert, Model::LambertAo]
+            .iter()
+            .filter(|m| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name())))
+            .map(|&m| {
+                let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
+                (format!("{} under a map, turning 3° a frame", m.name()), f, f.shading())
+            }),
+    );
+    let mut times: Vec<Vec<Duration>> = vec![Vec::new(); turning.len()];
+    let mut turn = 0u32;
+    for _ in 0..rounds {
+        for (k, (_, frame, shading)) in turning.iter().enumerate() {
+            for _ in 0..per_round {
+                let mut frame = *frame;
+                if let Some(e) = frame.environment.as_mut() {
+                    turn += 1;
+                    e.rotation_deg = 30.0 + 3.0 * turn as f32;
+                }
+                times[k].push(time_frame(&ctx, &target, &r, &mesh, &frame, *shading, size));
+            }
+        }
+    }
+    let medians: Vec<f64> = times.iter_mut().map(|t| common::median_ms(t)).collect();
+    println!();
+    println!("| shader, the map turning | frame time (ms) | FPS | ratio to lit |");
+    println!("|---|---|---|---|");
+    for ((name, _, _), &t) in turning.iter().zip(&medians) {
+        println!("| {name} | {t:.2} | {:.1} | {:.2} |", 1e3 / t, t / medians[0]);
     }
 
     if std::env::args().any(|a| a == "--no-cold-start") {
