@@ -89,6 +89,11 @@ pub fn subdivide(scene: &Scene, max_edge: f32) -> Result<Scene, SubdivideError> 
         }
         m.put(&mut out, inst);
     }
+    // Nothing split (a file written with its refined mesh, subdivided again to the same limit):
+    // the scene as it was, with the bake the file stores.
+    if out.vertex_count() == scene.vertex_count() {
+        return Ok(scene.clone());
+    }
     Ok(out)
 }
 
@@ -270,8 +275,9 @@ mod tests {
 
     #[test]
     fn a_long_limit_changes_nothing_and_bad_limits_are_refused() {
-        let s = quad();
-        assert_eq!(subdivide(&s, 10.0).unwrap().triangles, s.triangles);
+        let mut s = quad();
+        s.stored_bake = Some(crate::scene::StoredBake { vertices: vec![Default::default(); 4], settings: None });
+        assert_eq!(subdivide(&s, 10.0).unwrap(), s, "the scene, its stored bake kept");
         assert!(subdivide(&s, 0.0).is_err());
         assert!(subdivide(&s, f32::NAN).is_err());
         assert!(subdivide(&s, 1e-4).is_err(), "would exceed the vertex cap");
