@@ -106,18 +106,14 @@ fn main() {
     // AMBIENT_BENCH_MODELS=phong,lambert limits the table to those models (the flat shader always runs).
     let only: Option<Vec<String>> =
         std::env::var("AMBIENT_BENCH_MODELS").ok().map(|v| v.split(',').map(str::to_owned).collect());
+    let wanted = |m: &Model| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name()));
     shaders.extend(
-        Model::ALL
-            .iter()
-            .filter(|m| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name())))
-            .map(|&m| (m.name().to_owned(), frame_of(m), frame_of(m).shading())),
+        Model::ALL.iter().filter(|m| wanted(m)).map(|&m| (m.name().to_owned(), frame_of(m), frame_of(m).shading())),
     );
-    shaders.extend(
-        Model::REFLECTION.iter().filter(|m| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name()))).map(|&m| {
-            let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
-            (format!("{} under a map", m.name()), f, f.shading())
-        }),
-    );
+    shaders.extend(Model::REFLECTION.iter().filter(|m| wanted(m)).map(|&m| {
+        let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
+        (format!("{} under a map", m.name()), f, f.shading())
+    }));
     // Warm-up: compiles every pipeline.
     for (_, frame, shading) in &shaders {
         for _ in 0..3 {
@@ -141,15 +137,10 @@ fn main() {
     // the SH and redraws the suns' shadow maps. Timed after the table, so that no row above has
     // its shadow maps redrawn by a turn between its frames; the lit baseline again, alternated.
     let mut turning: Vec<(String, Frame, Shading)> = vec![shaders[1].clone()];
-    turning.extend(
-        [Model::Lambert, Model::LambertAo]
-            .iter()
-            .filter(|m| only.as_ref().is_none_or(|o| o.iter().any(|n| n == m.name())))
-            .map(|&m| {
-                let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
-                (format!("{} under a map, turning 3° a frame", m.name()), f, f.shading())
-            }),
-    );
+    turning.extend([Model::Lambert, Model::LambertAo].iter().filter(|m| wanted(m)).map(|&m| {
+        let f = Frame { environment: Some(lit_by_map), ..frame_of(m) };
+        (format!("{} under a map, turning 3° a frame", m.name()), f, f.shading())
+    }));
     let mut times: Vec<Vec<Duration>> = vec![Vec::new(); turning.len()];
     let mut turn = 0u32;
     for _ in 0..rounds {

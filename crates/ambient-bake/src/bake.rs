@@ -299,8 +299,9 @@ fn bake_vertex(
     // at a time: at 128 rays a vertex or fewer, both halves walk the BVH as one bundle (two bundles
     // of 32 at 64 rays fall below the hand-off's 24 live rays sooner and finish ray by ray). Each
     // half's blocked and unblocked rays are taken in their order whatever the bundles, so the bake is
-    // the same as with a bundle per half.
-    let halves = [(kc, Density::Cosine), (ku, Density::Uniform)];
+    // the one a bundle per half made, but for a ray the bundle walk and the single-ray walk decide
+    // apart (one in 2.3 million on a scan, docs/performance.md).
+    let densities = [Density::Cosine, Density::Uniform];
     let seed = |salt: u64| shift(mix(index.wrapping_mul(2).wrapping_add(salt)));
     let mut walks = [LatticeWalk::new(kc, seed(0)), LatticeWalk::new(ku, seed(1))];
     let mut counts = [0u32; 2];
@@ -309,7 +310,7 @@ fn bake_vertex(
         let m = (total - cast).min(BUNDLE as u32) as usize;
         for (s, slot) in batch.iter_mut().take(m).enumerate() {
             let h = usize::from(cast + s as u32 >= kc);
-            *slot = walks[h].next(halves[h].1).as_vec3().to_array();
+            *slot = walks[h].next(densities[h]).as_vec3().to_array();
         }
         bundle.fill(origin, [tw, bw, normal], &batch[..m]);
         let blocked = tracer.occluded_bundle(&bundle, tmax, near);

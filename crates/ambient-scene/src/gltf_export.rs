@@ -26,7 +26,7 @@ use crate::asset_files::{self, LoadOptions};
 use ambient_core::atomic::Batch;
 use ambient_core::baked::BakedVertex;
 
-use crate::gltf_doc::{push, push_view};
+use crate::gltf_doc::{push, push_floats, push_view};
 use crate::gltf_refined;
 use crate::scene::Scene;
 use crate::stored::{self, RecordedSettings};
@@ -68,27 +68,6 @@ pub enum ExportError {
     /// The output must end in `.glb` or `.gltf`.
     #[error("{}: --gltf-out writes a .glb or .gltf file", .0.display())]
     Extension(PathBuf),
-}
-
-/// A float vertex attribute accessor of `dims` components over `values`: at index `reuse` where
-/// given (the accessor of the attribute it replaces, so that a re-bake leaves none unused), else
-/// appended.
-fn push_attribute(doc: &mut Value, bin: &mut Vec<u8>, values: &[f32], dims: usize, reuse: Option<usize>) -> usize {
-    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let view = push_view(doc, bin, &bytes, Some(34962));
-    let ty = match dims {
-        3 => "VEC3",
-        4 => "VEC4",
-        _ => "SCALAR",
-    };
-    let accessor = json!({"bufferView": view, "componentType": 5126, "count": values.len() / dims, "type": ty});
-    match reuse.filter(|&k| doc["accessors"].get(k).is_some()) {
-        Some(k) => {
-            doc["accessors"][k] = accessor;
-            k
-        }
-        None => push(doc, "accessors", accessor),
-    }
 }
 
 /// What a primitive carried of an earlier bake (a file this program wrote), taken off it: the
@@ -357,14 +336,15 @@ fn write_attributes(
         let earlier = take_earlier(&mut prim["attributes"], &mut extras);
         let old = |name: &str| earlier.accessors.get(name).copied();
         // The buffer's layout: the scalars, the bent normal, the caps, the transfer, then the colour.
-        let a_vu = push_attribute(doc, bin, &vu, 1, old(stored::VU));
-        let a_vc = push_attribute(doc, bin, &vc, 1, old(stored::VC));
-        let a_ca = push_attribute(doc, bin, &ca, 1, old(stored::COS_ALPHA));
-        let a_mix = push_attribute(doc, bin, &mix, 1, old(stored::CAPS_MIX));
-        let a_bent = push_attribute(doc, bin, &bent, 3, old(stored::BENT));
-        let a_c1 = push_attribute(doc, bin, &cap(0), 4, old(stored::CAP1));
-        let a_c2 = push_attribute(doc, bin, &cap(1), 4, old(stored::CAP2));
-        let a_sh = [0, 1, 2, 3].map(|k| push_attribute(doc, bin, &sh(4 * k..4 * k + 4), 4, old(stored::TRANSFER[k])));
+        let a_vu = push_floats(doc, bin, (&vu, 1), old(stored::VU), false);
+        let a_vc = push_floats(doc, bin, (&vc, 1), old(stored::VC), false);
+        let a_ca = push_floats(doc, bin, (&ca, 1), old(stored::COS_ALPHA), false);
+        let a_mix = push_floats(doc, bin, (&mix, 1), old(stored::CAPS_MIX), false);
+        let a_bent = push_floats(doc, bin, (&bent, 3), old(stored::BENT), false);
+        let a_c1 = push_floats(doc, bin, (&cap(0), 4), old(stored::CAP1), false);
+        let a_c2 = push_floats(doc, bin, (&cap(1), 4), old(stored::CAP2), false);
+        let a_sh =
+            [0, 1, 2, 3].map(|k| push_floats(doc, bin, (&sh(4 * k..4 * k + 4), 4), old(stored::TRANSFER[k]), false));
         let written = [
             (stored::VU, a_vu),
             (stored::VC, a_vc),
@@ -385,7 +365,7 @@ fn write_attributes(
         };
         let color = grey.map(|g| {
             let rgb: Vec<f32> = g.iter().flat_map(|v| [*v, *v, *v]).collect();
-            push_attribute(doc, bin, &rgb, 3, earlier.grey.as_ref().map(|g| g.1))
+            push_floats(doc, bin, (&rgb, 3), earlier.grey.as_ref().map(|g| g.1), false)
         });
         let prim = &mut doc["meshes"][m]["primitives"][inst.primitive];
         for (name, accessor) in written {

@@ -22,7 +22,7 @@ use std::collections::{BTreeSet, HashMap, HashSet};
 use glam::Mat3;
 use serde_json::{Value, json};
 
-use crate::gltf_doc::{push, push_view};
+use crate::gltf_doc::{push, push_floats, push_view};
 use crate::gltf_load::DocumentAccessors;
 use crate::scene::{PrimitiveInstance, Scene};
 use crate::stored;
@@ -127,7 +127,7 @@ fn refined_primitive(
             _ => Role::Value,
         };
         let (values, dims) = extend(&name, &prim["attributes"][&name], role)?;
-        attributes.insert(name.clone(), json!(push_floats(doc, bin, &values, dims, name == "POSITION")));
+        attributes.insert(name.clone(), json!(push_floats(doc, bin, (&values, dims), None, name == "POSITION")));
         old.extend(prim["attributes"][&name].as_u64().map(|a| a as usize));
     }
     let mut targets = Vec::new();
@@ -135,7 +135,7 @@ fn refined_primitive(
         let mut t = serde_json::Map::new();
         for (name, accessor) in target.as_object().into_iter().flatten() {
             let (values, dims) = extend(&format!("morph target {name}"), accessor, Role::Value)?;
-            t.insert(name.clone(), json!(push_floats(doc, bin, &values, dims, name == "POSITION")));
+            t.insert(name.clone(), json!(push_floats(doc, bin, (&values, dims), None, name == "POSITION")));
             old.extend(accessor.as_u64().map(|a| a as usize));
         }
         targets.push(Value::Object(t));
@@ -185,7 +185,8 @@ fn interpolate(values: Vec<f64>, dims: usize, midpoints: &[[u32; 2]], role: Role
     let mut out: Vec<f32> = values.into_iter().map(|v| v as f32).collect();
     for &[a, b] in midpoints {
         let (a, b) = (a as usize * dims, b as usize * dims);
-        let mut v: Vec<f32> = (0..dims).map(|c| 0.5 * (out[a + c] + out[b + c])).collect();
+        // At most four components (DocumentAccessors::floats).
+        let mut v: [f32; 4] = std::array::from_fn(|c| if c < dims { 0.5 * (out[a + c] + out[b + c]) } else { 0.0 });
         if matches!(role, Role::Direction | Role::Tangent) && dims >= 3 {
             let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
             if len > 0.0 {
@@ -197,26 +198,9 @@ fn interpolate(values: Vec<f64>, dims: usize, midpoints: &[[u32; 2]], role: Role
         if matches!(role, Role::Tangent) && dims == 4 {
             v[3] = out[a + 3];
         }
-        out.extend(v);
+        out.extend_from_slice(&v[..dims]);
     }
     out
-}
-
-/// A float accessor of `dims` components over `values`, with `min` and `max` where asked
-/// (glTF requires them of `POSITION`).
-fn push_floats(doc: &mut Value, bin: &mut Vec<u8>, values: &[f32], dims: usize, bounds: bool) -> usize {
-    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let view = push_view(doc, bin, &bytes, Some(34962));
-    let ty = ["SCALAR", "VEC2", "VEC3", "VEC4"][dims.clamp(1, 4) - 1];
-    let mut accessor = json!({"bufferView": view, "componentType": 5126, "count": values.len() / dims, "type": ty});
-    if bounds {
-        let fold = |f: fn(f32, f32) -> f32, start: f32| -> Vec<f32> {
-            (0..dims).map(|c| values.iter().skip(c).step_by(dims).fold(start, |x, &v| f(x, v))).collect()
-        };
-        accessor["min"] = json!(fold(f32::min, f32::INFINITY));
-        accessor["max"] = json!(fold(f32::max, f32::NEG_INFINITY));
-    }
-    push(doc, "accessors", accessor)
 }
 
 /// Extensions known not to name accessors or buffer views, or whose references
