@@ -18,7 +18,12 @@ use std::process::{Child, Command, Stdio};
 struct Xvfb {
     child: Child,
     display: String,
+    /// One viewer test at a time: run side by side, each one's frames, drawn back to back, starve
+    /// the others' bakes (in the background class) and the binary took three times as long.
+    _turn: std::sync::MutexGuard<'static, ()>,
 }
+
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
@@ -30,6 +35,7 @@ impl Drop for Xvfb {
 /// Starts Xvfb on a display it picks itself (`-displayfd 1`: race-free when tests run in
 /// parallel), or `None` (loudly) where there is none and CI is not set.
 fn xvfb() -> Option<Xvfb> {
+    let turn = ONE_AT_A_TIME.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let mut child = match Command::new("Xvfb")
         .args(["-displayfd", "1", "-screen", "0", "1280x800x24", "-nolisten", "tcp"])
         .stdout(Stdio::piped())
@@ -46,7 +52,7 @@ fn xvfb() -> Option<Xvfb> {
     let mut line = String::new();
     std::io::BufRead::read_line(&mut std::io::BufReader::new(child.stdout.take().unwrap()), &mut line).unwrap();
     let n: u32 = line.trim().parse().unwrap_or_else(|_| panic!("Xvfb did not report its display: '{line}'"));
-    Some(Xvfb { child, display: format!(":{n}") })
+    Some(Xvfb { child, display: format!(":{n}"), _turn: turn })
 }
 
 fn run(cmd: &mut Command) -> String {
@@ -156,6 +162,13 @@ fn viewer_screenshot_matches_the_headless_render_and_switches_models() {
     // The panel is in the screenshot: its left strip is not the black of an empty view.
     let panel_mean = (0..r[0]).map(|i| f64::from(shot_a.get_pixel(i, 270)[0])).sum::<f64>() / f64::from(r[0]);
     assert!(panel_mean > 10.0, "no panel in the screenshot");
+    // Its background, right of the widgets, is egui's dark panel fill (grey 27) from top to
+    // bottom: the cached panel's clear colour stands for it, encoded for the frame's format.
+    let column = r[0] - 5;
+    for y in (0..540).step_by(7) {
+        let p = shot_a.get_pixel(column, y).0;
+        assert!(p.iter().all(|&c| c.abs_diff(27) <= 1), "panel background at ({column}, {y}) is {p:?}, not grey 27");
+    }
 }
 
 /// A scene that cannot be loaded: a scripted run ends with the loader's error naming the file (an
@@ -244,4 +257,40 @@ fn the_panel_keeps_the_ray_count_it_was_given() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert_eq!(err.matches("8192 rays per vertex").count(), 2, "the first bake and the re-bake: {err}");
+}
+
+/// A turning sky changes the panel every frame (the rotation's slider), and the viewer draws again
+/// only where it changed: turned 90° in each of 9 frames, the last frame's panel is the panel a
+/// fresh viewer draws whole at 90°, to within egui's dithering (one level), and not the one at 0°
+/// (where a panel never drawn again after the first frame would stay).
+#[test]
+fn a_panel_drawn_again_in_parts_is_the_whole_panel() {
+    let Some(x) = xvfb() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let shot = |name: &str, args: &[&str]| {
+        let path = dir.path().join(name);
+        let common =
+            ["--rays", "16", "--model", "lambert", "--env", "built-in", "--window", "1280x720", "--screenshot"];
+        // A small scene: its bake, in the background class, takes no time even where the other
+        // tests' viewers keep both cores busy (the default scene's waited minutes there).
+        let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/scenes/sphere.glb");
+        let o = view_on(&x, dir.path(), &[args, &common[..]].concat()).arg(&path).arg(scene).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(&path).unwrap().to_rgb8()
+    };
+    let turning = shot("turning.png", &["--frames", "9", "--spin-env", "90"]);
+    let panel = 250; // Narrower than the panel: its strip, none of the scene's.
+    let worst = |reference: &image::RgbImage| {
+        let mut worst = 0u8;
+        for (x, y, p) in turning.enumerate_pixels().filter(|(x, _, _)| *x < panel) {
+            let q = reference.get_pixel(x, y).0;
+            worst = worst.max(p.0.iter().zip(q).map(|(a, b)| a.abs_diff(b)).max().unwrap_or(0));
+        }
+        worst
+    };
+    let [at_90, at_0] =
+        ["90", "0"].map(|r| worst(&shot(&format!("whole-{r}.png"), &["--frames", "2", "--env-rotation", r])));
+    eprintln!("largest difference from the whole panel at 90°: {at_90} levels, at 0°: {at_0}");
+    assert!(at_90 <= 1, "the panel drawn in parts differs from the whole one by {at_90} levels");
+    assert!(at_0 > 20, "the panels at 90° and 0° do not differ ({at_0} levels): the test shows nothing");
 }

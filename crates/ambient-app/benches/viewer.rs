@@ -1,7 +1,9 @@
 //! The viewer's frame time in a real window under Xvfb on lavapipe, panel shown, 1280×720, the
-//! default scene, for every model; then the frame time while a fresh bake runs in the background,
-//! with the bake threads at normal priority (`AMBIENT_BAKE_NORMAL_PRIORITY=1`, the baseline) and in
-//! the background class the viewer puts them in (`SCHED_IDLE`), in the same run; and Phong with
+//! default scene, for every model; then turning the sky (the built-in one, or the map
+//! `AMBIENT_BENCH_ENV` names) 3° a frame against it still; then the frame time while a fresh bake
+//! runs in the background, with the bake threads at normal priority
+//! (`AMBIENT_BAKE_NORMAL_PRIORITY=1`, the baseline) and in the background class the viewer puts
+//! them in (`SCHED_IDLE`), in the same run; and Phong with
 //! glibc's default allocator settings (`AMBIENT_DEFAULT_MALLOC=1`) against the viewer's.
 //! Each row is one `ambient view --frames N` process; the viewer measures its own frame-to-frame
 //! times once the scene is ready (so the first frame's pipeline compile is included in none).
@@ -52,6 +54,27 @@ fn main() {
             1000.0 / mean,
             field(line, "median "),
             field(line, "max ")
+        );
+    }
+    // Turning the sky: the panel's rotation slider changes every frame (drawn again where it
+    // changed), the SH re-projected, and under a map with suns their shadow maps drawn again.
+    println!();
+    println!("| turning the sky 3° a frame, 90 frames | mean frame time (ms) | FPS | median (ms) | still: mean (ms) |");
+    println!("|---|---|---|---|---|");
+    let map = std::env::var("AMBIENT_BENCH_ENV").unwrap_or_else(|_| "built-in".into());
+    for m in [Model::Lambert, Model::Phong] {
+        let run = |spin: &str| {
+            let out = view(&["--frames", "90", "--model", m.name(), "--env", &map, "--spin-env", spin]);
+            out.lines().find(|l| l.starts_with("frames:")).unwrap().to_owned()
+        };
+        let (turning, still) = (run("3"), run("0"));
+        let mean = field(&turning, "mean frame time ");
+        println!(
+            "| {} under {map} | {mean:.1} | {:.1} | {:.1} | {:.1} |",
+            m.name(),
+            1000.0 / mean,
+            field(&turning, "median "),
+            field(&still, "mean frame time ")
         );
     }
     // The allocator setting (`ambient_render::allocator`) against glibc's default: three rounds,

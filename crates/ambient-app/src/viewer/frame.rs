@@ -9,14 +9,17 @@ use std::time::Duration;
 use ambient_render::readback::Readback;
 use ambient_render::renderer::Frame;
 
-use super::gfx::{Gfx, PanelCache, ui_key};
+use super::gfx::{Gfx, PanelCache, changed_rect};
 use super::orbit::Orbit;
 use super::panel::Actions;
 use super::screenshot::{copy_frame, save_frame, screenshot_path};
 use super::{App, PANEL_WIDTH};
 
-/// How often a panel that changes every frame is drawn again.
+/// How often a panel that changes much every frame is drawn again.
 const PANEL_REFRESH: Duration = Duration::from_millis(100);
+
+/// A change of more than this share of the panel's area is a large one ([`PANEL_REFRESH`]).
+const LARGE_CHANGE: f32 = 0.25;
 
 /// What the panel produced this frame.
 struct UiFrame {
@@ -71,8 +74,14 @@ impl App {
         let raw = gfx.egui_state.take_egui_input(&gfx.window);
         let mut actions = Actions::default();
         let mut region_points = egui::Rect::NOTHING;
+        // Drawn into the cached texture, the panel's background is that texture's clear colour
+        // (`panel_clear`), not a rectangle: on lavapipe each of egui's fragments costs about as
+        // much as one of the scene's, and the background covered the panel's whole area.
+        let clear_background = gfx.can_copy;
         let full = self.egui.clone().run_ui(raw, |ui| {
-            egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).show(ui, |ui| {
+            let frame = egui::Frame::side_top_panel(ui.style());
+            let frame = if clear_background { frame.fill(egui::Color32::TRANSPARENT) } else { frame };
+            egui::Panel::left("controls").exact_size(PANEL_WIDTH).resizable(false).frame(frame).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.panel(ui, &mut actions));
             });
             region_points = ui.available_rect_before_wrap();
@@ -181,8 +190,10 @@ impl App {
         }
     }
 
-    /// The panel: drawn into the cached texture only when its triangles change (or a texture did),
-    /// then copied into the frame — on lavapipe drawing it costs ~13 ms, copying it next to nothing.
+    /// The panel: drawn into the cached texture where its triangles change (all of it after a
+    /// texture did), then copied into the frame: on lavapipe drawing all of it at 1280×720 costs
+    /// about 20 ms (twice that with its background a rectangle, `run_ui`), a slider's row and
+    /// copying it next to nothing.
     /// Without copy support it is drawn straight into the frame. Returns egui's extra command buffers.
     fn draw_panel(
         &mut self,
@@ -200,55 +211,73 @@ impl App {
         };
         let jobs = self.egui.tessellate(ui.shapes.clone(), ppp);
         let panel_px = self.region[0].round() as u32;
-        let key = ui_key(&jobs, [gfx.config.width, gfx.config.height]);
-        // A panel that changes every frame (a slider being dragged, the sky spinning) is drawn again
-        // at most every PANEL_REFRESH: drawing it costs more than the scene's frame on lavapipe.
-        // The last scripted frame and a screenshot always show it as it is.
+        let (w, h) = (gfx.config.width as f32 / ppp, gfx.config.height as f32 / ppp);
+        let whole = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w, h));
+        // What to draw again: everything without a cached panel of this scale or after a texture
+        // changed, else where the triangles changed.
+        let dirty = match gfx.panel_cache.as_ref().and_then(|c| c.holds.as_ref()) {
+            Some((old, old_ppp)) if *old_ppp == ppp && !ui.textures_changed => changed_rect(old, &jobs, whole),
+            _ => Some(whole),
+        };
+        // A large change every frame (the panel scrolled, a window resized) is drawn at most every
+        // PANEL_REFRESH: the whole panel costs about a scene's frame on lavapipe. A small one (a
+        // slider's knob and number) is drawn every frame. The last scripted frame and a screenshot
+        // always show the panel as it is.
         let last = self.args.frames.is_some_and(|n| self.frames_ready + 1 >= n);
-        let must = ui.textures_changed || ui.actions.screenshot || last;
-        let (same, recent) = gfx
-            .panel_cache
-            .as_ref()
-            .map_or((false, false), |c| (c.key == key, c.drawn.is_some_and(|t| t.elapsed() < PANEL_REFRESH)));
-        let cached = !must && (same || recent);
-        self.panel_stale = cached && !same;
-        let extra = if cached {
-            Vec::new()
-        } else {
-            let extra = gfx.egui_renderer.update_buffers(device, queue, encoder, &jobs, &screen);
-            let target = match &gfx.panel_cache {
-                Some(c) if gfx.can_copy => c.view.clone(),
-                _ if gfx.can_copy => {
-                    let cache = PanelCache::new(device, &gfx.config);
-                    let v = cache.view.clone();
-                    gfx.panel_cache = Some(cache);
-                    v
+        let recent = gfx.panel_cache.as_ref().is_some_and(|c| c.drawn.is_some_and(|t| t.elapsed() < PANEL_REFRESH));
+        let panel_area = (panel_px as f32 / ppp) * h;
+        let large = dirty.is_some_and(|d| d.area() > LARGE_CHANGE * panel_area);
+        let throttled = large && recent && !(ui.actions.screenshot || last);
+        self.panel_stale = throttled;
+        let extra = match dirty.filter(|_| !throttled) {
+            None => Vec::new(),
+            Some(dirty) => {
+                let fill_colour = self.egui.global_style().visuals.panel_fill;
+                let target = match &gfx.panel_cache {
+                    Some(c) if gfx.can_copy => c.view.clone(),
+                    _ if gfx.can_copy => {
+                        let cache = PanelCache::new(device, &gfx.config);
+                        let v = cache.view.clone();
+                        gfx.panel_cache = Some(cache);
+                        v
+                    }
+                    _ => view.clone(),
+                };
+                // Without a cache the panel is drawn over the frame; a whole redraw of the cache
+                // clears it to the background (`run_ui`); a part (only a cache that holds a panel
+                // has one: `dirty` is whole otherwise) is painted over with the background where it
+                // changed, and every draw there repeated, clipped to it.
+                let part = (gfx.can_copy && dirty != whole).then(|| dirty_draws(&jobs, dirty, ppp, fill_colour));
+                let load = match &part {
+                    Some(_) => wgpu::LoadOp::Load,
+                    None if gfx.can_copy => wgpu::LoadOp::Clear(panel_clear(fill_colour, gfx.config.format)),
+                    None => wgpu::LoadOp::Load,
+                };
+                let draws = part.as_deref().unwrap_or(&jobs);
+                let extra = gfx.egui_renderer.update_buffers(device, queue, encoder, draws, &screen);
+                let mut pass = encoder
+                    .begin_render_pass(&wgpu::RenderPassDescriptor {
+                        label: Some("egui"),
+                        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                            view: &target,
+                            depth_slice: None,
+                            resolve_target: None,
+                            ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
+                        })],
+                        depth_stencil_attachment: None,
+                        timestamp_writes: None,
+                        occlusion_query_set: None,
+                        multiview_mask: None,
+                    })
+                    .forget_lifetime();
+                gfx.egui_renderer.render(&mut pass, draws, &screen);
+                drop(pass);
+                if let Some(c) = &mut gfx.panel_cache {
+                    c.holds = Some((jobs, ppp));
+                    c.drawn = Some(std::time::Instant::now());
                 }
-                _ => view.clone(),
-            };
-            let load = if gfx.can_copy { wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT) } else { wgpu::LoadOp::Load };
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("egui"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &target,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations { load, store: wgpu::StoreOp::Store },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
-            gfx.egui_renderer.render(&mut pass, &jobs, &screen);
-            drop(pass);
-            if let Some(c) = &mut gfx.panel_cache {
-                c.key = key;
-                c.drawn = Some(std::time::Instant::now());
+                extra
             }
-            extra
         };
         if let (Some(c), true) = (&gfx.panel_cache, gfx.can_copy && panel_px > 0) {
             encoder.copy_texture_to_texture(
@@ -343,4 +372,37 @@ fn acquire(gfx: &mut Gfx) -> Option<wgpu::SurfaceTexture> {
         // Minimized, covered, or a driver hiccup: skip this frame.
         _ => None,
     }
+}
+
+/// The clear value that leaves `fill` in a texture of `format`: linear for an sRGB format (the
+/// store encodes it), the gamma-encoded value itself otherwise.
+fn panel_clear(fill: egui::Color32, format: wgpu::TextureFormat) -> wgpu::Color {
+    let [r, g, b, a] =
+        if format.is_srgb() { egui::Rgba::from(fill).to_array() } else { fill.to_normalized_gamma_f32() };
+    wgpu::Color { r: f64::from(r), g: f64::from(g), b: f64::from(b), a: f64::from(a) }
+}
+
+/// The draws that repaint `dirty` (points) of a cached panel: the background over it, then every
+/// draw of `jobs` that reaches it, clipped to it. `dirty` is widened by a point for egui's
+/// feathering and rounded out to whole pixels, so that the background and the clipped draws cover
+/// the same pixels.
+fn dirty_draws(
+    jobs: &[egui::ClippedPrimitive],
+    dirty: egui::Rect,
+    ppp: f32,
+    fill: egui::Color32,
+) -> Vec<egui::ClippedPrimitive> {
+    let d = dirty.expand(1.0);
+    let r = egui::Rect::from_min_max(
+        egui::pos2((d.min.x * ppp).floor() / ppp, (d.min.y * ppp).floor() / ppp),
+        egui::pos2((d.max.x * ppp).ceil() / ppp, (d.max.y * ppp).ceil() / ppp),
+    );
+    let mut background = egui::epaint::Mesh::default();
+    background.add_colored_rect(r, fill);
+    let first = egui::ClippedPrimitive { clip_rect: r, primitive: egui::epaint::Primitive::Mesh(background) };
+    let clipped = jobs.iter().filter_map(|j| {
+        let clip = j.clip_rect.intersect(r);
+        clip.is_positive().then(|| egui::ClippedPrimitive { clip_rect: clip, primitive: j.primitive.clone() })
+    });
+    std::iter::once(first).chain(clipped).collect()
 }

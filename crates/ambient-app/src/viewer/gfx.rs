@@ -25,12 +25,13 @@ pub(super) struct Gfx {
     pub(super) panel_cache: Option<PanelCache>,
 }
 
-/// The egui panel drawn once into a texture of the window's size and format.
+/// The egui panel drawn into a texture of the window's size and format, drawn again where it
+/// changes.
 pub(super) struct PanelCache {
     pub(super) texture: wgpu::Texture,
     pub(super) view: wgpu::TextureView,
-    /// [`ui_key`] of what it holds.
-    pub(super) key: u64,
+    /// egui's draws it holds and their points-to-pixels scale (`None` until it is drawn).
+    pub(super) holds: Option<(Vec<egui::ClippedPrimitive>, f32)>,
     /// When it was last drawn.
     pub(super) drawn: Option<std::time::Instant>,
 }
@@ -48,29 +49,57 @@ impl PanelCache {
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
-        PanelCache { texture, view, key: 0, drawn: None }
+        PanelCache { texture, view, holds: None, drawn: None }
     }
 }
 
-/// A hash of egui's triangles and the window size: equal keys draw equal panels.
-pub(super) fn ui_key(jobs: &[egui::ClippedPrimitive], size: [u32; 2]) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    size.hash(&mut h);
-    for job in jobs {
-        for v in [job.clip_rect.min.x, job.clip_rect.min.y, job.clip_rect.max.x, job.clip_rect.max.y] {
-            v.to_bits().hash(&mut h);
+/// Where the draws `new` leave other pixels than the draws `old` did, in points: `None` where
+/// nothing differs, `whole` where the two lists do not pair up draw by draw. A draw whose
+/// triangles are the same (indices, vertex count, clip, texture) contributes the bounds, before and
+/// after, of the triangles with a vertex that moved or changed colour or texture coordinate (a
+/// slider's knob and its number); any other changed draw its whole bounds before and after.
+pub(super) fn changed_rect(
+    old: &[egui::ClippedPrimitive],
+    new: &[egui::ClippedPrimitive],
+    whole: egui::Rect,
+) -> Option<egui::Rect> {
+    use egui::epaint::Primitive;
+    if old.len() != new.len() {
+        return Some(whole);
+    }
+    let mut changed = egui::Rect::NOTHING;
+    let mut add = |r: egui::Rect| {
+        if r.is_positive() {
+            changed = changed.union(r);
         }
-        if let egui::epaint::Primitive::Mesh(m) = &job.primitive {
-            m.texture_id.hash(&mut h);
-            m.indices.hash(&mut h);
-            for v in &m.vertices {
-                (v.pos.x.to_bits(), v.pos.y.to_bits(), v.uv.x.to_bits(), v.uv.y.to_bits(), v.color.to_array())
-                    .hash(&mut h);
+    };
+    for (a, b) in old.iter().zip(new) {
+        let (Primitive::Mesh(ma), Primitive::Mesh(mb)) = (&a.primitive, &b.primitive) else { return Some(whole) };
+        let same_triangles = a.clip_rect == b.clip_rect
+            && ma.texture_id == mb.texture_id
+            && ma.vertices.len() == mb.vertices.len()
+            && ma.indices == mb.indices;
+        if !same_triangles {
+            add(ma.calc_bounds().intersect(a.clip_rect));
+            add(mb.calc_bounds().intersect(b.clip_rect));
+            continue;
+        }
+        if ma.vertices == mb.vertices {
+            continue;
+        }
+        let mut r = egui::Rect::NOTHING;
+        for t in ma.indices.chunks_exact(3) {
+            let at = |i: &u32| *i as usize;
+            if t.iter().any(|i| ma.vertices.get(at(i)) != mb.vertices.get(at(i))) {
+                for v in t.iter().filter_map(|i| ma.vertices.get(at(i)).zip(mb.vertices.get(at(i)))) {
+                    r.extend_with(v.0.pos);
+                    r.extend_with(v.1.pos);
+                }
             }
         }
+        add(r.intersect(a.clip_rect));
     }
-    h.finish()
+    changed.is_positive().then_some(changed)
 }
 
 fn depth_view(device: &wgpu::Device, w: u32, h: u32) -> wgpu::TextureView {
@@ -219,4 +248,65 @@ pub(super) fn install_fonts(ctx: &egui::Context) {
     fonts.families.insert(egui::FontFamily::Proportional, vec!["ubuntu".into(), "hack".into()]);
     fonts.families.insert(egui::FontFamily::Monospace, vec!["hack".into(), "ubuntu".into()]);
     ctx.set_fonts(fonts);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use egui::{Color32, Pos2, Rect, pos2};
+
+    /// Two triangles far apart in one draw (clip: the whole 100 × 100).
+    fn draw(second_at: f32) -> egui::ClippedPrimitive {
+        let mut m = egui::epaint::Mesh::default();
+        for (k, p) in [pos2(0.0, 0.0), pos2(10.0, 0.0), pos2(0.0, 10.0)].into_iter().enumerate() {
+            m.colored_vertex(p, Color32::WHITE);
+            m.indices.push(k as u32);
+        }
+        for (k, p) in
+            [pos2(second_at, 50.0), pos2(second_at + 10.0, 50.0), pos2(second_at, 60.0)].into_iter().enumerate()
+        {
+            m.colored_vertex(p, Color32::WHITE);
+            m.indices.push(3 + k as u32);
+        }
+        egui::ClippedPrimitive { clip_rect: WHOLE, primitive: egui::epaint::Primitive::Mesh(m) }
+    }
+
+    const WHOLE: Rect = Rect { min: Pos2::ZERO, max: Pos2 { x: 100.0, y: 100.0 } };
+
+    #[test]
+    fn the_same_draws_change_nothing() {
+        assert_eq!(changed_rect(&[draw(50.0)], &[draw(50.0)], WHOLE), None);
+    }
+
+    #[test]
+    fn a_moved_triangle_changes_where_it_was_and_is() {
+        let r = changed_rect(&[draw(50.0)], &[draw(70.0)], WHOLE).unwrap();
+        assert_eq!(r, Rect::from_min_max(pos2(50.0, 50.0), pos2(80.0, 60.0)));
+    }
+
+    #[test]
+    fn a_changed_colour_changes_its_triangle() {
+        let mut new = draw(50.0);
+        if let egui::epaint::Primitive::Mesh(m) = &mut new.primitive {
+            m.vertices[1].color = Color32::RED;
+        }
+        let r = changed_rect(&[draw(50.0)], &[new], WHOLE).unwrap();
+        assert_eq!(r, Rect::from_min_max(pos2(0.0, 0.0), pos2(10.0, 10.0)));
+    }
+
+    #[test]
+    fn other_triangles_change_the_bounds_of_both_within_the_clip() {
+        let mut new = draw(95.0);
+        if let egui::epaint::Primitive::Mesh(m) = &mut new.primitive {
+            m.indices.truncate(3);
+            m.indices.extend([3, 5, 4]);
+        }
+        let r = changed_rect(&[draw(50.0)], &[new], WHOLE).unwrap();
+        assert_eq!(r, Rect::from_min_max(pos2(0.0, 0.0), pos2(100.0, 60.0)));
+    }
+
+    #[test]
+    fn lists_that_do_not_pair_up_change_everything() {
+        assert_eq!(changed_rect(&[draw(50.0)], &[draw(50.0), draw(50.0)], WHOLE), Some(WHOLE));
+    }
 }

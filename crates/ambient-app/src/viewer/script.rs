@@ -22,9 +22,10 @@ impl App {
         self.last_frame = Some(now);
     }
 
-    /// `--rebake-at K` and `--switch-model-at K:M`, at frame K; `--spin-env` every frame.
+    /// `--rebake-at K` and `--switch-model-at K:M`, at frame K; `--spin-env` every frame once the
+    /// scene is ready (as `--frames` counts them: the last of N frames shows the sky turned N steps).
     pub(super) fn scripted_events(&mut self) {
-        if let Some(step) = self.args.spin_env.filter(|s| s.is_finite()) {
+        if let Some(step) = self.args.spin_env.filter(|s| s.is_finite() && self.mesh.is_some()) {
             self.settings.env_rotation = (self.settings.env_rotation + step).rem_euclid(360.0);
         }
         if self.args.rebake_at == Some(self.frames_ready) && self.job.is_none() && self.mesh.is_some() {
