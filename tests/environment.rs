@@ -440,3 +440,48 @@ fn under_a_sun_the_shadowed_models_cut_the_industrys_error_to_a_third() {
         }
     }
 }
+
+/// With the levels of detail (`--lod auto`), the suns' shadow maps draw the levels whose error is
+/// at most one of the map's texels (docs/design.md §7): on the airliner under a written sun, fewer
+/// than half the triangles, and the image stays within the bound levels of detail keep without a
+/// sun (tests/lod.rs: ≥ 35 dB of `--lod off`, the same pixels covered). Measured: 23 766 of
+/// 73 527 triangles, 39.9 dB; under Blender's city map the image with the shadow's levels is
+/// 69 dB from the one whose shadow pass draws every triangle (an experiment).
+#[test]
+fn a_suns_shadow_with_levels_of_detail_draws_fewer_triangles_within_the_bound() {
+    if !common::gpu_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let sun = DVec3::new(-0.4, 0.7, 0.3).normalize();
+    let env = dir.path().join("sun.hdr");
+    write_environment(&env, 128, |d| {
+        let glow = if d.dot(sun) > 2f64.to_radians().cos() { 800.0 } else { 0.0 };
+        let sky = if d.y > 0.0 { 0.3 + 0.4 * d.y } else { 0.1 };
+        [(sky + glow) as f32, (sky + glow) as f32, (sky + glow) as f32]
+    });
+    let airliner = common::root().join("assets/scenes/airliner.glb");
+    let render = |lod: &str| {
+        let out = dir.path().join(format!("{lod}.exr"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_ambient"))
+            .args(["render", airliner.to_str().unwrap(), "--env", env.to_str().unwrap(), "--model", "lambert"])
+            .args(["--lod", lod, "--out", out.to_str().unwrap()])
+            .env("AMBIENT_CACHE_DIR", dir.path())
+            .env("RUST_LOG", "info")
+            .output()
+            .unwrap();
+        let log = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{log}");
+        (common::read_exr(&out).2, log)
+    };
+    let ((auto, log), (off, _)) = (render("auto"), render("off"));
+    let line = log.lines().find(|l| l.contains("the suns' shadows draw")).unwrap_or_else(|| panic!("{log}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    let at = words.iter().position(|w| *w == "draw").unwrap();
+    let (drawn, full): (usize, usize) = (words[at + 1].parse().unwrap(), words[at + 3].parse().unwrap());
+    let psnr = ambient_core::image_metrics::display_psnr(&auto, &off);
+    let overlap = ambient_core::image_metrics::coverage_overlap(&auto, &off);
+    eprintln!("the shadows draw {drawn} of {full} triangles; {psnr:.1} dB, coverage overlap {overlap:.4}");
+    assert!(drawn * 2 < full, "{drawn} of {full} triangles");
+    assert!(psnr >= 35.0 && overlap >= 0.99, "{psnr} dB, overlap {overlap}");
+}

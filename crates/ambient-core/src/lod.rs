@@ -81,6 +81,10 @@ pub struct LodView {
 /// The default projected-error threshold of `--lod auto`: one pixel.
 pub const DEFAULT_THRESHOLD_PX: f32 = 1.0;
 
+/// How far [`LodView::orthographic`]'s stand-in eye is, in the scene's radii: far enough that the
+/// distance it sees varies by 2·10⁻⁴ across the scene, near enough for `f32`.
+pub const ORTHO_EYE_DISTANCE: f32 = 1.0e4;
+
 /// One draw of the chosen triangles: `(surface, first index, index count)`.
 pub type Run = (u32, u32, u32);
 
@@ -89,6 +93,25 @@ impl LodView {
     pub fn new(eye: Vec3, view_proj: Mat4, fov_y_deg: f32, height: u32, threshold_px: f32) -> LodView {
         let focal_px = height as f32 / (2.0 * (0.5 * fov_y_deg.to_radians()).tan());
         LodView { eye, view_proj, focal_px, threshold_px }
+    }
+
+    /// The view of an orthographic projection `view_proj` (a sun's shadow map) of a scene within
+    /// `radius` of `centre`, seen from `towards` (unit, from the scene to the eye), `units_per_px`
+    /// world units to a pixel: a pinhole eye [`ORTHO_EYE_DISTANCE`] radii away, whose focal length
+    /// is that of the farthest point of the scene, so every chosen error is at most `threshold_px`
+    /// pixels of the orthographic map (a bound `r` away from the centre gets at most
+    /// `1 + (r − radius) / (10⁴ radius)` of it).
+    pub fn orthographic(
+        centre: Vec3,
+        radius: f32,
+        towards: Vec3,
+        view_proj: Mat4,
+        units_per_px: f32,
+        threshold_px: f32,
+    ) -> LodView {
+        let distance = ORTHO_EYE_DISTANCE * radius;
+        let eye = centre + towards * distance;
+        LodView { eye, view_proj, focal_px: (distance + radius) / units_per_px, threshold_px }
     }
 
     /// The six frustum planes `(n, d)`, inside where `n·p + d ≥ 0` (Gribb–Hartmann, depth 0..1).
@@ -205,6 +228,36 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The orthographic view's test is the orthographic criterion, an error of at most the
+    /// threshold in the map's pixels (`error / units_per_px`), wherever the bound lies in the
+    /// scene and whichever way the map looks: never finer than it allows, and coarser only within
+    /// the stand-in eye's 3·10⁻⁴ of relative slack.
+    #[test]
+    fn the_orthographic_view_bounds_the_error_in_the_maps_pixels() {
+        let mut r = Lcg(11);
+        let (centre, radius) = (Vec3::new(3.0, -1.0, 2.0), 40.0);
+        let (mut coarse, mut fine) = (0, 0);
+        for _ in 0..20000 {
+            let towards = r.unit();
+            let (upp, threshold) = (0.01 + r.next() * 0.1, 0.5 + r.next() * 2.0);
+            let view = LodView::orthographic(centre, radius, towards, Mat4::IDENTITY, upp, threshold);
+            let b = ErrorBounds {
+                center: centre + r.unit() * radius * r.next(),
+                radius: r.next() * 5.0,
+                error: r.next() * 4.0 * threshold * upp,
+            };
+            let texels = b.error / upp;
+            if view.fine_enough(&b) {
+                fine += 1;
+                assert!(texels <= threshold, "{texels} texels chosen at a threshold of {threshold}");
+            } else {
+                coarse += 1;
+                assert!(texels > threshold * (1.0 - 3.0e-4), "{texels} texels refused at a threshold of {threshold}");
+            }
+        }
+        assert!(coarse > 1000 && fine > 1000, "{coarse} refused, {fine} chosen");
     }
 
     /// The cone test never culls a triangle that faces the eye: random clusters of random

@@ -110,6 +110,31 @@ struct Lod {
     gathered: wgpu::Buffer,
     /// The runs of the last selection and the per-surface runs of the gathered buffer.
     last: std::sync::Mutex<Option<Selection>>,
+    /// The suns' shadow passes' own gathered clusters ([`GpuMesh::gather_shadow`]): the view's
+    /// threshold and pixel size (bits), the buffer and its per-surface runs.
+    shadow: std::sync::Mutex<Option<ShadowSelection>>,
+}
+
+/// The shadow passes' choice: its key (threshold and pixel size, bits), buffer and runs.
+type ShadowSelection = ([u32; 2], wgpu::Buffer, Vec<(u32, u32, u32)>);
+
+impl Lod {
+    /// The indices of `runs` (sorted here by surface) copied out of the hierarchy's, and their runs
+    /// in the copy, one per surface.
+    fn collect(&self, runs: &mut [ambient_core::lod::Run]) -> (Vec<u32>, Vec<(u32, u32, u32)>) {
+        runs.sort_by_key(|r| (r.0, r.1));
+        let mut indices: Vec<u32> = Vec::with_capacity(LodMesh::triangles_in(runs) * 3);
+        let mut groups: Vec<(u32, u32, u32)> = Vec::new();
+        for &(s, first, count) in runs.iter() {
+            let start = indices.len() as u32;
+            indices.extend_from_slice(&self.mesh.indices[first as usize..(first + count) as usize]);
+            match groups.last_mut() {
+                Some(g) if g.0 == s => g.2 += count,
+                _ => groups.push((s, start, count)),
+            }
+        }
+        (indices, groups)
+    }
 }
 
 /// A selection's runs (into the hierarchy's indices) and the gathered buffer's runs per surface.
@@ -130,10 +155,11 @@ pub(crate) struct Draw<'a> {
     pub groups: &'a [(u32, u32, u32)],
 }
 
-/// The gathered draw of a mesh with levels of detail ([`GpuMesh::gather`]).
-pub(crate) struct Gathered<'a> {
+/// The gathered draw of a mesh with levels of detail ([`GpuMesh::gather`], and
+/// [`GpuMesh::gather_shadow`], whose index buffer is its own clone of the mesh's).
+pub(crate) struct Gathered<'a, I = &'a wgpu::Buffer> {
     pub vertices: &'a wgpu::Buffer,
-    pub indices: &'a wgpu::Buffer,
+    pub indices: I,
     pub groups: Vec<(u32, u32, u32)>,
 }
 
@@ -260,7 +286,7 @@ impl GpuMesh {
             usage: wgpu::BufferUsages::INDEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let last = std::sync::Mutex::new(None);
+        let (last, shadow) = (std::sync::Mutex::new(None), std::sync::Mutex::new(None));
         Ok(GpuMesh {
             chunks: vec![chunk],
             surfaces: Some(surfaces),
@@ -268,7 +294,7 @@ impl GpuMesh {
             default_view: None,
             vertex_colors: true,
             bounds: (lo, hi),
-            lod: Some(Lod { mesh: lod, gathered, last }),
+            lod: Some(Lod { mesh: lod, gathered, last, shadow }),
         })
     }
 
@@ -302,17 +328,7 @@ impl GpuMesh {
         let mut last = lod.last.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if last.as_ref().is_none_or(|(chosen, _)| *chosen != runs) {
             let key = runs.clone();
-            runs.sort_by_key(|r| (r.0, r.1));
-            let mut indices: Vec<u32> = Vec::with_capacity(LodMesh::triangles_in(&runs) * 3);
-            let mut groups: Vec<(u32, u32, u32)> = Vec::new();
-            for &(s, first, count) in &runs {
-                let start = indices.len() as u32;
-                indices.extend_from_slice(&lod.mesh.indices[first as usize..(first + count) as usize]);
-                match groups.last_mut() {
-                    Some(g) if g.0 == s => g.2 += count,
-                    _ => groups.push((s, start, count)),
-                }
-            }
+            let (indices, groups) = lod.collect(&mut runs);
             if !indices.is_empty() {
                 queue.write_buffer(&lod.gathered, 0, bytemuck::cast_slice(&indices));
             }
@@ -321,6 +337,36 @@ impl GpuMesh {
         let vertices = &self.chunks.first()?.vertices;
         let groups = last.as_ref().map(|(_, g)| g.clone()).unwrap_or_default();
         Some(Gathered { vertices, indices: &lod.gathered, groups })
+    }
+
+    /// What a sun's shadow pass draws with the levels of detail, seen as `view`
+    /// ([`ambient_core::lod::LodView::orthographic`]): the clusters it chooses, none culled (both
+    /// faces cast shadows, and the map holds the whole scene), gathered into a buffer of their own
+    /// and kept while the threshold and the map's pixel size stay the same (logged when chosen); the
+    /// sun's direction changes nothing but the stand-in eye's slack. `None`: the mesh has no levels (draw
+    /// [`GpuMesh::draws`]).
+    pub(crate) fn gather_shadow(
+        &self,
+        device: &wgpu::Device,
+        view: &ambient_core::lod::LodView,
+    ) -> Option<Gathered<'_, wgpu::Buffer>> {
+        let lod = self.lod.as_ref()?;
+        let vertices = &self.chunks.first()?.vertices;
+        let key = [view.threshold_px.to_bits(), view.focal_px.to_bits()];
+        let mut held = lod.shadow.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        if held.as_ref().is_none_or(|h| h.0 != key) {
+            let (indices, groups) = lod.collect(&mut lod.mesh.select(view, |_| false));
+            let full = lod.mesh.full_triangles();
+            log::info!("levels of detail: the suns' shadows draw {} of {full} triangles", indices.len() / 3);
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("shadow clusters"),
+                contents: bytemuck::cast_slice(if indices.is_empty() { &[0u32; 3] } else { &indices }),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+            *held = Some((key, buffer, groups));
+        }
+        let (_, indices, groups) = held.as_ref()?;
+        Some(Gathered { vertices, indices: indices.clone(), groups: groups.clone() })
     }
 
     /// Triangles drawn for `view`: the levels chosen, clusters culled (all of them without levels).

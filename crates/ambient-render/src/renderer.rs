@@ -532,7 +532,7 @@ impl Renderer {
             && crate::sun_shadow::reads_sun(model)
         {
             let pass = (device, &self.module, &self.layout, &self.shadow_group);
-            self.environment.shadow.prepare(pass, encoder, &mut globals, mesh, (surfaces, &self.plain));
+            self.environment.shadow.prepare(pass, encoder, &mut globals, (mesh, lod), (surfaces, &self.plain));
         }
         let globals = &globals;
         queue.write_buffer(&self.globals, 0, bytemuck::bytes_of(globals));

@@ -32,9 +32,9 @@ pub struct SunShadow {
     pub stand_in: wgpu::TextureView,
     /// The comparison sampler the lookup filters with.
     pub sampler: wgpu::Sampler,
-    /// The first sun's direction, the bounds and the triangle count the maps were drawn for
-    /// (bits; the suns turn together).
-    drawn: std::sync::Mutex<Option<[u32; 10]>>,
+    /// The first sun's direction, the bounds, the triangle count and the levels' threshold (−1:
+    /// none) the maps were drawn for (bits; the suns turn together).
+    drawn: std::sync::Mutex<Option<[u32; 11]>>,
     /// The shadow pipelines by (alpha-tested, textured, layer).
     pipelines: std::sync::Mutex<std::collections::HashMap<(bool, bool, u32), wgpu::RenderPipeline>>,
 }
@@ -48,6 +48,16 @@ pub fn light_view(bounds: (Vec3, Vec3), towards_sun: Vec3) -> (Mat4, f32) {
     let view = glam::camera::rh::view::look_at_mat4(centre + towards_sun * 2.0 * radius, centre, up);
     let proj = glam::camera::rh::proj::directx::orthographic(-radius, radius, -radius, radius, radius, 3.0 * radius);
     (proj * view, 2.0 * radius / SIZE as f32)
+}
+
+/// The view the levels of detail of a shadow map are chosen for, of a scene within `bounds` and
+/// a sun `towards_sun` (unit), at `threshold` texels ([`ambient_core::lod::LodView::orthographic`]):
+/// the map holds the scene's bounding sphere, so nothing is culled, and the choice barely depends
+/// on the sun.
+pub fn lod_view(bounds: (Vec3, Vec3), towards_sun: Vec3, threshold: f32) -> ambient_core::lod::LodView {
+    let (view_proj, texel) = light_view(bounds, towards_sun);
+    let (centre, radius) = ((bounds.0 + bounds.1) * 0.5, ((bounds.1 - bounds.0).length() * 0.5).max(1e-6));
+    ambient_core::lod::LodView::orthographic(centre, radius, towards_sun, view_proj, texel, threshold)
 }
 
 /// A depth texture `size`² of `layers` layers: its array view and one view per layer.
@@ -181,13 +191,16 @@ impl SunShadow {
 
     /// For a frame of `mesh` lit by suns (`globals.sun_power[k].w` > 0): each light's view of the
     /// mesh and the normal offset into `globals`, and the maps drawn into `encoder` (with the
-    /// renderer's module, layout and shadow-pass group 0) where they do not hold those views.
+    /// renderer's module, layout and shadow-pass group 0) where they do not hold those views. With
+    /// the frame's levels of detail (`lod`, whose threshold is in pixels) the maps draw the mesh's
+    /// levels whose error is at most that many of the map's texels ([`lod_view`]); without, every
+    /// triangle.
     pub(crate) fn prepare(
         &self,
         (device, module, layout, group0): (&wgpu::Device, &wgpu::ShaderModule, &wgpu::PipelineLayout, &wgpu::BindGroup),
         encoder: &mut wgpu::CommandEncoder,
         globals: &mut crate::globals::Globals,
-        mesh: &crate::mesh::GpuMesh,
+        (mesh, lod): (&crate::mesh::GpuMesh, Option<&ambient_core::lod::LodView>),
         (surfaces, plain): (&crate::surfaces::GpuSurfaces, &crate::surfaces::GpuSurfaces),
     ) {
         let suns = self.layers.len().min(globals.sun_power.iter().take_while(|p| p[3] > 0.0).count());
@@ -201,10 +214,17 @@ impl SunShadow {
             globals.sun_offset = NORMAL_OFFSET_TEXELS * texel;
         }
         let (d, (lo, hi)) = (globals.sun_dir[0], mesh.bounds);
-        let key =
-            [d[0], d[1], d[2], lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, mesh.triangle_count() as f32].map(f32::to_bits);
+        let lod = lod.map(|v| v.threshold_px);
+        let threshold = lod.unwrap_or(-1.0);
+        let key = [d[0], d[1], d[2], lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, mesh.triangle_count() as f32, threshold]
+            .map(f32::to_bits);
         if self.needs_drawing(key) {
-            let draws: Vec<crate::mesh::Draw<'_>> = mesh.draws().collect();
+            let towards = glam::Vec4::from(d).truncate();
+            let gathered = lod.and_then(|t| mesh.gather_shadow(device, &lod_view(mesh.bounds, towards, t)));
+            let draws: Vec<crate::mesh::Draw<'_>> = match &gathered {
+                Some(g) => vec![crate::mesh::Draw { vertices: g.vertices, indices: &g.indices, groups: &g.groups }],
+                None => mesh.draws().collect(),
+            };
             for k in 0..suns {
                 self.draw(device, encoder, (module, layout), group0, (k as u32, &draws), surfaces, plain);
             }
@@ -214,7 +234,7 @@ impl SunShadow {
     /// Whether the maps must be drawn for `key` (the first sun's direction, the scene's bounds
     /// and triangle count, as bits) before a frame reads them; marks them drawn. Never for the
     /// stand-in.
-    fn needs_drawing(&self, key: [u32; 10]) -> bool {
+    fn needs_drawing(&self, key: [u32; 11]) -> bool {
         let mut drawn = self.drawn.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         if self.layers.is_empty() || *drawn == Some(key) {
             return false;
