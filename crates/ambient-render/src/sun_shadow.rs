@@ -42,8 +42,7 @@ pub struct SunShadow {
 /// The light's view of a scene: world → the shadow map's clip space, and the size of one texel in
 /// world units.
 pub fn light_view(bounds: (Vec3, Vec3), towards_sun: Vec3) -> (Mat4, f32) {
-    let centre = (bounds.0 + bounds.1) * 0.5;
-    let radius = ((bounds.1 - bounds.0).length() * 0.5).max(1e-6);
+    let (centre, radius) = bounding_sphere(bounds);
     let up = if towards_sun.y.abs() > 0.99 { Vec3::X } else { Vec3::Y };
     let view = glam::camera::rh::view::look_at_mat4(centre + towards_sun * 2.0 * radius, centre, up);
     let proj = glam::camera::rh::proj::directx::orthographic(-radius, radius, -radius, radius, radius, 3.0 * radius);
@@ -56,8 +55,13 @@ pub fn light_view(bounds: (Vec3, Vec3), towards_sun: Vec3) -> (Mat4, f32) {
 /// on the sun.
 pub fn lod_view(bounds: (Vec3, Vec3), towards_sun: Vec3, threshold: f32) -> ambient_core::lod::LodView {
     let (view_proj, texel) = light_view(bounds, towards_sun);
-    let (centre, radius) = ((bounds.0 + bounds.1) * 0.5, ((bounds.1 - bounds.0).length() * 0.5).max(1e-6));
+    let (centre, radius) = bounding_sphere(bounds);
     ambient_core::lod::LodView::orthographic(centre, radius, towards_sun, view_proj, texel, threshold)
+}
+
+/// The sphere the shadow map holds: the bounds' centre and half their diagonal.
+fn bounding_sphere(bounds: (Vec3, Vec3)) -> (Vec3, f32) {
+    ((bounds.0 + bounds.1) * 0.5, ((bounds.1 - bounds.0).length() * 0.5).max(1e-6))
 }
 
 /// A depth texture `size`² of `layers` layers: its array view and one view per layer.
@@ -231,8 +235,8 @@ impl SunShadow {
         }
     }
 
-    /// Whether the maps must be drawn for `key` (the first sun's direction, the scene's bounds
-    /// and triangle count, as bits) before a frame reads them; marks them drawn. Never for the
+    /// Whether the maps must be drawn for `key` (the first sun's direction, the scene's bounds,
+    /// triangle count and levels' threshold, as bits) before a frame reads them; marks them drawn. Never for the
     /// stand-in.
     fn needs_drawing(&self, key: [u32; 11]) -> bool {
         let mut drawn = self.drawn.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
