@@ -86,7 +86,7 @@ struct Globals {
     horizon: array<vec4<f32>, 4>,
     // The environment turned by its rotation D, times its intensity: SH coefficients L_lm (rgb),
     // the mean radiance (rgb), then (cos D, sin D, intensity, the lobe map's level).
-    env_sh: array<vec4<f32>, 16>,
+    env_sh: array<vec4<f32>, 25>,
     env_mean: vec4<f32>,
     env_params: vec4<f32>,
     // The suns split off the environment (crates/ambient-render/src/sun_shadow.rs), packed
@@ -140,11 +140,14 @@ struct VertexIn {
     // The two-cap model's caps: (axis, cos aperture) each.
     @location(6) cap1: vec4<f32>,
     @location(7) cap2: vec4<f32>,
-    // The blocked light's sixteen SH coefficients B_lm, four to a location.
+    // The blocked light's 25 SH coefficients B_lm (bands 0–4), four to a location, the last alone.
     @location(8) sh0: vec4<f32>,
     @location(9) sh1: vec4<f32>,
     @location(10) sh2: vec4<f32>,
     @location(11) sh3: vec4<f32>,
+    @location(12) sh4: vec4<f32>,
+    @location(13) sh5: vec4<f32>,
+    @location(14) sh24: f32,
 };
 
 // The environment's irradiance at the unit normal `n`: the unrotated irradiance map read at n
@@ -287,9 +290,9 @@ fn two_caps_light(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>, 
 
 // The irradiance the vertex's blocked directions would have received: π Σ B_lm L_lm.
 fn env_blocked_irradiance(v: VertexIn) -> vec3<f32> {
-    let b = array<vec4<f32>, 4>(v.sh0, v.sh1, v.sh2, v.sh3);
-    var e = vec3<f32>(0.0);
-    for (var k = 0; k < 4; k++) {
+    let b = array<vec4<f32>, 6>(v.sh0, v.sh1, v.sh2, v.sh3, v.sh4, v.sh5);
+    var e = v.sh24 * globals.env_sh[24].xyz;
+    for (var k = 0; k < 6; k++) {
         e += b[k].x * globals.env_sh[4 * k].xyz + b[k].y * globals.env_sh[4 * k + 1].xyz
             + b[k].z * globals.env_sh[4 * k + 2].xyz + b[k].w * globals.env_sh[4 * k + 3].xyz;
     }

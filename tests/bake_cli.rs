@@ -11,7 +11,7 @@ use ambient_scene::shapes;
 use glam::{DVec3, Vec3};
 
 const HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix,\
-     sh0,sh1,sh2,sh3,sh4,sh5,sh6,sh7,sh8,sh9,sh10,sh11,sh12,sh13,sh14,sh15";
+     sh0,sh1,sh2,sh3,sh4,sh5,sh6,sh7,sh8,sh9,sh10,sh11,sh12,sh13,sh14,sh15,sh16,sh17,sh18,sh19,sh20,sh21,sh22,sh23,sh24";
 
 /// The transfer's coefficients per row.
 const SH: usize = ambient_core::sh::COEFFICIENTS;
@@ -410,7 +410,7 @@ for k, (dtype, dims) in want.items():
     assert z[k].dtype.str == dtype and z[k].ndim == dims and z[k].shape[0] == len(rows), (k, z[k].dtype, z[k].shape)
 cols = {"position": ("px", "py", "pz"), "normal": ("nx", "ny", "nz"), "bent": ("bx", "by", "bz"),
         "cap1": ("c1x", "c1y", "c1z", "c1_cos"), "cap2": ("c2x", "c2y", "c2z", "c2_cos"),
-        "blocked_sh": tuple(f"sh{k}" for k in range(16)), "v_u": ("v_u",), "v_c": ("v_c",),
+        "blocked_sh": tuple(f"sh{k}" for k in range(25)), "v_u": ("v_u",), "v_c": ("v_c",),
         "cos_alpha": ("cos_alpha",), "mix": ("mix",)}
 # Each CSV column as an array (the text parsed to float32 as the CSV's reader would), against the
 # archive's column, value for value.

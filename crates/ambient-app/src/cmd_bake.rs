@@ -193,7 +193,7 @@ fn stage_gltf(args: &Args, scene: &Scene, bake: &Bake, out: &Path, batch: &mut B
 }
 
 /// The CSV header (the column order is part of the interface).
-pub const CSV_HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix,sh0,sh1,sh2,sh3,sh4,sh5,sh6,sh7,sh8,sh9,sh10,sh11,sh12,sh13,sh14,sh15";
+pub const CSV_HEADER: &str = "node,mesh,primitive,vertex,px,py,pz,nx,ny,nz,v_u,v_c,bx,by,bz,cos_alpha,c1x,c1y,c1z,c1_cos,c2x,c2y,c2z,c2_cos,mix,sh0,sh1,sh2,sh3,sh4,sh5,sh6,sh7,sh8,sh9,sh10,sh11,sh12,sh13,sh14,sh15,sh16,sh17,sh18,sh19,sh20,sh21,sh22,sh23,sh24";
 
 fn write_rows(w: &mut dyn std::io::Write, scene: &Scene, bake: &Bake) -> std::io::Result<()> {
     writeln!(w, "{CSV_HEADER}")?;

@@ -367,7 +367,7 @@ fn bake_vertex(
     }
 }
 
-/// `Σ_i c_i Y(d_i)` over the blocked rays `(d_i, c_i)`, four rays a lane group: the sixteen basis
+/// `Σ_i c_i Y(d_i)` over the blocked rays `(d_i, c_i)`, four rays a lane group: the 25 basis
 /// functions of [`ambient_core::sh`] in closed form and f32 on `Vec4`s (the core's recurrence in
 /// f64 is what the test compares with), in a fixed order: deterministic.
 fn project_blocked(shut: &[[f32; 4]]) -> [f32; ambient_core::sh::COEFFICIENTS] {
@@ -394,6 +394,15 @@ fn project_blocked(shut: &[[f32; 4]]) -> [f32; ambient_core::sh::COEFFICIENTS] {
             0.457_045_8 * x * (5.0 * zz - 1.0),
             1.445_305_7 * z * (xx - yy),
             0.590_043_6 * x * (xx - 3.0 * yy),
+            2.503_343 * x * y * (xx - yy),
+            1.770_130_8 * y * z * (3.0 * xx - yy),
+            0.946_174_7 * x * y * (7.0 * zz - 1.0),
+            0.669_046_5 * y * z * (7.0 * zz - 3.0),
+            0.105_785_55 * (35.0 * zz * zz - 30.0 * zz + 3.0),
+            0.669_046_5 * x * z * (7.0 * zz - 3.0),
+            0.473_087_35 * (xx - yy) * (7.0 * zz - 1.0),
+            1.770_130_8 * x * z * (xx - 3.0 * yy),
+            0.625_835_7 * (xx * (xx - 3.0 * yy) - yy * (3.0 * xx - yy)),
         ];
         for (a, v) in acc.iter_mut().zip(values) {
             *a += v * c;

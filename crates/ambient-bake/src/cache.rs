@@ -9,7 +9,7 @@
 //! | 16 | key: XXH3-128 of the scene geometry and the resolved bake settings ([`key`]) |
 //! | 4 | rays per vertex |
 //! | 8 | vertex count `n` |
-//! | 124 n | `n` × [`BakedVertex`] (`v_u, v_c, bx, by, bz, cos α`, then per cap `ax, ay, az, cos α_k`, then `s`, then the sixteen `B_lm`, as f32) |
+//! | 160 n | `n` × [`BakedVertex`] (`v_u, v_c, bx, by, bz, cos α`, then per cap `ax, ay, az, cos α_k`, then `s`, then the 25 `B_lm`, as f32) |
 //! | 8 | XXH3-64 of everything before |
 //!
 //! A file that is short, long, fails its checksum, or whose key or vertex count do not match the scene
@@ -23,7 +23,7 @@ use crate::bake::{BakedVertex, ValidSettings};
 use ambient_scene::scene::Scene;
 
 /// Bumped whenever the file layout or the bake's algorithm changes what a key maps to.
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 const MAGIC: &[u8; 8] = b"AMBBAKE\0";
 const HEADER: usize = 8 + 4 + 16 + 4 + 8;
 const RECORD: usize = std::mem::size_of::<BakedVertex>();

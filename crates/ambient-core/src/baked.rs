@@ -22,7 +22,7 @@ pub struct BakedVertex {
     /// The two-cap model's mix `s ∈ [0, 2]`, which sets the caps' weights
     /// ([`crate::caps::weights`]).
     pub mix: f32,
-    /// The blocked light's transfer in the sixteen SH functions of [`crate::sh`] (world axes):
+    /// The blocked light's transfer in the 25 SH functions (bands 0–4) of [`crate::sh`] (world axes):
     /// `B_lm = (1/π) ∫_{H(N)∖Π} (N·ω) Y_lm(ω) dω`, zero where nothing is blocked. Under an
     /// environment with coefficients `L_lm` the blocked irradiance is `π Σ B_lm L_lm`; the PRT
     /// transfer of the unblocked light is `A_l Y_lm(N)/π − B_lm`.
@@ -33,11 +33,11 @@ pub struct BakedVertex {
 mod tests {
     use super::*;
 
-    /// Thirty-one tightly packed floats in the order the cache file documents.
+    /// Forty tightly packed floats in the order the cache file documents.
     #[test]
-    fn layout_is_thirty_one_floats_in_order() {
+    fn layout_is_forty_floats_in_order() {
         use std::mem::offset_of;
-        assert_eq!(std::mem::size_of::<BakedVertex>(), 124);
+        assert_eq!(std::mem::size_of::<BakedVertex>(), 160);
         assert_eq!(
             [
                 offset_of!(BakedVertex, v_u),

@@ -253,7 +253,7 @@ impl Environment {
             .collect()
     }
 
-    /// The map turned by `rotation` radians about +Y, projected onto the sixteen SH functions
+    /// The map turned by `rotation` radians about +Y, projected onto the 25 SH functions
     /// ([`crate::sh`]), per channel: `L_lm = ∫ L(R⁻¹ω) Y_lm(ω) dω`, summed over a copy 64 texels high.
     pub fn sh(&self, rotation: f64) -> [Rgb; COEFFICIENTS] {
         // A map already this small is read as it is (the renderer keeps such a copy, and

@@ -1,20 +1,20 @@
-//! Real spherical harmonics of bands 0–3 (sixteen coefficients), the basis the bake's
+//! Real spherical harmonics of bands 0–4 (25 coefficients), the basis the bake's
 //! blocked-light transfer and an environment's projection share (docs/design.md §7).
 //!
 //! The basis is written in the scene's own axes (glTF: `y` up) with `z` as the polar axis of the
 //! formulas (any choice spans the same functions band by band): band 0 `½√(1/π)`, band 1
 //! `√(3/4π)·(y, z, x)`, band 2 `½√(15/π)·xy`, `½√(15/π)·yz`, `¼√(5/π)·(3z² − 1)`,
-//! `½√(15/π)·xz`, `¼√(15/π)·(x² − y²)`, band 3 likewise; coefficient `l(l+1) + m` is `Y_lm`, and
+//! `½√(15/π)·xz`, `¼√(15/π)·(x² − y²)`, bands 3 and 4 likewise; coefficient `l(l+1) + m` is `Y_lm`, and
 //! without the Condon–Shortley phase. They are computed by the associated Legendre recurrence in
 //! `z` and the powers of `x + iy` (no trigonometry); the test checks orthonormality by quadrature
-//! and the first bands against their closed forms. Sixteen, not nine: under a map with a bright
-//! sun the blocked light's band 3 still carries a measured share of the error
-//! (docs/notebook/verification.md#nine-or-sixteen-coefficients-of-transfer).
+//! and the first bands against their closed forms. Twenty-five, not nine or sixteen:
+//! the blocked light's bands 3 and 4 still carry a measured share of the error under real maps
+//! (docs/design.md §7; docs/notebook/verification.md#bands-0-to-4-of-transfer).
 
 use glam::DVec3;
 
 /// The highest band.
-pub const MAX_BAND: usize = 3;
+pub const MAX_BAND: usize = 4;
 
 /// Coefficients of bands `0..=MAX_BAND`.
 pub const COEFFICIENTS: usize = (MAX_BAND + 1) * (MAX_BAND + 1);
@@ -46,7 +46,7 @@ pub fn cosine_band(l: usize) -> f64 {
     }
 }
 
-/// The sixteen basis functions at the unit direction `d`.
+/// The [`COEFFICIENTS`] basis functions at the unit direction `d`.
 pub fn basis(d: DVec3) -> [f64; COEFFICIENTS] {
     let mut out = [0.0; COEFFICIENTS];
     let (x, y, z) = (d.x, d.y, d.z);

@@ -28,17 +28,20 @@ pub struct GpuVertex {
     pub uv: [f32; 4],
     /// The two-cap model's caps: axis and cos aperture each.
     pub caps: [[f32; 4]; 2],
-    /// The blocked light's sixteen SH coefficients `B_lm`, four to a location
+    /// The blocked light's first 24 SH coefficients `B_lm`, four to a location
     /// ([`BakedVertex::blocked_sh`]).
-    pub sh: [[f32; 4]; 4],
+    pub sh: [[f32; 4]; 6],
+    /// Its 25th, the last of band 4.
+    pub sh24: f32,
 }
 
 impl GpuVertex {
     /// The vertex attributes: tightly packed in field order (a test checks the offsets against the
     /// struct's, and the WGSL locations and types against `VertexIn`).
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 12] = wgpu::vertex_attr_array![
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 15] = wgpu::vertex_attr_array![
         0 => Float32x3, 1 => Float32x3, 2 => Float32x4, 3 => Float32x3, 4 => Float32x4, 5 => Float32x4,
-        6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4, 10 => Float32x4, 11 => Float32x4
+        6 => Float32x4, 7 => Float32x4, 8 => Float32x4, 9 => Float32x4, 10 => Float32x4, 11 => Float32x4,
+        12 => Float32x4, 13 => Float32x4, 14 => Float32
     ];
 
     /// The vertex buffer layout.
@@ -74,13 +77,14 @@ pub fn interleave(
             visibility: [b.v_u, b.v_c, b.cos_alpha, b.mix],
             uv: uvs.get(i).copied().unwrap_or_default(),
             caps: b.caps,
-            sh: [0, 4, 8, 12].map(|k| std::array::from_fn(|j| b.blocked_sh[k + j])),
+            sh: [0, 4, 8, 12, 16, 20].map(|k| std::array::from_fn(|j| b.blocked_sh[k + j])),
+            sh24: b.blocked_sh[24],
         })
         .collect()
 }
 
 /// A mesh on the GPU, in one or more chunks: a device limits each buffer's size
-/// (`max_buffer_size`, 256 MiB by default; 180 bytes a vertex), so a mesh above that is split into
+/// (`max_buffer_size`, 256 MiB by default; 216 bytes a vertex), so a mesh above that is split into
 /// chunks of consecutive triangles, each with its own vertex and index buffer, drawn one after the
 /// other. Vertices shared across a chunk boundary are copied into both.
 pub struct GpuMesh {
@@ -513,6 +517,9 @@ mod tests {
             offset_of!(GpuVertex, sh) + 16,
             offset_of!(GpuVertex, sh) + 32,
             offset_of!(GpuVertex, sh) + 48,
+            offset_of!(GpuVertex, sh) + 64,
+            offset_of!(GpuVertex, sh) + 80,
+            offset_of!(GpuVertex, sh24),
         ];
         for (a, o) in GpuVertex::ATTRIBUTES.iter().zip(offsets) {
             assert_eq!(a.offset as usize, o, "location {}", a.shader_location);

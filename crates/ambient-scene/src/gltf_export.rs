@@ -343,8 +343,10 @@ fn write_attributes(
         let a_bent = push_floats(doc, bin, (&bent, 3), old(stored::BENT), false);
         let a_c1 = push_floats(doc, bin, (&cap(0), 4), old(stored::CAP1), false);
         let a_c2 = push_floats(doc, bin, (&cap(1), 4), old(stored::CAP2), false);
-        let a_sh =
-            [0, 1, 2, 3].map(|k| push_floats(doc, bin, (&sh(4 * k..4 * k + 4), 4), old(stored::TRANSFER[k]), false));
+        let a_sh: [_; 7] = std::array::from_fn(|k| {
+            let w = stored::TRANSFER_WIDTHS[k];
+            push_floats(doc, bin, (&sh(4 * k..4 * k + w), w), old(stored::TRANSFER[k]), false)
+        });
         let written = [
             (stored::VU, a_vu),
             (stored::VC, a_vc),
@@ -357,6 +359,9 @@ fn write_attributes(
             (stored::SH1, a_sh[1]),
             (stored::SH2, a_sh[2]),
             (stored::SH3, a_sh[3]),
+            (stored::SH4, a_sh[4]),
+            (stored::SH5, a_sh[5]),
+            (stored::SH6, a_sh[6]),
         ];
         let grey = match bake.color {
             ColorMode::VC => Some(&vc),

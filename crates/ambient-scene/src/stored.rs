@@ -6,12 +6,14 @@
 //!   float), [`BENT`] (VEC3 float, unit), [`CAP1`] and [`CAP2`] (VEC4 float: unit axis, cos
 //!   aperture). The cone's four ([`CONE`]) make a stored bake; the caps' three ([`CAPS`]) add the
 //!   two-cap model's fit.
-//! * Per vertex, in the scene's world axes: [`SH0`] … [`SH3`] (VEC4 float), the blocked light's
-//!   sixteen SH coefficients `B_lm` in order, four to an attribute ([`TRANSFER`];
+//! * Per vertex, in the scene's world axes: [`SH0`] … [`SH5`] (VEC4 float) and [`SH6`] (SCALAR
+//!   float), the blocked light's 25 SH coefficients `B_lm` (bands 0–4) in order, four to an
+//!   attribute and the last alone ([`TRANSFER`];
 //!   `ambient_core::baked::BakedVertex::blocked_sh`). World axes, not the mesh's: the transfer
 //!   belongs to the placement it was baked in (what blocks depends on where everything is), and
-//!   an environment lights the scene in world axes. A stored bake without them (a file written
-//!   before they existed) is not used: the loader warns and the scene is baked afresh.
+//!   an environment lights the scene in world axes. A stored bake without all seven (a file written
+//!   before they existed, or with the sixteen coefficients of bands 0–3 that earlier versions
+//!   wrote) is not used: the loader warns and the scene is baked afresh.
 //! * `asset.extras.`[`SETTINGS_KEY`]: the settings the bake was made with ([`RecordedSettings`]).
 //! * A primitive's `extras.`[`COLOR_KEY`]: which `COLOR_n` holds the bake's grey, for engines
 //!   to show; not the surface's colour.
@@ -40,14 +42,22 @@ pub const SH1: &str = "_AMBIENT_SH1";
 pub const SH2: &str = "_AMBIENT_SH2";
 /// Coefficients 12–15.
 pub const SH3: &str = "_AMBIENT_SH3";
+/// Coefficients 16–19.
+pub const SH4: &str = "_AMBIENT_SH4";
+/// Coefficients 20–23.
+pub const SH5: &str = "_AMBIENT_SH5";
+/// Coefficient 24 (SCALAR).
+pub const SH6: &str = "_AMBIENT_SH6";
 /// The transfer's attributes: all or none.
-pub const TRANSFER: [&str; 4] = [SH0, SH1, SH2, SH3];
+pub const TRANSFER: [&str; 7] = [SH0, SH1, SH2, SH3, SH4, SH5, SH6];
+/// The coefficients each of [`TRANSFER`] holds (its accessor's components), in order.
+pub const TRANSFER_WIDTHS: [usize; 7] = [4, 4, 4, 4, 4, 4, 1];
 /// The attributes of the cone, in the order the reader takes them: all or none make a stored bake.
 pub const CONE: [&str; 4] = [VU, VC, BENT, COS_ALPHA];
 /// The attributes of the two-cap model's fit: all or none.
 pub const CAPS: [&str; 3] = [CAP1, CAP2, CAPS_MIX];
 /// Every attribute of the format: what a re-bake replaces.
-pub const ALL: [&str; 11] = [VU, VC, BENT, COS_ALPHA, CAP1, CAP2, CAPS_MIX, SH0, SH1, SH2, SH3];
+pub const ALL: [&str; 14] = [VU, VC, BENT, COS_ALPHA, CAP1, CAP2, CAPS_MIX, SH0, SH1, SH2, SH3, SH4, SH5, SH6];
 /// The key under `asset.extras` that holds the [`RecordedSettings`].
 pub const SETTINGS_KEY: &str = "ambient_bake";
 /// The key under a primitive's `extras` that names the colour attribute the bake's grey was

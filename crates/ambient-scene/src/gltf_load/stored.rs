@@ -49,7 +49,7 @@ impl Loader<'_> {
             self.scene.warn("some but not all _AMBIENT_* attributes are present; the stored bake is ignored".into());
             return Ok(None);
         }
-        // The transfer (world axes, crate::stored): all three or the stored bake is ignored, so
+        // The transfer (world axes, crate::stored): all of it or the stored bake is ignored, so
         // that an environment never lights it as if nothing blocked.
         let sh_found: Vec<usize> = stored::TRANSFER.iter().filter_map(|n| custom.get(*n).copied()).collect();
         if sh_found.len() != stored::TRANSFER.len() {
@@ -98,9 +98,10 @@ impl Loader<'_> {
         if !bent.chunks_exact(3).all(unit) {
             return Err(malformed!("{}: a direction is not of unit length", stored::BENT));
         }
-        let sh = [0, 1, 2, 3].map(|k| values(sh_found[k], 4, stored::TRANSFER[k]));
-        let [sh0, sh1, sh2, sh3] = sh;
-        let sh = [sh0?, sh1?, sh2?, sh3?];
+        let mut sh: Vec<Vec<f32>> = Vec::with_capacity(stored::TRANSFER.len());
+        for (k, &w) in stored::TRANSFER_WIDTHS.iter().enumerate() {
+            sh.push(values(sh_found[k], w, stored::TRANSFER[k])?);
+        }
         if sh.iter().flatten().any(|x| x.abs() > 2.0) {
             return Err(malformed!("{}: each coefficient must lie in [-2, 2]", stored::TRANSFER.join("/")));
         }
@@ -148,7 +149,10 @@ impl Loader<'_> {
                         cos_alpha: ca[i],
                         caps,
                         mix,
-                        blocked_sh: std::array::from_fn(|k| sh[k / 4][4 * i + k % 4]),
+                        blocked_sh: std::array::from_fn(|k| {
+                            let w = stored::TRANSFER_WIDTHS[k / 4];
+                            sh[k / 4][w * i + k % 4]
+                        }),
                     }
                 })
                 .collect(),
