@@ -4,7 +4,7 @@
 //! reinterpretation of positional floats.
 
 /// The baked data of one vertex (docs/design.md §1, §5, §7). `#[repr(C)]` and plain `f32`s:
-/// thirty-one floats, the cache file's record.
+/// forty floats, the cache file's record.
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 #[repr(C)]
 pub struct BakedVertex {
