@@ -54,7 +54,7 @@ impl Loader<'_> {
         let sh_found: Vec<usize> = stored::TRANSFER.iter().filter_map(|n| custom.get(*n).copied()).collect();
         if sh_found.len() != stored::TRANSFER.len() {
             self.scene.warn(format!(
-                "the stored bake has no complete {} (written before the environment transfer existed): it is baked afresh",
+                "the stored bake has no complete {} (written before the environment transfer existed, or with its bands 0–3 only): it is baked afresh",
                 stored::TRANSFER.join("/")
             ));
             return Ok(None);
