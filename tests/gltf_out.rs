@@ -387,6 +387,12 @@ fn a_damaged_stored_bake_is_named_and_baked_afresh() {
         let v = &doc["bufferViews"][a["bufferView"].as_u64().unwrap() as usize];
         (v["byteOffset"].as_u64().unwrap_or(0) + a["byteOffset"].as_u64().unwrap_or(0)) as usize
     };
+    let without = |doc: &Value, names: &[&str]| {
+        let mut d = doc.clone();
+        let attributes = d["meshes"][0]["primitives"][0]["attributes"].as_object_mut().unwrap();
+        names.iter().for_each(|n| assert!(attributes.remove(*n).is_some(), "{n} written"));
+        d
+    };
     let damaged: Vec<(&str, Value, Vec<u8>)> = vec![
         (
             "normalized",
@@ -409,19 +415,8 @@ fn a_damaged_stored_bake_is_named_and_baked_afresh() {
             b[s..s + 4].copy_from_slice(&1e30f32.to_le_bytes());
             b
         }),
-        (
-            // What versions before band 4 wrote: the transfer's bands 0–3 alone.
-            "bands-0-3",
-            {
-                let mut d = doc.clone();
-                let attributes = d["meshes"][0]["primitives"][0]["attributes"].as_object_mut().unwrap();
-                for name in ["_AMBIENT_SH4", "_AMBIENT_SH5", "_AMBIENT_SH6"] {
-                    assert!(attributes.remove(name).is_some(), "{name} written");
-                }
-                d
-            },
-            bin.clone(),
-        ),
+        // What versions before band 4 wrote: the transfer's bands 0–3 alone.
+        ("bands-0-3", without(&doc, &["_AMBIENT_SH4", "_AMBIENT_SH5", "_AMBIENT_SH6"]), bin.clone()),
     ];
     for (name, doc, bin) in damaged {
         let path = dir.path().join(format!("{name}.glb"));
@@ -429,11 +424,8 @@ fn a_damaged_stored_bake_is_named_and_baked_afresh() {
             .unwrap();
         let scene = ambient_scene::load(&path).unwrap();
         assert!(scene.stored_bake.is_none(), "{name}: the damaged bake is not used");
-        let says = match name {
-            "normalized" => "_AMBIENT_VU",
-            "bands-0-3" => "_AMBIENT_SH6",
-            _ => "_AMBIENT_BENT",
-        };
+        let says = [("normalized", "_AMBIENT_VU"), ("bands-0-3", "_AMBIENT_SH6")].iter().find(|p| p.0 == name);
+        let says = says.map_or("_AMBIENT_BENT", |p| p.1);
         assert!(
             scene.warnings.iter().any(|w| w.contains(says) && w.contains("baked afresh")),
             "{name}: {:?}",
