@@ -185,15 +185,18 @@ fn csv_agrees_with_an_independent_monte_carlo_reference_without_bias() {
         assert!((r.b.length() - 1.0).abs() < 1e-5 && r.b.dot(r.n) > 0.0, "bent normal {} at {}", r.b, r.p);
         // The caps: unit axes in the hemisphere (means of unblocked or blocked directions), cos
         // apertures and the mix in range; the first family's cap 1 is the cone, its cap 2 has
-        // the blocked set's solid angle (cos α_o = V_u).
+        // the blocked set's solid angle (cos α_o = V_u), both pooled with the like neighbours'
+        // (bent normals within 18°, V_u within 0.1: ambient_bake::specular_fit::pool), so the two
+        // apertures still sum to 1.
         for (axis, cos_a) in r.caps {
             assert!((axis.length() - 1.0).abs() < 1e-5 && axis.dot(r.n) >= -1e-5, "cap axis {axis} at {}", r.p);
             assert!((0.0..=1.0).contains(&cos_a), "cap aperture {cos_a} at {}", r.p);
         }
         assert!((0.0..=2.0).contains(&r.mix), "mix {} at {}", r.mix, r.p);
         if r.mix < 1.0 {
-            assert!((r.caps[0].0 - r.b).length() < 1e-5 && (r.caps[0].1 - r.cos_alpha).abs() < 1e-6);
-            assert!((r.caps[1].1 - r.v_u).abs() < 1e-6, "occluder aperture at {}", r.p);
+            assert!(r.caps[0].0.dot(r.b) >= 0.95 - 1e-5 && (r.caps[0].1 - r.cos_alpha).abs() <= 0.1 + 1e-5);
+            assert!((r.caps[1].1 - r.v_u).abs() <= 0.1 + 1e-5, "occluder aperture at {}", r.p);
+            assert!((r.caps[0].1 + r.caps[1].1 - 1.0).abs() < 1e-5, "apertures at {}", r.p);
         }
         // The transfer: the bake's 1024 rays have about √(20000/1024) ≈ 4.4× the reference's
         // standard error (the same per-ray spread or less: the bake's cosine half samples where

@@ -34,6 +34,7 @@ use glam::{DVec3, Vec3, Vec3A};
 use rayon::prelude::*;
 
 use crate::sampling::{Density, LatticeWalk, basis, mix, shift};
+use crate::specular_fit::Evidence;
 use crate::trace::{BUNDLE, BuildQuality, Bundle, Tracer, first_rays};
 use ambient_scene::Scene;
 
@@ -133,7 +134,11 @@ pub fn bake(
     let occluders = Occluders::new(scene, settings);
     let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
     let start = Instant::now();
-    let mut vertices = bake_vertices(scene, settings, &occluders, &all, progress)?;
+    let o = &occluders;
+    let (mut vertices, evidence) =
+        trace_vertices(scene, settings, (&o.tracer, o.cutouts.as_ref(), o.offset), &all, progress)?;
+    crate::specular_fit::pool(&scene.triangles, &scene.normals, &mut vertices, &evidence);
+    drop(evidence);
     crate::specular_fit::settle(&scene.triangles, &mut vertices);
     Ok(Bake { vertices, stats: stats(scene, settings, (&occluders.tracer, occluders.fit_tables), start) })
 }
@@ -167,7 +172,9 @@ pub fn bake_with(
     let start = Instant::now();
     let offset = settings.resolved_offset(scene);
     let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
-    let mut vertices = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
+    let (mut vertices, evidence) = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
+    crate::specular_fit::pool(&scene.triangles, &scene.normals, &mut vertices, &evidence);
+    drop(evidence);
     crate::specular_fit::settle(&scene.triangles, &mut vertices);
     Ok(Bake { vertices, stats: stats(scene, settings, (tracer, fit_tables), start) })
 }
@@ -183,7 +190,7 @@ pub fn bake_vertices(
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
 ) -> Result<Vec<BakedVertex>, BakeError> {
     let o = occluders;
-    trace_vertices(scene, settings, (&o.tracer, o.cutouts.as_ref(), o.offset), which, progress)
+    Ok(trace_vertices(scene, settings, (&o.tracer, o.cutouts.as_ref(), o.offset), which, progress)?.0)
 }
 
 type Occlusion<'t, 'a> = (&'t Tracer, Option<&'t crate::alpha::Cutouts<'a>>, f32);
@@ -194,7 +201,7 @@ fn trace_vertices(
     (tracer, cutouts, offset_world): Occlusion<'_, '_>,
     which: &[u32],
     progress: &(dyn Fn(usize, usize) -> bool + Sync),
-) -> Result<Vec<BakedVertex>, BakeError> {
+) -> Result<(Vec<BakedVertex>, Vec<Option<Evidence>>), BakeError> {
     let n = which.len();
     let offset = offset_world * tracer.scale();
     let tmax = settings.max_distance.map_or(f32::INFINITY, |d| d * tracer.scale());
@@ -207,7 +214,9 @@ fn trace_vertices(
     let mut order = spatial_order(&scene.positions, which);
     let ordered: Vec<u32> = order.iter().map(|&k| which[k as usize]).collect();
     let mut vertices = vec![BakedVertex::default(); n];
-    vertices.par_chunks_mut(CHUNK).zip(ordered.par_chunks(CHUNK)).for_each(|(out, ids)| {
+    let mut evidence = vec![None; n];
+    let chunks = vertices.par_chunks_mut(CHUNK).zip(evidence.par_chunks_mut(CHUNK));
+    chunks.zip(ordered.par_chunks(CHUNK)).for_each(|((out, found), ids)| {
         if cancelled.load(Ordering::Relaxed) {
             return;
         }
@@ -215,9 +224,9 @@ fn trace_vertices(
         let mut free = Vec::with_capacity((kc + ku) as usize);
         // And the blocked ones, for the transfer.
         let mut shut = Vec::with_capacity((kc + ku) as usize);
-        for (v, &i) in out.iter_mut().zip(ids) {
+        for ((v, e), &i) in out.iter_mut().zip(found.iter_mut()).zip(ids) {
             let at = (scene.positions[i as usize], scene.normals[i as usize]);
-            *v = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, (kc, ku), (&mut free, &mut shut));
+            (*v, *e) = bake_vertex(tracer, cutouts, at, u64::from(i), offset, tmax, (kc, ku), (&mut free, &mut shut));
         }
         let d = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
         if !progress(d, n) {
@@ -233,10 +242,11 @@ fn trace_vertices(
         while order[i] as usize != i {
             let j = order[i] as usize;
             vertices.swap(i, j);
+            evidence.swap(i, j);
             order.swap(i, j);
         }
     }
-    Ok(vertices)
+    Ok((vertices, evidence))
 }
 
 /// The positions in `which` (indices into `which`) ordered along a Morton curve over their bounding
@@ -276,7 +286,7 @@ fn bake_vertex(
     tmax: f32,
     (kc, ku): (u32, u32),
     (free, shut): (&mut Vec<(Vec3, f32)>, &mut Vec<[f32; 4]>),
-) -> BakedVertex {
+) -> (BakedVertex, Option<Evidence>) {
     let (t, b) = basis(n);
     let normal = Vec3A::from(n);
     let (tw, bw) = (Vec3A::from(t), Vec3A::from(b));
@@ -350,13 +360,14 @@ fn bake_vertex(
     // `bent` is the estimate of ∫_Π ω dω; the fit wants it in the vertex's frame, unnormalised.
     let (td, bd, nd) = (t.as_dvec3(), b.as_dvec3(), n.as_dvec3());
     let integral = DVec3::new(bent.dot(td), bent.dot(bd), bent.dot(nd)).as_vec3();
-    let fitted = crate::specular_fit::fit(free, integral, v_u as f32);
+    let (fitted, evidence) = crate::specular_fit::fit(free, integral, v_u as f32);
     let bent = bent.try_normalize().map_or(n, |b| b.as_vec3());
-    let caps = fitted.caps.map(|(a, cos_a)| {
-        let axis = (t * a.x + b * a.y + n * a.z).normalize_or(n);
+    let world = |(a, cos_a): (Vec3, f32)| ((t * a.x + b * a.y + n * a.z).normalize_or(n), cos_a);
+    let caps = fitted.caps.map(|c| {
+        let (axis, cos_a) = world(c);
         [axis.x, axis.y, axis.z, cos_a]
     });
-    BakedVertex {
+    let vertex = BakedVertex {
         v_u: v_u as f32,
         v_c: v_c as f32,
         bent: bent.to_array(),
@@ -364,7 +375,8 @@ fn bake_vertex(
         caps,
         mix: fitted.mix,
         blocked_sh: project_blocked(shut),
-    }
+    };
+    (vertex, evidence.map(|e| e.map_caps(world)))
 }
 
 /// `Σ_i c_i Y(d_i)` over the blocked rays `(d_i, c_i)`, four rays a lane group: the 25 basis

@@ -23,7 +23,7 @@ use crate::bake::{BakedVertex, ValidSettings};
 use ambient_scene::scene::Scene;
 
 /// Bumped whenever the file layout or the bake's algorithm changes what a key maps to.
-pub const FORMAT_VERSION: u32 = 8;
+pub const FORMAT_VERSION: u32 = 9;
 const MAGIC: &[u8; 8] = b"AMBBAKE\0";
 const HEADER: usize = 8 + 4 + 16 + 4 + 8;
 const RECORD: usize = std::mem::size_of::<BakedVertex>();

@@ -167,15 +167,64 @@ fn residual(s: f64, targets: &Targets, caps: &[(f64, f64)]) -> f64 {
     targets.values.iter().zip(caps).map(|(&(t, h), &(g1, g2))| (combine(s, g1, g2, h) - t).powi(2)).sum()
 }
 
+/// What a vertex's fit found before it chose a family: both families' caps, the first family's
+/// normal equations and each family's residual. [`pool`] chooses again from the vertex's and its
+/// like neighbours' evidence together.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evidence {
+    /// The first family's `Σ (T−D)(U−D)`, without the ridge.
+    pub num: f32,
+    /// The first family's `Σ (U−D)²`, without the ridge.
+    pub den: f32,
+    /// The first family's residual at its own mix.
+    pub r1: f32,
+    /// The second family's residual (`+∞` where it has none).
+    pub r2: f32,
+    /// The first family's caps: the cone and the occluder cap.
+    pub caps1: [(Vec3, f32); 2],
+    /// The second family's two unblocked caps (the cone and `(Z, 1)` where it has none).
+    pub caps2: [(Vec3, f32); 2],
+}
+
+impl Evidence {
+    /// The caps and mix these sums choose: the second family where its residual is under
+    /// [`PREFER`] of the first's, else the first family's least-squares mix `s`, the cone alone
+    /// (cap 2 the second cluster's cap) where that is 1.
+    fn choose(&self, (num, den): (f64, f64), (r1, r2): (f64, f64)) -> TwoCaps {
+        let s = ((num + RIDGE) / (den + RIDGE)).clamp(0.0, 1.0);
+        if r2 < PREFER * r1 {
+            return TwoCaps { caps: self.caps2, mix: 2.0 };
+        }
+        if self.r2.is_finite() && s >= 1.0 {
+            // The cone alone (cap 2 has weight 0): cap 2 is then free, and the second cluster's cap
+            // is what a neighbour of the two-cap family has there, so that a triangle between the
+            // two families fades that cap in instead of sweeping an axis from the occluder to the sky.
+            return TwoCaps { caps: [self.caps1[0], self.caps2[1]], mix: 1.0 };
+        }
+        TwoCaps { caps: self.caps1, mix: s as f32 }
+    }
+
+    /// The vertex's own choice.
+    pub fn own(&self) -> TwoCaps {
+        self.choose((f64::from(self.num), f64::from(self.den)), (f64::from(self.r1), f64::from(self.r2)))
+    }
+
+    /// The same evidence with the caps mapped by `f` (to world space).
+    pub fn map_caps(self, f: impl Fn((Vec3, f32)) -> (Vec3, f32)) -> Self {
+        Evidence { caps1: self.caps1.map(&f), caps2: self.caps2.map(&f), ..self }
+    }
+}
+
 /// Fits the two-cap model to one vertex's unblocked rays: `free` holds `(ω_i, c_i)` in the local
 /// frame, `integral` their estimate of `∫_Π ω dω` in the same frame (`Σ c_i ω_i`, the bent normal
-/// before normalisation), `v_u` the unoccluded fraction.
-pub fn fit(free: &[(Vec3, f32)], integral: Vec3, v_u: f32) -> TwoCaps {
+/// before normalisation), `v_u` the unoccluded fraction. Returns the vertex's own choice and the
+/// evidence it came from (`None` where nothing was left to fit).
+pub fn fit(free: &[(Vec3, f32)], integral: Vec3, v_u: f32) -> (TwoCaps, Option<Evidence>) {
     let bent = integral.try_normalize().unwrap_or(Vec3::Z);
     let cone = (bent, 1.0 - v_u);
     if v_u >= 1.0 || free.is_empty() {
         // Nothing blocked (the cone is the hemisphere, exact) or nothing unblocked (every model 0).
-        return TwoCaps { caps: [cone, (Vec3::Z, 1.0)], mix: 1.0 };
+        return (TwoCaps { caps: [cone, (Vec3::Z, 1.0)], mix: 1.0 }, None);
     }
     let targets = targets(free);
 
@@ -183,36 +232,147 @@ pub fn fit(free: &[(Vec3, f32)], integral: Vec3, v_u: f32) -> TwoCaps {
     let occluder = (Vec3::Z * std::f32::consts::PI - integral).try_normalize().unwrap_or(Vec3::Z);
     let caps1 = [cone, (occluder, occluder_cos_alpha(f64::from(v_u)) as f32)];
     let g1 = predictions(caps1);
-    let (mut num, mut den) = (RIDGE, RIDGE);
+    let (mut num, mut den) = (0.0, 0.0);
     for (&(t, h), &(u, c)) in targets.values.iter().zip(&g1) {
         let d = h - c;
         num += (t - d) * (u - d);
         den += (u - d) * (u - d);
     }
-    let s1 = (num / den).clamp(0.0, 1.0);
+    let s1 = ((num + RIDGE) / (den + RIDGE)).clamp(0.0, 1.0);
     let r1 = residual(s1, &targets, &g1);
+    let mut e = Evidence {
+        num: num as f32,
+        den: den as f32,
+        r1: r1 as f32,
+        r2: f32::INFINITY,
+        caps1,
+        caps2: [cone, (Vec3::Z, 1.0)],
+    };
 
     // Family 2: two unblocked caps.
-    let Some(mut caps2) = two_clusters(&Rays::of(free, 1), bent) else {
-        return TwoCaps { caps: caps1, mix: s1 as f32 };
+    if let Some(mut caps2) = two_clusters(&Rays::of(free, 1), bent) {
+        // Cap 2 is the cluster farther from the bent normal (the smaller opening, or the one the
+        // cone covers less): the same rule on every vertex, and the one a cone vertex keeps.
+        if caps2[0].0.dot(bent) < caps2[1].0.dot(bent) {
+            caps2.swap(0, 1);
+        }
+        e.r2 = residual(2.0, &targets, &predictions(caps2)) as f32;
+        e.caps2 = caps2;
+    }
+    (e.own(), Some(e))
+}
+
+/// Smallest cosine between the normals, and between the bent normals, of two vertices whose fits
+/// [`pool`] pools (18°).
+const POOL_COS: f32 = 0.95;
+
+/// Largest difference of the `V_u` of two vertices whose fits [`pool`] pools (2.5 times the
+/// estimate's standard deviation at 0.5 with 128 uniform rays).
+const POOL_V_U: f32 = 0.1;
+
+/// Fits each vertex again from its own evidence and that of the neighbours it shares an edge with
+/// that see alike (normals and bent normals within [`POOL_COS`], `V_u` within [`POOL_V_U`]): the
+/// caps are the weighted means of theirs (axes normalised; a neighbour's two unblocked caps taken
+/// in the order nearer the vertex's own), the first family's mix solves the summed normal
+/// equations, and the family is chosen by the summed residuals. One vertex's caps come from 128
+/// uniform rays (`V_u` within about 0.04) and its targets from at most 128, of which only a few
+/// fall in the lobe at n = 32: neighbours that see alike would differ by that noise and flip
+/// between families (blotches in the image; docs/design.md §5). An interior edge is met from both
+/// its triangles, so a neighbour across one counts twice, and so does the vertex. `evidence` is in
+/// world space, indexed as `vertices`; `None` keeps a vertex as it is and out of the sums.
+pub fn pool(
+    triangles: &[[u32; 3]],
+    normals: &[Vec3],
+    vertices: &mut [ambient_core::baked::BakedVertex],
+    evidence: &[Option<Evidence>],
+) {
+    let n = vertices.len().min(evidence.len()).min(normals.len());
+    // What the like test reads per vertex, packed (the triangles visit vertices in no order): the
+    // normal, the bent normal and V_u.
+    let key = |i: usize| {
+        let (m, v) = (normals[i], &vertices[i]);
+        [m.x, m.y, m.z, v.bent[0], v.bent[1], v.bent[2], v.v_u, 0.0]
     };
-    // Cap 2 is the cluster farther from the bent normal (the smaller opening, or the one the cone
-    // covers less): the same rule on every vertex, and the one a cone vertex keeps below.
-    if caps2[0].0.dot(bent) < caps2[1].0.dot(bent) {
-        caps2.swap(0, 1);
+    let keys: Vec<[f32; 8]> = (0..n).map(key).collect();
+    let like = |i: usize, j: usize| {
+        let (a, b) = (&keys[i], &keys[j]);
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2] >= POOL_COS
+            && a[3] * b[3] + a[4] * b[4] + a[5] * b[5] >= POOL_COS
+            && (a[6] - b[6]).abs() <= POOL_V_U
+    };
+    // Per vertex: Σ num, Σ den, Σ weight, and Σ w·axis, Σ w·cos α of the first family's two
+    // caps; Σ r1, Σ r2, Σ weight and the second family's caps over those with both families.
+    let mut sums = vec![Sums::default(); n];
+    let mut add = |i: usize, j: usize, w: f32| {
+        let (Some(a), Some(b)) = (&evidence[i], &evidence[j]) else { return };
+        if i != j && !like(i, j) {
+            return;
+        }
+        let s = &mut sums[i];
+        s.first[0] += w * b.num;
+        s.first[1] += w * b.den;
+        s.first[2] += w;
+        add_caps(&mut s.caps1, b.caps1, w);
+        if a.r2.is_finite() && b.r2.is_finite() {
+            s.second[0] += w * b.r1;
+            s.second[1] += w * b.r2;
+            s.second[2] += w;
+            // The two caps enter alike: each neighbour's pair in the order nearer this vertex's.
+            let (p, q) = (a.caps2, b.caps2);
+            let swapped = p[0].0.dot(q[1].0) + p[1].0.dot(q[0].0) > p[0].0.dot(q[0].0) + p[1].0.dot(q[1].0);
+            add_caps(&mut s.caps2, if swapped { [q[1], q[0]] } else { q }, w);
+        }
+    };
+    for i in 0..n {
+        add(i, i, 2.0);
     }
-    let g2 = predictions(caps2);
-    let r2 = residual(2.0, &targets, &g2);
-    if r2 < PREFER * r1 {
-        return TwoCaps { caps: caps2, mix: 2.0 };
+    for t in triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (a, b) = (a as usize, b as usize);
+            if a < n && b < n && a != b {
+                add(a, b, 1.0);
+                add(b, a, 1.0);
+            }
+        }
     }
-    if s1 >= 1.0 {
-        // The cone alone (cap 2 has weight 0): cap 2 is then free, and the second cluster's cap is
-        // what a neighbour of the two-cap family has there, so that a triangle between the two
-        // families fades that cap in instead of sweeping an axis from the occluder to the sky.
-        return TwoCaps { caps: [cone, caps2[1]], mix: 1.0 };
+    for ((v, e), s) in vertices.iter_mut().zip(evidence).zip(&sums) {
+        let Some(e) = e else { continue };
+        let mean = |caps: &[Vec4; 2], w: f32, own: [(Vec3, f32); 2]| {
+            [0, 1].map(|k| {
+                let c = caps[k];
+                (c.truncate().try_normalize().unwrap_or(own[k].0), c.w / w)
+            })
+        };
+        let mut pooled = Evidence { caps1: mean(&s.caps1, s.first[2], e.caps1), ..*e };
+        let mut r = (f64::from(s.second[0]), f64::INFINITY);
+        if e.r2.is_finite() {
+            pooled.caps2 = mean(&s.caps2, s.second[2], e.caps2);
+            r.1 = f64::from(s.second[1]);
+        }
+        let w = s.first[2];
+        let chosen = pooled.choose((f64::from(s.first[0] / w), f64::from(s.first[1] / w)), r);
+        v.caps = chosen.caps.map(|(a, c)| [a.x, a.y, a.z, c]);
+        v.mix = chosen.mix;
     }
-    TwoCaps { caps: caps1, mix: s1 as f32 }
+}
+
+/// One vertex's sums in [`pool`].
+#[derive(Clone, Copy, Default)]
+struct Sums {
+    /// `Σ w num, Σ w den, Σ w` over the like neighbours with evidence.
+    first: [f32; 3],
+    /// `Σ w (axis, cos α)` of the first family's caps over them.
+    caps1: [Vec4; 2],
+    /// `Σ w r1, Σ w r2, Σ w` over those of them with both families.
+    second: [f32; 3],
+    /// `Σ w (axis, cos α)` of the second family's caps over those.
+    caps2: [Vec4; 2],
+}
+
+fn add_caps(sum: &mut [Vec4; 2], caps: [(Vec3, f32); 2], w: f32) {
+    for (s, (axis, cos_a)) in sum.iter_mut().zip(caps) {
+        *s += w * axis.extend(cos_a);
+    }
 }
 
 /// Where a vertex of the two-unblocked-caps family (`s = 2`) shares an edge with one of the occluder

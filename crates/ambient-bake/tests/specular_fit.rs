@@ -2,7 +2,9 @@
 //! against the exact lobe integrals (computed here on a grid over the hemisphere, independently of
 //! the bake's rays): under a hovering square it takes the occluder cap (whose axis is the normal by
 //! symmetry), under two skylights two unblocked caps, each far closer than the single cone; at the
-//! bottom of a well, whose sky is one cap around the normal, it keeps the cone.
+//! bottom of a well, whose sky is one cap around the normal, it keeps the cone. At the default 256
+//! rays, pooling each vertex's fit with its like neighbours' brings a patch of vertices that see
+//! alike closer to the exact lobe integrals than each vertex's own fit.
 
 #![allow(clippy::unwrap_used)]
 
@@ -62,7 +64,18 @@ fn truth(r: DVec3, n: i32, free: &dyn Fn(DVec3) -> bool) -> f64 {
 /// RMS error in `g` at n = 8 over mirrored views in the x-y plane (0° to 80° from N) of the
 /// baked two-cap model and of the single cone, against [`truth`].
 fn errors(v: &BakedVertex, free: &dyn Fn(DVec3) -> bool) -> (f64, f64) {
-    let n = 8;
+    let truths: Vec<f64> = (0..9).map(|k| truth(view(k), 8, free)).collect();
+    errors_against(v, 8, &truths)
+}
+
+/// The `k`-th mirrored view of [`errors`]: `10k°` from N in the x-y plane.
+fn view(k: u32) -> DVec3 {
+    let theta = f64::from(k) * 10f64.to_radians();
+    DVec3::new(theta.sin(), theta.cos(), 0.0)
+}
+
+/// The RMS errors of [`errors`] at exponent `n` against the exact values `truths` at its views.
+fn errors_against(v: &BakedVertex, n: i32, truths: &[f64]) -> (f64, f64) {
     let cap = |k: usize, r: DVec3| {
         let a = Vec3::new(v.caps[k][0], v.caps[k][1], v.caps[k][2]).as_dvec3();
         (r.dot(a).clamp(-1.0, 1.0).acos(), f64::from(v.caps[k][3]).clamp(0.0, 1.0).acos())
@@ -70,17 +83,17 @@ fn errors(v: &BakedVertex, free: &dyn Fn(DVec3) -> bool) -> (f64, f64) {
     let b = Vec3::from(v.bent).as_dvec3();
     let alpha_u = f64::from(v.cos_alpha).acos();
     let (mut e_caps, mut e_cone) = (0.0, 0.0);
-    for k in 0..9 {
-        let theta = f64::from(k) * 10f64.to_radians();
-        let r = DVec3::new(theta.sin(), theta.cos(), 0.0);
-        let t = truth(r, n, free);
+    for (k, &t) in (0..).zip(truths) {
+        let r = view(k);
+        let theta = r.y.acos();
         let model = caps_g(f64::from(v.mix), theta, cap(0, r), cap(1, r), f64::from(n));
-        let cone =
-            cone_g(r.dot(b).clamp(-1.0, 1.0).acos(), alpha_u, f64::from(n)).min(ambient_core::eta::g(theta, 8.0));
+        let cone = cone_g(r.dot(b).clamp(-1.0, 1.0).acos(), alpha_u, f64::from(n))
+            .min(ambient_core::eta::g(theta, f64::from(n)));
         e_caps += (model - t).powi(2);
         e_cone += (cone - t).powi(2);
     }
-    ((e_caps / 9.0).sqrt(), (e_cone / 9.0).sqrt())
+    let k = truths.len() as f64;
+    ((e_caps / k).sqrt(), (e_cone / k).sqrt())
 }
 
 #[test]
@@ -142,4 +155,41 @@ fn at_the_bottom_of_a_well_the_fit_keeps_the_unblocked_cap() {
     let v = bake_first(&scene);
     eprintln!("well bottom: V_u {}, mix {}", v.v_u, v.mix);
     assert!((0.9..=1.1).contains(&v.mix), "mix {} where the sky is one cap (the cone)", v.mix);
+}
+
+/// A patch of 9 × 9 vertices 2 cm across under the hovering square of the first test (its views of
+/// the square differ by about a degree, far less than the rays' noise): baked at the default 256
+/// rays, each vertex's own fit (`bake_vertices`) is noisy; the whole bake pools it with its like
+/// neighbours' (`ambient_bake::specular_fit::pool`). Against the exact lobe integrals at n = 8 and
+/// 32, on the mean square over the patch, the error of the pooled fit less that of the fit at 4096
+/// rays (the model's own error, which no pooling removes) must be under half the own fits' less it.
+#[test]
+fn pooling_like_neighbours_takes_the_fit_closer_to_the_exact_lobe() {
+    let (a, h) = (0.6f32, 0.5f32);
+    let mut scene = Scene::default();
+    shapes::plane(Vec3::ZERO, 0.02, 8).add_to(&mut scene, (0, 0, 0));
+    ceiling(&mut scene, (-a, a, -a, a), h);
+    let bake = |rays| {
+        let settings = BakeSettings { rays, ..Default::default() }.validate().unwrap();
+        ambient_bake::bake(&scene, &settings, &|_, _| true).unwrap().vertices[..81].to_vec()
+    };
+    let settings = BakeSettings::default().validate().unwrap();
+    let patch: Vec<u32> = (0..81).collect();
+    let own = bake_vertices(&scene, &settings, &Occluders::new(&scene, &settings), &patch, &|_, _| true).unwrap();
+    let (pooled, converged) = (bake(settings.rays), bake(4096));
+    let (a, h) = (f64::from(a), f64::from(h));
+    let free = |w: DVec3| {
+        let t = h / w.y;
+        (w.x * t).abs() > a || (w.z * t).abs() > a
+    };
+    for n in [8, 32] {
+        let truths: Vec<f64> = (0..9).map(|k| truth(view(k), n, &free)).collect();
+        let mse = |vs: &[BakedVertex]| vs.iter().map(|v| errors_against(v, n, &truths).0.powi(2)).sum::<f64>() / 81.0;
+        let (e_own, e_pooled, e_model) = (mse(&own), mse(&pooled), mse(&converged));
+        eprintln!("n = {n}: mean square error in g: own fits {e_own:.5}, pooled {e_pooled:.5}, 4096 rays {e_model:.5}");
+        assert!(
+            e_pooled - e_model < 0.5 * (e_own - e_model),
+            "n = {n}: pooled {e_pooled}, own {e_own}, 4096 rays {e_model}"
+        );
+    }
 }
