@@ -411,31 +411,38 @@ pub fn settle(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::Baked
 /// `a₁·b₂ + a₂·b₁`).
 fn align_pairs(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::BakedVertex]) {
     let pair = |v: &ambient_core::baked::BakedVertex| v.mix >= 2.0;
-    let mut neighbours: std::collections::HashMap<u32, Vec<u32>> = std::collections::HashMap::new();
+    // The edges between two such vertices, both ways, sorted: each vertex's neighbours in
+    // increasing order, one run per vertex.
+    let mut edges: Vec<(u32, u32)> = Vec::new();
     for t in triangles {
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
             let ok = |i: u32| vertices.get(i as usize).is_some_and(pair);
             if ok(a) && ok(b) {
-                neighbours.entry(a).or_default().push(b);
-                neighbours.entry(b).or_default().push(a);
+                edges.extend([(a, b), (b, a)]);
             }
         }
     }
+    edges.sort_unstable();
+    edges.dedup();
+    let neighbours = |i: u32| {
+        let start = edges.partition_point(|e| e.0 < i);
+        let end = edges.partition_point(|e| e.0 <= i);
+        &edges[start..end]
+    };
     let axis = |c: &[f32; 4]| Vec3::new(c[0], c[1], c[2]);
-    let mut roots: Vec<u32> = neighbours.keys().copied().collect();
-    roots.sort_unstable();
-    let mut seen = std::collections::HashSet::new();
+    let mut seen = vec![false; vertices.len()];
     let mut queue = std::collections::VecDeque::new();
-    for root in roots {
-        if !seen.insert(root) {
+    let mut k = 0;
+    while k < edges.len() {
+        let root = edges[k].0;
+        k += neighbours(root).len();
+        if std::mem::replace(&mut seen[root as usize], true) {
             continue;
         }
         queue.push_back(root);
         while let Some(i) = queue.pop_front() {
-            let mut next = neighbours.get(&i).cloned().unwrap_or_default();
-            next.sort_unstable();
-            for j in next {
-                if !seen.insert(j) {
+            for &(_, j) in neighbours(i) {
+                if std::mem::replace(&mut seen[j as usize], true) {
                     continue;
                 }
                 let (a, b) = (vertices[i as usize].caps, vertices[j as usize].caps);
