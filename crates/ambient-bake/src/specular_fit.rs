@@ -31,6 +31,7 @@ use std::sync::OnceLock;
 
 use ambient_core::caps::{ConeCell, FixedExponent, cap_cos_alpha, combine, occluder_cos_alpha};
 use glam::{Vec3, Vec4};
+use rayon::prelude::*;
 
 /// The exponents the weights are fitted at (the two the specular-occlusion goal is measured at;
 /// one fit serves every exponent, measured in docs/verification.md).
@@ -293,67 +294,85 @@ pub fn pool(
         let (m, v) = (normals[i], &vertices[i]);
         [m.x, m.y, m.z, v.bent[0], v.bent[1], v.bent[2], v.v_u, 0.0]
     };
-    let keys: Vec<[f32; 8]> = (0..n).map(key).collect();
+    let keys: Vec<[f32; 8]> = (0..n).into_par_iter().map(key).collect();
     let like = |i: usize, j: usize| {
         let (a, b) = (&keys[i], &keys[j]);
         a[0] * b[0] + a[1] * b[1] + a[2] * b[2] >= POOL_COS
             && a[3] * b[3] + a[4] * b[4] + a[5] * b[5] >= POOL_COS
             && (a[6] - b[6]).abs() <= POOL_V_U
     };
+    // Each vertex's neighbours, in the order the triangles meet them (both ends of every edge, so
+    // an interior edge twice): the sums below run over them in that order whatever the threads.
+    let mut start = vec![0usize; n + 1];
+    let edges = |t: &[u32; 3]| {
+        [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+            .map(|(a, b)| (a as usize, b as usize))
+            .into_iter()
+            .filter(|&(a, b)| a < n && b < n && a != b)
+    };
+    for (a, b) in triangles.iter().flat_map(edges) {
+        start[a + 1] += 1;
+        start[b + 1] += 1;
+    }
+    for k in 0..n {
+        start[k + 1] += start[k];
+    }
+    let mut next = start.clone();
+    let mut around = vec![0u32; start[n]];
+    for (a, b) in triangles.iter().flat_map(edges) {
+        around[next[a]] = b as u32;
+        around[next[b]] = a as u32;
+        next[a] += 1;
+        next[b] += 1;
+    }
+    drop(next);
     // Per vertex: Σ num, Σ den, Σ weight, and Σ w·axis, Σ w·cos α of the first family's two
     // caps; Σ r1, Σ r2, Σ weight and the second family's caps over those with both families.
-    let mut sums = vec![Sums::default(); n];
-    let mut add = |i: usize, j: usize, w: f32| {
-        let (Some(a), Some(b)) = (&evidence[i], &evidence[j]) else { return };
-        if i != j && !like(i, j) {
-            return;
-        }
-        let s = &mut sums[i];
-        s.first[0] += w * b.num;
-        s.first[1] += w * b.den;
-        s.first[2] += w;
-        add_caps(&mut s.caps1, b.caps1, w);
-        if a.r2.is_finite() && b.r2.is_finite() {
-            s.second[0] += w * b.r1;
-            s.second[1] += w * b.r2;
-            s.second[2] += w;
-            // The two caps enter alike: each neighbour's pair in the order nearer this vertex's.
-            let (p, q) = (a.caps2, b.caps2);
-            let swapped = p[0].0.dot(q[1].0) + p[1].0.dot(q[0].0) > p[0].0.dot(q[0].0) + p[1].0.dot(q[1].0);
-            add_caps(&mut s.caps2, if swapped { [q[1], q[0]] } else { q }, w);
-        }
-    };
-    for i in 0..n {
-        add(i, i, 2.0);
-    }
-    for t in triangles {
-        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            let (a, b) = (a as usize, b as usize);
-            if a < n && b < n && a != b {
-                add(a, b, 1.0);
-                add(b, a, 1.0);
+    let pooled = |i: usize| {
+        let a = evidence[i].as_ref()?;
+        let mut s = Sums::default();
+        let members =
+            std::iter::once((i, 2.0)).chain(around[start[i]..start[i + 1]].iter().map(|&j| (j as usize, 1.0)));
+        for (j, w) in members {
+            let Some(b) = &evidence[j] else { continue };
+            if i != j && !like(i, j) {
+                continue;
+            }
+            s.first[0] += w * b.num;
+            s.first[1] += w * b.den;
+            s.first[2] += w;
+            add_caps(&mut s.caps1, b.caps1, w);
+            if a.r2.is_finite() && b.r2.is_finite() {
+                s.second[0] += w * b.r1;
+                s.second[1] += w * b.r2;
+                s.second[2] += w;
+                // The two caps enter alike: each neighbour's pair in the order nearer this vertex's.
+                let (p, q) = (a.caps2, b.caps2);
+                let swapped = p[0].0.dot(q[1].0) + p[1].0.dot(q[0].0) > p[0].0.dot(q[0].0) + p[1].0.dot(q[1].0);
+                add_caps(&mut s.caps2, if swapped { [q[1], q[0]] } else { q }, w);
             }
         }
-    }
-    for ((v, e), s) in vertices.iter_mut().zip(evidence).zip(&sums) {
-        let Some(e) = e else { continue };
         let mean = |caps: &[Vec4; 2], w: f32, own: [(Vec3, f32); 2]| {
             [0, 1].map(|k| {
                 let c = caps[k];
                 (c.truncate().try_normalize().unwrap_or(own[k].0), c.w / w)
             })
         };
-        let mut pooled = Evidence { caps1: mean(&s.caps1, s.first[2], e.caps1), ..*e };
+        let mut e = Evidence { caps1: mean(&s.caps1, s.first[2], a.caps1), ..*a };
         let mut r = (f64::from(s.second[0]), f64::INFINITY);
-        if e.r2.is_finite() {
-            pooled.caps2 = mean(&s.caps2, s.second[2], e.caps2);
+        if a.r2.is_finite() {
+            e.caps2 = mean(&s.caps2, s.second[2], a.caps2);
             r.1 = f64::from(s.second[1]);
         }
         let w = s.first[2];
-        let chosen = pooled.choose((f64::from(s.first[0] / w), f64::from(s.first[1] / w)), r);
-        v.caps = chosen.caps.map(|(a, c)| [a.x, a.y, a.z, c]);
-        v.mix = chosen.mix;
-    }
+        Some(e.choose((f64::from(s.first[0] / w), f64::from(s.first[1] / w)), r))
+    };
+    vertices[..n].par_iter_mut().enumerate().for_each(|(i, v)| {
+        if let Some(chosen) = pooled(i) {
+            v.caps = chosen.caps.map(|(a, c)| [a.x, a.y, a.z, c]);
+            v.mix = chosen.mix;
+        }
+    });
 }
 
 /// One vertex's sums in [`pool`].
