@@ -26,6 +26,9 @@
 //! flips into the cone, which interpolates with either family. The minimiser of a quadratic in one
 //! variable clamped to an interval stays the minimiser over it. Everything reads only the vertex's
 //! own rays and fixed tables in a fixed order, so the fit is as deterministic as the rest of the bake.
+//! A whole bake then fits each vertex again from its own and its like neighbours' [`Evidence`]
+//! ([`pool`]): the caps above become their means over the vertices that see alike, which takes
+//! out most of one vertex's noise.
 
 use std::sync::OnceLock;
 
