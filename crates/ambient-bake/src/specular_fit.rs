@@ -291,8 +291,8 @@ pub fn pool(
     evidence: &[Option<Evidence>],
 ) {
     let n = vertices.len().min(evidence.len()).min(normals.len());
-    // What the like test reads per vertex, packed (the triangles visit vertices in no order): the
-    // normal, the bent normal and V_u.
+    // What the like test reads per vertex, packed (neighbours lie anywhere in memory): the normal,
+    // the bent normal and V_u.
     let key = |i: usize| {
         let (m, v) = (normals[i], &vertices[i]);
         [m.x, m.y, m.z, v.bent[0], v.bent[1], v.bent[2], v.v_u, 0.0]
@@ -350,9 +350,9 @@ pub fn pool(
                 s.second[1] += w * b.r2;
                 s.second[2] += w;
                 // The two caps enter alike: each neighbour's pair in the order nearer this vertex's.
-                let (p, q) = (a.caps2, b.caps2);
-                let swapped = p[0].0.dot(q[1].0) + p[1].0.dot(q[0].0) > p[0].0.dot(q[0].0) + p[1].0.dot(q[1].0);
-                add_caps(&mut s.caps2, if swapped { [q[1], q[0]] } else { q }, w);
+                let q = b.caps2;
+                let crossed = pairs_crossed(a.caps2.map(|c| c.0), q.map(|c| c.0));
+                add_caps(&mut s.caps2, if crossed { [q[1], q[0]] } else { q }, w);
             }
         }
         let mean = |caps: &[Vec4; 2], w: f32, own: [(Vec3, f32); 2]| {
@@ -378,6 +378,12 @@ pub fn pool(
     });
 }
 
+/// Whether the pair of axes `b` matches the pair `a` better swapped: `a₁·b₂ + a₂·b₁` against
+/// `a₁·b₁ + a₂·b₂` (the two unblocked caps enter alike, so only their pairing says which is which).
+fn pairs_crossed(a: [Vec3; 2], b: [Vec3; 2]) -> bool {
+    a[0].dot(b[1]) + a[1].dot(b[0]) > a[0].dot(b[0]) + a[1].dot(b[1])
+}
+
 /// One vertex's sums in [`pool`].
 #[derive(Clone, Copy, Default)]
 struct Sums {
@@ -395,6 +401,18 @@ fn add_caps(sum: &mut [Vec4; 2], caps: [(Vec3, f32); 2], w: f32) {
     for (s, (axis, cos_a)) in sum.iter_mut().zip(caps) {
         *s += w * axis.extend(cos_a);
     }
+}
+
+/// The mesh passes after a whole bake's rays: [`pool`], then [`settle`].
+pub fn mesh_passes(
+    triangles: &[[u32; 3]],
+    normals: &[Vec3],
+    vertices: &mut [ambient_core::baked::BakedVertex],
+    evidence: Vec<Option<Evidence>>,
+) {
+    pool(triangles, normals, vertices, &evidence);
+    drop(evidence);
+    settle(triangles, vertices);
 }
 
 /// Where a vertex of the two-unblocked-caps family (`s = 2`) shares an edge with one of the occluder
@@ -468,9 +486,7 @@ fn align_pairs(triangles: &[[u32; 3]], vertices: &mut [ambient_core::baked::Bake
                     continue;
                 }
                 let (a, b) = (vertices[i as usize].caps, vertices[j as usize].caps);
-                let straight = axis(&a[0]).dot(axis(&b[0])) + axis(&a[1]).dot(axis(&b[1]));
-                let crossed = axis(&a[0]).dot(axis(&b[1])) + axis(&a[1]).dot(axis(&b[0]));
-                if crossed > straight {
+                if pairs_crossed(a.map(|c| axis(&c)), b.map(|c| axis(&c))) {
                     vertices[j as usize].caps.swap(0, 1);
                 }
                 queue.push_back(j);
