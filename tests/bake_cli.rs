@@ -186,7 +186,7 @@ fn csv_agrees_with_an_independent_monte_carlo_reference_without_bias() {
         // The caps: unit axes in the hemisphere (means of unblocked or blocked directions), cos
         // apertures and the mix in range; the first family's cap 1 is the cone, its cap 2 has
         // the blocked set's solid angle (cos α_o = V_u), both pooled with the like neighbours'
-        // (bent normals within 18°, V_u within 0.1: ambient_bake::specular_fit::pool), so the two
+        // (bent normals within 18°, V_u within 0.1: ambient_bake::specular_pool::pool), so the two
         // apertures still sum to 1.
         for (axis, cos_a) in r.caps {
             assert!((axis.length() - 1.0).abs() < 1e-5 && axis.dot(r.n) >= -1e-5, "cap axis {axis} at {}", r.p);

@@ -137,7 +137,7 @@ pub fn bake(
     let o = &occluders;
     let (mut vertices, evidence) =
         trace_vertices(scene, settings, (&o.tracer, o.cutouts.as_ref(), o.offset), &all, progress)?;
-    crate::specular_fit::mesh_passes(&scene.triangles, &scene.normals, &mut vertices, evidence);
+    crate::specular_pool::mesh_passes(&scene.triangles, &scene.normals, &mut vertices, evidence);
     Ok(Bake { vertices, stats: stats(scene, settings, (&occluders.tracer, occluders.fit_tables), start) })
 }
 
@@ -171,7 +171,7 @@ pub fn bake_with(
     let offset = settings.resolved_offset(scene);
     let all: Vec<u32> = (0..scene.vertex_count() as u32).collect();
     let (mut vertices, evidence) = trace_vertices(scene, settings, (tracer, None, offset), &all, progress)?;
-    crate::specular_fit::mesh_passes(&scene.triangles, &scene.normals, &mut vertices, evidence);
+    crate::specular_pool::mesh_passes(&scene.triangles, &scene.normals, &mut vertices, evidence);
     Ok(Bake { vertices, stats: stats(scene, settings, (tracer, fit_tables), start) })
 }
 

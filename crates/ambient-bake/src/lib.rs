@@ -26,6 +26,7 @@ pub mod refine;
 pub mod sampling;
 pub mod scene_bake;
 pub mod specular_fit;
+pub mod specular_pool;
 pub mod trace;
 
 pub use bake::{Bake, BakeError, BakeSettings, BakeStats, BakedVertex, SettingsError, ValidSettings, bake};

@@ -160,7 +160,7 @@ fn at_the_bottom_of_a_well_the_fit_keeps_the_unblocked_cap() {
 /// A patch of 9 × 9 vertices 2 cm across under the hovering square of the first test (its views of
 /// the square differ by about a degree, far less than the rays' noise): baked at the default 256
 /// rays, each vertex's own fit (`bake_vertices`) is noisy; the whole bake pools it with its like
-/// neighbours' (`ambient_bake::specular_fit::pool`). Against the exact lobe integrals at n = 8 and
+/// neighbours' (`ambient_bake::specular_pool::pool`). Against the exact lobe integrals at n = 8 and
 /// 32, on the mean square over the patch, the error of the pooled fit less that of the fit at 4096
 /// rays (the model's own error, which no pooling removes) must be under half the own fits' less it.
 #[test]
