@@ -253,17 +253,23 @@ fn lobe_raise_at(n_dot_v: f32, n: f32) -> f32 {
     return sin(raised - e) / max(cos(raised), 0.05);
 }
 
-// Where the lobe map is read for the part of the lobe around `r` inside a cap mirrored about
-// `normal` in vs_main (`cap`: the interpolated mirrored axis M, not unit, and the aperture α as an
-// angle): `r` turned towards the cap's own axis A = 2N(N·M) − M by the mean of the lobe's spread
-// along the arc from `r` to A cut to the cap's extent on it, [δ − α, δ + α] with δ = ∠(r, A) =
-// ∠(V, M) (docs/design.md §8).
-fn cap_lobe_direction(r: vec3<f32>, normal: vec3<f32>, view: vec3<f32>, cap: vec4<f32>) -> vec3<f32> {
-    let m = cap.xyz * inverseSqrt(max(dot(cap.xyz, cap.xyz), 1e-12));
-    let delta = acos(clamp(dot(view, m), -1.0, 1.0));
+// How far the lobe map's reading direction for the part of the lobe inside a cap is turned from
+// the mirror direction R towards the cap's own axis A (docs/design.md §8): by the mean of the
+// lobe's spread along the arc from R to A cut to the cap's extent on it, [δ − α, δ + α], with
+// δ = ∠(R, A) = ∠(V, M), M the axis mirrored about N and α the aperture. It depends on V, M and
+// α only, all smooth over a triangle: computed per vertex (`cap2_turn`) and interpolated.
+fn cap_turn_at(view: vec3<f32>, m: vec3<f32>, alpha: f32) -> f32 {
+    let delta = acos(clamp(dot(view, normalize(m)), -1.0, 1.0));
     let sigma = inverseSqrt(globals.n + 1.0);
-    let t = sigma * truncated_mean((delta - cap.w) / sigma, (delta + cap.w) / sigma);
-    return turn_towards(r, reflect(-m, normal), t);
+    return sigma * truncated_mean((delta - alpha) / sigma, (delta + alpha) / sigma);
+}
+
+// Where the lobe map is read for the part of the lobe inside a cap mirrored about `normal` in
+// vs_main (`cap`: the interpolated mirrored axis M, not unit): `r` turned by `turn`
+// (`cap_turn_at`) towards the cap's own axis A = 2N(N·M) − M.
+fn cap_lobe_direction(r: vec3<f32>, normal: vec3<f32>, cap: vec4<f32>, turn: f32) -> vec3<f32> {
+    let m = cap.xyz * inverseSqrt(max(dot(cap.xyz, cap.xyz), 1e-12));
+    return turn_towards(r, reflect(-m, normal), turn);
 }
 
 // phong-caps' specular under the environment, in S's units: each part of the two-cap model
@@ -283,7 +289,7 @@ fn two_caps_light(f: VertexOut, s: Surface, view: vec3<f32>, normal: vec3<f32>, 
     }
     // Cap 1's part and the horizon's are read at the same raised direction: one fetch.
     let ph = env_lobe_radiance(normalize(r + lobe_raise(f) * normal));
-    let p2 = env_lobe_radiance(cap_lobe_direction(r, normal, view, cap2(f)));
+    let p2 = env_lobe_radiance(cap_lobe_direction(r, normal, cap2(f), cap2_turn(f)));
     let light = max((w1 * g1 + (1.0 - w1) * gh) * ph + (mix_s - 1.0) * g2 * p2, vec3<f32>(0.0));
     return light * (min(total, gh) / total) / (globals.n + 1.0);
 }
@@ -324,7 +330,11 @@ fn vs_main(v: VertexIn) -> VertexOut {
         // images differ from the images of the interpolated axes only where the normal turns within
         // a triangle (second order); on a convex surface (axis = normal) both are the normal itself.
         put_cap1(&out, vec4<f32>(reflect(-v.cap1.xyz, v.normal), acos(clamp(v.cap1.w, 0.0, 1.0))));
-        put_cap2(&out, vec4<f32>(reflect(-v.cap2.xyz, v.normal), acos(clamp(v.cap2.w, 0.0, 1.0))));
+        let cap2 = vec4<f32>(reflect(-v.cap2.xyz, v.normal), acos(clamp(v.cap2.w, 0.0, 1.0)));
+        put_cap2(&out, cap2);
+        if ENV {
+            put_cap2_turn(&out, cap_turn_at(normalize(globals.eye - v.position), cap2.xyz, cap2.w));
+        }
     }
     if MODEL == MODEL_PHONG_CONE {
         // phong-cone's cone mirrored here as phong-caps' caps are, so that its fragments read two

@@ -55,6 +55,8 @@ pub enum When {
     UvSlot(u32),
     /// `ENV`: lit by an environment map.
     Env,
+    /// Not `ENV`.
+    NoEnv,
     /// `SUNS`: lit by a map with suns split off (their shadow maps read).
     Suns,
 }
@@ -140,10 +142,11 @@ pub const VARYINGS: &[Varying] = &[
     Varying {
         name: "v_c",
         doc: "V_c",
-        read_by: Readers::Models(&[(
-            &[Lambert, LambertAo, VC, Phong, PhongLagarde, PhongCone, PhongCaps],
-            When::Always,
-        )]),
+        // Under a map phong-caps' diffuse is the irradiance less the blocked part: no V_c.
+        read_by: Readers::Models(&[
+            (&[Lambert, LambertAo, VC, Phong, PhongLagarde, PhongCone], When::Always),
+            (&[PhongCaps], When::NoEnv),
+        ]),
         routes: &[
             route(&[PhongCone], When::Always, 0, "w"),
             route(&[Lambert, LambertAo, VC, Phong, PhongLagarde, PhongCaps], When::Always, 1, "w"),
@@ -186,6 +189,12 @@ pub const VARYINGS: &[Varying] = &[
             route(&[PhongCaps], When::VertexColor, 7, "w"),
             route(&[PhongCone, PhongCaps], When::Env, 5, "w"),
         ],
+    },
+    Varying {
+        name: "cap2_turn",
+        doc: "how far phong-caps turns the lobe map's reading direction for cap 2's part towards its axis under the environment, per vertex",
+        read_by: Readers::Models(&[(&[PhongCaps], When::Env)]),
+        routes: &[route(&[PhongCaps], When::Env, 1, "w")],
     },
     Varying {
         name: "env_cone",
@@ -333,6 +342,7 @@ impl When {
             When::Textured => c.textured,
             When::UvSlot(k) => c.uv_slot == k,
             When::Env => c.env,
+            When::NoEnv => !c.env,
             When::Suns => c.env && c.suns,
         }
     }
@@ -347,6 +357,7 @@ impl When {
             When::Textured => "TEXTURED".to_owned(),
             When::UvSlot(k) => format!("UV_SLOT == {k}u"),
             When::Env => "ENV".to_owned(),
+            When::NoEnv => "!ENV".to_owned(),
             When::Suns => "SUNS".to_owned(),
         }
     }
@@ -578,5 +589,6 @@ mod tests {
         assert_eq!(fragment_reads(&suns), bits(&[0, 1, 3]), "and the position, for the suns' shadows");
         assert_eq!(fragment_reads(&env(LambertAo)), bits(&[1]), "the normal, V_c");
         assert_eq!(fragment_reads(&env(LambertCone)), bits(&[1, 3]), "E of the cone (unused), the cone's irradiance");
+        assert_eq!(fragment_reads(&env(PhongCaps)), bits(&[0, 1, 2, 3, 5, 6]), "cap 2's turn in V_c's place");
     }
 }
