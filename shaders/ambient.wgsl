@@ -259,7 +259,7 @@ fn lobe_raise_at(n_dot_v: f32, n: f32) -> f32 {
 // δ = ∠(R, A) = ∠(V, M), M the axis mirrored about N and α the aperture. It depends on V, M and
 // α only, all smooth over a triangle: computed per vertex (`cap2_turn`) and interpolated.
 fn cap_turn_at(view: vec3<f32>, m: vec3<f32>, alpha: f32) -> f32 {
-    let delta = acos(clamp(dot(view, normalize(m)), -1.0, 1.0));
+    let delta = acos(clamp(dot(view, m) * inverseSqrt(max(dot(m, m), 1e-12)), -1.0, 1.0));
     let sigma = inverseSqrt(globals.n + 1.0);
     return sigma * truncated_mean((delta - alpha) / sigma, (delta + alpha) / sigma);
 }

@@ -25,7 +25,10 @@ pub const CAP_DEG: f64 = 8.0;
 pub const THRESHOLD: f64 = 8.0;
 /// A sun is split off only where it holds at least this share of the map's power (its
 /// irradiance at normal incidence over the map's `∫ Y dω`): below it, the shadow it casts is
-/// faint and the split would add a shadow pass for little.
+/// faint and the split would add a shadow pass for little. At 2 % more is split (Blender's sunset,
+/// the built-in sky's soft sun) and `lambert` gained 0.3–2.6 dB against Cycles, but each split sun
+/// costs a lookup per fragment: the built-in sky's frame went from 0.9 to 1.7 of the lit baseline
+/// (docs/design.md §7).
 pub const MIN_SHARE: f64 = 0.05;
 
 /// A map's sun: a directional light of the map's own frame (unrotated).
