@@ -259,7 +259,7 @@ fn lobe_raise_at(n_dot_v: f32, n: f32) -> f32 {
 // δ = ∠(R, A) = ∠(V, M), M the axis mirrored about N and α the aperture. It depends on V, M and
 // α only, all smooth over a triangle: computed per vertex (`cap2_turn`) and interpolated.
 fn cap_turn_at(view: vec3<f32>, m: vec3<f32>, alpha: f32) -> f32 {
-    let delta = acos(clamp(dot(view, m) * inverseSqrt(max(dot(m, m), 1e-12)), -1.0, 1.0));
+    let delta = acos(clamp(dot(view, unit_or_zero(m)), -1.0, 1.0));
     let sigma = inverseSqrt(globals.n + 1.0);
     return sigma * truncated_mean((delta - alpha) / sigma, (delta + alpha) / sigma);
 }
@@ -268,8 +268,12 @@ fn cap_turn_at(view: vec3<f32>, m: vec3<f32>, alpha: f32) -> f32 {
 // vs_main (`cap`: the interpolated mirrored axis M, not unit): `r` turned by `turn`
 // (`cap_turn_at`) towards the cap's own axis A = 2N(N·M) − M.
 fn cap_lobe_direction(r: vec3<f32>, normal: vec3<f32>, cap: vec4<f32>, turn: f32) -> vec3<f32> {
-    let m = cap.xyz * inverseSqrt(max(dot(cap.xyz, cap.xyz), 1e-12));
-    return turn_towards(r, reflect(-m, normal), turn);
+    return turn_towards(r, reflect(-unit_or_zero(cap.xyz), normal), turn);
+}
+
+// `m` over its length, or zero where it has none (an interpolated axis, or a missing cap).
+fn unit_or_zero(m: vec3<f32>) -> vec3<f32> {
+    return m * inverseSqrt(max(dot(m, m), 1e-12));
 }
 
 // phong-caps' specular under the environment, in S's units: each part of the two-cap model
